@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.18)
+project(relalt VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Relative altitude, localization and velocity of a ground target from one camera")
+
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  set(_relalt_top ON)
+else()
+  set(_relalt_top OFF)
+endif()
+option(RELALT_BUILD_TESTS "Build the GoogleTest suite" ${_relalt_top})
+option(RELALT_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" OFF)
+option(RELALT_BUILD_PYTHON "Build the pybind11 module (used by pip install .)" OFF)
+option(RELALT_NATIVE "Compile with -march=native (not portable)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+set(RELALT_OPENCV_COMPONENTS core imgproc video)
+find_package(OpenCV REQUIRED COMPONENTS ${RELALT_OPENCV_COMPONENTS})
+
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/relalt/version.hpp @ONLY)
+
+# Warnings for every target of ours (not for consumers).
+add_library(relalt_warnings INTERFACE)
+target_compile_options(relalt_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+
+add_subdirectory(src)
+
+if(RELALT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+if(RELALT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(RELALT_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
+# --- install + export (find_package(relalt)) ----------------------------------------------
+install(TARGETS relalt EXPORT relaltTargets COMPONENT dev
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ ${CMAKE_CURRENT_BINARY_DIR}/include/
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
+set(RELALT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/relalt)
+install(EXPORT relaltTargets NAMESPACE relalt:: DESTINATION ${RELALT_CMAKE_DIR} COMPONENT dev)
+configure_package_config_file(cmake/relaltConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/relaltConfig.cmake INSTALL_DESTINATION ${RELALT_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/relaltConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/relaltConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/relaltConfigVersion.cmake
+        DESTINATION ${RELALT_CMAKE_DIR} COMPONENT dev)

@@ -1,0 +1,39 @@
+// relalt/batch.hpp — estimate() over N frames in one call (the Python batch API's loop).
+//
+// Plain arrays, row-major, so numpy buffers pass straight through:
+//   pixels   N × 2 × 2   (frame, point, [u, v])
+//   C_cv     N × 3 × 3   (row-major rotation NED → camera)
+//   length   N values, or one when length_per_frame is false
+//   camera   N × 3       (NED camera centre), or null for the origin
+// Outputs (any may be null): status N, altitude N, depths N × 2, points N × 2 × 3, centroid N × 3.
+// A frame that fails gets its status and NaN in its numbers; the others are unaffected.
+#pragma once
+
+#include <cstddef>
+
+#include "relalt/localization.hpp"
+
+namespace relalt {
+
+struct BatchInput {
+  std::size_t n = 0;
+  const double* pixels = nullptr;
+  const double* C_cv = nullptr;
+  const double* length = nullptr;
+  bool length_per_frame = false;
+  const double* camera_ned = nullptr;
+  Vec3 plane_normal_ned = Vec3::UnitZ();
+};
+
+struct BatchOutput {
+  Status* status = nullptr;
+  double* altitude = nullptr;
+  double* depths = nullptr;
+  double* points_ned = nullptr;
+  double* centroid_ned = nullptr;
+};
+
+void estimate_batch(const Intrinsics& K, const BatchInput& in, const BatchOutput& out,
+                    const EstimateOptions& opt = {}) noexcept;
+
+}  // namespace relalt

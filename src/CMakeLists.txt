@@ -1,0 +1,15 @@
+add_library(relalt STATIC
+  status.cpp
+  batch.cpp
+)
+add_library(relalt::relalt ALIAS relalt)
+target_compile_features(relalt PUBLIC cxx_std_17)
+target_include_directories(relalt PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(relalt PUBLIC Eigen3::Eigen ${OpenCV_LIBS} PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
+set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME relalt)
+if(RELALT_NATIVE)
+  target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native>)
+endif()

@@ -1,0 +1,43 @@
+#include "relalt/status.hpp"
+
+namespace relalt {
+
+const char* to_string(Status s) noexcept {
+  switch (s) {
+    case Status::ok: return "ok";
+    case Status::non_finite_input: return "non_finite_input";
+    case Status::bad_length: return "bad_length";
+    case Status::bad_intrinsics: return "bad_intrinsics";
+    case Status::bad_rotation: return "bad_rotation";
+    case Status::bad_plane_normal: return "bad_plane_normal";
+    case Status::bad_altitude: return "bad_altitude";
+    case Status::bad_time: return "bad_time";
+    case Status::undistort_failed: return "undistort_failed";
+    case Status::behind_camera: return "behind_camera";
+    case Status::ray_above_horizon: return "ray_above_horizon";
+    case Status::coincident_points: return "coincident_points";
+    case Status::singular: return "singular";
+  }
+  return "unknown";
+}
+
+const char* describe(Status s) noexcept {
+  switch (s) {
+    case Status::ok: return "success";
+    case Status::non_finite_input: return "an input contains NaN or Inf";
+    case Status::bad_length: return "the target length must be finite and > 0";
+    case Status::bad_intrinsics: return "the intrinsics need finite fx > 0, fy > 0, cx, cy and distortion";
+    case Status::bad_rotation: return "the rotation matrix is not orthonormal with det +1";
+    case Status::bad_plane_normal: return "the plane normal must be finite and non-zero";
+    case Status::bad_altitude: return "the altitude must be finite and > 0";
+    case Status::bad_time: return "time stamps must increase";
+    case Status::undistort_failed: return "the pixel lies outside the region where the distortion model can be inverted";
+    case Status::behind_camera: return "a point lies behind the camera";
+    case Status::ray_above_horizon: return "a ray points at or above the horizon (it never meets the target plane)";
+    case Status::coincident_points: return "the two image points coincide";
+    case Status::singular: return "the formula is singular at this input";
+  }
+  return "unknown status";
+}
+
+}  // namespace relalt

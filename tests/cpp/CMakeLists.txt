@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+include(GoogleTest)
+
+set(RELALT_OPENCV_DATA_DIR "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
+    "OpenCV's sample data (Debian package opencv-doc): calibrated chessboard photos")
+
+# One executable per room; each test case is its own ctest entry.
+function(relalt_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings GTest::gtest GTest::gtest_main
+                        ${OpenCV_LIBS})
+  target_compile_definitions(${name} PRIVATE RELALT_OPENCV_DATA_DIR="${RELALT_OPENCV_DATA_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+relalt_test(test_frames)
+relalt_test(test_camera)
+relalt_test(test_altitude)
+relalt_test(test_localization)
+relalt_test(test_oracle)
+relalt_test(test_real_images)

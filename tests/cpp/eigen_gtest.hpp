@@ -1,0 +1,42 @@
+// EXPECT_EIGEN_NEAR for GoogleTest (after manif's test/eigen_gtest.h), and seeded random helpers.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <random>
+#include <sstream>
+
+namespace relalt::test {
+
+template <typename A, typename B>
+::testing::AssertionResult eigen_near(const char* ea, const char* eb, const char*,
+                                      const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
+                                      double tol) {
+  if (a.rows() != b.rows() || a.cols() != b.cols())
+    return ::testing::AssertionFailure() << ea << " and " << eb << " differ in size";
+  const double err = (a - b).cwiseAbs().maxCoeff();
+  if (err <= tol && a.allFinite() && b.allFinite()) return ::testing::AssertionSuccess();
+  std::ostringstream os;
+  os << ea << " vs " << eb << ": max |diff| = " << err << " > " << tol << "\n"
+     << a << "\n--\n" << b;
+  return ::testing::AssertionFailure() << os.str();
+}
+
+inline double deg(double d) { return d * M_PI / 180.0; }
+
+/// Log-uniform draw in [lo, hi].
+inline double log_uniform(std::mt19937_64& rng, double lo, double hi) {
+  std::uniform_real_distribution<double> u(std::log(lo), std::log(hi));
+  return std::exp(u(rng));
+}
+
+inline double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
+}  // namespace relalt::test
+
+#define EXPECT_EIGEN_NEAR(a, b, tol) EXPECT_PRED_FORMAT3(::relalt::test::eigen_near, a, b, tol)
+#define ASSERT_EIGEN_NEAR(a, b, tol) ASSERT_PRED_FORMAT3(::relalt::test::eigen_near, a, b, tol)
