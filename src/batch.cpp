@@ -7,9 +7,10 @@ void estimate_batch(const Intrinsics& K, const BatchInput& in, const BatchOutput
   using RowMat3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
   for (std::size_t i = 0; i < in.n; ++i) {
     const double* px = in.pixels + 4 * i;
-    const Mat3 C_cv = Eigen::Map<const RowMat3>(in.C_cv + 9 * i);
-    const double l = in.length_per_frame ? in.length[i] : in.length[0];
-    const Vec3 p_c = in.camera_ned ? Vec3(Eigen::Map<const Vec3>(in.camera_ned + 3 * i)) : Vec3::Zero();
+    const Mat3 C_cv = Eigen::Map<const RowMat3>(in.C_cv + in.C_cv_stride * i);
+    const double l = in.length[in.length_stride * i];
+    const Vec3 p_c =
+        in.camera_ned ? Vec3(Eigen::Map<const Vec3>(in.camera_ned + in.camera_stride * i)) : Vec3::Zero();
     const Estimate e = estimate(Vec2(px[0], px[1]), Vec2(px[2], px[3]), K, C_cv, l, p_c,
                                 in.plane_normal_ned, opt);
     if (out.status) out.status[i] = e.status;

@@ -2,9 +2,9 @@
 //
 // Plain arrays, row-major, so numpy buffers pass straight through:
 //   pixels   N × 2 × 2   (frame, point, [u, v])
-//   C_cv     N × 3 × 3   (row-major rotation NED → camera)
-//   length   N values, or one when length_per_frame is false
-//   camera   N × 3       (NED camera centre), or null for the origin
+//   C_cv     N × 3 × 3   (row-major rotation NED → camera), or one shared: C_cv_stride = 0
+//   length   N values, or one shared: length_stride = 0
+//   camera   N × 3       (NED camera centre), one shared (camera_stride = 0), or null for the origin
 // Outputs (any may be null): status N, altitude N, depths N × 2, points N × 2 × 3, centroid N × 3.
 // A frame that fails gets its status and NaN in its numbers; the others are unaffected.
 #pragma once
@@ -19,9 +19,11 @@ struct BatchInput {
   std::size_t n = 0;
   const double* pixels = nullptr;
   const double* C_cv = nullptr;
+  std::size_t C_cv_stride = 9;  ///< doubles between frames' matrices (0: one for all)
   const double* length = nullptr;
-  bool length_per_frame = false;
+  std::size_t length_stride = 1;
   const double* camera_ned = nullptr;
+  std::size_t camera_stride = 3;
   Vec3 plane_normal_ned = Vec3::UnitZ();
 };
 

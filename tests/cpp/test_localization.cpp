@@ -127,7 +127,7 @@ TEST(Batch, EqualsSingleFrameByFrame) {
   std::vector<double> alt(n), dep(2 * n), pts(6 * n), cen(3 * n);
   BatchInput in;
   in.n = n; in.pixels = px.data(); in.C_cv = C.data(); in.length = len.data();
-  in.length_per_frame = true; in.camera_ned = cam.data();
+  in.camera_ned = cam.data();
   estimate_batch(kK, in, BatchOutput{st.data(), alt.data(), dep.data(), pts.data(), cen.data()});
   int ok = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -150,13 +150,24 @@ TEST(Batch, EqualsSingleFrameByFrame) {
   EXPECT_EQ(st[11], Status::bad_rotation);
   EXPECT_GT(ok, 100);
   // A scalar length and no camera positions.
-  in.length_per_frame = false;
+  in.length_stride = 0;
   in.camera_ned = nullptr;
   estimate_batch(kK, in, BatchOutput{st.data(), alt.data(), nullptr, nullptr, nullptr});
   const Mat3 R0 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&C[0]);
-  const Estimate e0 = estimate(Vec2(px[0], px[1]), Vec2(px[2], px[3]), kK, R0, len[0]);
-  EXPECT_EQ(st[0], e0.status);
-  if (e0.status == Status::ok) {
-    EXPECT_EQ(alt[0], e0.altitude);
+  for (std::size_t i : {0, 1, 2}) {
+    const Estimate e = estimate(Vec2(px[4 * i], px[4 * i + 1]), Vec2(px[4 * i + 2], px[4 * i + 3]), kK,
+                                Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&C[9 * i]),
+                                len[0]);
+    ASSERT_EQ(st[i], e.status);
+    if (e.status == Status::ok) {
+      EXPECT_EQ(alt[i], e.altitude);
+    }
   }
+  // One rotation for all frames.
+  in.C_cv_stride = 0;
+  estimate_batch(kK, in, BatchOutput{st.data(), alt.data(), nullptr, nullptr, nullptr});
+  const Estimate e5 = estimate(Vec2(px[20], px[21]), Vec2(px[22], px[23]), kK, R0, len[0]);
+  ASSERT_EQ(st[5], e5.status);
+  ASSERT_EQ(e5.status, Status::ok);
+  EXPECT_EQ(alt[5], e5.altitude);
 }
