@@ -1,0 +1,11 @@
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 3.0 CONFIG REQUIRED)
+
+# One source per room; module.cpp registers them all into relalt._core.
+pybind11_add_module(_core
+  src/module.cpp
+  src/common.cpp
+  src/bind_estimator.cpp
+)
+target_link_libraries(_core PRIVATE relalt::relalt relalt_warnings)
+install(TARGETS _core LIBRARY DESTINATION relalt COMPONENT python)

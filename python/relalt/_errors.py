@@ -1,0 +1,12 @@
+"""Exceptions raised by relalt."""
+
+from __future__ import annotations
+
+
+class GeometryError(ValueError):
+    """The inputs are valid but the geometry is degenerate (a ray at or above the horizon,
+    coincident points, a point behind the camera, ...). ``status`` holds the ``relalt.Status``."""
+
+    def __init__(self, status: object, message: str) -> None:
+        super().__init__(message)
+        self.status = status

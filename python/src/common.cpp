@@ -1,0 +1,122 @@
+#include "common.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <string>
+
+namespace relalt::bind {
+
+std::string shape_str(const py::array& a) {
+  std::ostringstream os;
+  os << "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) os << (i ? ", " : "") << a.shape(i);
+  if (a.ndim() == 1) os << ",";
+  os << ")";
+  return os.str();
+}
+
+DArray as_array(py::handle obj, const char* name) {
+  if (obj.is_none()) throw py::type_error(std::string(name) + " must be a numeric array, not None");
+  if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
+    throw py::type_error(std::string(name) + " must be a numeric array, not a string");
+  // Only bool, integer and real dtypes convert; complex, object, string, datetime do not.
+  py::array arr = py::array::ensure(obj);
+  if (!arr) {
+    PyErr_Clear();
+    throw py::type_error(std::string(name) + " must be a numeric array");
+  }
+  const char kind = arr.dtype().kind();
+  if (kind != 'b' && kind != 'i' && kind != 'u' && kind != 'f')
+    throw py::type_error(std::string(name) + " must be a real numeric array, got dtype " +
+                         std::string(py::str(arr.dtype())));
+  DArray d = DArray::ensure(arr);
+  if (!d) {
+    PyErr_Clear();
+    throw py::type_error(std::string(name) + " could not be converted to float64");
+  }
+  return d;
+}
+
+void check_shape(const DArray& a, const char* name, std::initializer_list<py::ssize_t> shape) {
+  bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
+  py::ssize_t i = 0;
+  for (auto it = shape.begin(); ok && it != shape.end(); ++it, ++i)
+    if (*it >= 0 && a.shape(i) != *it) ok = false;
+  if (ok) return;
+  std::ostringstream os;
+  os << name << " must have shape (";
+  i = 0;
+  for (auto s : shape) os << (i++ ? ", " : "") << (s < 0 ? std::string("N") : std::to_string(s));
+  if (shape.size() == 1) os << ",";
+  os << "), got " << shape_str(a);
+  throw py::value_error(os.str());
+}
+
+void check_finite(const DArray& a, const char* name) {
+  const double* p = a.data();
+  for (py::ssize_t i = 0; i < a.size(); ++i)
+    if (!std::isfinite(p[i])) throw py::value_error(std::string(name) + " contains NaN or Inf");
+}
+
+double finite_scalar(py::handle obj, const char* name) {
+  if (py::isinstance<py::str>(obj) || obj.is_none() || !PyNumber_Check(obj.ptr()) ||
+      PyComplex_Check(obj.ptr()))
+    throw py::type_error(std::string(name) + " must be a real number, got " +
+                         std::string(py::str(py::type::of(obj).attr("__name__"))));
+  const double v = PyFloat_AsDouble(obj.ptr());
+  if (v == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    throw py::type_error(std::string(name) + " must be a real number");
+  }
+  if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(v));
+  return v;
+}
+
+namespace {
+template <int R, int C>
+Eigen::Matrix<double, R, C> fixed(py::handle obj, const char* name) {
+  const DArray a = as_array(obj, name);
+  if (C == 1) check_shape(a, name, {R});
+  else check_shape(a, name, {R, C});
+  check_finite(a, name);
+  Eigen::Matrix<double, R, C> m;
+  for (int i = 0; i < R; ++i)
+    for (int j = 0; j < C; ++j) m(i, j) = a.data()[i * C + j];
+  return m;
+}
+}  // namespace
+
+Vec2 vec2(py::handle obj, const char* name) { return fixed<2, 1>(obj, name); }
+Vec3 vec3(py::handle obj, const char* name) { return fixed<3, 1>(obj, name); }
+Mat3 mat3(py::handle obj, const char* name) { return fixed<3, 3>(obj, name); }
+
+Mat3 rotation(py::handle obj, const char* name, double tol) {
+  const Mat3 R = mat3(obj, name);
+  if (!is_rotation(R, tol)) {
+    std::ostringstream os;
+    os << name << " is not a rotation matrix: need R·Rᵀ = I within " << tol << " and det R = +1 (det "
+       << R.determinant() << ")";
+    throw py::value_error(os.str());
+  }
+  return R;
+}
+
+void raise_status(Status s, const char* context) {
+  const std::string msg = std::string(context) + ": " + describe(s) + " (" + to_string(s) + ")";
+  switch (s) {
+    case Status::undistort_failed:
+    case Status::behind_camera:
+    case Status::ray_above_horizon:
+    case Status::coincident_points:
+    case Status::singular: {
+      py::object cls = py::module_::import("relalt._errors").attr("GeometryError");
+      py::object exc = cls(py::cast(s), msg);
+      PyErr_SetObject(cls.ptr(), exc.ptr());
+      throw py::error_already_set();
+    }
+    default:
+      throw py::value_error(msg);
+  }
+}
+
+}  // namespace relalt::bind

@@ -1,0 +1,44 @@
+// Shared conversions for the bindings: numpy/sequence → Eigen with errors that name the argument.
+#pragma once
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <initializer_list>
+
+#include "relalt/frames.hpp"
+#include "relalt/status.hpp"
+
+namespace relalt::bind {
+
+namespace py = pybind11;
+using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+/// obj as a C-contiguous float64 array (a copy only when needed). TypeError naming `name` for
+/// non-numeric input (strings, objects, complex).
+DArray as_array(py::handle obj, const char* name);
+
+/// ValueError naming `name` unless a.shape == shape (-1: any extent).
+void check_shape(const DArray& a, const char* name, std::initializer_list<py::ssize_t> shape);
+
+/// ValueError naming `name` if any element is NaN or Inf.
+void check_finite(const DArray& a, const char* name);
+
+/// A finite real scalar, TypeError/ValueError naming `name`.
+double finite_scalar(py::handle obj, const char* name);
+
+Vec2 vec2(py::handle obj, const char* name);
+Vec3 vec3(py::handle obj, const char* name);
+Mat3 mat3(py::handle obj, const char* name);
+/// A rotation matrix (orthonormal within tol, det +1), ValueError naming `name` otherwise.
+Mat3 rotation(py::handle obj, const char* name, double tol = 1e-6);
+
+/// Raises for a failed status: relalt.GeometryError (a ValueError carrying .status) for
+/// degenerate geometry, ValueError for invalid input. `context` names the call or argument.
+[[noreturn]] void raise_status(Status s, const char* context);
+
+/// "(2, 3)" for an array's shape, for messages.
+std::string shape_str(const py::array& a);
+
+}  // namespace relalt::bind

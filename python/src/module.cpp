@@ -1,0 +1,14 @@
+// relalt._core: the compiled half of the relalt package. One bind_<room>() per room.
+#include <pybind11/pybind11.h>
+
+#include "relalt/version.hpp"
+
+namespace relalt::bind {
+void bind_estimator(pybind11::module_& m);
+}  // namespace relalt::bind
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "relalt compiled core (use the relalt package, not this module)";
+  m.attr("__version__") = RELALT_VERSION_STRING;
+  relalt::bind::bind_estimator(m);
+}
