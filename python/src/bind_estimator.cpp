@@ -131,12 +131,10 @@ void bind_estimator(py::module_& m) {
       }, py::arg("pixels"),
       "Pixels (2,) or (N, 2) → unit bearings in camera axes (3,) or (N, 3), undistorted.")
       .def("__repr__", [](const Intrinsics& K) {
-        std::ostringstream os;
-        os.precision(17);
-        os << "Intrinsics(fx=" << K.fx << ", fy=" << K.fy << ", cx=" << K.cx << ", cy=" << K.cy
-           << ", distortion=(" << K.distortion[0] << ", " << K.distortion[1] << ", " << K.distortion[2]
-           << ", " << K.distortion[3] << ", " << K.distortion[4] << "))";
-        return os.str();
+        auto r = [](double v) { return std::string(py::repr(py::float_(v))); };
+        return "Intrinsics(fx=" + r(K.fx) + ", fy=" + r(K.fy) + ", cx=" + r(K.cx) + ", cy=" + r(K.cy) +
+               ", distortion=(" + r(K.distortion[0]) + ", " + r(K.distortion[1]) + ", " + r(K.distortion[2]) +
+               ", " + r(K.distortion[3]) + ", " + r(K.distortion[4]) + "))";
       })
       .def("__eq__", [](const Intrinsics& a, const Intrinsics& b) {
         return a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.distortion == b.distortion;
