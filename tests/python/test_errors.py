@@ -140,3 +140,23 @@ def test_frame_builders_reject_bad_numbers():
         relalt.camera_from_gimbal("sideways")
     with pytest.raises(ValueError, match="altitude must be > 0"):
         relalt.localize_flat([1, 2], K, C, 0.0)
+
+
+def test_stubs_and_marker_ship_with_the_package():
+    import pathlib
+
+    pkg = pathlib.Path(relalt.__file__).parent
+    assert (pkg / "py.typed").exists()
+    stub = (pkg / "_core.pyi").read_text()
+    # Every public name of the compiled module has a stub.
+    for name in dir(relalt._core):
+        if not name.startswith("_"):
+            assert f"{name}" in stub, name
+    assert relalt.estimate.__doc__ and "GeometryError" in relalt.estimate.__doc__
+
+
+def test_cli_demo_runs(capsys):
+    from relalt.cli import main
+
+    assert main(["demo"]) == 0
+    assert "relative altitude" in capsys.readouterr().out

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Quick start, command 2: set up and run every test. C++: build, ctest, build a consumer project
+# against the installed package. Python: pip install, pytest. Ends with ctest's and pytest's
+# summaries.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
+cd "$ROOT"
+JOBS="${JOBS:-$(nproc)}"
+BUILD="$ROOT/build/test"
+
+echo "[test] C++ build (Release, tests, benchmarks)"
+cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRELALT_BUILD_TESTS=ON \
+      -DRELALT_BUILD_BENCH=$([ -f "$ROOT/bench/CMakeLists.txt" ] && echo ON || echo OFF) -DCMAKE_INSTALL_PREFIX="$BUILD/install" >/dev/null
+cmake --build "$BUILD" -j "$JOBS"
+cmake --install "$BUILD" --component dev >/dev/null
+
+echo "[test] consumer project against the installed package (find_package(relalt))"
+cmake -S "$ROOT/examples/consumer" -B "$BUILD/consumer" -G Ninja -DCMAKE_PREFIX_PATH="$BUILD/install" >/dev/null
+cmake --build "$BUILD/consumer" >/dev/null
+"$BUILD/consumer/relalt_consumer"
+
+if [ -x "$BUILD/bench/relalt_bench" ]; then
+  echo "[test] benchmark smoke run"
+  "$BUILD/bench/relalt_bench" --benchmark_min_time=0.01 >/dev/null
+fi
+
+echo "[test] Python package"
+"$VENV_PY" -m pip install -q --disable-pip-version-check "$ROOT[test,cli]"
+
+echo "[test] ctest"
+(cd "$BUILD" && ctest --output-on-failure -j "$JOBS")
+echo "[test] pytest"
+"$VENV_PY" -m pytest -q "$ROOT/tests/python"
