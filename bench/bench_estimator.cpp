@@ -1,0 +1,102 @@
+// Benchmarks of the estimator rooms' per-frame cost (issue #6).
+//
+//   BM_estimate_from_C_cv        estimate() given C_cv, no distortion          target ≤ 60 ns
+//   BM_estimate_from_C_cv_distorted   the same through the Newton undistortion  (no target)
+//   BM_estimate_from_angles      camera_from_ned(Euler, gimbal) + estimate()   target ≤ 120 ns
+//   BM_camera_from_ned           the rotation builder alone (trigonometry)
+//   BM_estimate_batch            estimate_batch() over 10⁵ frames, ns_per_frame target ≤ 30 ns
+//
+// Each per-frame benchmark cycles through 1024 different frames (bench_scenes.hpp), so neither
+// the branch predictor nor the optimizer sees one constant frame; "Time" is ns per frame.
+// Other rooms (uncertainty, filter update, tracker, pipeline) add their own bench_<room>.cpp to
+// RELALT_BENCH_SOURCES in bench/CMakeLists.txt.
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+#include <vector>
+
+#include "bench_scenes.hpp"
+
+namespace relalt::bench {
+namespace {
+
+constexpr std::size_t kPool = 1024;  // power of two: index with a mask
+constexpr std::size_t kBatch = 100000;
+
+const std::vector<Frame>& pool(bool distorted) {
+  static const std::vector<Frame> plain = make_frames(kPool, bench_intrinsics(false), 1);
+  static const std::vector<Frame> dist = make_frames(kPool, bench_intrinsics(true), 2);
+  return distorted ? dist : plain;
+}
+
+void estimate_from_C_cv(benchmark::State& state, bool distorted) {
+  const Intrinsics K = bench_intrinsics(distorted);
+  const std::vector<Frame>& frames = pool(distorted);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Frame& f = frames[i++ & (kPool - 1)];
+    Estimate e = estimate(f.uv1, f.uv2, K, f.C_cv, f.length, f.p_c_ned);
+    benchmark::DoNotOptimize(e);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
+void BM_estimate_from_C_cv(benchmark::State& state) { estimate_from_C_cv(state, false); }
+void BM_estimate_from_C_cv_distorted(benchmark::State& state) { estimate_from_C_cv(state, true); }
+
+void BM_estimate_from_angles(benchmark::State& state) {
+  const Intrinsics K = bench_intrinsics(false);
+  const std::vector<Frame>& frames = pool(false);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Frame& f = frames[i++ & (kPool - 1)];
+    const Mat3 C_cv = camera_from_ned(f.roll, f.pitch, f.yaw, f.azimuth, f.elevation);
+    Estimate e = estimate(f.uv1, f.uv2, K, C_cv, f.length, f.p_c_ned);
+    benchmark::DoNotOptimize(e);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
+void BM_camera_from_ned(benchmark::State& state) {
+  const std::vector<Frame>& frames = pool(false);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Frame& f = frames[i++ & (kPool - 1)];
+    Mat3 C_cv = camera_from_ned(f.roll, f.pitch, f.yaw, f.azimuth, f.elevation);
+    benchmark::DoNotOptimize(C_cv);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
+// estimate_batch over kBatch frames: arg 0 = no distortion (per-frame C_cv, length, camera),
+// 1 = distorted lens, 2 = no distortion with one shared C_cv, length and camera.
+void BM_estimate_batch(benchmark::State& state) {
+  const int variant = static_cast<int>(state.range(0));
+  const Intrinsics K = bench_intrinsics(variant == 1);
+  static const BatchArrays plain(make_frames(kBatch, bench_intrinsics(false), 3));
+  static const BatchArrays dist(make_frames(kBatch, bench_intrinsics(true), 4));
+  const BatchArrays& arrays = variant == 1 ? dist : plain;
+  BatchInput in = arrays.input();
+  if (variant == 2) in.C_cv_stride = in.length_stride = in.camera_stride = 0;
+  BatchBuffers buf(kBatch);
+  const BatchOutput out = buf.output();
+  for (auto _ : state) {
+    estimate_batch(K, in, out);
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(variant == 0 ? "no distortion" : variant == 1 ? "distorted" : "no distortion, shared pose");
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kBatch));
+  state.counters["ns_per_frame"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kBatch) * 1e-9,
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+}  // namespace
+
+BENCHMARK(BM_estimate_from_C_cv);
+BENCHMARK(BM_estimate_from_C_cv_distorted);
+BENCHMARK(BM_estimate_from_angles);
+BENCHMARK(BM_camera_from_ned);
+BENCHMARK(BM_estimate_batch)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+}  // namespace relalt::bench
