@@ -12,6 +12,7 @@
 // RELALT_BENCH_SOURCES in bench/CMakeLists.txt.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <vector>
 
@@ -91,12 +92,17 @@ void BM_estimate_batch(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// On a shared machine the minimum over repetitions is the figure least disturbed by others:
+// run with --benchmark_repetitions=N to get it next to the mean and median.
+double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
 }  // namespace
 
-BENCHMARK(BM_estimate_from_C_cv);
-BENCHMARK(BM_estimate_from_C_cv_distorted);
-BENCHMARK(BM_estimate_from_angles);
-BENCHMARK(BM_camera_from_ned);
-BENCHMARK(BM_estimate_batch)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_estimate_from_C_cv)->ComputeStatistics("min", min_of);
+BENCHMARK(BM_estimate_from_C_cv_distorted)->ComputeStatistics("min", min_of);
+BENCHMARK(BM_estimate_from_angles)->ComputeStatistics("min", min_of);
+BENCHMARK(BM_camera_from_ned)->ComputeStatistics("min", min_of);
+BENCHMARK(BM_estimate_batch)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("min", min_of);
 
 }  // namespace relalt::bench

@@ -82,11 +82,14 @@ inline Estimate estimate_from_bearings(const Vec3& s_c, const Vec3& t_c, const M
   return detail::locate(s_c, t_c, C_cv * n_ned, C_cv, length, p_c_ned, opt.altitude);
 }
 
-/// Target from two pixels: the library's main call.
-inline Estimate estimate(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K, const Mat3& C_cv,
-                         double length, const Vec3& p_c_ned = Vec3::Zero(),
-                         const Vec3& n_ned = Vec3::UnitZ(),
-                         const EstimateOptions& opt = {}) noexcept {
+namespace detail {
+
+/// estimate() by the reference path: the checks and the math exactly as DESIGN §2 states them,
+/// one status per degenerate case. estimate() takes the fast path below first and comes here
+/// only for a frame it cannot vouch for (a failing or near-threshold frame).
+inline Estimate estimate_reference(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K,
+                                   const Mat3& C_cv, double length, const Vec3& p_c_ned,
+                                   const Vec3& n_ned, const EstimateOptions& opt) noexcept {
   if (!(uv1.allFinite() && uv2.allFinite() && std::isfinite(length)))
     return detail::failed(Status::non_finite_input);
   Vec3 d_c, s_c, t_c;
@@ -96,6 +99,133 @@ inline Estimate estimate(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K, 
   if (s == Status::ok) s = unproject(K, uv2, &t_c);
   if (s != Status::ok) return detail::failed(s);
   return detail::locate(s_c, t_c, d_c, C_cv, length, p_c_ned, opt.altitude);
+}
+
+/// Margins of the fast path (see locate_kernel): far above the rounding differences between it
+/// and the reference path (~1e-15), far below any threshold a user would set.
+constexpr double kFastCosMargin = 1e-13;   ///< absolute, on cos α and cos β
+constexpr double kFastSepMargin = 1e-13;   ///< relative to ‖a‖ + ‖b‖, on ‖a − b‖
+constexpr double kFastMaxCoord = 1e50;     ///< |x|, |y| of the normalized coordinates
+constexpr double kFastMaxValue = 1e100;    ///< |length|, |p_c| components
+constexpr double kFastMaxDepth = 1e200;    ///< ranges λ1, λ2
+
+/// The hot path of estimate() for one frame in plain doubles and without branches, so that
+/// estimate_batch() runs it in SIMD lanes over many frames while estimate() runs the very same
+/// code for one: both give bit-identical numbers.
+///
+/// In: normalized undistorted coordinates (x1, y1), (x2, y2) of the two points, i.e. bearings
+/// s = (x1, y1, 1), t = (x2, y2, 1); C_cv row-major c00…c22; the unit plane normal (n0, n1, n2)
+/// in NED; the length l; the camera centre p. The DESIGN §2 math, rearranged so that only two
+/// divisions and one square root lie on the dependency chain to the points. With g = C_cv n
+/// (unit to the rotation tolerance), ĝ = g/‖g‖, a = s/(s·ĝ), b = t/(t·ĝ):
+///   a − b = ‖g‖ w / ((s·g)(t·g)),   w = (t·g) s − (s·g) t,
+/// so with k = l/‖w‖:
+///   h = l/‖a − b‖ = k (s·g)(t·g)/‖g‖,   h a = k (t·g) s,   h b = k (s·g) t,
+///   P = p + k (t·g) C_vc s,   Q = p + k (s·g) C_vc t,   M = (P + Q)/2,
+///   λ1 = h‖a‖ = k (t·g)‖s‖,   λ2 = k (s·g)‖t‖,
+///   cos α = (s·g)/(‖s‖‖g‖),   cos β = (t·g)/(‖t‖‖g‖).
+/// Returns true only when the reference path would certainly return Status::ok for this frame:
+/// l in (0, 1e100], |p|, |x|, |y| bounded, cos α, cos β above min_cos by a margin, ‖a − b‖ above
+/// min_separation by a margin, ranges below 1e200. (The caller checks the pose: rotation,
+/// intrinsics, normal.) The outputs are meaningful only when it returns true.
+struct KernelOut {
+  double h, dep1, dep2, P0, P1, P2, Q0, Q1, Q2, M0, M1, M2;
+};
+
+inline bool locate_kernel(double x1, double y1, double x2, double y2,
+                          double c00, double c01, double c02, double c10, double c11, double c12,
+                          double c20, double c21, double c22, double n0, double n1, double n2,
+                          double l, double p0, double p1, double p2, double min_cos,
+                          double min_sep, KernelOut& o) noexcept {
+  const double g0 = c00 * n0 + c01 * n1 + c02 * n2;  // g = C_cv n
+  const double g1 = c10 * n0 + c11 * n1 + c12 * n2;
+  const double g2 = c20 * n0 + c21 * n1 + c22 * n2;
+  const double gn = std::sqrt(g0 * g0 + g1 * g1 + g2 * g2);
+  const double sg = x1 * g0 + y1 * g1 + g2;  // s·g
+  const double tg = x2 * g0 + y2 * g1 + g2;  // t·g
+  const double sn = std::sqrt(x1 * x1 + y1 * y1 + 1.0);  // ‖s‖
+  const double tn = std::sqrt(x2 * x2 + y2 * y2 + 1.0);  // ‖t‖
+  const double w0 = x1 * tg - x2 * sg, w1 = y1 * tg - y2 * sg, w2 = tg - sg;
+  const double wn = std::sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+  const double k = l / wn;
+  const double ks = k * tg, kt = k * sg;  // h a = ks s, h b = kt t
+  o.h = k * (sg * tg) / gn;
+  o.dep1 = ks * sn;
+  o.dep2 = kt * tn;
+  o.P0 = p0 + ks * (c00 * x1 + c10 * y1 + c20);  // C_vc s = C_cvᵀ s
+  o.P1 = p1 + ks * (c01 * x1 + c11 * y1 + c21);
+  o.P2 = p2 + ks * (c02 * x1 + c12 * y1 + c22);
+  o.Q0 = p0 + kt * (c00 * x2 + c10 * y2 + c20);
+  o.Q1 = p1 + kt * (c01 * x2 + c11 * y2 + c21);
+  o.Q2 = p2 + kt * (c02 * x2 + c12 * y2 + c22);
+  o.M0 = 0.5 * (o.P0 + o.Q0);
+  o.M1 = 0.5 * (o.P1 + o.Q1);
+  o.M2 = 0.5 * (o.P2 + o.Q2);
+  // cos α > min_cos ⇔ s·g > min_cos ‖s‖‖g‖; given both, ‖a − b‖ > m ⇔ ‖w‖ > m (s·g)(t·g)/‖g‖,
+  // and ‖a‖ + ‖b‖ = ‖g‖ (‖s‖/(s·g) + ‖t‖/(t·g)).
+  // Non-short-circuit &: no branches, and a NaN anywhere fails its comparison.
+  const double cos_min = min_cos + kFastCosMargin;
+  return (std::abs(x1) <= kFastMaxCoord) & (std::abs(y1) <= kFastMaxCoord) &
+         (std::abs(x2) <= kFastMaxCoord) & (std::abs(y2) <= kFastMaxCoord) &
+         (l > 0.0) & (l <= kFastMaxValue) & (std::abs(p0) <= kFastMaxValue) &
+         (std::abs(p1) <= kFastMaxValue) & (std::abs(p2) <= kFastMaxValue) &
+         (sg > cos_min * (sn * gn)) & (tg > cos_min * (tn * gn)) &
+         (wn > min_sep * (sg * tg) / gn + kFastSepMargin * gn * (sn * tg + tn * sg)) &
+         (o.dep1 <= kFastMaxDepth) & (o.dep2 <= kFastMaxDepth);
+}
+
+inline void store(const KernelOut& k, Estimate& e) noexcept {
+  e.status = Status::ok;
+  e.altitude = k.h;
+  e.depths = Vec2(k.dep1, k.dep2);
+  e.points_ned << k.P0, k.P1, k.P2, k.Q0, k.Q1, k.Q2;
+  e.centroid_ned = Vec3(k.M0, k.M1, k.M2);
+}
+
+/// Normalized coordinates of a pixel without distortion: ((u − cx)/fx, (v − cy)/fy), the
+/// divisions done as products with 1/fx, 1/fy (estimate_batch computes those once).
+inline Vec2 normalized_pinhole(const Vec2& uv, const Intrinsics& K, double ifx, double ify) noexcept {
+  return Vec2((uv.x() - K.cx) * ifx, (uv.y() - K.cy) * ify);
+}
+
+}  // namespace detail
+
+/// Target from two pixels: the library's main call.
+///
+/// Every frame takes the fast path (detail::locate_kernel) when it can vouch for the result;
+/// a frame that fails or lies near a threshold is redone by detail::estimate_reference, so the
+/// statuses are the reference path's and the numbers agree with it to rounding (~1e-15).
+inline Estimate estimate(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K, const Mat3& C_cv,
+                         double length, const Vec3& p_c_ned = Vec3::Zero(),
+                         const Vec3& n_ned = Vec3::UnitZ(),
+                         const EstimateOptions& opt = {}) noexcept {
+  if (uv1.allFinite() && uv2.allFinite() && n_ned.allFinite() && K.valid() &&
+      is_rotation(C_cv, opt.rotation_tolerance)) {
+    const double nn = n_ned.norm();
+    if (nn > 0.0) {
+      const Vec3 n = n_ned / nn;
+      Vec2 xy1, xy2;
+      bool ok = true;
+      if (!K.has_distortion()) {
+        const double ifx = 1.0 / K.fx, ify = 1.0 / K.fy;
+        xy1 = detail::normalized_pinhole(uv1, K, ifx, ify);
+        xy2 = detail::normalized_pinhole(uv2, K, ifx, ify);
+      } else {
+        ok = undistort(K, uv1, &xy1) == Status::ok && undistort(K, uv2, &xy2) == Status::ok;
+      }
+      detail::KernelOut k;
+      if (ok && detail::locate_kernel(xy1.x(), xy1.y(), xy2.x(), xy2.y(), C_cv(0, 0), C_cv(0, 1),
+                                      C_cv(0, 2), C_cv(1, 0), C_cv(1, 1), C_cv(1, 2), C_cv(2, 0),
+                                      C_cv(2, 1), C_cv(2, 2), n.x(), n.y(), n.z(), length,
+                                      p_c_ned.x(), p_c_ned.y(), p_c_ned.z(), opt.altitude.min_cos,
+                                      opt.altitude.min_separation, k)) {
+        Estimate e;
+        detail::store(k, e);
+        return e;
+      }
+    }
+  }
+  return detail::estimate_reference(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
 }
 
 struct Fix {
