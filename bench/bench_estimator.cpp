@@ -4,7 +4,7 @@
 //   BM_estimate_from_C_cv_distorted   the same through the Newton undistortion  (no target)
 //   BM_estimate_from_angles      camera_from_ned(Euler, gimbal) + estimate()   target ≤ 120 ns
 //   BM_camera_from_ned           the rotation builder alone (trigonometry)
-//   BM_estimate_batch            estimate_batch() over 10⁵ frames, ns_per_frame target ≤ 30 ns
+//   BM_estimate_batch            estimate_batch() over 10⁵ frames, per_frame   target ≤ 30 ns
 //
 // Each per-frame benchmark cycles through 1024 different frames (bench_scenes.hpp), so neither
 // the branch predictor nor the optimizer sees one constant frame; "Time" is ns per frame.
@@ -87,8 +87,9 @@ void BM_estimate_batch(benchmark::State& state) {
   }
   state.SetLabel(variant == 0 ? "no distortion" : variant == 1 ? "distorted" : "no distortion, shared pose");
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kBatch));
-  state.counters["ns_per_frame"] = benchmark::Counter(
-      static_cast<double>(state.iterations() * kBatch) * 1e-9,
+  // Seconds of CPU time per frame, printed with an SI prefix: "26.1n" is 26.1 ns per frame.
+  state.counters["per_frame"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kBatch),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 

@@ -13,3 +13,8 @@ set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME
 if(RELALT_NATIVE)
   target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native>)
 endif()
+# The batch loop's square roots vectorize only when they need not set errno (relalt never reads
+# errno; results are unchanged).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+endif()
