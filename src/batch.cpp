@@ -44,15 +44,13 @@ inline bool rotation_ok(double c00, double c01, double c02, double c10, double c
          (std::abs(e01) <= t) & (std::abs(e02) <= t) & (std::abs(e12) <= t) & (det > 0.5);
 }
 
-/// One block's columns.
+/// Per block: the normalized coordinates of a distorted lens (undistorted by the scalar pass),
+/// the kernel's verdicts, and stand-ins for the outputs the caller did not ask for.
 struct Block {
   alignas(64) double x1[kBlock], y1[kBlock], x2[kBlock], y2[kBlock];
-  alignas(64) double c[9][kBlock];
-  alignas(64) double l[kBlock];
-  alignas(64) double p[3][kBlock];
-  alignas(64) double h[kBlock], dep1[kBlock], dep2[kBlock];
-  alignas(64) double P[3][kBlock], Q[3][kBlock], M[3][kBlock];
   alignas(64) double ok[kBlock];  // in: 1 where undistortion succeeded; out: 1 where the kernel vouches
+  alignas(64) double P[3][kBlock], Q[3][kBlock];  // the two points, by component
+  alignas(64) double altitude[kBlock], depths[2 * kBlock], centroid[3 * kBlock];
 };
 
 Estimate single(const Intrinsics& K, const BatchInput& in, std::size_t i, const EstimateOptions& opt) noexcept {
@@ -73,74 +71,96 @@ void write(const BatchOutput& out, std::size_t i, const Estimate& e) noexcept {
   if (out.centroid_ned) Eigen::Map<Vec3>(out.centroid_ned + 3 * i) = e.centroid_ned;
 }
 
-void gather(const Intrinsics& K, bool distorted, double ifx, double ify, const BatchInput& in,
-            std::size_t i0, std::size_t m, Block& b) noexcept {
+/// The scalar pass of a distorted lens: undistort() both pixels of every frame of the block.
+void undistort_block(const Intrinsics& K, const BatchInput& in, std::size_t i0, std::size_t m,
+                     Block& b) noexcept {
   for (std::size_t j = 0; j < m; ++j) {
-    const std::size_t i = i0 + j;
-    const double* px = in.pixels + 4 * i;
-    if (!distorted) {
-      const Vec2 xy1 = detail::normalized_pinhole(Vec2(px[0], px[1]), K, ifx, ify);
-      const Vec2 xy2 = detail::normalized_pinhole(Vec2(px[2], px[3]), K, ifx, ify);
-      b.x1[j] = xy1.x(); b.y1[j] = xy1.y(); b.x2[j] = xy2.x(); b.y2[j] = xy2.y();
-      b.ok[j] = 1.0;
-    } else {
-      Vec2 xy1 = Vec2::Zero(), xy2 = Vec2::Zero();
-      const bool ok = undistort(K, Vec2(px[0], px[1]), &xy1) == Status::ok &&
-                      undistort(K, Vec2(px[2], px[3]), &xy2) == Status::ok;
-      if (!ok) xy1 = xy2 = Vec2::Zero();
-      b.x1[j] = xy1.x(); b.y1[j] = xy1.y(); b.x2[j] = xy2.x(); b.y2[j] = xy2.y();
-      b.ok[j] = ok ? 1.0 : 0.0;
-    }
-    const double* C = in.C_cv + in.C_cv_stride * i;
-    for (int k = 0; k < 9; ++k) b.c[k][j] = C[k];
-    b.l[j] = in.length[in.length_stride * i];
-    for (int k = 0; k < 3; ++k) b.p[k][j] = in.camera_ned ? in.camera_ned[in.camera_stride * i + k] : 0.0;
+    const double* px = in.pixels + 4 * (i0 + j);
+    Vec2 xy1, xy2;
+    const bool ok = undistort(K, Vec2(px[0], px[1]), &xy1) == Status::ok &&
+                    undistort(K, Vec2(px[2], px[3]), &xy2) == Status::ok;
+    if (!ok) xy1 = xy2 = Vec2::Zero();
+    b.x1[j] = xy1.x(); b.y1[j] = xy1.y(); b.x2[j] = xy2.x(); b.y2[j] = xy2.y();
+    b.ok[j] = ok ? 1.0 : 0.0;
   }
 }
 
-void compute(std::size_t m, const Vec3& n, double tol, const AltitudeOptions& a, Block& b) noexcept {
-  const double n0 = n.x(), n1 = n.y(), n2 = n.z();
-  const double min_cos = a.min_cos, min_sep = a.min_separation;
+struct Shared {
+  double cx, cy, ifx, ify, n0, n1, n2, tol, min_cos, min_sep;
+};
+
+/// The vector pass over m frames: the kernel and the rotation check, read from and written to
+/// row-major arrays directly (the caller's, or the block's stand-ins). Every pointer is
+/// __restrict (the outputs never overlap the inputs), so the compiler needs no alias checks.
+template <bool kDistorted>
+void kernel_loop(std::size_t m, const Shared& c, const double* __restrict px,
+                 const double* __restrict C, std::size_t cs, const double* __restrict L,
+                 std::size_t ls, const double* __restrict p, std::size_t ps,
+                 const double* __restrict x1s, const double* __restrict y1s,
+                 const double* __restrict x2s, const double* __restrict y2s,
+                 double* __restrict ok_io, double* __restrict alt, double* __restrict dep,
+                 double* __restrict P0, double* __restrict P1, double* __restrict P2,
+                 double* __restrict Q0, double* __restrict Q1, double* __restrict Q2,
+                 double* __restrict cen) noexcept {
+  const double cx = c.cx, cy = c.cy, ifx = c.ifx, ify = c.ify;
+  const double n0 = c.n0, n1 = c.n1, n2 = c.n2, tol = c.tol, min_cos = c.min_cos, min_sep = c.min_sep;
   for (std::size_t j = 0; j < m; ++j) {
+    double x1, y1, x2, y2, pre;
+    if constexpr (kDistorted) {
+      x1 = x1s[j]; y1 = y1s[j]; x2 = x2s[j]; y2 = y2s[j];
+      pre = ok_io[j];
+    } else {  // as detail::normalized_pinhole()
+      x1 = (px[4 * j] - cx) * ifx; y1 = (px[4 * j + 1] - cy) * ify;
+      x2 = (px[4 * j + 2] - cx) * ifx; y2 = (px[4 * j + 3] - cy) * ify;
+      pre = 1.0;
+    }
+    const double* Cj = C + cs * j;
+    const double* pj = p + ps * j;
     detail::KernelOut k;
-    const bool ok = detail::locate_kernel(
-        b.x1[j], b.y1[j], b.x2[j], b.y2[j], b.c[0][j], b.c[1][j], b.c[2][j], b.c[3][j], b.c[4][j],
-        b.c[5][j], b.c[6][j], b.c[7][j], b.c[8][j], n0, n1, n2, b.l[j], b.p[0][j], b.p[1][j],
-        b.p[2][j], min_cos, min_sep, k);
-    const bool rot = rotation_ok(b.c[0][j], b.c[1][j], b.c[2][j], b.c[3][j], b.c[4][j], b.c[5][j],
-                                 b.c[6][j], b.c[7][j], b.c[8][j], tol);
-    b.ok[j] = ((b.ok[j] == 1.0) & ok & rot) ? 1.0 : 0.0;
-    b.h[j] = k.h;
-    b.dep1[j] = k.dep1;
-    b.dep2[j] = k.dep2;
-    b.P[0][j] = k.P0; b.P[1][j] = k.P1; b.P[2][j] = k.P2;
-    b.Q[0][j] = k.Q0; b.Q[1][j] = k.Q1; b.Q[2][j] = k.Q2;
-    b.M[0][j] = k.M0; b.M[1][j] = k.M1; b.M[2][j] = k.M2;
+    const bool ok = detail::locate_kernel(x1, y1, x2, y2, Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5],
+                                          Cj[6], Cj[7], Cj[8], n0, n1, n2, L[ls * j], pj[0],
+                                          pj[1], pj[2], min_cos, min_sep, k);
+    const bool rot = rotation_ok(Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5], Cj[6], Cj[7], Cj[8], tol);
+    ok_io[j] = ((pre == 1.0) & ok & rot) ? 1.0 : 0.0;
+    alt[j] = k.h;
+    dep[2 * j] = k.dep1; dep[2 * j + 1] = k.dep2;
+    P0[j] = k.P0; P1[j] = k.P1; P2[j] = k.P2;
+    Q0[j] = k.Q0; Q1[j] = k.Q1; Q2[j] = k.Q2;
+    cen[3 * j] = k.M0; cen[3 * j + 1] = k.M1; cen[3 * j + 2] = k.M2;
   }
 }
 
-void scatter(const Intrinsics& K, const BatchInput& in, const BatchOutput& out, const EstimateOptions& opt,
-             std::size_t i0, std::size_t m, const Block& b) noexcept {
-  for (std::size_t j = 0; j < m; ++j) {
-    const std::size_t i = i0 + j;
-    if (b.ok[j] != 1.0) {
-      write(out, i, single(K, in, i, opt));
-      continue;
-    }
-    if (out.status) out.status[i] = Status::ok;
-    if (out.altitude) out.altitude[i] = b.h[j];
-    if (out.depths) {
-      out.depths[2 * i] = b.dep1[j];
-      out.depths[2 * i + 1] = b.dep2[j];
-    }
-    if (out.points_ned) {
-      double* q = out.points_ned + 6 * i;
+/// The vector pass over frames i0 … i0 + m − 1.
+template <bool kDistorted>
+void compute(const Shared& c, const BatchInput& in, const BatchOutput& out, std::size_t i0,
+             std::size_t m, Block& b) noexcept {
+  static const double kZero3[3] = {0.0, 0.0, 0.0};
+  const std::size_t ps = in.camera_ned ? in.camera_stride : 0;
+  kernel_loop<kDistorted>(
+      m, c, in.pixels + 4 * i0, in.C_cv + in.C_cv_stride * i0, in.C_cv_stride,
+      in.length + in.length_stride * i0, in.length_stride,
+      in.camera_ned ? in.camera_ned + ps * i0 : kZero3, ps, b.x1, b.y1, b.x2, b.y2, b.ok,
+      out.altitude ? out.altitude + i0 : b.altitude, out.depths ? out.depths + 2 * i0 : b.depths,
+      b.P[0], b.P[1], b.P[2], b.Q[0], b.Q[1], b.Q[2],
+      out.centroid_ned ? out.centroid_ned + 3 * i0 : b.centroid);
+  // (N, 2, 3) points: a group of 6 stores per frame, which GCC does not vectorize; copied here.
+  if (out.points_ned) {
+    double* __restrict q = out.points_ned + 6 * i0;
+    for (std::size_t j = 0; j < m; ++j, q += 6) {
       q[0] = b.P[0][j]; q[1] = b.P[1][j]; q[2] = b.P[2][j];
       q[3] = b.Q[0][j]; q[4] = b.Q[1][j]; q[5] = b.Q[2][j];
     }
-    if (out.centroid_ned) {
-      double* q = out.centroid_ned + 3 * i;
-      q[0] = b.M[0][j]; q[1] = b.M[1][j]; q[2] = b.M[2][j];
+  }
+}
+
+/// The statuses; a frame the kernel did not vouch for is redone (status, numbers, NaN) by estimate().
+void finish(const Intrinsics& K, const BatchInput& in, const BatchOutput& out, const EstimateOptions& opt,
+            std::size_t i0, std::size_t m, const Block& b) noexcept {
+  for (std::size_t j = 0; j < m; ++j) {
+    if (b.ok[j] == 1.0) {
+      if (out.status) out.status[i0 + j] = Status::ok;
+    } else {
+      write(out, i0 + j, single(K, in, i0 + j, opt));
     }
   }
 }
@@ -157,14 +177,19 @@ void estimate_batch(const Intrinsics& K, const BatchInput& in, const BatchOutput
     return;
   }
   const Vec3 n = n_ned / nn;  // as estimate() computes it
+  const Shared c{K.cx, K.cy, 1.0 / K.fx, 1.0 / K.fy, n.x(), n.y(), n.z(), opt.rotation_tolerance,
+                 opt.altitude.min_cos, opt.altitude.min_separation};
   const bool distorted = K.has_distortion();
-  const double ifx = 1.0 / K.fx, ify = 1.0 / K.fy;
   Block b;
   for (std::size_t i0 = 0; i0 < in.n; i0 += kBlock) {
     const std::size_t m = in.n - i0 < kBlock ? in.n - i0 : kBlock;
-    gather(K, distorted, ifx, ify, in, i0, m, b);
-    compute(m, n, opt.rotation_tolerance, opt.altitude, b);
-    scatter(K, in, out, opt, i0, m, b);
+    if (distorted) {
+      undistort_block(K, in, i0, m, b);
+      compute<true>(c, in, out, i0, m, b);
+    } else {
+      compute<false>(c, in, out, i0, m, b);
+    }
+    finish(K, in, out, opt, i0, m, b);
   }
 }
 
