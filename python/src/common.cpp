@@ -16,6 +16,10 @@ std::string shape_str(const py::array& a) {
 }
 
 DArray as_array(py::handle obj, const char* name) {
+  // Fast path: already a C-contiguous float64 ndarray (exactly ndarray, not a subclass), which
+  // the general path below would return as it is.
+  if (obj && Py_TYPE(obj.ptr()) == py::detail::npy_api::get().PyArray_Type_ && DArray::check_(obj))
+    return py::reinterpret_borrow<DArray>(obj);
   if (obj.is_none()) throw py::type_error(std::string(name) + " must be a numeric array, not None");
   if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
     throw py::type_error(std::string(name) + " must be a numeric array, not a string");
@@ -73,8 +77,42 @@ double finite_scalar(py::handle obj, const char* name) {
 }
 
 namespace {
+
+/// A tuple or list of exactly n Python floats or ints (within int64, as numpy converts them),
+/// all finite: read without building an array. False (and nothing raised) for anything else,
+/// which then takes the general path and its error messages.
+bool read_sequence(py::handle obj, Py_ssize_t n, double* out) {
+  PyObject* o = obj.ptr();
+  if (!(PyTuple_CheckExact(o) || PyList_CheckExact(o)) || PySequence_Fast_GET_SIZE(o) != n) return false;
+  PyObject** items = PySequence_Fast_ITEMS(o);
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    PyObject* it = items[i];
+    double v;
+    if (PyFloat_CheckExact(it)) {
+      v = PyFloat_AS_DOUBLE(it);
+    } else if (PyLong_CheckExact(it)) {
+      int overflow = 0;
+      const long long ll = PyLong_AsLongLongAndOverflow(it, &overflow);
+      if (overflow || (ll == -1 && PyErr_Occurred())) {
+        PyErr_Clear();
+        return false;
+      }
+      v = static_cast<double>(ll);
+    } else {
+      return false;
+    }
+    if (!std::isfinite(v)) return false;
+    out[i] = v;
+  }
+  return true;
+}
+
 template <int R, int C>
 Eigen::Matrix<double, R, C> fixed(py::handle obj, const char* name) {
+  if (C == 1) {  // vectors: the (0, 0, 0)-style defaults and user tuples
+    Eigen::Matrix<double, R, C> m;
+    if (read_sequence(obj, R, m.data())) return m;
+  }
   const DArray a = as_array(obj, name);
   if (C == 1) check_shape(a, name, {R});
   else check_shape(a, name, {R, C});
