@@ -49,6 +49,7 @@ inline bool rotation_ok(double c00, double c01, double c02, double c10, double c
 struct Block {
   alignas(64) double x1[kBlock], y1[kBlock], x2[kBlock], y2[kBlock];
   alignas(64) double ok[kBlock];  // in: 1 where undistortion succeeded; out: 1 where the kernel vouches
+  alignas(64) double ks[kBlock], kt[kBlock];  // kernel_scale()'s scale factors
   alignas(64) double P[3][kBlock], Q[3][kBlock];  // the two points, by component
   alignas(64) double altitude[kBlock], depths[2 * kBlock], centroid[3 * kBlock];
 };
@@ -89,19 +90,17 @@ struct Shared {
   double cx, cy, ifx, ify, n0, n1, n2, tol, min_cos, min_sep;
 };
 
-/// The vector pass over m frames: the kernel and the rotation check, read from and written to
-/// row-major arrays directly (the caller's, or the block's stand-ins). Every pointer is
-/// __restrict (the outputs never overlap the inputs), so the compiler needs no alias checks.
+/// The vector passes over m frames, reading and writing row-major arrays directly (the
+/// caller's, or the block's stand-ins). Every pointer is __restrict (the outputs never overlap
+/// the inputs), so the compiler needs no alias checks. Pass A: kernel_scale() and the rotation
+/// check; pass B: kernel_points().
 template <bool kDistorted>
-void kernel_loop(std::size_t m, const Shared& c, const double* __restrict px,
-                 const double* __restrict C, std::size_t cs, const double* __restrict L,
-                 std::size_t ls, const double* __restrict p, std::size_t ps,
-                 const double* __restrict x1s, const double* __restrict y1s,
-                 const double* __restrict x2s, const double* __restrict y2s,
-                 double* __restrict ok_io, double* __restrict alt, double* __restrict dep,
-                 double* __restrict P0, double* __restrict P1, double* __restrict P2,
-                 double* __restrict Q0, double* __restrict Q1, double* __restrict Q2,
-                 double* __restrict cen) noexcept {
+void scale_loop(std::size_t m, const Shared& c, const double* __restrict px,
+                const double* __restrict C, std::size_t cs, const double* __restrict L,
+                std::size_t ls, double* __restrict x1s, double* __restrict y1s,
+                double* __restrict x2s, double* __restrict y2s, double* __restrict ok_io,
+                double* __restrict kss, double* __restrict kts, double* __restrict alt,
+                double* __restrict dep) noexcept {
   const double cx = c.cx, cy = c.cy, ifx = c.ifx, ify = c.ify;
   const double n0 = c.n0, n1 = c.n1, n2 = c.n2, tol = c.tol, min_cos = c.min_cos, min_sep = c.min_sep;
   for (std::size_t j = 0; j < m; ++j) {
@@ -112,37 +111,59 @@ void kernel_loop(std::size_t m, const Shared& c, const double* __restrict px,
     } else {  // as detail::normalized_pinhole()
       x1 = (px[4 * j] - cx) * ifx; y1 = (px[4 * j + 1] - cy) * ify;
       x2 = (px[4 * j + 2] - cx) * ifx; y2 = (px[4 * j + 3] - cy) * ify;
+      x1s[j] = x1; y1s[j] = y1; x2s[j] = x2; y2s[j] = y2;
       pre = 1.0;
     }
     const double* Cj = C + cs * j;
-    const double* pj = p + ps * j;
-    detail::KernelOut k;
-    const bool ok = detail::locate_kernel(x1, y1, x2, y2, Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5],
-                                          Cj[6], Cj[7], Cj[8], n0, n1, n2, L[ls * j], pj[0],
-                                          pj[1], pj[2], min_cos, min_sep, k);
+    detail::KernelScale k;
+    const bool ok = detail::kernel_scale(x1, y1, x2, y2, Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5],
+                                         Cj[6], Cj[7], Cj[8], n0, n1, n2, L[ls * j], min_cos,
+                                         min_sep, k);
     const bool rot = rotation_ok(Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5], Cj[6], Cj[7], Cj[8], tol);
     ok_io[j] = ((pre == 1.0) & ok & rot) ? 1.0 : 0.0;
+    kss[j] = k.ks;
+    kts[j] = k.kt;
     alt[j] = k.h;
-    dep[2 * j] = k.dep1; dep[2 * j + 1] = k.dep2;
+    dep[2 * j] = k.dep1;
+    dep[2 * j + 1] = k.dep2;
+  }
+}
+
+void points_loop(std::size_t m, const double* __restrict C, std::size_t cs,
+                 const double* __restrict p, std::size_t ps, const double* __restrict x1s,
+                 const double* __restrict y1s, const double* __restrict x2s,
+                 const double* __restrict y2s, const double* __restrict kss,
+                 const double* __restrict kts, double* __restrict ok_io, double* __restrict P0,
+                 double* __restrict P1, double* __restrict P2, double* __restrict Q0,
+                 double* __restrict Q1, double* __restrict Q2, double* __restrict cen) noexcept {
+  for (std::size_t j = 0; j < m; ++j) {
+    const double* Cj = C + cs * j;
+    const double* pj = p + ps * j;
+    detail::KernelOut k;
+    const bool ok = detail::kernel_points(x1s[j], y1s[j], x2s[j], y2s[j], Cj[0], Cj[1], Cj[2], Cj[3],
+                                          Cj[4], Cj[5], Cj[6], Cj[7], Cj[8], kss[j], kts[j], pj[0],
+                                          pj[1], pj[2], k);
+    ok_io[j] = ((ok_io[j] == 1.0) & ok) ? 1.0 : 0.0;
     P0[j] = k.P0; P1[j] = k.P1; P2[j] = k.P2;
     Q0[j] = k.Q0; Q1[j] = k.Q1; Q2[j] = k.Q2;
     cen[3 * j] = k.M0; cen[3 * j + 1] = k.M1; cen[3 * j + 2] = k.M2;
   }
 }
 
-/// The vector pass over frames i0 … i0 + m − 1.
+/// The vector passes over frames i0 … i0 + m − 1.
 template <bool kDistorted>
 void compute(const Shared& c, const BatchInput& in, const BatchOutput& out, std::size_t i0,
              std::size_t m, Block& b) noexcept {
   static const double kZero3[3] = {0.0, 0.0, 0.0};
   const std::size_t ps = in.camera_ned ? in.camera_stride : 0;
-  kernel_loop<kDistorted>(
-      m, c, in.pixels + 4 * i0, in.C_cv + in.C_cv_stride * i0, in.C_cv_stride,
-      in.length + in.length_stride * i0, in.length_stride,
-      in.camera_ned ? in.camera_ned + ps * i0 : kZero3, ps, b.x1, b.y1, b.x2, b.y2, b.ok,
-      out.altitude ? out.altitude + i0 : b.altitude, out.depths ? out.depths + 2 * i0 : b.depths,
-      b.P[0], b.P[1], b.P[2], b.Q[0], b.Q[1], b.Q[2],
-      out.centroid_ned ? out.centroid_ned + 3 * i0 : b.centroid);
+  const double* C = in.C_cv + in.C_cv_stride * i0;
+  scale_loop<kDistorted>(m, c, in.pixels + 4 * i0, C, in.C_cv_stride,
+                         in.length + in.length_stride * i0, in.length_stride, b.x1, b.y1, b.x2,
+                         b.y2, b.ok, b.ks, b.kt, out.altitude ? out.altitude + i0 : b.altitude,
+                         out.depths ? out.depths + 2 * i0 : b.depths);
+  points_loop(m, C, in.C_cv_stride, in.camera_ned ? in.camera_ned + ps * i0 : kZero3, ps, b.x1,
+              b.y1, b.x2, b.y2, b.ks, b.kt, b.ok, b.P[0], b.P[1], b.P[2], b.Q[0], b.Q[1], b.Q[2],
+              out.centroid_ned ? out.centroid_ned + 3 * i0 : b.centroid);
   // (N, 2, 3) points: a group of 6 stores per frame, which GCC does not vectorize; copied here.
   if (out.points_ned) {
     double* __restrict q = out.points_ned + 6 * i0;

@@ -125,18 +125,23 @@ constexpr double kFastMaxDepth = 1e200;    ///< ranges λ1, λ2
 ///   λ1 = h‖a‖ = k (t·g)‖s‖,   λ2 = k (s·g)‖t‖,
 ///   cos α = (s·g)/(‖s‖‖g‖),   cos β = (t·g)/(‖t‖‖g‖).
 /// Returns true only when the reference path would certainly return Status::ok for this frame:
-/// l in (0, 1e100], |p|, |x|, |y| bounded, cos α, cos β above min_cos by a margin, ‖a − b‖ above
+/// l in (0, 1e100], |p| <= 1e100, ‖s‖, ‖t‖ <= 1e50, cos α, cos β above min_cos by a margin, ‖a − b‖ above
 /// min_separation by a margin, ranges below 1e200. (The caller checks the pose: rotation,
 /// intrinsics, normal.) The outputs are meaningful only when it returns true.
+/// It is two stages, which estimate_batch() runs as two loops (fewer live values per loop, so
+/// fewer register spills with SSE2's 16 registers): kernel_scale() (h, ranges, the scale factors
+/// k (t·g), k (s·g), every check but p's) and kernel_points() (P, Q, M, p's check).
+struct KernelScale {
+  double h, dep1, dep2, ks, kt;
+};
 struct KernelOut {
   double h, dep1, dep2, P0, P1, P2, Q0, Q1, Q2, M0, M1, M2;
 };
 
-inline bool locate_kernel(double x1, double y1, double x2, double y2,
-                          double c00, double c01, double c02, double c10, double c11, double c12,
-                          double c20, double c21, double c22, double n0, double n1, double n2,
-                          double l, double p0, double p1, double p2, double min_cos,
-                          double min_sep, KernelOut& o) noexcept {
+inline bool kernel_scale(double x1, double y1, double x2, double y2, double c00, double c01,
+                         double c02, double c10, double c11, double c12, double c20, double c21,
+                         double c22, double n0, double n1, double n2, double l, double min_cos,
+                         double min_sep, KernelScale& o) noexcept {
   const double g0 = c00 * n0 + c01 * n1 + c02 * n2;  // g = C_cv n
   const double g1 = c10 * n0 + c11 * n1 + c12 * n2;
   const double g2 = c20 * n0 + c21 * n1 + c22 * n2;
@@ -147,11 +152,29 @@ inline bool locate_kernel(double x1, double y1, double x2, double y2,
   const double tn = std::sqrt(x2 * x2 + y2 * y2 + 1.0);  // ‖t‖
   const double w0 = x1 * tg - x2 * sg, w1 = y1 * tg - y2 * sg, w2 = tg - sg;
   const double wn = std::sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+  const double ign = 1.0 / gn;
   const double k = l / wn;
-  const double ks = k * tg, kt = k * sg;  // h a = ks s, h b = kt t
-  o.h = k * (sg * tg) / gn;
-  o.dep1 = ks * sn;
-  o.dep2 = kt * tn;
+  const double stg = sg * tg;
+  o.ks = k * tg;  // h a = ks s
+  o.kt = k * sg;  // h b = kt t
+  o.h = (k * stg) * ign;
+  o.dep1 = o.ks * sn;
+  o.dep2 = o.kt * tn;
+  // cos α > min_cos ⇔ s·g > min_cos ‖s‖‖g‖; given both, ‖a − b‖ > m ⇔ ‖w‖ > m (s·g)(t·g)/‖g‖,
+  // and ‖a‖ + ‖b‖ = ‖g‖ (‖s‖/(s·g) + ‖t‖/(t·g)). ‖s‖ <= 1e50 bounds |x1|, |y1| (and fails for
+  // a NaN or Inf in them); likewise ‖t‖.
+  // Non-short-circuit &: no branches, and a NaN anywhere fails its comparison.
+  const double cos_min = min_cos + kFastCosMargin;
+  return (sn <= kFastMaxCoord) & (tn <= kFastMaxCoord) & (l > 0.0) & (l <= kFastMaxValue) &
+         (sg > cos_min * (sn * gn)) & (tg > cos_min * (tn * gn)) &
+         (wn > min_sep * stg * ign + kFastSepMargin * gn * (sn * tg + tn * sg)) &
+         (o.dep1 <= kFastMaxDepth) & (o.dep2 <= kFastMaxDepth);
+}
+
+inline bool kernel_points(double x1, double y1, double x2, double y2, double c00, double c01,
+                          double c02, double c10, double c11, double c12, double c20, double c21,
+                          double c22, double ks, double kt, double p0, double p1, double p2,
+                          KernelOut& o) noexcept {
   o.P0 = p0 + ks * (c00 * x1 + c10 * y1 + c20);  // C_vc s = C_cvᵀ s
   o.P1 = p1 + ks * (c01 * x1 + c11 * y1 + c21);
   o.P2 = p2 + ks * (c02 * x1 + c12 * y1 + c22);
@@ -161,17 +184,24 @@ inline bool locate_kernel(double x1, double y1, double x2, double y2,
   o.M0 = 0.5 * (o.P0 + o.Q0);
   o.M1 = 0.5 * (o.P1 + o.Q1);
   o.M2 = 0.5 * (o.P2 + o.Q2);
-  // cos α > min_cos ⇔ s·g > min_cos ‖s‖‖g‖; given both, ‖a − b‖ > m ⇔ ‖w‖ > m (s·g)(t·g)/‖g‖,
-  // and ‖a‖ + ‖b‖ = ‖g‖ (‖s‖/(s·g) + ‖t‖/(t·g)).
-  // Non-short-circuit &: no branches, and a NaN anywhere fails its comparison.
-  const double cos_min = min_cos + kFastCosMargin;
-  return (std::abs(x1) <= kFastMaxCoord) & (std::abs(y1) <= kFastMaxCoord) &
-         (std::abs(x2) <= kFastMaxCoord) & (std::abs(y2) <= kFastMaxCoord) &
-         (l > 0.0) & (l <= kFastMaxValue) & (std::abs(p0) <= kFastMaxValue) &
-         (std::abs(p1) <= kFastMaxValue) & (std::abs(p2) <= kFastMaxValue) &
-         (sg > cos_min * (sn * gn)) & (tg > cos_min * (tn * gn)) &
-         (wn > min_sep * (sg * tg) / gn + kFastSepMargin * gn * (sn * tg + tn * sg)) &
-         (o.dep1 <= kFastMaxDepth) & (o.dep2 <= kFastMaxDepth);
+  return (std::abs(p0) <= kFastMaxValue) & (std::abs(p1) <= kFastMaxValue) &
+         (std::abs(p2) <= kFastMaxValue);
+}
+
+inline bool locate_kernel(double x1, double y1, double x2, double y2,
+                          double c00, double c01, double c02, double c10, double c11, double c12,
+                          double c20, double c21, double c22, double n0, double n1, double n2,
+                          double l, double p0, double p1, double p2, double min_cos,
+                          double min_sep, KernelOut& o) noexcept {
+  KernelScale k;
+  const bool ok1 = kernel_scale(x1, y1, x2, y2, c00, c01, c02, c10, c11, c12, c20, c21, c22, n0,
+                                n1, n2, l, min_cos, min_sep, k);
+  const bool ok2 = kernel_points(x1, y1, x2, y2, c00, c01, c02, c10, c11, c12, c20, c21, c22,
+                                 k.ks, k.kt, p0, p1, p2, o);
+  o.h = k.h;
+  o.dep1 = k.dep1;
+  o.dep2 = k.dep2;
+  return ok1 & ok2;
 }
 
 inline void store(const KernelOut& k, Estimate& e) noexcept {
