@@ -27,6 +27,9 @@ fi
 echo "[test] Python package"
 "$VENV_PY" -m pip install -q --disable-pip-version-check "$ROOT[test,cli]"
 
+echo "[test] Python benchmark smoke run"
+"$VENV_PY" "$ROOT/bench/bench_python.py" --smoke
+
 echo "[test] ctest"
 (cd "$BUILD" && ctest --output-on-failure -j "$JOBS")
 echo "[test] pytest"
