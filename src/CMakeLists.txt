@@ -11,7 +11,9 @@ target_include_directories(relalt PUBLIC
 target_link_libraries(relalt PUBLIC Eigen3::Eigen ${OpenCV_LIBS} PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
 set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME relalt)
 if(RELALT_NATIVE)
-  target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native>)
+  # -ffp-contract=off: with FMA available GCC would fuse multiply-adds differently in the
+  # vectorized batch loop and in scalar estimate(); unfused, both give the same bits.
+  target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native -ffp-contract=off>)
 endif()
 # The batch loop's square roots vectorize only when they need not set errno (relalt never reads
 # errno; results are unchanged).
