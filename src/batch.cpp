@@ -23,27 +23,6 @@ using RowMat3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
 constexpr std::size_t kBlock = 64;
 
-/// C_cv orthonormal within tol (with a margin), det > 0.5, all finite: implies
-/// is_rotation(C_cv, tol) for tol <= kMaxFastTolerance, where the rounding of ‖C Cᵀ − I‖ is
-/// below 1e-14, far under the 1e-13 margin.
-constexpr double kMaxFastTolerance = 1.0;
-constexpr double kRotationMargin = 1e-13;
-
-inline bool rotation_ok(double c00, double c01, double c02, double c10, double c11, double c12,
-                        double c20, double c21, double c22, double tol) noexcept {
-  const double e00 = c00 * c00 + c01 * c01 + c02 * c02 - 1.0;
-  const double e11 = c10 * c10 + c11 * c11 + c12 * c12 - 1.0;
-  const double e22 = c20 * c20 + c21 * c21 + c22 * c22 - 1.0;
-  const double e01 = c00 * c10 + c01 * c11 + c02 * c12;
-  const double e02 = c00 * c20 + c01 * c21 + c02 * c22;
-  const double e12 = c10 * c20 + c11 * c21 + c12 * c22;
-  const double det = c00 * (c11 * c22 - c12 * c21) - c01 * (c10 * c22 - c12 * c20) +
-                     c02 * (c10 * c21 - c11 * c20);
-  const double t = tol - kRotationMargin;
-  return (std::abs(e00) <= t) & (std::abs(e11) <= t) & (std::abs(e22) <= t) &
-         (std::abs(e01) <= t) & (std::abs(e02) <= t) & (std::abs(e12) <= t) & (det > 0.5);
-}
-
 /// Per block: the normalized coordinates of a distorted lens (undistorted by the scalar pass),
 /// the kernel's verdicts, and stand-ins for the outputs the caller did not ask for.
 struct Block {
@@ -119,7 +98,7 @@ void scale_loop(std::size_t m, const Shared& c, const double* __restrict px,
     const bool ok = detail::kernel_scale(x1, y1, x2, y2, Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5],
                                          Cj[6], Cj[7], Cj[8], n0, n1, n2, L[ls * j], min_cos,
                                          min_sep, k);
-    const bool rot = rotation_ok(Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5], Cj[6], Cj[7], Cj[8], tol);
+    const bool rot = detail::rotation_ok(Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5], Cj[6], Cj[7], Cj[8], tol);
     ok_io[j] = ((pre == 1.0) & ok & rot) ? 1.0 : 0.0;
     kss[j] = k.ks;
     kts[j] = k.kt;
@@ -193,7 +172,7 @@ void estimate_batch(const Intrinsics& K, const BatchInput& in, const BatchOutput
   // The conditions estimate()'s fast path checks once per call hold for the whole batch here.
   const Vec3& n_ned = in.plane_normal_ned;
   const double nn = n_ned.allFinite() ? n_ned.norm() : 0.0;
-  if (!(K.valid() && nn > 0.0 && opt.rotation_tolerance <= kMaxFastTolerance)) {
+  if (!(K.valid() && nn > 0.0 && opt.rotation_tolerance <= detail::kMaxFastTolerance)) {
     for (std::size_t i = 0; i < in.n; ++i) write(out, i, single(K, in, i, opt));
     return;
   }

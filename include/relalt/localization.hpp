@@ -128,6 +128,29 @@ constexpr double kFastMaxDepth = 1e200;    ///< ranges λ1, λ2
 /// l in (0, 1e100], |p| <= 1e100, ‖s‖, ‖t‖ <= 1e50, cos α, cos β above min_cos by a margin, ‖a − b‖ above
 /// min_separation by a margin, ranges below 1e200. (The caller checks the pose: rotation,
 /// intrinsics, normal.) The outputs are meaningful only when it returns true.
+/// The fast paths' rotation check: C_cv (row-major c00…c22) orthonormal within tol less a
+/// margin, det > 0.5, all finite. Cheaper than is_rotation() and branch-free; it implies
+/// is_rotation(C_cv, tol) for tol <= kMaxFastTolerance, where the rounding of C Cᵀ − I and of
+/// det differs between the two by < 1e-14, far under the 1e-13 margin. A matrix it rejects
+/// goes to the reference path, which decides with is_rotation() itself.
+constexpr double kMaxFastTolerance = 1.0;
+constexpr double kRotationMargin = 1e-13;
+
+inline bool rotation_ok(double c00, double c01, double c02, double c10, double c11, double c12,
+                        double c20, double c21, double c22, double tol) noexcept {
+  const double e00 = c00 * c00 + c01 * c01 + c02 * c02 - 1.0;
+  const double e11 = c10 * c10 + c11 * c11 + c12 * c12 - 1.0;
+  const double e22 = c20 * c20 + c21 * c21 + c22 * c22 - 1.0;
+  const double e01 = c00 * c10 + c01 * c11 + c02 * c12;
+  const double e02 = c00 * c20 + c01 * c21 + c02 * c22;
+  const double e12 = c10 * c20 + c11 * c21 + c12 * c22;
+  const double det = c00 * (c11 * c22 - c12 * c21) - c01 * (c10 * c22 - c12 * c20) +
+                     c02 * (c10 * c21 - c11 * c20);
+  const double t = tol - kRotationMargin;
+  return (std::abs(e00) <= t) & (std::abs(e11) <= t) & (std::abs(e22) <= t) &
+         (std::abs(e01) <= t) & (std::abs(e02) <= t) & (std::abs(e12) <= t) & (det > 0.5);
+}
+
 /// It is two stages, which estimate_batch() runs as two loops (fewer live values per loop, so
 /// fewer register spills with SSE2's 16 registers): kernel_scale() (h, ranges, the scale factors
 /// k (t·g), k (s·g), every check but p's) and kernel_points() (P, Q, M, p's check).
@@ -229,8 +252,12 @@ inline Estimate estimate(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K, 
                          double length, const Vec3& p_c_ned = Vec3::Zero(),
                          const Vec3& n_ned = Vec3::UnitZ(),
                          const EstimateOptions& opt = {}) noexcept {
+  const double tol = opt.rotation_tolerance;
   if (uv1.allFinite() && uv2.allFinite() && n_ned.allFinite() && K.valid() &&
-      is_rotation(C_cv, opt.rotation_tolerance)) {
+      (tol <= detail::kMaxFastTolerance
+           ? detail::rotation_ok(C_cv(0, 0), C_cv(0, 1), C_cv(0, 2), C_cv(1, 0), C_cv(1, 1),
+                                 C_cv(1, 2), C_cv(2, 0), C_cv(2, 1), C_cv(2, 2), tol)
+           : is_rotation(C_cv, tol))) {
     const double nn = n_ned.norm();
     if (nn > 0.0) {
       const Vec3 n = n_ned / nn;
