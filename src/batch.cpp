@@ -1,16 +1,18 @@
 // estimate_batch(): estimate() over N frames, in blocks that the compiler vectorizes.
 //
-// Each block of kBlock frames goes through three passes:
-//   1. gather: the frames' row-major arrays into structure-of-arrays columns, the pixels turned
-//      into normalized coordinates (x, y) (a product with 1/fx, 1/fy; or undistort() when the
-//      lens has distortion, the one scalar step);
-//   2. the math: detail::locate_kernel(), estimate()'s own branch-free fast path, over the
-//      columns in one loop without branches (SIMD lanes: 2 with SSE2, 4/8 with RELALT_NATIVE),
-//      with a rotation check in the same loop;
-//   3. scatter: the results into the outputs; a frame the kernel cannot vouch for (failing, or
-//      near a threshold) is redone by estimate() itself, which gives its exact status.
+// Each block of kBlock frames goes through:
+//   1. (a lens with distortion only) undistort() of both pixels of each frame: the one scalar
+//      step, as estimate() does it;
+//   2. scale_loop: detail::kernel_scale() (h, ranges, scale factors, the checks) and
+//      detail::rotation_ok() straight from the caller's row-major arrays (normalized
+//      coordinates as detail::normalized_pinhole() when there is no distortion);
+//   3. points_loop: detail::kernel_points() (the two points, the centroid);
+//      both loops branch-free over __restrict pointers, so GCC vectorizes them (SSE2: 2 frames
+//      per instruction; 4 or 8 with RELALT_NATIVE);
+//   4. finish: the statuses; a frame the kernel cannot vouch for (failing, or near a
+//      threshold) is redone by estimate() itself, which gives its exact status and NaNs.
 // The kernel being estimate()'s, every number equals what estimate() returns for that frame,
-// bit for bit, and so does every status.
+// bit for bit, and so does every status (tests/cpp/test_fast_path.cpp).
 #include "relalt/batch.hpp"
 
 #include <cmath>

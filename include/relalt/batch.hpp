@@ -7,6 +7,12 @@
 //   camera   N × 3       (NED camera centre), one shared (camera_stride = 0), or null for the origin
 // Outputs (any may be null): status N, altitude N, depths N × 2, points N × 2 × 3, centroid N × 3.
 // A frame that fails gets its status and NaN in its numbers; the others are unaffected.
+// The outputs must not overlap the inputs.
+//
+// Speed: frames are processed in blocks of 64 by estimate()'s own branch-free kernel
+// (detail::kernel_scale / kernel_points in localization.hpp) in loops the compiler vectorizes;
+// a frame the kernel cannot vouch for (failing, or near a threshold) is redone by estimate().
+// So every status and number equals what estimate() returns for that frame, bit for bit.
 #pragma once
 
 #include <cstddef>
