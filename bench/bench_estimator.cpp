@@ -69,27 +69,31 @@ void BM_camera_from_ned(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
 }
 
-// estimate_batch over kBatch frames: arg 0 = no distortion (per-frame C_cv, length, camera),
-// 1 = distorted lens, 2 = no distortion with one shared C_cv, length and camera.
+// estimate_batch over kBatch frames (or the first range(1) of them): arg 0 = no distortion
+// (per-frame C_cv, length, camera), 1 = distorted lens, 2 = no distortion with one shared C_cv,
+// length and camera. 10⁵ frames move 23 MB through memory per call (136 B in, 97 B out per
+// frame); the 10⁴-frame run (2.3 MB, about the L2 cache) shows the cost without that traffic.
 void BM_estimate_batch(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
+  const std::size_t n = static_cast<std::size_t>(state.range(1));
   const Intrinsics K = bench_intrinsics(variant == 1);
   static const BatchArrays plain(make_frames(kBatch, bench_intrinsics(false), 3));
   static const BatchArrays dist(make_frames(kBatch, bench_intrinsics(true), 4));
   const BatchArrays& arrays = variant == 1 ? dist : plain;
   BatchInput in = arrays.input();
+  in.n = n;
   if (variant == 2) in.C_cv_stride = in.length_stride = in.camera_stride = 0;
-  BatchBuffers buf(kBatch);
+  BatchBuffers buf(n);
   const BatchOutput out = buf.output();
   for (auto _ : state) {
     estimate_batch(K, in, out);
     benchmark::ClobberMemory();
   }
   state.SetLabel(variant == 0 ? "no distortion" : variant == 1 ? "distorted" : "no distortion, shared pose");
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kBatch));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
   // Seconds of CPU time per frame, printed with an SI prefix: "26.1n" is 26.1 ns per frame.
   state.counters["per_frame"] = benchmark::Counter(
-      static_cast<double>(state.iterations() * kBatch),
+      static_cast<double>(state.iterations() * n),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
@@ -103,7 +107,13 @@ BENCHMARK(BM_estimate_from_C_cv)->ComputeStatistics("min", min_of);
 BENCHMARK(BM_estimate_from_C_cv_distorted)->ComputeStatistics("min", min_of);
 BENCHMARK(BM_estimate_from_angles)->ComputeStatistics("min", min_of);
 BENCHMARK(BM_camera_from_ned)->ComputeStatistics("min", min_of);
-BENCHMARK(BM_estimate_batch)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_estimate_batch)
+    ->ArgNames({"variant", "frames"})
+    ->Args({0, kBatch})
+    ->Args({1, kBatch})
+    ->Args({2, kBatch})
+    ->Args({0, 10000})
+    ->Unit(benchmark::kMillisecond)
     ->ComputeStatistics("min", min_of);
 
 }  // namespace relalt::bench

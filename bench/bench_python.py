@@ -6,7 +6,8 @@
    to 1e-9 relative, prints both times and the ratio (target: estimate_batch >= 20x faster).
 2. The cost of one relalt.estimate call from Python (target: <= 2 us).
 
-Times are the best of several repeats (the least disturbed on a shared machine), wall clock.
+Times are the best of several runs (the least disturbed on a shared machine), wall clock and
+CPU time of the process (both sides run on one core: numpy's operations here do not thread).
     python bench/bench_python.py            # the full run (10^5 frames)
     python bench/bench_python.py --smoke    # a tiny run for CI: checks agreement, prints times
 """
@@ -15,14 +16,20 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
 import sys
 import time
 import timeit
 
-import numpy as np
+# One core, as the targets are stated: numpy's BLAS threads (used by matmul in the frame
+# generator) would otherwise spin on the second core and compete with the timed code.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-import relalt
+import numpy as np  # noqa: E402
+
+import relalt  # noqa: E402
 
 DEG = math.pi / 180
 FX, FY, CX, CY = 1400.0, 1402.0, 959.5, 539.5  # 1920 x 1080, as bench/bench_scenes.hpp
@@ -96,19 +103,21 @@ def numpy_estimate(pixels, fx, fy, cx, cy, C_cv, length, camera_ned, min_cos=1e-
 
 
 def best(fn, repeats):
-    t = math.inf
+    """(best wall-clock time, best CPU time of this process) over `repeats` runs [s]."""
+    wall = cpu = math.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.process_time()
         fn()
-        t = min(t, time.perf_counter() - t0)
-    return t
+        wall = min(wall, time.perf_counter() - w0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--smoke", action="store_true", help="tiny run for CI (2000 frames, few repeats)")
     ap.add_argument("-n", type=int, default=100_000, help="frames in the batch (default 10^5)")
-    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--repeats", type=int, default=15, help="runs of each; the best counts")
     args = ap.parse_args(argv)
     n, repeats, calls = (2000, 2, 2000) if args.smoke else (args.n, args.repeats, 200_000)
 
@@ -132,11 +141,11 @@ def main(argv=None) -> int:
         print("FAIL: estimate_batch and the numpy reference disagree", file=sys.stderr)
         return 1
 
-    t_np = best(lambda: numpy_estimate(px, FX, FY, CX, CY, C, L, P), repeats)
-    t_b = best(lambda: relalt.estimate_batch(px, K, C, L, P), repeats)
-    print(f"batch of {n} frames: numpy {t_np * 1e3:.3f} ms ({t_np / n * 1e9:.1f} ns/frame), "
+    (t_np, c_np) = best(lambda: numpy_estimate(px, FX, FY, CX, CY, C, L, P), repeats)
+    (t_b, c_b) = best(lambda: relalt.estimate_batch(px, K, C, L, P), repeats)
+    print(f"batch of {n} frames, best of {repeats}: numpy {t_np * 1e3:.3f} ms ({t_np / n * 1e9:.1f} ns/frame), "
           f"estimate_batch {t_b * 1e3:.3f} ms ({t_b / n * 1e9:.1f} ns/frame): "
-          f"ratio {t_np / t_b:.1f}x (target >= 20x)")
+          f"ratio {t_np / t_b:.1f}x wall clock, {c_np / c_b:.1f}x CPU time (target >= 20x)")
 
     # One estimate() call from Python, cycling through 1000 different frames.
     m = min(1000, n)

@@ -16,7 +16,13 @@ if(RELALT_NATIVE)
   target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native -ffp-contract=off>)
 endif()
 # The batch loop's square roots vectorize only when they need not set errno (relalt never reads
-# errno; results are unchanged).
+# errno; results are unchanged); no FMA contraction, so the vector loops give estimate()'s bits.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+  set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
+endif()
+# estimate_batch's vector loops are also compiled for AVX2 and picked at load time on CPUs that
+# have it (GCC/Clang function multi-versioning, x86-64 only; the library stays portable).
+option(RELALT_MULTIVERSION "Compile estimate_batch's loops for AVX2 too, chosen at run time" ON)
+if(NOT RELALT_MULTIVERSION)
+  set_property(SOURCE batch.cpp APPEND PROPERTY COMPILE_DEFINITIONS RELALT_NO_MULTIVERSION)
 endif()

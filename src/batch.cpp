@@ -17,6 +17,17 @@
 
 #include <cmath>
 
+// The two vector loops are compiled twice on x86-64 with GCC or Clang: for AVX2 (4 frames per
+// instruction, three-operand encoding) and for the baseline (SSE2, 2 frames), and the loader
+// picks one for the CPU at hand (function multi-versioning; no -march needed, the binary stays
+// portable). Both give the same bits: IEEE operations, no FMA (contraction is off for this file).
+#if (defined(__x86_64__) || defined(_M_X64)) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(RELALT_NO_MULTIVERSION) && !defined(__AVX2__)
+#define RELALT_BATCH_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define RELALT_BATCH_CLONES
+#endif
+
 namespace relalt {
 
 namespace {
@@ -76,7 +87,7 @@ struct Shared {
 /// the inputs), so the compiler needs no alias checks. Pass A: kernel_scale() and the rotation
 /// check; pass B: kernel_points().
 template <bool kDistorted>
-void scale_loop(std::size_t m, const Shared& c, const double* __restrict px,
+RELALT_BATCH_CLONES void scale_loop(std::size_t m, const Shared& c, const double* __restrict px,
                 const double* __restrict C, std::size_t cs, const double* __restrict L,
                 std::size_t ls, double* __restrict x1s, double* __restrict y1s,
                 double* __restrict x2s, double* __restrict y2s, double* __restrict ok_io,
@@ -110,7 +121,7 @@ void scale_loop(std::size_t m, const Shared& c, const double* __restrict px,
   }
 }
 
-void points_loop(std::size_t m, const double* __restrict C, std::size_t cs,
+RELALT_BATCH_CLONES void points_loop(std::size_t m, const double* __restrict C, std::size_t cs,
                  const double* __restrict p, std::size_t ps, const double* __restrict x1s,
                  const double* __restrict y1s, const double* __restrict x2s,
                  const double* __restrict y2s, const double* __restrict kss,
