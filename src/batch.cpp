@@ -127,7 +127,8 @@ RELALT_BATCH_CLONES void points_loop(std::size_t m, const double* __restrict C, 
                  const double* __restrict y2s, const double* __restrict kss,
                  const double* __restrict kts, double* __restrict ok_io, double* __restrict P0,
                  double* __restrict P1, double* __restrict P2, double* __restrict Q0,
-                 double* __restrict Q1, double* __restrict Q2, double* __restrict cen) noexcept {
+                 double* __restrict Q1, double* __restrict Q2, std::size_t qs,
+                 double* __restrict cen) noexcept {
   for (std::size_t j = 0; j < m; ++j) {
     const double* Cj = C + cs * j;
     const double* pj = p + ps * j;
@@ -136,8 +137,8 @@ RELALT_BATCH_CLONES void points_loop(std::size_t m, const double* __restrict C, 
                                           Cj[4], Cj[5], Cj[6], Cj[7], Cj[8], kss[j], kts[j], pj[0],
                                           pj[1], pj[2], k);
     ok_io[j] = ((ok_io[j] == 1.0) & ok) ? 1.0 : 0.0;
-    P0[j] = k.P0; P1[j] = k.P1; P2[j] = k.P2;
-    Q0[j] = k.Q0; Q1[j] = k.Q1; Q2[j] = k.Q2;
+    P0[qs * j] = k.P0; P1[qs * j] = k.P1; P2[qs * j] = k.P2;
+    Q0[qs * j] = k.Q0; Q1[qs * j] = k.Q1; Q2[qs * j] = k.Q2;
     cen[3 * j] = k.M0; cen[3 * j + 1] = k.M1; cen[3 * j + 2] = k.M2;
   }
 }
@@ -153,17 +154,15 @@ void compute(const Shared& c, const BatchInput& in, const BatchOutput& out, std:
                          in.length + in.length_stride * i0, in.length_stride, b.x1, b.y1, b.x2,
                          b.y2, b.ok, b.ks, b.kt, out.altitude ? out.altitude + i0 : b.altitude,
                          out.depths ? out.depths + 2 * i0 : b.depths);
+  // The (N, 2, 3) points: six component pointers with a run-time stride (6), so that GCC
+  // stores them lane by lane (it does not vectorize a group of 6 stores with a constant stride);
+  // without that output, the block's columns stand in (stride 1).
+  double* q = out.points_ned ? out.points_ned + 6 * i0 : nullptr;
+  const std::size_t qs = q ? 6 : 1;
   points_loop(m, C, in.C_cv_stride, in.camera_ned ? in.camera_ned + ps * i0 : kZero3, ps, b.x1,
-              b.y1, b.x2, b.y2, b.ks, b.kt, b.ok, b.P[0], b.P[1], b.P[2], b.Q[0], b.Q[1], b.Q[2],
+              b.y1, b.x2, b.y2, b.ks, b.kt, b.ok, q ? q : b.P[0], q ? q + 1 : b.P[1],
+              q ? q + 2 : b.P[2], q ? q + 3 : b.Q[0], q ? q + 4 : b.Q[1], q ? q + 5 : b.Q[2], qs,
               out.centroid_ned ? out.centroid_ned + 3 * i0 : b.centroid);
-  // (N, 2, 3) points: a group of 6 stores per frame, which GCC does not vectorize; copied here.
-  if (out.points_ned) {
-    double* __restrict q = out.points_ned + 6 * i0;
-    for (std::size_t j = 0; j < m; ++j, q += 6) {
-      q[0] = b.P[0][j]; q[1] = b.P[1][j]; q[2] = b.P[2][j];
-      q[3] = b.Q[0][j]; q[4] = b.Q[1][j]; q[5] = b.Q[2][j];
-    }
-  }
 }
 
 /// The statuses; a frame the kernel did not vouch for is redone (status, numbers, NaN) by estimate().
