@@ -145,7 +145,8 @@ def main(argv=None) -> int:
     (t_b, c_b) = best(lambda: relalt.estimate_batch(px, K, C, L, P), repeats)
     print(f"batch of {n} frames, best of {repeats}: numpy {t_np * 1e3:.3f} ms ({t_np / n * 1e9:.1f} ns/frame), "
           f"estimate_batch {t_b * 1e3:.3f} ms ({t_b / n * 1e9:.1f} ns/frame): "
-          f"ratio {t_np / t_b:.1f}x wall clock, {c_np / c_b:.1f}x CPU time (target >= 20x)")
+          f"ratio {t_np / t_b:.1f}x wall clock; CPU time {c_np * 1e3:.3f} ms vs {c_b * 1e3:.3f} ms: "
+          f"{c_np / c_b:.1f}x (target >= 20x)")
 
     # One estimate() call from Python, cycling through 1000 different frames.
     m = min(1000, n)
