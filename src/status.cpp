@@ -17,6 +17,11 @@ const char* to_string(Status s) noexcept {
     case Status::ray_above_horizon: return "ray_above_horizon";
     case Status::coincident_points: return "coincident_points";
     case Status::singular: return "singular";
+    case Status::bad_covariance: return "bad_covariance";
+    case Status::rejected_outlier: return "rejected_outlier";
+    case Status::not_initialized: return "not_initialized";
+    case Status::stale_telemetry: return "stale_telemetry";
+    case Status::telemetry_gap: return "telemetry_gap";
   }
   return "unknown";
 }
@@ -36,6 +41,11 @@ const char* describe(Status s) noexcept {
     case Status::ray_above_horizon: return "a ray points at or above the horizon (it never meets the target plane)";
     case Status::coincident_points: return "the two image points coincide";
     case Status::singular: return "the formula is singular at this input";
+    case Status::bad_covariance: return "a covariance must be finite, symmetric and positive semi-definite, and a sigma finite and >= 0";
+    case Status::rejected_outlier: return "the measurement failed the filter's innovation gate and was ignored";
+    case Status::not_initialized: return "the filter has no valid state yet (never updated, reset, or timed out)";
+    case Status::stale_telemetry: return "no telemetry brackets the requested time (outside the buffer or buffer empty)";
+    case Status::telemetry_gap: return "the requested time falls in a telemetry gap larger than allowed";
   }
   return "unknown status";
 }

@@ -22,6 +22,11 @@ enum class Status : std::uint8_t {
   ray_above_horizon,  ///< a ray at or above the horizon (cos angle to the plane normal <= eps)
   coincident_points,  ///< the two points (scaled to unit depth) coincide
   singular,           ///< a formula is singular at this input (the paper's Eq. 14 at tr C_cv = 1)
+  bad_covariance,     ///< a covariance or σ is non-finite, asymmetric, negative or indefinite
+  rejected_outlier,   ///< the filter's innovation gate rejected the measurement
+  not_initialized,    ///< the filter holds no valid state (never updated, reset, or timed out)
+  stale_telemetry,    ///< the query time lies outside the telemetry buffer (or it is empty)
+  telemetry_gap,      ///< the query time falls in a gap between samples larger than allowed
 };
 
 /// Stable snake_case name of a status, e.g. "ray_above_horizon".

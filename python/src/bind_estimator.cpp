@@ -64,6 +64,11 @@ void bind_estimator(py::module_& m) {
       .value("ray_above_horizon", Status::ray_above_horizon)
       .value("coincident_points", Status::coincident_points)
       .value("singular", Status::singular)
+      .value("bad_covariance", Status::bad_covariance)
+      .value("rejected_outlier", Status::rejected_outlier)
+      .value("not_initialized", Status::not_initialized)
+      .value("stale_telemetry", Status::stale_telemetry)
+      .value("telemetry_gap", Status::telemetry_gap)
       .finalize();
   m.def("describe", [](Status s) { return std::string(describe(s)); }, py::arg("status"),
         "One-sentence description of a Status.");

@@ -1,0 +1,311 @@
+// relalt/uncertainty.hpp — first-order covariance of h, the depths, the target points and the
+// centroid (the paper's future work: "how sure is each estimate").
+//
+// Frames (DESIGN §1): NED local (x north, y east, z down); camera OpenCV axes (x right = u,
+// y down = v, z optical axis); C_cv maps NED components to camera components.
+//
+// Model (DESIGN §2, paper Eqs. 2–8, 15): with x_i the undistorted normalized coordinates of
+// pixel i, s = (x1, y1, 1), t = (x2, y2, 1) (scale is irrelevant), d = C_cv·n̂,
+//   a = s/(s·d),  b = t/(t·d),  h = l/‖a − b‖,  λ1 = h‖a‖,  λ2 = h‖b‖,
+//   P = p_c + h·C_vc·a,  Q = p_c + h·C_vc·b,  centroid = (P + Q)/2.
+//
+// Inputs z (11), in this order (InputIndex):
+//   [u1 v1 | u2 v2 | δθ_N δθ_E δθ_D | l | p_c,N p_c,E p_c,D]
+// Outputs y (12), in this order (OutputIndex):
+//   [h | λ1 λ2 | P_N P_E P_D | Q_N Q_E Q_D | c_N c_E c_D]
+// and the output covariance is, to first order,  Σ_y = J_y_z · Σ_z · J_y_zᵀ, Σ_z block-diagonal
+// from NoiseModel (the two pixels, attitude, length and camera position independent).
+//
+// Small-angle attitude convention (tested in test_uncertainty.cpp):
+//   C_vc_true = Exp([δθ]×) · C_vc,   equivalently   C_cv_true = C_cv · Exp(−[δθ]×),
+// δθ in NED axes: the true camera is the estimated one rotated by the rotation vector δθ
+// (about north, east, down). A yaw error δψ is δθ = (0, 0, δψ). An attitude covariance given in
+// camera axes converts as Σ_ned = C_vc · Σ_c · C_cv. attitude_jacobian_angles() maps errors of the
+// 3-2-1 Euler angles and the gimbal azimuth/elevation into δθ.
+//
+// Jacobian pieces (analytic; test_uncertainty.cpp checks them against central differences):
+//   J_xy_uv = J_xd_x⁻¹ · diag(1/fx, 1/fy)       (undistortion: inverse of distortion's Jacobian)
+//   J_a_s   = (I − a·dᵀ)/(s·d),    J_a_d = −a·aᵀ,    J_d_θ = C_cv·[n̂]×
+//   J_h_a   = −h·(a − b)ᵀ/‖a − b‖²  = −J_h_b,         J_h_l = 1/‖a − b‖ = h/l
+//   J_P_θ   = C_vc·a·J_h_θ + h·C_vc·J_a_θ − h·[C_vc·a]×,   J_P_pc = I
+//
+// Header-only, noexcept, no allocation (fixed-size Eigen only).
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include "relalt/localization.hpp"
+
+namespace relalt {
+
+using Mat2 = Eigen::Matrix2d;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+/// Column offsets of the inputs z in J_y_z.
+struct InputIndex {
+  static constexpr int pixel1 = 0;    ///< u1, v1 [px]
+  static constexpr int pixel2 = 2;    ///< u2, v2 [px]
+  static constexpr int attitude = 4;  ///< δθ, NED axes [rad]
+  static constexpr int length = 7;    ///< l [m]
+  static constexpr int camera = 8;    ///< p_c, NED [m]
+  static constexpr int size = 11;
+};
+
+/// Row offsets of the outputs y in J_y_z and in EstimateWithCovariance::output_cov.
+struct OutputIndex {
+  static constexpr int altitude = 0;  ///< h [m]
+  static constexpr int depths = 1;    ///< λ1, λ2 [m]
+  static constexpr int point1 = 3;    ///< P, NED [m]
+  static constexpr int point2 = 6;    ///< Q, NED [m]
+  static constexpr int centroid = 9;  ///< (P + Q)/2, NED [m]
+  static constexpr int size = 12;
+};
+
+using InputCov = Eigen::Matrix<double, InputIndex::size, InputIndex::size>;
+using OutputCov = Eigen::Matrix<double, OutputIndex::size, OutputIndex::size>;
+using JacobianYZ = Eigen::Matrix<double, OutputIndex::size, InputIndex::size>;
+
+/// Noise of the estimator's inputs. Defaults: no noise (every covariance zero).
+struct NoiseModel {
+  Mat2 pixel1_cov = Mat2::Zero();    ///< covariance of (u1, v1) [px²]
+  Mat2 pixel2_cov = Mat2::Zero();    ///< covariance of (u2, v2) [px²]
+  Mat3 attitude_cov = Mat3::Zero();  ///< covariance of δθ (NED axes, see header) [rad²]
+  double length_sigma = 0.0;         ///< σ of the target length l [m]
+  Mat3 camera_cov = Mat3::Zero();    ///< covariance of the camera centre p_c (NED) [m²]
+
+  /// Both pixels with independent σ_u, σ_v [px] (σ_v defaults to σ_u).
+  static NoiseModel pixels(double sigma_u, double sigma_v = -1.0) noexcept {
+    NoiseModel m;
+    if (sigma_v < 0.0) sigma_v = sigma_u;
+    m.pixel1_cov = Eigen::Vector2d(sigma_u * sigma_u, sigma_v * sigma_v).asDiagonal();
+    m.pixel2_cov = m.pixel1_cov;
+    return m;
+  }
+
+  /// Σ_z, the block-diagonal 11×11 input covariance.
+  InputCov input_cov() const noexcept {
+    InputCov S = InputCov::Zero();
+    S.block<2, 2>(InputIndex::pixel1, InputIndex::pixel1) = pixel1_cov;
+    S.block<2, 2>(InputIndex::pixel2, InputIndex::pixel2) = pixel2_cov;
+    S.block<3, 3>(InputIndex::attitude, InputIndex::attitude) = attitude_cov;
+    S(InputIndex::length, InputIndex::length) = length_sigma * length_sigma;
+    S.block<3, 3>(InputIndex::camera, InputIndex::camera) = camera_cov;
+    return S;
+  }
+};
+
+/// True when C is finite, symmetric (to 1e-9 relative) and positive semi-definite (eigenvalues
+/// >= −1e-12 · max |C_ij|).
+template <int N>
+inline bool is_covariance(const Eigen::Matrix<double, N, N>& C) noexcept {
+  if (!C.allFinite()) return false;
+  const double scale = C.cwiseAbs().maxCoeff();
+  if (scale == 0.0) return true;
+  if ((C - C.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) return false;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es(
+      C, Eigen::EigenvaluesOnly);
+  return es.info() == Eigen::Success && es.eigenvalues().minCoeff() >= -1e-12 * scale;
+}
+
+/// Status::ok, or Status::bad_covariance for a non-finite, asymmetric or indefinite block or a
+/// negative / non-finite length σ.
+inline Status check_noise(const NoiseModel& m) noexcept {
+  if (!(std::isfinite(m.length_sigma) && m.length_sigma >= 0.0)) return Status::bad_covariance;
+  if (!(is_covariance(m.pixel1_cov) && is_covariance(m.pixel2_cov) &&
+        is_covariance(m.attitude_cov) && is_covariance(m.camera_cov)))
+    return Status::bad_covariance;
+  return Status::ok;
+}
+
+/// [v]×, the cross-product matrix: [v]× w = v × w.
+inline Mat3 skew(const Vec3& v) noexcept {
+  Mat3 S;
+  S << 0.0, -v.z(), v.y(),
+       v.z(), 0.0, -v.x(),
+       -v.y(), v.x(), 0.0;
+  return S;
+}
+
+/// J_theta_angles (3×5): δθ (NED axes, header convention) per unit error of
+/// (roll, pitch, yaw, azimuth, elevation) for C_cv = C_cg·C_gb(az, el)·C_bv(roll, pitch, yaw)
+/// (frames.hpp). Independent of the mount. Columns:
+///   yaw: e3,  pitch: R3(ψ)ᵀe2,  roll: (R2(θ)R3(ψ))ᵀe1,  azimuth: C_vb·e3,
+///   elevation: −(R3(az)·C_bv)ᵀe2   (Rk = the frame rotations of Eqs. 12–13).
+/// For a fixed mount use the first three columns.
+inline Eigen::Matrix<double, 3, 5> attitude_jacobian_angles(double roll, double pitch, double yaw,
+                                                            double azimuth,
+                                                            double elevation) noexcept {
+  (void)elevation;
+  const Mat3 C_bv = body_from_ned(roll, pitch, yaw);
+  const double cp = std::cos(yaw), sp = std::sin(yaw);
+  const double ct = std::cos(pitch), st = std::sin(pitch);
+  const double ca = std::cos(azimuth), sa = std::sin(azimuth);
+  Mat3 R3psi, R2th, R3az;
+  R3psi << cp, sp, 0, -sp, cp, 0, 0, 0, 1;
+  R2th << ct, 0, -st, 0, 1, 0, st, 0, ct;
+  R3az << ca, sa, 0, -sa, ca, 0, 0, 0, 1;
+  Eigen::Matrix<double, 3, 5> J;
+  J.col(0) = (R2th * R3psi).transpose().col(0);
+  J.col(1) = R3psi.transpose().col(1);
+  J.col(2) = Vec3::UnitZ();
+  J.col(3) = C_bv.transpose().col(2);
+  J.col(4) = -(R3az * C_bv).transpose().col(1);
+  return J;
+}
+
+/// Attitude covariance of δθ (NED) from independent σ of (roll, pitch, yaw, azimuth, elevation)
+/// [rad] at those angles [rad]:  Σ_θ = J_theta_angles · diag(σ²) · J_theta_anglesᵀ.
+inline Mat3 attitude_cov_from_angles(double roll, double pitch, double yaw, double azimuth,
+                                     double elevation,
+                                     const Eigen::Matrix<double, 5, 1>& sigmas) noexcept {
+  const Eigen::Matrix<double, 3, 5> J = attitude_jacobian_angles(roll, pitch, yaw, azimuth, elevation);
+  return J * sigmas.cwiseAbs2().asDiagonal() * J.transpose();
+}
+
+/// estimate() together with J_y_z, the Jacobian of the outputs y with respect to the inputs z
+/// (layouts: OutputIndex, InputIndex). J_y_z is NaN when status != ok.
+struct EstimateJacobian : Estimate {
+  JacobianYZ J_y_z = JacobianYZ::Constant(std::numeric_limits<double>::quiet_NaN());
+};
+
+/// An Estimate with its first-order covariance. All covariances are NaN when status != ok; with
+/// the default NoiseModel (no noise) they are exactly zero.
+struct EstimateWithCovariance : EstimateJacobian {
+  double altitude_sigma = std::numeric_limits<double>::quiet_NaN();  ///< σ_h [m]
+  Mat2 depths_cov = Mat2::Constant(std::numeric_limits<double>::quiet_NaN());  ///< of (λ1, λ2) [m²]
+  Mat6 points_cov = Mat6::Constant(std::numeric_limits<double>::quiet_NaN());  ///< of (P, Q) [m²]
+  Mat3 centroid_cov = Mat3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< [m²]
+  OutputCov output_cov = OutputCov::Constant(std::numeric_limits<double>::quiet_NaN());  ///< Σ_y
+};
+
+namespace detail {
+
+/// J_xy_uv: normalized undistorted coordinates with respect to the pixel, at the solution xy.
+inline Mat2 J_xy_uv(const Intrinsics& K, const Vec2& xy) noexcept {
+  Mat2 J_xd_x = Mat2::Identity();
+  if (K.has_distortion()) detail::distort(K.distortion, xy, &J_xd_x);
+  const Mat2 J_xd_uv = Eigen::Vector2d(1.0 / K.fx, 1.0 / K.fy).asDiagonal();
+  return J_xd_x.inverse() * J_xd_uv;  // 2×2 closed-form inverse; det > 0 checked by undistort
+}
+
+/// Fills e (status, h, depths, points, centroid) and J_y_z from normalized coordinates xy1, xy2
+/// with their Jacobians J_xy1_uv, J_xy2_uv; d_c is the unit normal in camera axes, n_ned the unit
+/// normal in NED.
+inline void linearize(const Vec2& xy1, const Mat2& J_xy1_uv, const Vec2& xy2, const Mat2& J_xy2_uv,
+                      const Vec3& d_c, const Vec3& n_ned, const Mat3& C_cv, double length,
+                      const Vec3& p_c_ned, const AltitudeOptions& opt,
+                      EstimateJacobian* out) noexcept {
+  const Vec3 s(xy1.x(), xy1.y(), 1.0), t(xy2.x(), xy2.y(), 1.0);
+  static_cast<Estimate&>(*out) = locate(s, t, d_c, C_cv, length, p_c_ned, opt);
+  if (out->status != Status::ok) return;
+  const Mat3 C_vc = C_cv.transpose();
+  const double sd = s.dot(d_c), td = t.dot(d_c);
+  const Vec3 a = s / sd, b = t / td;
+  const Vec3 w = a - b;
+  const double wn2 = w.squaredNorm();
+  const double h = out->altitude;
+
+  Eigen::Matrix<double, 3, 2> J_s_xy = Eigen::Matrix<double, 3, 2>::Zero();
+  J_s_xy(0, 0) = 1.0;
+  J_s_xy(1, 1) = 1.0;
+  const Mat3 J_d_th = C_cv * skew(n_ned);
+  const Eigen::Matrix<double, 3, 2> J_a_uv = (Mat3::Identity() - a * d_c.transpose()) / sd * J_s_xy * J_xy1_uv;
+  const Eigen::Matrix<double, 3, 2> J_b_uv = (Mat3::Identity() - b * d_c.transpose()) / td * J_s_xy * J_xy2_uv;
+  const Mat3 J_a_th = -a * a.transpose() * J_d_th;
+  const Mat3 J_b_th = -b * b.transpose() * J_d_th;
+
+  // Intermediate m = [a; b] (6) and h, as functions of z.
+  Eigen::Matrix<double, 6, InputIndex::size> J_m_z = Eigen::Matrix<double, 6, InputIndex::size>::Zero();
+  J_m_z.block<3, 2>(0, InputIndex::pixel1) = J_a_uv;
+  J_m_z.block<3, 2>(3, InputIndex::pixel2) = J_b_uv;
+  J_m_z.block<3, 3>(0, InputIndex::attitude) = J_a_th;
+  J_m_z.block<3, 3>(3, InputIndex::attitude) = J_b_th;
+
+  const Eigen::RowVector3d J_h_a = -h * w.transpose() / wn2;
+  Eigen::Matrix<double, 1, InputIndex::size> J_h_z =
+      J_h_a * (J_m_z.topRows<3>() - J_m_z.bottomRows<3>());
+  J_h_z(InputIndex::length) = h / length;
+
+  JacobianYZ& J = out->J_y_z;
+  J.setZero();
+  J.row(OutputIndex::altitude) = J_h_z;
+  const double an = a.norm(), bn = b.norm();
+  J.row(OutputIndex::depths) = an * J_h_z + h * (a.transpose() / an) * J_m_z.topRows<3>();
+  J.row(OutputIndex::depths + 1) = bn * J_h_z + h * (b.transpose() / bn) * J_m_z.bottomRows<3>();
+
+  const Vec3 Ca = C_vc * a, Cb = C_vc * b;
+  auto J_P = J.block<3, InputIndex::size>(OutputIndex::point1, 0);
+  auto J_Q = J.block<3, InputIndex::size>(OutputIndex::point2, 0);
+  J_P = Ca * J_h_z + h * C_vc * J_m_z.topRows<3>();
+  J_Q = Cb * J_h_z + h * C_vc * J_m_z.bottomRows<3>();
+  J_P.block<3, 3>(0, InputIndex::attitude) -= h * skew(Ca);
+  J_Q.block<3, 3>(0, InputIndex::attitude) -= h * skew(Cb);
+  J_P.block<3, 3>(0, InputIndex::camera) = Mat3::Identity();
+  J_Q.block<3, 3>(0, InputIndex::camera) = Mat3::Identity();
+  J.block<3, InputIndex::size>(OutputIndex::centroid, 0) =
+      0.5 * (J.block<3, InputIndex::size>(OutputIndex::point1, 0) +
+             J.block<3, InputIndex::size>(OutputIndex::point2, 0));
+}
+
+}  // namespace detail
+
+/// estimate() and its analytic Jacobian J_y_z (see the header for the layouts and the attitude
+/// convention). Same statuses as estimate().
+inline EstimateJacobian estimate_jacobian(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K,
+                                          const Mat3& C_cv, double length,
+                                          const Vec3& p_c_ned = Vec3::Zero(),
+                                          const Vec3& n_ned = Vec3::UnitZ(),
+                                          const EstimateOptions& opt = {}) noexcept {
+  EstimateJacobian r;
+  if (!(uv1.allFinite() && uv2.allFinite() && std::isfinite(length))) {
+    r.status = Status::non_finite_input;
+    return r;
+  }
+  Vec3 d_c;
+  Vec2 xy1, xy2;
+  Status s = detail::check_pose(K, C_cv, p_c_ned, n_ned, opt.rotation_tolerance, &d_c);
+  if (s == Status::ok && !(length > 0.0)) s = Status::bad_length;
+  if (s == Status::ok) s = undistort(K, uv1, &xy1);
+  if (s == Status::ok) s = undistort(K, uv2, &xy2);
+  if (s != Status::ok) {
+    r.status = s;
+    return r;
+  }
+  detail::linearize(xy1, detail::J_xy_uv(K, xy1), xy2, detail::J_xy_uv(K, xy2), d_c,
+                    n_ned.normalized(), C_cv, length, p_c_ned, opt.altitude, &r);
+  if (r.status != Status::ok) r.J_y_z.setConstant(std::numeric_limits<double>::quiet_NaN());
+  return r;
+}
+
+/// Σ_y = J_y_z Σ_z J_y_zᵀ, and its blocks, into `out` (whose J_y_z must be set).
+inline void propagate(const NoiseModel& noise, EstimateWithCovariance* out) noexcept {
+  out->output_cov = out->J_y_z * noise.input_cov() * out->J_y_z.transpose();
+  out->output_cov = 0.5 * (out->output_cov + out->output_cov.transpose()).eval();
+  out->altitude_sigma = std::sqrt(out->output_cov(OutputIndex::altitude, OutputIndex::altitude));
+  out->depths_cov = out->output_cov.block<2, 2>(OutputIndex::depths, OutputIndex::depths);
+  out->points_cov = out->output_cov.block<6, 6>(OutputIndex::point1, OutputIndex::point1);
+  out->centroid_cov = out->output_cov.block<3, 3>(OutputIndex::centroid, OutputIndex::centroid);
+}
+
+/// estimate() with the first-order covariance of every output under `noise`.
+/// Status::bad_covariance for an invalid NoiseModel (check_noise), else estimate()'s statuses.
+inline EstimateWithCovariance estimate_with_uncertainty(
+    const Vec2& uv1, const Vec2& uv2, const Intrinsics& K, const Mat3& C_cv, double length,
+    const NoiseModel& noise, const Vec3& p_c_ned = Vec3::Zero(), const Vec3& n_ned = Vec3::UnitZ(),
+    const EstimateOptions& opt = {}) noexcept {
+  EstimateWithCovariance r;
+  static_cast<EstimateJacobian&>(r) = estimate_jacobian(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
+  if (r.status != Status::ok) return r;
+  const Status ns = check_noise(noise);
+  if (ns != Status::ok) {
+    EstimateWithCovariance bad;
+    bad.status = ns;
+    return bad;
+  }
+  propagate(noise, &r);
+  return r;
+}
+
+}  // namespace relalt
