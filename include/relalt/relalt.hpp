@@ -14,3 +14,4 @@
 #include "relalt/batch.hpp"
 #include "relalt/paper.hpp"
 #include "relalt/uncertainty.hpp"
+#include "relalt/filter.hpp"
