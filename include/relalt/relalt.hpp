@@ -15,3 +15,4 @@
 #include "relalt/paper.hpp"
 #include "relalt/uncertainty.hpp"
 #include "relalt/filter.hpp"
+#include "relalt/telemetry.hpp"
