@@ -211,26 +211,7 @@ void bind_estimator(py::module_& m) {
         return os.str();
       });
 
-  m.def("estimate", [](py::handle pixels, const Intrinsics& K, py::handle C_cv, py::handle length,
-                       py::handle camera_ned, py::handle plane_normal) {
-    const DArray px = as_array(pixels, "pixels");
-    check_shape(px, "pixels", {2, 2});
-    check_finite(px, "pixels");
-    const Mat3 C = rotation(C_cv, "C_cv");
-    const double l = finite_scalar(length, "length");
-    if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
-    const Vec3 p_c = vec3(camera_ned, "camera_ned");
-    const Vec3 n = vec3(plane_normal, "plane_normal_ned");
-    if (!(n.norm() > 0)) throw py::value_error("plane_normal_ned must be non-zero");
-    const double* d = px.data();
-    const Estimate e = estimate(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, p_c, n);
-    check_estimate(e, "estimate");
-    return e;
-  }, py::arg("pixels"), py::arg("intrinsics"), py::arg("C_cv"), py::arg("length"),
-  py::arg("camera_ned") = py::make_tuple(0, 0, 0), py::arg("plane_normal_ned") = py::make_tuple(0, 0, 1),
-  "Relative altitude and target position from two pixels (2, 2) of a target of known length [m].\n\n"
-  "C_cv rotates NED into camera axes (see camera_from_ned). Raises ValueError naming a bad argument, "
-  "and GeometryError (a ValueError with .status) for degenerate geometry.");
+  // estimate() itself (with its optional noise arguments) is bound in bind_uncertainty.cpp.
 
   m.def("estimate_from_bearings", [](py::handle bearings, py::handle C_cv, py::handle length,
                                      py::handle camera_ned, py::handle plane_normal) {

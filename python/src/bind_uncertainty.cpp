@@ -1,0 +1,237 @@
+// Bindings of the uncertainty room: estimate() with optional noise arguments, its covariance
+// result, and the attitude-noise helpers.
+#include <pybind11/stl.h>
+
+#include <sstream>
+
+#include "common.hpp"
+#include "relalt/uncertainty.hpp"
+
+namespace relalt::bind {
+
+namespace {
+
+using RowMat23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
+
+template <int N>
+Eigen::Matrix<double, N, N> covariance_arg(const char* name, const double* data) {
+  Eigen::Matrix<double, N, N> C;
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) C(i, j) = data[i * N + j];
+  if (!is_covariance(C))
+    throw py::value_error(std::string(name) + " must be a symmetric positive semi-definite covariance");
+  return C;
+}
+
+/// A non-negative finite σ array, ValueError naming `name`.
+void check_sigmas(const DArray& a, const char* name) {
+  check_finite(a, name);
+  for (py::ssize_t i = 0; i < a.size(); ++i)
+    if (a.data()[i] < 0) throw py::value_error(std::string(name) + " must be >= 0");
+}
+
+struct NoiseArgs {
+  bool any = false;
+  NoiseModel model;
+};
+
+NoiseArgs parse_noise(py::handle pixel_sigma, py::handle pixel_cov, py::handle attitude_cov,
+                      py::handle angle_sigmas, py::handle angles, py::handle length_sigma,
+                      py::handle camera_cov) {
+  NoiseArgs r;
+  NoiseModel& m = r.model;
+  if (!pixel_sigma.is_none() && !pixel_cov.is_none())
+    throw py::value_error("give pixel_sigma or pixel_cov, not both");
+  if (!pixel_sigma.is_none()) {
+    r.any = true;
+    const DArray a = as_array(pixel_sigma, "pixel_sigma");
+    check_sigmas(a, "pixel_sigma");
+    const double* d = a.data();
+    if (a.ndim() == 0) {
+      m.pixel1_cov = m.pixel2_cov = Mat2::Identity() * d[0] * d[0];
+    } else if (a.ndim() == 1) {
+      check_shape(a, "pixel_sigma", {2});
+      m.pixel1_cov = m.pixel2_cov = Eigen::Vector2d(d[0] * d[0], d[1] * d[1]).asDiagonal();
+    } else {
+      check_shape(a, "pixel_sigma", {2, 2});
+      m.pixel1_cov = Eigen::Vector2d(d[0] * d[0], d[1] * d[1]).asDiagonal();
+      m.pixel2_cov = Eigen::Vector2d(d[2] * d[2], d[3] * d[3]).asDiagonal();
+    }
+  }
+  if (!pixel_cov.is_none()) {
+    r.any = true;
+    const DArray a = as_array(pixel_cov, "pixel_cov");
+    if (a.ndim() == 2) {
+      check_shape(a, "pixel_cov", {2, 2});
+      check_finite(a, "pixel_cov");
+      m.pixel1_cov = m.pixel2_cov = covariance_arg<2>("pixel_cov", a.data());
+    } else {
+      check_shape(a, "pixel_cov", {2, 2, 2});
+      check_finite(a, "pixel_cov");
+      m.pixel1_cov = covariance_arg<2>("pixel_cov[0]", a.data());
+      m.pixel2_cov = covariance_arg<2>("pixel_cov[1]", a.data() + 4);
+    }
+  }
+  if (!attitude_cov.is_none() && !angle_sigmas.is_none())
+    throw py::value_error("give attitude_cov or angle_sigmas, not both");
+  if (!attitude_cov.is_none()) {
+    r.any = true;
+    const DArray a = as_array(attitude_cov, "attitude_cov");
+    check_shape(a, "attitude_cov", {3, 3});
+    check_finite(a, "attitude_cov");
+    m.attitude_cov = covariance_arg<3>("attitude_cov", a.data());
+  }
+  if (!angle_sigmas.is_none()) {
+    r.any = true;
+    const DArray s = as_array(angle_sigmas, "angle_sigmas");
+    if (!(s.ndim() == 1 && (s.shape(0) == 3 || s.shape(0) == 5)))
+      throw py::value_error("angle_sigmas must have shape (5,) (roll, pitch, yaw, azimuth, elevation) or (3,) "
+                            "(roll, pitch, yaw), got " + shape_str(s));
+    check_sigmas(s, "angle_sigmas");
+    if (angles.is_none())
+      throw py::value_error("angle_sigmas needs angles=(roll, pitch, yaw[, azimuth, elevation]) [rad]");
+    const DArray a = as_array(angles, "angles");
+    check_shape(a, "angles", {s.shape(0)});
+    check_finite(a, "angles");
+    Eigen::Matrix<double, 5, 1> sig = Eigen::Matrix<double, 5, 1>::Zero();
+    double ang[5] = {0, 0, 0, 0, 0};
+    for (py::ssize_t i = 0; i < s.shape(0); ++i) {
+      sig(i) = s.data()[i];
+      ang[i] = a.data()[i];
+    }
+    m.attitude_cov = attitude_cov_from_angles(ang[0], ang[1], ang[2], ang[3], ang[4], sig);
+  } else if (!angles.is_none()) {
+    throw py::value_error("angles is only used with angle_sigmas");
+  }
+  if (!length_sigma.is_none()) {
+    r.any = true;
+    m.length_sigma = finite_scalar(length_sigma, "length_sigma");
+    if (m.length_sigma < 0) throw py::value_error("length_sigma must be >= 0");
+  }
+  if (!camera_cov.is_none()) {
+    r.any = true;
+    const DArray a = as_array(camera_cov, "camera_cov");
+    check_shape(a, "camera_cov", {3, 3});
+    check_finite(a, "camera_cov");
+    m.camera_cov = covariance_arg<3>("camera_cov", a.data());
+  }
+  return r;
+}
+
+void clear_covariances(EstimateWithCovariance* e) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  e->altitude_sigma = nan;
+  e->depths_cov.setConstant(nan);
+  e->points_cov.setConstant(nan);
+  e->centroid_cov.setConstant(nan);
+  e->output_cov.setConstant(nan);
+}
+
+}  // namespace
+
+void bind_uncertainty(py::module_& m) {
+  py::class_<EstimateWithCovariance, Estimate>(
+      m, "EstimateWithCovariance",
+      "Result of estimate(): an Estimate with its first-order covariance.\n\n"
+      "The covariances are NaN when estimate() was called without any noise argument (the "
+      "uncertainty is then unknown, not zero); with noise arguments, sources not given count as "
+      "exact. `jacobian` is always set.")
+      .def_readonly("altitude_sigma", &EstimateWithCovariance::altitude_sigma, "σ of h [m]")
+      .def_property_readonly("depths_cov", [](const EstimateWithCovariance& e) { return Mat2(e.depths_cov); },
+                             "covariance (2, 2) of the depths λ1, λ2 [m²]")
+      .def_property_readonly("points_cov", [](const EstimateWithCovariance& e) { return Mat6(e.points_cov); },
+                             "joint covariance (6, 6) of the two points, order (P_N, P_E, P_D, Q_N, Q_E, Q_D) [m²]")
+      .def_property_readonly("point_covs", [](const EstimateWithCovariance& e) {
+        py::array_t<double> out({py::ssize_t(2), py::ssize_t(3), py::ssize_t(3)});
+        auto o = out.mutable_unchecked<3>();
+        for (int p = 0; p < 2; ++p)
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) o(p, i, j) = e.points_cov(3 * p + i, 3 * p + j);
+        return out;
+      }, "covariance (2, 3, 3) of each point, NED [m²] (the diagonal blocks of points_cov)")
+      .def_property_readonly("centroid_cov", [](const EstimateWithCovariance& e) { return Mat3(e.centroid_cov); },
+                             "covariance (3, 3) of the centroid, NED [m²]")
+      .def_property_readonly("output_cov", [](const EstimateWithCovariance& e) { return OutputCov(e.output_cov); },
+                             "joint covariance (12, 12) of (h, λ1, λ2, P, Q, centroid)")
+      .def_property_readonly("jacobian", [](const EstimateWithCovariance& e) { return JacobianYZ(e.J_y_z); },
+                             "J_y_z (12, 11): outputs (h, λ1, λ2, P_NED, Q_NED, centroid_NED) with respect to "
+                             "inputs (u1, v1, u2, v2, δθ_N, δθ_E, δθ_D, l, p_c NED); δθ is the camera's "
+                             "small rotation in NED axes, C_vc_true = Exp([δθ]×)·C_vc")
+      .def("__repr__", [](const EstimateWithCovariance& e) {
+        std::ostringstream os;
+        os << "EstimateWithCovariance(status=" << to_string(e.status) << ", altitude=" << e.altitude
+           << ", altitude_sigma=" << e.altitude_sigma << ")";
+        return os.str();
+      });
+
+  m.def("estimate", [](py::handle pixels, const Intrinsics& K, py::handle C_cv, py::handle length,
+                       py::handle camera_ned, py::handle plane_normal, py::handle pixel_sigma,
+                       py::handle pixel_cov, py::handle attitude_cov, py::handle angle_sigmas,
+                       py::handle angles, py::handle length_sigma, py::handle camera_cov) {
+    const DArray px = as_array(pixels, "pixels");
+    check_shape(px, "pixels", {2, 2});
+    check_finite(px, "pixels");
+    const Mat3 C = rotation(C_cv, "C_cv");
+    const double l = finite_scalar(length, "length");
+    if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
+    const Vec3 p_c = vec3(camera_ned, "camera_ned");
+    const Vec3 n = vec3(plane_normal, "plane_normal_ned");
+    if (!(n.norm() > 0)) throw py::value_error("plane_normal_ned must be non-zero");
+    const NoiseArgs noise = parse_noise(pixel_sigma, pixel_cov, attitude_cov, angle_sigmas, angles,
+                                        length_sigma, camera_cov);
+    const double* d = px.data();
+    EstimateWithCovariance e =
+        estimate_with_uncertainty(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, noise.model, p_c, n);
+    if (e.status != Status::ok) raise_status(e.status, "estimate");
+    if (!noise.any) clear_covariances(&e);
+    return e;
+  }, py::arg("pixels"), py::arg("intrinsics"), py::arg("C_cv"), py::arg("length"),
+  py::arg("camera_ned") = py::make_tuple(0, 0, 0), py::arg("plane_normal_ned") = py::make_tuple(0, 0, 1),
+  py::kw_only(), py::arg("pixel_sigma") = py::none(), py::arg("pixel_cov") = py::none(),
+  py::arg("attitude_cov") = py::none(), py::arg("angle_sigmas") = py::none(), py::arg("angles") = py::none(),
+  py::arg("length_sigma") = py::none(), py::arg("camera_cov") = py::none(),
+  "Relative altitude and target position from two pixels (2, 2) of a target of known length [m], "
+  "with their first-order uncertainty.\n\n"
+  "C_cv rotates NED into camera axes (see camera_from_ned). Raises ValueError naming a bad argument, "
+  "and GeometryError (a ValueError with .status) for degenerate geometry.\n\n"
+  "Noise (keyword-only; any not given is taken as exact; with none given at all the returned "
+  "covariances are NaN):\n"
+  "  pixel_sigma   σ [px]: a scalar (u and v of both points), (2,) (σ_u, σ_v) or (2, 2) per point\n"
+  "  pixel_cov     (2, 2) covariance [px²] for both points, or (2, 2, 2) per point\n"
+  "  attitude_cov  (3, 3) covariance [rad²] of the camera's small rotation δθ in NED axes:\n"
+  "                C_vc_true = Exp([δθ]×)·C_vc (a yaw error is δθ = (0, 0, δψ))\n"
+  "  angle_sigmas  instead of attitude_cov: σ [rad] of (roll, pitch, yaw, azimuth, elevation), or of\n"
+  "                (roll, pitch, yaw) for a fixed mount; needs angles= the same angles [rad]\n"
+  "  length_sigma  σ of the target length [m]\n"
+  "  camera_cov    (3, 3) covariance of camera_ned [m²]\n"
+  "Returns an EstimateWithCovariance (.altitude_sigma, .depths_cov, .points_cov, .centroid_cov, ...).");
+
+  m.def("attitude_jacobian_angles", [](py::handle r, py::handle p, py::handle y, py::handle az, py::handle el) {
+    return Eigen::Matrix<double, 3, 5>(attitude_jacobian_angles(
+        finite_scalar(r, "roll"), finite_scalar(p, "pitch"), finite_scalar(y, "yaw"),
+        finite_scalar(az, "azimuth"), finite_scalar(el, "elevation")));
+  }, py::arg("roll"), py::arg("pitch"), py::arg("yaw"), py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0,
+  "J_theta_angles (3, 5): the camera's small rotation δθ (NED axes, C_vc_true = Exp([δθ]×)·C_vc) per "
+  "unit error of (roll, pitch, yaw, azimuth, elevation) [rad].");
+
+  m.def("attitude_cov_from_angles", [](py::handle angles, py::handle sigmas) {
+    const DArray s = as_array(sigmas, "sigmas");
+    if (!(s.ndim() == 1 && (s.shape(0) == 3 || s.shape(0) == 5)))
+      throw py::value_error("sigmas must have shape (5,) or (3,), got " + shape_str(s));
+    check_sigmas(s, "sigmas");
+    const DArray a = as_array(angles, "angles");
+    check_shape(a, "angles", {s.shape(0)});
+    check_finite(a, "angles");
+    Eigen::Matrix<double, 5, 1> sig = Eigen::Matrix<double, 5, 1>::Zero();
+    double ang[5] = {0, 0, 0, 0, 0};
+    for (py::ssize_t i = 0; i < s.shape(0); ++i) {
+      sig(i) = s.data()[i];
+      ang[i] = a.data()[i];
+    }
+    return attitude_cov_from_angles(ang[0], ang[1], ang[2], ang[3], ang[4], sig);
+  }, py::arg("angles"), py::arg("sigmas"),
+  "Covariance (3, 3) of δθ (NED axes) from independent σ of (roll, pitch, yaw[, azimuth, elevation]) "
+  "[rad] at those angles [rad].");
+}
+
+}  // namespace relalt::bind
