@@ -198,7 +198,8 @@ inline void linearize(const Vec2& xy1, const Mat2& J_xy1_uv, const Vec2& xy2, co
                       const Vec3& p_c_ned, const AltitudeOptions& opt,
                       EstimateJacobian* out) noexcept {
   const Vec3 s(xy1.x(), xy1.y(), 1.0), t(xy2.x(), xy2.y(), 1.0);
-  static_cast<Estimate&>(*out) = locate(s, t, d_c, C_cv, length, p_c_ned, opt);
+  // The same unit bearings as unproject(), so the numbers equal estimate()'s bit for bit.
+  static_cast<Estimate&>(*out) = locate(s.normalized(), t.normalized(), d_c, C_cv, length, p_c_ned, opt);
   if (out->status != Status::ok) return;
   const Mat3 C_vc = C_cv.transpose();
   const double sd = s.dot(d_c), td = t.dot(d_c);

@@ -165,8 +165,10 @@ TEST(Uncertainty, JacobianOfEstimateMatchesEstimate) {
     const Estimate a = estimate(s.uv1, s.uv2, s.K, s.C_cv, l, s.p_c, s.n);
     const EstimateJacobian b = estimate_jacobian(s.uv1, s.uv2, s.K, s.C_cv, l, s.p_c, s.n);
     ASSERT_EQ(b.status, Status::ok);
-    EXPECT_NEAR(a.altitude, b.altitude, 1e-12 * a.altitude);
-    EXPECT_EIGEN_NEAR(a.centroid_ned, b.centroid_ned, 1e-9);
+    EXPECT_EQ(a.altitude, b.altitude);
+    EXPECT_EQ(a.depths, b.depths);
+    EXPECT_EQ(a.points_ned, b.points_ned);
+    EXPECT_EQ(a.centroid_ned, b.centroid_ned);
   }
 }
 
