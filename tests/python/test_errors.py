@@ -160,3 +160,13 @@ def test_cli_demo_runs(capsys):
 
     assert main(["demo"]) == 0
     assert "relative altitude" in capsys.readouterr().out
+
+
+def test_readme_python_example_runs(capsys):
+    import pathlib
+    import re
+
+    readme = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+    code = re.search(r"## Python\n\n```python\n(.*?)```", readme.read_text(), re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    assert "h = 50.00 m, car at N 102.65 E -16.20" in capsys.readouterr().out
