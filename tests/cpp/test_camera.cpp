@@ -97,7 +97,7 @@ TEST(Camera, NoDistortionIsThePinhole) {
 
 TEST(Camera, StatusesForBadInput) {
   const Intrinsics K = cameras()[0].K;
-  Vec3 b;
+  Vec3 b = Vec3::Zero();
   Vec2 uv;
   EXPECT_EQ(unproject(K, Vec2(NAN, 1), &b), Status::non_finite_input);
   EXPECT_EQ(project(K, Vec3(0, 0, -1), &uv), Status::behind_camera);
