@@ -220,3 +220,16 @@ def test_attitude_helpers_bad_arguments():
         relalt.attitude_cov_from_angles([0] * 3, [0.1] * 5)
     with pytest.raises(TypeError, match="yaw"):
         relalt.attitude_jacobian_angles(0, 0, None)
+
+
+def test_readme_uncertainty_example_runs(capsys):
+    import pathlib
+    import re
+
+    readme = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+    code = re.search(r"## Uncertainty, filtering, telemetry \(Python\)\n\n```python\n(.*?)```",
+                     readme.read_text(), re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "h = 50.00 ± 0.79 m, centroid σ = [0.35 0.36 0.94] m" in out
+    assert "yaw at capture 120.401 deg, camera N 100.70 m" in out
