@@ -62,7 +62,7 @@ void bind_telemetry(py::module_& m) {
                              "Numbers are NaN unless status is Status.ok.")
       .def_readonly("status", &TelemetryState::status,
                     "ok, stale_telemetry (outside the buffer), telemetry_gap (bracketing samples too far apart)")
-      .def_property_readonly("ok", [](const TelemetryState& s) { return s.status == Status::ok; })
+      .def_property_readonly("ok", [](const TelemetryState& s) { return s.status == Status::ok; }, "status == Status.ok")
       .def_readonly("t", &TelemetryState::t, "the instant [s] (the capture time for at_frame)")
       .def_property_readonly("quaternion", [](const TelemetryState& s) { return wxyz(s.q_vb); },
                              "q_vb (w, x, y, z): Hamilton, body → NED")
@@ -119,8 +119,8 @@ void bind_telemetry(py::module_& m) {
       .def("at_frame", [](const TelemetryBuffer& b, py::handle t) { return b.at_frame(finite_scalar(t, "frame_time")); },
            py::arg("frame_time"), "Telemetry at a frame's capture time: at(frame_time − latency).")
       .def("clear", &TelemetryBuffer::clear, "Drop every sample.")
-      .def("__len__", &TelemetryBuffer::size)
-      .def_property_readonly("capacity", &TelemetryBuffer::capacity)
+      .def("__len__", &TelemetryBuffer::size, "number of samples held")
+      .def_property_readonly("capacity", &TelemetryBuffer::capacity, "samples the ring holds before dropping the oldest")
       .def_property_readonly("oldest_time", &TelemetryBuffer::oldest_time, "[s]; NaN when empty")
       .def_property_readonly("newest_time", &TelemetryBuffer::newest_time, "[s]; NaN when empty")
       .def_property("latency", [](const TelemetryBuffer& b) { return b.options().latency; },

@@ -221,3 +221,23 @@ def test_bad_update_arguments():
     with pytest.raises(ValueError, match="centroid_covs"):
         kf.run([3.0], [[0, 0, 0]], [np.eye(2)])
     assert kf.time == 1.0
+
+
+@pytest.mark.parametrize("obj", [relalt.TargetFilter, relalt.FilterUpdate, relalt.TelemetryBuffer,
+                                 relalt.TelemetryState, relalt.EstimateWithCovariance])
+def test_every_public_member_has_a_docstring(obj):
+    assert obj.__doc__ and obj.__doc__.strip()
+    for name, member in vars(obj).items():
+        if name.startswith("_"):
+            continue
+        doc = (getattr(member, "__doc__", None) or "").strip()
+        # pybind11 puts the signature first; require text beyond it.
+        lines = [ln for ln in doc.splitlines() if ln.strip() and not ln.startswith(f"{name}(")]
+        assert lines, f"{obj.__name__}.{name} has no docstring"
+
+
+@pytest.mark.parametrize("fn", ["estimate", "attitude_cov_from_angles", "attitude_jacobian_angles",
+                                "quaternion_from_euler"])
+def test_functions_have_docstrings(fn):
+    doc = getattr(relalt, fn).__doc__
+    assert doc and len([ln for ln in doc.splitlines() if ln.strip() and not ln.startswith(f"{fn}(")]) > 0
