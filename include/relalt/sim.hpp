@@ -1,0 +1,293 @@
+// relalt/sim.hpp — a flight simulator with exact ground truth: textured ground plane, a target of
+// known length (stationary or moving), a camera trajectory, telemetry noise and camera latency.
+//
+// The sim is the embedded default scene for the demo and the source of end-to-end tests. It
+// uses only frames.hpp and camera.hpp of the estimator (DESIGN §3).
+//
+// Conventions (DESIGN §1):
+//   units    metres, radians, seconds; pixels for image coordinates.
+//   v / I    local NED: x north, y east, z down. The NED origin is at absolute altitude
+//            `ground.origin_altitude` above the datum, so a point's absolute altitude (up) is
+//            origin_altitude − z. The ground is the plane z = plane_down() =
+//            origin_altitude − ground.elevation.
+//   b        body FRD; attitude 3-2-1 Euler (roll φ, pitch θ, yaw ψ), C_bv = paper Eq. 13;
+//            quaternions are Hamilton (w, x, y, z), body → NED (q_vb, as PX4).
+//   g        gimbal: azimuth about body z then elevation, POSITIVE ELEVATION DOWN (+π/2 nadir).
+//   c        camera, OpenCV axes (x right, y down, z optical axis); C_cv = C_cg C_gb C_bv.
+//   pixels   (u, v), origin at the centre of the top-left pixel (OpenCV).
+//   camera centre  p_c = p_uav + C_vb r_b + C_vg r_g (frames.hpp camera_position()).
+//
+// Model.
+//   * Ground: a periodic texture tile (procedural multi-octave value noise plus sharp-edged
+//     shapes, rich in corners; or a user image with its ground sample distance) laid on the
+//     plane; texel (col, row) ↔ (north, east) = (−row·texel, col·texel), wrapped.
+//   * Target: a flat plate on a plane parallel to the ground at `target.height` above it: a dark
+//     rectangle with a 2×2 checker marker at each end. The checker saddle points ARE the two
+//     target points, exactly `target.length` apart along the target's heading. Point 0 is the
+//     front (centre + l/2 · forward), point 1 the rear; the rear checker is the inverse of the
+//     front one, so the two can be told apart.
+//   * Rendering: each image pixel's undistorted ray is intersected with the plane (a homography
+//     of the texture; cv::warpPerspective when there is no distortion, else cv::remap with the
+//     undistortion map precomputed once), then the target is composited with its own
+//     homography in its bounding box. Optical blur (Gaussian) then additive pixel noise.
+//     Rays at or above the horizon show a uniform sky.
+//   * Time: frame k is captured at t_k = k / fps (+ optional jitter, kept monotonic). Its
+//     reported time stamp is t_k + camera_latency: the frame arrives late and is stamped on
+//     arrival, so a consumer must look telemetry up at stamp − latency.
+//   * Telemetry: one stream of samples at `telemetry_rate`, stamped at their true measurement
+//     time, with noise (white + constant bias) on attitude, gimbal angles, position and absolute
+//     altitude. The rendering always uses the true pose.
+//   * Determinism: everything is a function of (scenario, seed, index); rendering frame k twice,
+//     in any order, gives identical bytes. Random numbers come from a portable counter-based
+//     generator (splitmix64), not from <random>'s implementation-defined distributions.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "relalt/camera.hpp"
+#include "relalt/frames.hpp"
+
+namespace relalt::sim {
+
+using RowMat22 = Eigen::Matrix<double, 2, 2, Eigen::RowMajor>;
+using RowMat23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
+using Vec4 = Eigen::Vector4d;
+
+// ---- scenario description ------------------------------------------------------------------
+
+struct CameraSpec {
+  int width = 640, height = 480;          ///< image size [px]
+  Intrinsics intrinsics{554.2562584220407, 554.2562584220407, 319.5, 239.5, {}};
+  Mount mount = Mount::opencv;
+};
+
+struct RoadSpec {
+  bool enabled = false;
+  double east = 0.0;         ///< east coordinate of the road's centre line [m]; the road runs north
+  double width = 7.0;        ///< [m]
+  double line_width = 0.15;  ///< edge and centre line width [m]
+  double dash = 3.0;         ///< centre-line dash length (gap equal) [m]
+};
+
+struct GroundSpec {
+  double elevation = 0.0;        ///< ground height above the datum [m, up]
+  double origin_altitude = 0.0;  ///< the NED origin's height above the datum [m, up]
+  double texel = 0.0;            ///< procedural texture resolution [m/texel]; 0: the nominal pixel footprint at the target
+  int tile = 4096;               ///< procedural tile size [texels], a power of two in [256, 16384]
+  double shape_coverage = 0.8;   ///< sharp-edged shapes (corners for a tracker): expected area covered, overlaps counted
+  RoadSpec road{};
+  /// Optional user texture (8-bit, 1 or 3 channels; converted to gray) replacing the procedural
+  /// one, `image_gsd` metres per pixel, wrapped periodically. Its north-west corner is at
+  /// (north, east) = (0, 0) and image rows run south, columns east.
+  cv::Mat image;
+  double image_gsd = 0.0;
+};
+
+enum class TargetMotion : std::uint8_t { stationary = 0, circle = 1, line = 2 };
+
+struct TargetSpec {
+  double length = 0.125;   ///< distance between the two target points [m]
+  double width = 0.08;     ///< plate width [m]
+  double marker = 0.02;    ///< checker square size [m] (each marker is 2 × 2 squares)
+  double margin = 0.02;    ///< plate beyond the markers [m]
+  // With margin >= marker and width >= 4 · marker the plate is point-symmetric about each saddle
+  // within a radius of 2 · marker. A corner refiner is unbiased when its window stays inside one
+  // square (cv::cornerSubPix winSize <= marker in pixels − 1): the outer square edges pull it.
+  int plate_gray = 55;     ///< plate brightness (0–255)
+  double height = 0.0;     ///< plate above the ground [m] (a plane parallel to it)
+  TargetMotion motion = TargetMotion::stationary;
+  Vec2 center_ne = Vec2::Zero();  ///< stationary position / circle centre / line start (north, east) [m]
+  double heading = 0.0;    ///< stationary/line: heading of the front point [rad, from north]; circle: start angle
+  double radius = 0.3;     ///< circle radius [m]
+  double speed = 0.04;     ///< circle/line mean speed [m/s]; circle: > 0 clockwise seen from above (north → east)
+  double roughness = 0.0;  ///< relative variation of radius and speed (0 = perfect circle/line)
+  double roughness_hz = 0.1;  ///< highest frequency of that variation [Hz]
+};
+
+enum class GimbalMode : std::uint8_t { fixed = 0, track = 1 };
+
+struct TrajectorySpec {
+  /// UAV position = offset_ned + follow · (target centre, north/east only) + wander(t).
+  Vec3 offset_ned{0.0, 0.0, -1.3};
+  double follow = 0.0;               ///< 0: independent of the target, 1: keeps station on it
+  Vec3 wander{0.0, 0.0, 0.0};        ///< peak smooth random excursion per NED axis [m]
+  double wander_hz = 0.1;            ///< highest wander frequency [Hz]
+  double yaw = 0.0;                  ///< mean yaw [rad]
+  double yaw_rate = 0.0;             ///< constant yaw rate [rad/s]
+  double yaw_wander = 0.0;           ///< peak smooth yaw excursion [rad]
+  double roll_wander = 0.0, pitch_wander = 0.0;  ///< peak roll/pitch excursions [rad]
+  double attitude_hz = 0.3;          ///< highest attitude wander frequency [Hz]
+  GimbalMode gimbal = GimbalMode::fixed;
+  double azimuth = 0.0;              ///< fixed mode: gimbal azimuth [rad]
+  double elevation = 1.5707963267948966;  ///< fixed mode: elevation [rad], +π/2 nadir
+  double elevation_min = 1.0471975511965976, elevation_max = 1.5707963267948966;  ///< track mode limits
+  double pointing_jitter = 0.0;      ///< track mode: peak smooth aiming error [rad]
+  Vec3 lever_body = Vec3::Zero();    ///< r_b: gimbal pivot from the UAV reference point, body axes [m]
+  Vec3 lever_gimbal = Vec3::Zero();  ///< r_g: camera centre from the pivot, gimbal axes [m]
+};
+
+struct NoiseSpec {
+  // Telemetry (never the rendering):
+  double attitude = 0.0;             ///< σ of a small random rotation of the body attitude, per axis [rad]
+  Vec3 attitude_bias = Vec3::Zero(); ///< constant rotation vector added to the body attitude [rad]
+  double gimbal = 0.0;               ///< σ of gimbal azimuth and elevation [rad]
+  double position = 0.0;             ///< σ of UAV/camera position per axis [m]
+  Vec3 position_bias = Vec3::Zero(); ///< [m]
+  double altitude = 0.0;             ///< σ of the camera's absolute altitude [m]
+  double altitude_bias = 0.0;        ///< [m]
+  // Image:
+  double image = 0.0;                ///< σ of additive pixel noise [gray levels]
+  double blur = 0.0;                 ///< σ of the Gaussian optical blur [px] (0: none)
+};
+
+struct TimingSpec {
+  int frames = 300;               ///< number of frames
+  double fps = 10.0;              ///< frame rate [Hz]
+  double frame_jitter = 0.0;      ///< σ of capture-time jitter [s], clamped to ±0.45/fps (monotonic)
+  double camera_latency = 0.0;    ///< frame stamp − capture time [s]
+  double telemetry_rate = 100.0;  ///< telemetry sample rate [Hz]
+  double telemetry_lead = 0.5;    ///< telemetry starts this long before the first capture [s]
+};
+
+struct Scenario {
+  std::string name = "custom";
+  std::uint64_t seed = 0;
+  CameraSpec camera{};
+  GroundSpec ground{};
+  TargetSpec target{};
+  TrajectorySpec trajectory{};
+  NoiseSpec noise{};
+  TimingSpec timing{};
+
+  /// z (down) of the ground plane in NED [m].
+  double plane_down() const noexcept { return ground.origin_altitude - ground.elevation; }
+  /// z (down) of the target plane in NED [m].
+  double target_down() const noexcept { return plane_down() - target.height; }
+};
+
+/// Names of the presets: "paper-stationary", "paper-moving", "uav".
+std::vector<std::string> scenario_names();
+
+/// A named preset (std::invalid_argument for an unknown name). `frames` < 0 keeps the preset's
+/// count (tests pass a small number for reduced lengths); `seed` drives every random choice.
+///   paper-stationary  640×480, 60° HFOV webcam held 1–1.6 m above a 125 mm stationary target,
+///                     moved by hand (small roll/pitch wobble, yaw changes), 10 fps, 300 frames,
+///                     OptiTrack-like telemetry at 100 Hz, 50 ms camera latency.
+///   paper-moving      the same camera following the target moved by hand in a rough circle of
+///                     0.3 m radius at ~4 cm/s, 450 frames.
+///   uav               1920×1080, 60° HFOV, 50 m above the ground, the ground at 37 m above the
+///                     datum (the NED origin on the ground), a 4.5 m car driving north along a
+///                     road at ~10 m/s; a tracking gimbal at 60–90° elevation; 30 fps, 600
+///                     frames; GNSS/baro/AHRS-like telemetry at 50 Hz; 80 ms camera latency.
+Scenario scenario(const std::string& name, int frames = -1, std::uint64_t seed = 0);
+
+/// std::invalid_argument naming the first bad field (e.g. "target.length must be > 0").
+void validate(const Scenario& s);
+
+// ---- per-frame records ---------------------------------------------------------------------
+
+/// One telemetry sample, as an autopilot would publish it (noisy unless the noise is zero).
+struct TelemetrySample {
+  double stamp = 0.0;               ///< measurement time [s] (same clock as Truth::time)
+  Vec4 q_vb = Vec4(1, 0, 0, 0);     ///< attitude quaternion (w, x, y, z), Hamilton, body → NED, w >= 0
+  Vec3 euler = Vec3::Zero();        ///< (roll, pitch, yaw) [rad], 3-2-1, of the same attitude
+  double gimbal_azimuth = 0.0;      ///< [rad]
+  double gimbal_elevation = 0.0;    ///< [rad], positive down
+  Vec3 uav_ned = Vec3::Zero();      ///< UAV reference point, NED [m]
+  Vec3 camera_ned = Vec3::Zero();   ///< camera centre from the (noisy) UAV pose and lever arms, NED [m]
+  double camera_altitude = 0.0;     ///< camera's absolute altitude above the datum [m, up] (a baro/GNSS altitude)
+};
+
+/// The exact state at a capture time.
+struct Truth {
+  double time = 0.0;                ///< capture time [s]
+  Mat3 C_bv = Mat3::Identity();     ///< NED → body
+  Mat3 C_gb = Mat3::Identity();     ///< body → gimbal
+  Mat3 C_cv = Mat3::Identity();     ///< NED → camera (what relalt::estimate takes)
+  Vec4 q_vb = Vec4(1, 0, 0, 0);     ///< body attitude quaternion (w, x, y, z), w >= 0
+  Vec3 euler = Vec3::Zero();        ///< (roll, pitch, yaw) [rad]
+  double gimbal_azimuth = 0.0, gimbal_elevation = 0.0;  ///< [rad]
+  Vec3 uav_ned = Vec3::Zero();      ///< [m]
+  Vec3 camera_ned = Vec3::Zero();   ///< camera centre [m]
+  double camera_altitude = 0.0;     ///< camera's absolute altitude above the datum [m, up]
+  double ground_elevation = 0.0;    ///< ground height above the datum [m, up]
+  double altitude = 0.0;            ///< h: camera height above the target plane [m] (what estimate() returns)
+  RowMat23 points_ned = RowMat23::Zero();  ///< target points (front, rear), NED [m]
+  Vec3 centroid_ned = Vec3::Zero(); ///< their midpoint [m]
+  Vec3 velocity_ned = Vec3::Zero(); ///< d(centroid)/dt [m/s] (exact derivative)
+  double target_heading = 0.0;      ///< heading of the front point from the centroid [rad]
+  RowMat22 pixels = RowMat22::Zero();  ///< exact pixels of the two points (relalt::project, with distortion)
+  std::array<bool, 2> in_image{{false, false}};  ///< point projects in front of the camera, inside the image
+  bool visible = false;             ///< both points in the image
+};
+
+/// One rendered frame with what arrived alongside it.
+struct Frame {
+  int index = 0;
+  double stamp = 0.0;    ///< reported time stamp = truth.time + camera_latency [s]
+  cv::Mat image;         ///< CV_8UC1, camera.height × camera.width
+  Truth truth;
+  /// Telemetry samples with stamp in (previous frame's stamp, this stamp] — for frame 0 every
+  /// sample from the start of telemetry — in time order: what a live consumer has received.
+  std::vector<TelemetrySample> telemetry;
+};
+
+// ---- simulator -----------------------------------------------------------------------------
+
+/// Renders a scenario. Construction builds the textures and the undistortion map (the costly
+/// part: ~0.1–1 s); after that every query is const and thread-compatible.
+class Simulator {
+ public:
+  explicit Simulator(Scenario s);  ///< validates (std::invalid_argument) and prepares
+  ~Simulator();
+  Simulator(Simulator&&) noexcept;
+  Simulator& operator=(Simulator&&) noexcept;
+
+  const Scenario& scenario() const noexcept;
+  int size() const noexcept;                ///< frame count
+  double capture_time(int k) const;         ///< t_k [s]
+  double stamp(int k) const;                ///< t_k + camera_latency [s]
+
+  /// The exact state at any time (no rendering).
+  Truth truth_at(double t) const;
+  Truth truth(int k) const { return truth_at(capture_time(k)); }
+
+  /// Telemetry sample j (time telemetry_start() + j / rate), noisy per the scenario.
+  TelemetrySample telemetry_sample(long j) const;
+  /// The exact telemetry at time t (no noise).
+  TelemetrySample telemetry_exact(double t) const;
+  /// All samples with stamp in (t0, t1].
+  std::vector<TelemetrySample> telemetry(double t0, double t1) const;
+  double telemetry_start() const noexcept;
+
+  /// Render frame k (index in [0, size())): image, truth and the telemetry that arrived with it.
+  Frame render(int k) const;
+  /// Render only the image of frame k into `out` (reused when already the right size/type).
+  void render_image(int k, cv::Mat& out) const;
+  /// Render the noiseless, unblurred image at an arbitrary truth (tests, custom poses).
+  void render_truth(const Truth& truth, cv::Mat& out) const;
+
+  /// The ground texture (texel row/col as in GroundSpec) and its resolution [m/texel].
+  const cv::Mat& ground_texture() const noexcept;
+  double ground_texel() const noexcept;
+  /// Nominal ground footprint of a pixel at the target [m/px] (median over the flight).
+  double nominal_footprint() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Euler angles (roll, pitch, yaw) of C_bv (3-2-1; pitch in [−π/2, π/2]).
+Vec3 euler_from_body_from_ned(const Mat3& C_bv) noexcept;
+/// q_vb (w, x, y, z), w >= 0, of C_bv.
+Vec4 quaternion_from_body_from_ned(const Mat3& C_bv) noexcept;
+
+}  // namespace relalt::sim

@@ -1,0 +1,991 @@
+// relalt/sim.cpp — see sim.hpp for the model and conventions.
+#include "relalt/sim.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <opencv2/imgproc.hpp>
+
+namespace relalt::sim {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+// ---- portable counter-based random numbers -------------------------------------------------
+
+inline std::uint64_t splitmix64(std::uint64_t x) noexcept {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+/// Stream identifiers: every random quantity has its own.
+enum Stream : std::uint64_t {
+  kSmooth = 1, kFrameJitter, kTelemetry, kImageNoise, kTexture, kShapes,
+};
+
+inline std::uint64_t hash3(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) noexcept {
+  return splitmix64(splitmix64(splitmix64(seed) ^ (stream * 0xD1B54A32D192ED03ull)) ^ index);
+}
+
+inline double uniform01(std::uint64_t h) noexcept { return double(h >> 11) * 0x1.0p-53; }
+
+/// Standard normal from two hashed counters (Box–Muller).
+inline double gauss(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) noexcept {
+  const double u1 = uniform01(hash3(seed, stream, 2 * index)) + 0x1.0p-54;
+  const double u2 = uniform01(hash3(seed, stream, 2 * index + 1));
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+}
+
+/// A small sequential generator for texture building (deterministic, portable).
+struct Rng {
+  std::uint64_t state;
+  explicit Rng(std::uint64_t s) : state(splitmix64(s)) {}
+  std::uint64_t next() noexcept { return splitmix64(state++); }
+  double uniform() noexcept { return uniform01(next()); }
+  double uniform(double a, double b) noexcept { return a + (b - a) * uniform(); }
+};
+
+/// Smooth bounded random function of time: Σ w_i sin(2π f_i t + φ_i), Σ w_i = 1, so |n(t)| <= 1,
+/// frequencies in [0.25, 1] · fmax. Exact derivative.
+struct Smooth {
+  static constexpr int K = 4;
+  std::array<double, K> w{}, om{}, ph{};
+  Smooth() = default;
+  Smooth(std::uint64_t seed, std::uint64_t id, double fmax) {
+    double sum = 0.0;
+    for (int i = 0; i < K; ++i) {
+      const std::uint64_t b = 8 * id + 2 * static_cast<std::uint64_t>(i);
+      w[i] = 0.5 + 0.5 * uniform01(hash3(seed, kSmooth, 4 * b));
+      om[i] = 2.0 * kPi * fmax * (0.25 + 0.75 * uniform01(hash3(seed, kSmooth, 4 * b + 1)));
+      ph[i] = 2.0 * kPi * uniform01(hash3(seed, kSmooth, 4 * b + 2));
+      sum += w[i];
+    }
+    for (double& x : w) x /= sum;
+  }
+  double value(double t) const noexcept {
+    double s = 0.0;
+    for (int i = 0; i < K; ++i) s += w[i] * std::sin(om[i] * t + ph[i]);
+    return s;
+  }
+  double deriv(double t) const noexcept {
+    double s = 0.0;
+    for (int i = 0; i < K; ++i) s += w[i] * om[i] * std::cos(om[i] * t + ph[i]);
+    return s;
+  }
+};
+
+Mat3 rotation_from_vector(const Vec3& r) {
+  const double a = r.norm();
+  if (a < 1e-300) return Mat3::Identity();
+  return Eigen::AngleAxisd(a, r / a).toRotationMatrix();
+}
+
+double wrap_pi(double a) { return std::remainder(a, 2.0 * kPi); }
+
+[[noreturn]] void bad(const std::string& msg) { throw std::invalid_argument(msg); }
+
+bool finite(const Vec3& v) { return v.allFinite(); }
+
+/// Fraction of the texel [j − 0.5, j + 0.5] covered by the interval [a, b].
+double coverage(double j, double a, double b) {
+  const double lo = std::max(j - 0.5, a), hi = std::min(j + 0.5, b);
+  return std::clamp(hi - lo, 0.0, 1.0);
+}
+
+// ---- textures ------------------------------------------------------------------------------
+
+/// Wrap-pad, resize ×2 (cubic), crop: periodic upsampling of a periodic float tile.
+cv::Mat upsample_periodic(const cv::Mat& src) {
+  const int p = 2;
+  cv::Mat pad, up;
+  cv::copyMakeBorder(src, pad, p, p, p, p, cv::BORDER_WRAP);
+  cv::resize(pad, up, cv::Size(pad.cols * 2, pad.rows * 2), 0, 0, cv::INTER_CUBIC);
+  return up(cv::Rect(2 * p, 2 * p, src.cols * 2, src.rows * 2)).clone();
+}
+
+/// Periodic pyrDown (texel j of the result centred on texel 2j of the source).
+cv::Mat downsample_periodic(const cv::Mat& src) {
+  const int p = 4;
+  cv::Mat pad, dn;
+  cv::copyMakeBorder(src, pad, p, p, p, p, cv::BORDER_WRAP);
+  cv::pyrDown(pad, dn);
+  return dn(cv::Rect(p / 2, p / 2, src.cols / 2, src.rows / 2)).clone();
+}
+
+/// Multi-octave periodic value noise, n × n, zero mean, unit standard deviation.
+cv::Mat value_noise(int n, std::uint64_t seed) {
+  Rng rng(hash3(seed, kTexture, 0));
+  int s = 8;
+  cv::Mat acc(s, s, CV_32F);
+  for (int i = 0; i < s * s; ++i) acc.at<float>(i) = float(rng.uniform(-1, 1));
+  double amp = 1.0;
+  while (s < n) {
+    acc = upsample_periodic(acc);
+    s *= 2;
+    amp *= 0.85;
+    // The finest octave is left out: features of >= 4 texels (~4 px at the automatic texel).
+    if (s <= n / 4) {
+      for (int i = 0; i < s * s; ++i) acc.at<float>(i) += float(amp * rng.uniform(-1, 1));
+    }
+  }
+  cv::Scalar mean, sd;
+  cv::meanStdDev(acc, mean, sd);
+  acc = (acc - mean[0]) / std::max(sd[0], 1e-9);
+  return acc;
+}
+
+/// Draws a filled convex polygon (texel coordinates) on a periodic tile: wrapped copies too.
+void fill_wrapped(cv::Mat& tile, const std::vector<cv::Point2d>& poly, int gray) {
+  const int n = tile.cols;
+  double lo_x = 1e300, hi_x = -1e300, lo_y = 1e300, hi_y = -1e300;
+  for (const auto& p : poly) {
+    lo_x = std::min(lo_x, p.x); hi_x = std::max(hi_x, p.x);
+    lo_y = std::min(lo_y, p.y); hi_y = std::max(hi_y, p.y);
+  }
+  constexpr int shift = 4;  // sub-texel vertex precision for cv::fillConvexPoly
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      if (hi_x + dx * n < -1 || lo_x + dx * n > n + 1 || hi_y + dy * n < -1 || lo_y + dy * n > n + 1) continue;
+      std::vector<cv::Point> pts;
+      for (const auto& p : poly)
+        pts.emplace_back(int(std::lround((p.x + dx * n) * (1 << shift))),
+                         int(std::lround((p.y + dy * n) * (1 << shift))));
+      cv::fillConvexPoly(tile, pts, cv::Scalar(gray), cv::LINE_AA, shift);
+    }
+}
+
+cv::Mat procedural_ground(const GroundSpec& g, double texel, std::uint64_t seed) {
+  const int n = g.tile;
+  const cv::Mat noise = value_noise(n, seed);
+  cv::Mat base;
+  noise.convertTo(base, CV_8U, 38.0, 128.0);
+  // Sharp-edged patches (stones, tufts, debris): rectangles and ellipses of log-uniform sizes
+  // from 3 to 40 texels, as many as cover `shape_coverage` of the tile (with overlaps).
+  cv::Mat shapes = base.clone();
+  Rng rng(hash3(seed, kShapes, 0));
+  const double smin = 3.0, smax = 40.0;
+  // E[a·b] for a log-uniform a and b = a·U(0.3, 1): E[a²]·0.65.
+  const double ea2 = (smax * smax - smin * smin) / (2.0 * std::log(smax / smin));
+  const long count = long(g.shape_coverage * double(n) * double(n) / (0.65 * 0.9 * ea2));
+  for (long i = 0; i < count; ++i) {
+    const double cx = rng.uniform(0, n), cy = rng.uniform(0, n);
+    const double a = smin * std::pow(smax / smin, rng.uniform());
+    const double b = a * rng.uniform(0.3, 1.0);
+    const double ang = rng.uniform(0, kPi);
+    const int gray = int(rng.uniform(15, 245));
+    const bool ellipse = rng.uniform() < 0.4;
+    std::vector<cv::Point2d> poly;
+    const int m = ellipse ? 24 : 4;
+    for (int k = 0; k < m; ++k) {
+      double x, y;
+      if (ellipse) {
+        const double t = 2 * kPi * k / m;
+        x = 0.5 * a * std::cos(t); y = 0.5 * b * std::sin(t);
+      } else {
+        x = (k == 0 || k == 3 ? -0.5 : 0.5) * a; y = (k < 2 ? -0.5 : 0.5) * b;
+      }
+      poly.emplace_back(cx + x * std::cos(ang) - y * std::sin(ang), cy + x * std::sin(ang) + y * std::cos(ang));
+    }
+    fill_wrapped(shapes, poly, gray);
+  }
+  cv::Mat tile;
+  cv::addWeighted(shapes, 0.65, base, 0.35, 0.0, tile);
+
+  if (g.road.enabled) {
+    // The road runs north: a band of columns. col = east / texel (mod n); rows run south.
+    const RoadSpec& r = g.road;
+    const double period = n * texel;
+    double e0 = std::fmod(r.east, period);
+    if (e0 < 0) e0 += period;
+    const double c0 = e0 / texel, hw = 0.5 * r.width / texel, lw = r.line_width / texel;
+    const double dash = r.dash / texel;
+    for (int shiftk = -1; shiftk <= 1; ++shiftk) {
+      const double c = c0 + shiftk * n;
+      const int j0 = std::max(0, int(std::floor(c - hw - 1))), j1 = std::min(n - 1, int(std::ceil(c + hw + 1)));
+      for (int j = j0; j <= j1; ++j) {
+        const double road = coverage(j, c - hw, c + hw);
+        const double edge = coverage(j, c - hw + 0.3 * lw, c - hw + 1.3 * lw) +
+                            coverage(j, c + hw - 1.3 * lw, c + hw - 0.3 * lw);
+        const double centre = coverage(j, c - 0.5 * lw, c + 0.5 * lw);
+        if (road <= 0) continue;
+        for (int i = 0; i < n; ++i) {
+          std::uint8_t& px = tile.at<std::uint8_t>(i, j);
+          const double asphalt = 80.0 + 0.12 * (double(base.at<std::uint8_t>(i, j)) - 128.0);
+          double v = asphalt;
+          if (edge > 0) v = v + edge * (215.0 - v);
+          if (centre > 0) {
+            const double ph = std::fmod(double(i), 2.0 * dash);
+            const double on = coverage(ph, 0.0, dash) + coverage(ph, 2.0 * dash, 3.0 * dash);
+            v = v + centre * std::min(on, 1.0) * (215.0 - v);
+          }
+          px = cv::saturate_cast<std::uint8_t>(double(px) + road * (v - double(px)));
+        }
+      }
+    }
+  }
+  return tile;
+}
+
+}  // namespace
+
+// ---- scenario presets ----------------------------------------------------------------------
+
+std::vector<std::string> scenario_names() { return {"paper-stationary", "paper-moving", "uav"}; }
+
+Scenario scenario(const std::string& name, int frames, std::uint64_t seed) {
+  Scenario s;
+  s.name = name;
+  s.seed = seed;
+  if (name == "paper-stationary" || name == "paper-moving") {
+    // Logitech-class webcam, ~60° horizontal field of view, 640×480.
+    const double f = 320.0 / std::tan(30.0 * kDeg);
+    s.camera.width = 640;
+    s.camera.height = 480;
+    s.camera.intrinsics = Intrinsics{f, f, 319.5, 239.5, {}};
+    s.ground.elevation = 0.0;  // the lab floor is the datum
+    s.ground.origin_altitude = 0.0;
+    s.ground.tile = 4096;
+    s.target = TargetSpec{};  // 125 mm between the points
+    s.trajectory.offset_ned = Vec3(0.0, 0.0, -1.3);
+    s.trajectory.wander = Vec3(0.12, 0.12, 0.28);  // hand-held: 1.0–1.6 m above the target
+    s.trajectory.wander_hz = 0.12;
+    s.trajectory.yaw = 0.0;
+    s.trajectory.yaw_wander = 35.0 * kDeg;
+    s.trajectory.roll_wander = 4.0 * kDeg;
+    s.trajectory.pitch_wander = 4.0 * kDeg;
+    s.trajectory.attitude_hz = 0.25;
+    s.trajectory.gimbal = GimbalMode::fixed;  // webcam pointed straight down when level
+    s.trajectory.azimuth = 0.0;
+    s.trajectory.elevation = 90.0 * kDeg;
+    s.noise.attitude = 0.2 * kDeg;   // OptiTrack rigid body
+    s.noise.position = 0.001;
+    s.noise.altitude = 0.001;
+    s.noise.image = 2.0;
+    s.noise.blur = 0.7;
+    s.timing.fps = 10.0;
+    s.timing.frame_jitter = 0.004;
+    s.timing.camera_latency = 0.05;
+    s.timing.telemetry_rate = 100.0;
+    s.timing.frames = 300;
+    if (name == "paper-moving") {
+      s.target.motion = TargetMotion::circle;
+      s.target.center_ne = Vec2(0.0, 0.0);
+      s.target.radius = 0.3;
+      s.target.speed = 0.04;
+      s.target.roughness = 0.25;
+      s.target.roughness_hz = 0.05;
+      s.trajectory.follow = 0.8;
+      s.trajectory.wander = Vec3(0.08, 0.08, 0.25);
+      s.timing.frames = 450;
+    }
+  } else if (name == "uav") {
+    const double f = 960.0 / std::tan(30.0 * kDeg);
+    s.camera.width = 1920;
+    s.camera.height = 1080;
+    s.camera.intrinsics = Intrinsics{f, f, 959.5, 539.5, {}};
+    s.ground.elevation = 37.0;        // the ground is 37 m above the datum ...
+    s.ground.origin_altitude = 37.0;  // ... and the NED origin (home) is on it
+    s.ground.tile = 8192;
+    s.ground.road = RoadSpec{true, 0.0, 7.0, 0.15, 3.0};
+    s.target.length = 4.5;
+    s.target.width = 1.8;
+    s.target.marker = 0.25;
+    s.target.margin = 0.25;
+    s.target.plate_gray = 60;
+    s.target.motion = TargetMotion::line;
+    s.target.center_ne = Vec2(0.0, 1.75);  // right-hand lane, driving north
+    s.target.heading = 0.0;
+    s.target.speed = 10.0;
+    s.target.roughness = 0.1;
+    s.target.roughness_hz = 0.1;
+    s.trajectory.offset_ned = Vec3(-10.0, -12.0, -50.0);
+    s.trajectory.follow = 1.0;
+    s.trajectory.wander = Vec3(6.0, 6.0, 1.5);
+    s.trajectory.wander_hz = 0.05;
+    s.trajectory.yaw = 0.0;
+    s.trajectory.yaw_wander = 15.0 * kDeg;
+    s.trajectory.roll_wander = 3.0 * kDeg;
+    s.trajectory.pitch_wander = 3.0 * kDeg;
+    s.trajectory.attitude_hz = 0.4;
+    s.trajectory.gimbal = GimbalMode::track;
+    s.trajectory.elevation_min = 60.0 * kDeg;
+    s.trajectory.elevation_max = 90.0 * kDeg;
+    s.trajectory.pointing_jitter = 1.5 * kDeg;
+    s.trajectory.lever_body = Vec3(0.1, 0.0, 0.15);
+    s.trajectory.lever_gimbal = Vec3(0.03, 0.0, 0.0);
+    s.noise.attitude = 0.3 * kDeg;
+    s.noise.gimbal = 0.1 * kDeg;
+    s.noise.position = 0.5;
+    s.noise.altitude = 0.3;
+    s.noise.image = 1.5;
+    s.noise.blur = 0.6;
+    s.timing.fps = 30.0;
+    s.timing.camera_latency = 0.08;
+    s.timing.telemetry_rate = 50.0;
+    s.timing.frames = 600;
+  } else {
+    std::string names;
+    for (const auto& n : scenario_names()) names += (names.empty() ? "" : ", ") + n;
+    bad("unknown scenario '" + name + "' (known: " + names + ")");
+  }
+  if (frames >= 0) s.timing.frames = frames;
+  return s;
+}
+
+void validate(const Scenario& s) {
+  const CameraSpec& c = s.camera;
+  if (c.width < 8 || c.height < 8 || c.width > 16384 || c.height > 16384)
+    bad("camera.width and camera.height must be in [8, 16384]");
+  if (!c.intrinsics.valid()) bad("camera.intrinsics must be finite with fx, fy > 0");
+  const GroundSpec& g = s.ground;
+  if (!std::isfinite(g.elevation) || !std::isfinite(g.origin_altitude))
+    bad("ground.elevation and ground.origin_altitude must be finite");
+  if (g.image.empty()) {
+    if (g.tile < 256 || g.tile > 16384 || (g.tile & (g.tile - 1)) != 0)
+      bad("ground.tile must be a power of two in [256, 16384]");
+    if (!(g.texel >= 0.0) || !std::isfinite(g.texel)) bad("ground.texel must be >= 0 (0: automatic)");
+    if (!(g.shape_coverage >= 0.0 && g.shape_coverage <= 10.0)) bad("ground.shape_coverage must be in [0, 10]");
+  } else {
+    if (g.image.depth() != CV_8U || (g.image.channels() != 1 && g.image.channels() != 3))
+      bad("ground.image must be 8-bit with 1 or 3 channels");
+    if (g.image.cols < 16 || g.image.rows < 16) bad("ground.image must be at least 16 × 16");
+    if (!(g.image_gsd > 0.0) || !std::isfinite(g.image_gsd)) bad("ground.image_gsd must be > 0");
+  }
+  if (g.road.enabled && !(g.road.width > 0 && g.road.line_width > 0 && g.road.dash > 0 &&
+                          std::isfinite(g.road.east)))
+    bad("ground.road: width, line_width, dash must be > 0 and east finite");
+  const TargetSpec& t = s.target;
+  if (!(t.length > 0.0) || !std::isfinite(t.length)) bad("target.length must be > 0");
+  if (!(t.marker > 0.0) || !std::isfinite(t.marker)) bad("target.marker must be > 0");
+  if (!(t.marker < 0.5 * t.length)) bad("target.marker must be < target.length / 2");
+  if (!(t.width > 0.0) || !std::isfinite(t.width)) bad("target.width must be > 0");
+  if (!(t.margin >= 0.0) || !std::isfinite(t.margin)) bad("target.margin must be >= 0");
+  if (t.plate_gray < 0 || t.plate_gray > 255) bad("target.plate_gray must be in [0, 255]");
+  if (!std::isfinite(t.height)) bad("target.height must be finite");
+  if (!t.center_ne.allFinite() || !std::isfinite(t.heading) || !std::isfinite(t.speed))
+    bad("target.center_ne, heading and speed must be finite");
+  if (t.motion == TargetMotion::circle && !(t.radius > 0.0)) bad("target.radius must be > 0");
+  if (!(t.roughness >= 0.0 && t.roughness < 1.0)) bad("target.roughness must be in [0, 1)");
+  if (!(t.roughness_hz > 0.0) || !std::isfinite(t.roughness_hz)) bad("target.roughness_hz must be > 0");
+  const TrajectorySpec& r = s.trajectory;
+  if (!finite(r.offset_ned) || !finite(r.wander) || !finite(r.lever_body) || !finite(r.lever_gimbal))
+    bad("trajectory vectors must be finite");
+  if ((r.wander.array() < 0).any()) bad("trajectory.wander must be >= 0");
+  if (!(r.wander_hz > 0.0) || !(r.attitude_hz > 0.0)) bad("trajectory.wander_hz and attitude_hz must be > 0");
+  for (double a : {r.follow, r.yaw, r.yaw_rate, r.yaw_wander, r.roll_wander, r.pitch_wander, r.azimuth,
+                   r.elevation, r.elevation_min, r.elevation_max, r.pointing_jitter})
+    if (!std::isfinite(a)) bad("trajectory angles and follow must be finite");
+  if (r.gimbal == GimbalMode::track && !(r.elevation_min <= r.elevation_max))
+    bad("trajectory.elevation_min must be <= elevation_max");
+  const NoiseSpec& n = s.noise;
+  for (double a : {n.attitude, n.gimbal, n.position, n.altitude, n.image, n.blur})
+    if (!(a >= 0.0) || !std::isfinite(a)) bad("noise σ values must be finite and >= 0");
+  if (!finite(n.attitude_bias) || !finite(n.position_bias) || !std::isfinite(n.altitude_bias))
+    bad("noise biases must be finite");
+  const TimingSpec& m = s.timing;
+  if (m.frames < 1 || m.frames > 10000000) bad("timing.frames must be >= 1");
+  if (!(m.fps > 0.0) || !std::isfinite(m.fps)) bad("timing.fps must be > 0");
+  if (!(m.frame_jitter >= 0.0) || !std::isfinite(m.frame_jitter)) bad("timing.frame_jitter must be >= 0");
+  if (!(m.camera_latency >= 0.0) || !std::isfinite(m.camera_latency)) bad("timing.camera_latency must be >= 0");
+  if (!(m.telemetry_rate > 0.0) || !std::isfinite(m.telemetry_rate)) bad("timing.telemetry_rate must be > 0");
+  if (!(m.telemetry_lead >= 0.0) || !std::isfinite(m.telemetry_lead)) bad("timing.telemetry_lead must be >= 0");
+}
+
+// ---- helpers -------------------------------------------------------------------------------
+
+Vec3 euler_from_body_from_ned(const Mat3& C) noexcept {
+  const double roll = std::atan2(C(1, 2), C(2, 2));
+  const double pitch = std::asin(std::clamp(-C(0, 2), -1.0, 1.0));
+  const double yaw = std::atan2(C(0, 1), C(0, 0));
+  return Vec3(roll, pitch, yaw);
+}
+
+Vec4 quaternion_from_body_from_ned(const Mat3& C_bv) noexcept {
+  const Eigen::Quaterniond q(Mat3(C_bv.transpose()));  // R(q_vb) = C_vb
+  Vec4 v(q.w(), q.x(), q.y(), q.z());
+  if (v[0] < 0) v = -v;
+  return v / v.norm();
+}
+
+// ---- simulator -----------------------------------------------------------------------------
+
+struct Simulator::Impl {
+  Scenario s;
+  // Motion generators.
+  Smooth tgt_r, tgt_s, wander[3], yaw_n, roll_n, pitch_n, jit_az, jit_el;
+  // Camera.
+  Mat3 Kmat;
+  cv::Mat rays;  // CV_32FC2 undistorted normalized (x, y) per pixel; NaN where undistortion fails
+  // Ground texture.
+  cv::Mat ground;
+  double texel = 0.0;
+  // Target texture (premultiplied gray and alpha), its texel, and the saddle coordinates.
+  // Target textures at several resolutions (a mip ladder, ×1.25 per step); a frame uses the
+  // finest whose texel is at least the pixel footprint, so bilinear sampling anti-aliases.
+  struct TargetLevel {
+    cv::Mat gray, alpha;  // gray is 0 outside the plate (premultiplied by alpha)
+    double texel = 0.0, col_mid = 0.0, row_mid = 0.0;
+  };
+  std::vector<TargetLevel> tgt_levels;
+  double fp_min = 0.0, fp_max = 0.0;
+  double footprint = 0.0;
+
+  // -- motion --
+  struct TargetState {
+    Vec2 c = Vec2::Zero(), v = Vec2::Zero();
+    double heading = 0.0;
+  };
+
+  TargetState target_at(double t) const {
+    const TargetSpec& T = s.target;
+    TargetState st;
+    const double tr = 1.0 / (2.0 * kPi * T.roughness_hz);
+    switch (T.motion) {
+      case TargetMotion::stationary:
+        st.c = T.center_ne;
+        st.heading = T.heading;
+        break;
+      case TargetMotion::circle: {
+        const double w0 = T.speed / T.radius;
+        const double th = T.heading + w0 * (t + T.roughness * tr * tgt_s.value(t));
+        const double thd = w0 * (1.0 + T.roughness * tr * tgt_s.deriv(t));
+        const double r = T.radius * (1.0 + T.roughness * tgt_r.value(t));
+        const double rd = T.radius * T.roughness * tgt_r.deriv(t);
+        const Vec2 e(std::cos(th), std::sin(th)), et(-std::sin(th), std::cos(th));
+        st.c = T.center_ne + r * e;
+        st.v = rd * e + r * thd * et;
+        st.heading = st.v.squaredNorm() > 0 ? std::atan2(st.v.y(), st.v.x()) : th + kPi / 2;
+        break;
+      }
+      case TargetMotion::line: {
+        const double sd = T.speed * (t + T.roughness * tr * tgt_s.value(t));
+        const double sdd = T.speed * (1.0 + T.roughness * tr * tgt_s.deriv(t));
+        const Vec2 d(std::cos(T.heading), std::sin(T.heading));
+        st.c = T.center_ne + sd * d;
+        st.v = sdd * d;
+        st.heading = T.heading;
+        break;
+      }
+    }
+    return st;
+  }
+
+  struct Pose {
+    Vec3 uav = Vec3::Zero();
+    Vec3 euler = Vec3::Zero();
+    Mat3 C_bv = Mat3::Identity(), C_gb = Mat3::Identity();
+    double az = 0.0, el = 0.0;
+  };
+
+  Pose pose_at(double t, const TargetState& ts) const {
+    const TrajectorySpec& R = s.trajectory;
+    Pose p;
+    p.uav = R.offset_ned + R.follow * Vec3(ts.c.x(), ts.c.y(), 0.0);
+    for (int i = 0; i < 3; ++i) p.uav[i] += R.wander[i] * wander[i].value(t);
+    p.euler = Vec3(R.roll_wander * roll_n.value(t), R.pitch_wander * pitch_n.value(t),
+                   wrap_pi(R.yaw + R.yaw_rate * t + R.yaw_wander * yaw_n.value(t)));
+    p.C_bv = body_from_ned(p.euler[0], p.euler[1], p.euler[2]);
+    if (R.gimbal == GimbalMode::fixed) {
+      p.az = R.azimuth;
+      p.el = R.elevation;
+    } else {
+      const Vec3 aim(ts.c.x(), ts.c.y(), s.target_down());
+      const Vec3 pivot = p.uav + p.C_bv.transpose() * R.lever_body;
+      const Vec3 los_b = p.C_bv * (aim - pivot);
+      p.az = std::atan2(los_b.y(), los_b.x()) + R.pointing_jitter * jit_az.value(t);
+      p.el = std::atan2(los_b.z(), std::hypot(los_b.x(), los_b.y())) + R.pointing_jitter * jit_el.value(t);
+      p.el = std::clamp(p.el, R.elevation_min, R.elevation_max);
+    }
+    p.C_gb = gimbal_from_body(p.az, p.el);
+    return p;
+  }
+
+  Truth truth_at(double t) const {
+    Truth tr;
+    tr.time = t;
+    const TargetState ts = target_at(t);
+    const Pose p = pose_at(t, ts);
+    tr.C_bv = p.C_bv;
+    tr.C_gb = p.C_gb;
+    tr.C_cv = camera_from_gimbal(s.camera.mount) * p.C_gb * p.C_bv;
+    tr.q_vb = quaternion_from_body_from_ned(p.C_bv);
+    tr.euler = p.euler;
+    tr.gimbal_azimuth = p.az;
+    tr.gimbal_elevation = p.el;
+    tr.uav_ned = p.uav;
+    tr.camera_ned = camera_position(p.uav, p.C_bv, s.trajectory.lever_body, p.C_gb, s.trajectory.lever_gimbal);
+    tr.camera_altitude = s.ground.origin_altitude - tr.camera_ned.z();
+    tr.ground_elevation = s.ground.elevation;
+    const double zt = s.target_down();
+    tr.altitude = zt - tr.camera_ned.z();
+    const Vec3 c(ts.c.x(), ts.c.y(), zt);
+    const Vec3 f(std::cos(ts.heading), std::sin(ts.heading), 0.0);
+    const double L = s.target.length;
+    tr.points_ned.row(0) = (c + 0.5 * L * f).transpose();
+    tr.points_ned.row(1) = (c - 0.5 * L * f).transpose();
+    tr.centroid_ned = c;
+    tr.velocity_ned = Vec3(ts.v.x(), ts.v.y(), 0.0);
+    tr.target_heading = wrap_pi(ts.heading);
+    tr.visible = true;
+    for (int i = 0; i < 2; ++i) {
+      Vec2 uv;
+      const Status st = project(s.camera.intrinsics, tr.C_cv * (tr.points_ned.row(i).transpose() - tr.camera_ned), &uv);
+      if (st == Status::ok) {
+        tr.pixels.row(i) = uv.transpose();
+        tr.in_image[i] = uv.x() >= 0 && uv.y() >= 0 && uv.x() <= s.camera.width - 1 && uv.y() <= s.camera.height - 1;
+      } else {
+        tr.pixels.row(i).setConstant(std::numeric_limits<double>::quiet_NaN());
+        tr.in_image[i] = false;
+      }
+      tr.visible = tr.visible && tr.in_image[i];
+    }
+    return tr;
+  }
+
+  double capture_time(int k) const {
+    const double dt = 1.0 / s.timing.fps;
+    double t = k * dt;
+    if (s.timing.frame_jitter > 0) {
+      // Clamped to ±0.45 dt, so capture times stay strictly increasing; frame 0 is at t = 0.
+      const double j = s.timing.frame_jitter * gauss(s.seed, kFrameJitter, std::uint64_t(k));
+      if (k > 0) t += std::clamp(j, -0.45 * dt, 0.45 * dt);
+    }
+    return t;
+  }
+
+  // -- telemetry --
+  TelemetrySample telemetry_from(double stamp, const Truth& tr, bool noisy, std::uint64_t j) const {
+    TelemetrySample o;
+    o.stamp = stamp;
+    Mat3 C_bv = tr.C_bv;
+    double az = tr.gimbal_azimuth, el = tr.gimbal_elevation;
+    Vec3 uav = tr.uav_ned;
+    double alt = tr.camera_altitude;
+    if (noisy) {
+      const NoiseSpec& n = s.noise;
+      auto g = [&](std::uint64_t k) { return gauss(s.seed, kTelemetry, 16 * j + k); };
+      const Vec3 dr = n.attitude_bias + n.attitude * Vec3(g(0), g(1), g(2));
+      if (dr.squaredNorm() > 0) C_bv = rotation_from_vector(dr) * C_bv;
+      az += n.gimbal * g(3);
+      el += n.gimbal * g(4);
+      uav += n.position_bias + n.position * Vec3(g(5), g(6), g(7));
+      alt += n.altitude_bias + n.altitude * g(8);
+    }
+    o.q_vb = quaternion_from_body_from_ned(C_bv);
+    o.euler = noisy ? euler_from_body_from_ned(C_bv) : tr.euler;
+    o.gimbal_azimuth = az;
+    o.gimbal_elevation = el;
+    o.uav_ned = uav;
+    o.camera_ned = noisy ? camera_position(uav, C_bv, s.trajectory.lever_body, gimbal_from_body(az, el),
+                                           s.trajectory.lever_gimbal)
+                         : tr.camera_ned;
+    o.camera_altitude = alt;
+    return o;
+  }
+
+  double telemetry_start() const { return -s.timing.telemetry_lead; }
+  double telemetry_time(long j) const { return telemetry_start() + double(j) / s.timing.telemetry_rate; }
+
+  std::vector<TelemetrySample> telemetry(double t0, double t1) const {
+    std::vector<TelemetrySample> out;
+    const double rate = s.timing.telemetry_rate;
+    long j = 0;
+    if (t0 > telemetry_start()) j = std::max(0L, long(std::floor((t0 - telemetry_start()) * rate)) - 1);
+    for (; telemetry_time(j) <= t1; ++j) {
+      const double tj = telemetry_time(j);
+      if (tj > t0) out.push_back(telemetry_from(tj, truth_at(tj), true, std::uint64_t(j)));
+    }
+    return out;
+  }
+
+  // -- rendering --
+  void build_rays() {
+    const Intrinsics& K = s.camera.intrinsics;
+    rays.create(s.camera.height, s.camera.width, CV_32FC2);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (int v = 0; v < rays.rows; ++v) {
+      auto* row = rays.ptr<cv::Vec2f>(v);
+      for (int u = 0; u < rays.cols; ++u) {
+        Vec2 xy;
+        if (undistort(K, Vec2(u, v), &xy) == Status::ok) row[u] = cv::Vec2f(float(xy.x()), float(xy.y()));
+        else row[u] = cv::Vec2f(nan, nan);
+      }
+    }
+  }
+
+  /// Metres per pixel (sqrt of the area) on the target plane at pixel uv, or NaN.
+  double footprint_at(const Truth& tr, const Vec2& uv) const {
+    const Intrinsics& K = s.camera.intrinsics;
+    const Mat3 C_vc = tr.C_cv.transpose();
+    auto ground = [&](const Vec2& p, Vec3* X) {
+      const Vec3 r = C_vc * Vec3((p.x() - K.cx) / K.fx, (p.y() - K.cy) / K.fy, 1.0);
+      if (!(r.z() > 1e-6)) return false;
+      *X = tr.camera_ned + r * (tr.altitude / r.z());
+      return true;
+    };
+    Vec3 a, b, c;
+    if (!ground(uv, &a) || !ground(uv + Vec2(1, 0), &b) || !ground(uv + Vec2(0, 1), &c))
+      return std::numeric_limits<double>::quiet_NaN();
+    return std::sqrt((b - a).cross(c - a).norm());
+  }
+
+  void build_footprint() {
+    const int n = s.timing.frames;
+    const int m = std::min(n, 64);
+    std::vector<double> fp;
+    for (int i = 0; i < m; ++i) {
+      const int k = m == 1 ? 0 : int(std::lround(double(i) * (n - 1) / (m - 1)));
+      const Truth tr = truth_at(capture_time(k));
+      Vec2 uv = Vec2(s.camera.intrinsics.cx, s.camera.intrinsics.cy);
+      Vec2 mid = 0.5 * (tr.pixels.row(0) + tr.pixels.row(1)).transpose();
+      if (mid.allFinite() && mid.x() >= 0 && mid.y() >= 0 && mid.x() < s.camera.width && mid.y() < s.camera.height)
+        uv = mid;
+      const double f = footprint_at(tr, uv);
+      if (std::isfinite(f)) fp.push_back(f);
+    }
+    if (fp.empty()) bad("trajectory: the camera never sees the target plane");
+    std::sort(fp.begin(), fp.end());
+    footprint = fp[fp.size() / 2];
+    fp_min = fp.front();
+    fp_max = fp.back();
+  }
+
+  void build_ground() {
+    const GroundSpec& g = s.ground;
+    if (g.image.empty()) {
+      texel = g.texel > 0 ? g.texel : footprint;
+      ground = procedural_ground(g, texel, s.seed);
+    } else {
+      cv::Mat gray;
+      if (g.image.channels() == 3) cv::cvtColor(g.image, gray, cv::COLOR_BGR2GRAY);
+      else gray = g.image.clone();
+      texel = g.image_gsd;
+      while (texel * 2.0 <= footprint && gray.cols >= 32 && gray.rows >= 32 && gray.cols % 2 == 0 &&
+             gray.rows % 2 == 0) {
+        gray = downsample_periodic(gray);
+        texel *= 2.0;
+      }
+      ground = gray;
+    }
+  }
+
+  TargetLevel make_target_level(int nL) const {
+    const TargetSpec& T = s.target;
+    TargetLevel L;
+    L.texel = T.length / nL;
+    const int m = std::max(2, int(std::lround(T.marker / L.texel)));
+    const int mg = std::max(1, int(std::lround(T.margin / L.texel)));
+    int w = std::max(2 * m + 2 * mg, int(std::lround(T.width / L.texel)));
+    w += w % 2;
+    const int border = 1;  // transparent frame: bilinear sampling fades the plate's edge
+    const int cols = nL + 2 * m + 2 * mg + 2 * border, rows = w + 2 * border;
+    // Saddles on texel corners (texel centres are integers, so corners are at half-integers).
+    const double c_rear = border + mg + m - 0.5, c_front = c_rear + nL, r_mid = border + w / 2 - 0.5;
+    L.col_mid = 0.5 * (c_rear + c_front);
+    L.row_mid = r_mid;
+    L.gray = cv::Mat::zeros(rows, cols, CV_8U);
+    L.alpha = cv::Mat::zeros(rows, cols, CV_8U);
+    for (int i = border; i < rows - border; ++i)
+      for (int j = border; j < cols - border; ++j) {
+        int v = T.plate_gray;
+        for (int k = 0; k < 2; ++k) {
+          const double cs = k == 0 ? c_front : c_rear;
+          if (std::abs(j - cs) < m && std::abs(i - r_mid) < m) {
+            const bool sx = j > cs, sy = i > r_mid;
+            const bool white = (sx == sy) == (k == 0);
+            v = white ? 235 : 20;
+          }
+        }
+        L.gray.at<std::uint8_t>(i, j) = std::uint8_t(v);
+        L.alpha.at<std::uint8_t>(i, j) = 255;
+      }
+    return L;
+  }
+
+  void build_target() {
+    const double L = s.target.length;
+    // From texels of fp_min / 1.25 up to beyond fp_max · 1.25; at least 8 texels along l.
+    int prev = -1;
+    for (double tx = fp_min / 1.25;; tx *= 1.25) {
+      const int nL = std::max(8, int(std::floor(L / tx)));
+      if (nL != prev) tgt_levels.push_back(make_target_level(nL));
+      prev = nL;
+      if (tx > fp_max * 1.25 || nL == 8 || tgt_levels.size() > 40) break;
+    }
+  }
+
+  const TargetLevel& target_level(const Truth& tr) const {
+    Vec2 mid = 0.5 * (tr.pixels.row(0) + tr.pixels.row(1)).transpose();
+    double fp = mid.allFinite() ? footprint_at(tr, mid) : std::numeric_limits<double>::quiet_NaN();
+    if (!std::isfinite(fp)) fp = footprint;
+    for (const TargetLevel& l : tgt_levels)
+      if (l.texel >= fp) return l;
+    return tgt_levels.back();
+  }
+
+  /// Texture → camera-ray homography pieces. Ground: X − p_c = A · (col, row, 1).
+  Mat3 ground_A(const Truth& tr, double col0, double row0) const {
+    Mat3 A;
+    // north = −row·texel, east = col·texel, with the tile origin shifted by (col0, row0) texels.
+    A << 0, -texel, -row0 * texel - tr.camera_ned.x(),
+         texel, 0, col0 * texel - tr.camera_ned.y(),
+         0, 0, s.plane_down() - tr.camera_ned.z();
+    return A;
+  }
+
+  Mat3 target_B(const Truth& tr, const TargetLevel& lv) const {
+    const Vec3 f(std::cos(tr.target_heading), std::sin(tr.target_heading), 0.0);
+    const Vec3 r(-f.y(), f.x(), 0.0);
+    const Vec3 base = tr.centroid_ned - tr.camera_ned - lv.col_mid * lv.texel * f - lv.row_mid * lv.texel * r;
+    Mat3 B;
+    B.col(0) = lv.texel * f;
+    B.col(1) = lv.texel * r;
+    B.col(2) = base;
+    return B;
+  }
+
+  void render_ground(const Truth& tr, cv::Mat& out) const {
+    const int W = s.camera.width, H = s.camera.height;
+    const double N = ground.cols, M = ground.rows;
+    const Intrinsics& K = s.camera.intrinsics;
+    // Re-centre the tile on the optical axis' ground point (keeps coordinates small).
+    Mat3 A = ground_A(tr, 0, 0);
+    Mat3 G = (tr.C_cv * A).inverse();  // normalized ray → texture (homogeneous)
+    double col0 = 0, row0 = 0;
+    {
+      const Vec3 c = G * Vec3(0, 0, 1);
+      if (c.z() > 1e-9) {
+        col0 = N * std::floor(c.x() / c.z() / N);
+        row0 = M * std::floor(c.y() / c.z() / M);
+        A = ground_A(tr, col0, row0);
+        G = (tr.C_cv * A).inverse();
+      }
+    }
+    // Fast path: no distortion, all four corners below the horizon, small coordinates.
+    bool fast = !K.has_distortion();
+    if (fast) {
+      for (const Vec2& uv : {Vec2(-0.5, -0.5), Vec2(W - 0.5, -0.5), Vec2(-0.5, H - 0.5), Vec2(W - 0.5, H - 0.5)}) {
+        const Vec3 c = G * Vec3((uv.x() - K.cx) / K.fx, (uv.y() - K.cy) / K.fy, 1.0);
+        const Vec3 ray = tr.C_cv.transpose() * Vec3((uv.x() - K.cx) / K.fx, (uv.y() - K.cy) / K.fy, 1.0);
+        if (!(ray.normalized().z() > 0.02) || !(c.z() > 0) || std::abs(c.x() / c.z()) > 30000 ||
+            std::abs(c.y() / c.z()) > 30000)
+          fast = false;
+      }
+    }
+    if (fast) {
+      Mat3 Kc;
+      Kc << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
+      const Mat3 Hm = Kc * tr.C_cv * A;  // texture → pixel
+      cv::Mat Hcv(3, 3, CV_64F);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) Hcv.at<double>(i, j) = Hm(i, j);
+      cv::warpPerspective(ground, out, Hcv, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_WRAP);
+      return;
+    }
+    // General path: per-pixel rays (undistorted) → plane → wrapped texture coordinates.
+    cv::Mat map(H, W, CV_32FC2);
+    cv::Mat sky;
+    const Mat3 C_vc = tr.C_cv.transpose();
+    const double zmin = 0.02;  // rays within ~1° of the horizon show the sky
+    for (int v = 0; v < H; ++v) {
+      const auto* r = rays.ptr<cv::Vec2f>(v);
+      auto* o = map.ptr<cv::Vec2f>(v);
+      for (int u = 0; u < W; ++u) {
+        const double x = r[u][0], y = r[u][1];
+        const double cz = G(2, 0) * x + G(2, 1) * y + G(2, 2);
+        const double dz = C_vc(2, 0) * x + C_vc(2, 1) * y + C_vc(2, 2);
+        if (!(cz > 0) || !(dz > zmin * std::sqrt(x * x + y * y + 1.0))) {
+          if (sky.empty()) sky = cv::Mat::zeros(H, W, CV_8U);
+          sky.at<std::uint8_t>(v, u) = 255;
+          o[u] = cv::Vec2f(0.f, 0.f);
+          continue;
+        }
+        double cc = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / cz;
+        double rr = (G(1, 0) * x + G(1, 1) * y + G(1, 2)) / cz;
+        cc -= N * std::floor(cc / N);
+        rr -= M * std::floor(rr / M);
+        o[u] = cv::Vec2f(float(cc), float(rr));
+      }
+    }
+    cv::remap(ground, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_WRAP);
+    if (!sky.empty()) out.setTo(cv::Scalar(200), sky);
+  }
+
+  void render_target(const Truth& tr, cv::Mat& out) const {
+    const int W = s.camera.width, H = s.camera.height;
+    const TargetLevel& lv = target_level(tr);
+    const Mat3 B = target_B(tr, lv);
+    const Mat3 CB = tr.C_cv * B;
+    // Bounding box: the texture outline (and edge midpoints, for distortion) projected.
+    int u0 = W, v0 = H, u1 = -1, v1 = -1;
+    bool whole = false;
+    const double cw = lv.gray.cols - 0.5, rh = lv.gray.rows - 0.5;
+    for (int i = 0; i <= 4 && !whole; ++i)
+      for (int j = 0; j <= 4; ++j) {
+        if (i > 0 && i < 4 && j > 0 && j < 4) continue;
+        const Vec3 Xc = CB * Vec3(-0.5 + (cw + 0.5) * i / 4.0, -0.5 + (rh + 0.5) * j / 4.0, 1.0);
+        Vec2 uv;
+        if (project(s.camera.intrinsics, Xc, &uv) != Status::ok) {
+          whole = true;
+          break;
+        }
+        u0 = std::min(u0, int(std::floor(uv.x())) - 3);
+        v0 = std::min(v0, int(std::floor(uv.y())) - 3);
+        u1 = std::max(u1, int(std::ceil(uv.x())) + 3);
+        v1 = std::max(v1, int(std::ceil(uv.y())) + 3);
+      }
+    if (whole) {
+      u0 = 0; v0 = 0; u1 = W - 1; v1 = H - 1;
+    }
+    u0 = std::max(u0, 0); v0 = std::max(v0, 0);
+    u1 = std::min(u1, W - 1); v1 = std::min(v1, H - 1);
+    if (u1 < u0 || v1 < v0) return;
+    const Mat3 G = CB.inverse();
+    const cv::Rect roi(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
+    cv::Mat map(roi.height, roi.width, CV_32FC2);
+    for (int v = 0; v < roi.height; ++v) {
+      const auto* r = rays.ptr<cv::Vec2f>(v + v0) + u0;
+      auto* o = map.ptr<cv::Vec2f>(v);
+      for (int u = 0; u < roi.width; ++u) {
+        const double x = r[u][0], y = r[u][1];
+        const double cz = G(2, 0) * x + G(2, 1) * y + G(2, 2);
+        if (!(cz > 0)) {
+          o[u] = cv::Vec2f(-10.f, -10.f);
+          continue;
+        }
+        o[u] = cv::Vec2f(float((G(0, 0) * x + G(0, 1) * y + G(0, 2)) / cz),
+                         float((G(1, 0) * x + G(1, 1) * y + G(1, 2)) / cz));
+      }
+    }
+    cv::Mat tg, ta;
+    cv::remap(lv.gray, tg, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(lv.alpha, ta, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::Mat dst = out(roi);
+    for (int v = 0; v < roi.height; ++v) {
+      auto* d = dst.ptr<std::uint8_t>(v);
+      const auto* g = tg.ptr<std::uint8_t>(v);
+      const auto* a = ta.ptr<std::uint8_t>(v);
+      for (int u = 0; u < roi.width; ++u) {
+        if (a[u] == 0) continue;
+        // lv.gray is opaque inside the plate and 0 outside, i.e. already premultiplied.
+        d[u] = cv::saturate_cast<std::uint8_t>(d[u] + g[u] - d[u] * (a[u] / 255.0));
+      }
+    }
+  }
+
+  void render_clean(const Truth& tr, cv::Mat& out) const {
+    render_ground(tr, out);
+    render_target(tr, out);
+  }
+
+  void add_effects(int k, cv::Mat& out) const {
+    if (s.noise.blur > 0) cv::GaussianBlur(out, out, cv::Size(0, 0), s.noise.blur, s.noise.blur, cv::BORDER_REFLECT);
+    if (s.noise.image > 0) {
+      // Irwin–Hall(4) approximation of a Gaussian from one 64-bit hash per pixel: mean 2,
+      // variance 1/3 → scaled to unit variance.
+      const double sc = s.noise.image * std::sqrt(3.0) / 65536.0;
+      const std::uint64_t base = hash3(s.seed, kImageNoise, std::uint64_t(k));
+      for (int v = 0; v < out.rows; ++v) {
+        auto* p = out.ptr<std::uint8_t>(v);
+        std::uint64_t ctr = base + std::uint64_t(v) * std::uint64_t(out.cols) * 0x9E3779B97F4A7C15ull;
+        for (int u = 0; u < out.cols; ++u) {
+          const std::uint64_t h = splitmix64(ctr + std::uint64_t(u));
+          const double sum = double(h & 0xFFFF) + double((h >> 16) & 0xFFFF) + double((h >> 32) & 0xFFFF) +
+                             double(h >> 48);
+          const double n = (sum - 2.0 * 65535.0) * sc;
+          p[u] = cv::saturate_cast<std::uint8_t>(double(p[u]) + n);
+        }
+      }
+    }
+  }
+};
+
+Simulator::Simulator(Scenario s) : impl_(std::make_unique<Impl>()) {
+  validate(s);
+  Impl& I = *impl_;
+  I.s = std::move(s);
+  const std::uint64_t seed = I.s.seed;
+  const auto& T = I.s.target;
+  const auto& R = I.s.trajectory;
+  I.tgt_r = Smooth(seed, 1, T.roughness_hz);
+  I.tgt_s = Smooth(seed, 2, T.roughness_hz);
+  for (int i = 0; i < 3; ++i) I.wander[i] = Smooth(seed, 3 + i, R.wander_hz);
+  I.yaw_n = Smooth(seed, 6, R.attitude_hz);
+  I.roll_n = Smooth(seed, 7, R.attitude_hz);
+  I.pitch_n = Smooth(seed, 8, R.attitude_hz);
+  I.jit_az = Smooth(seed, 9, R.attitude_hz);
+  I.jit_el = Smooth(seed, 10, R.attitude_hz);
+  for (int k = 0; k < I.s.timing.frames; ++k) {
+    const Truth tr = I.truth_at(I.capture_time(k));
+    if (!(tr.altitude > 0.0)) {
+      std::ostringstream os;
+      os << "trajectory: the camera is not above the target plane at frame " << k << " (h = " << tr.altitude << ")";
+      bad(os.str());
+    }
+  }
+  I.build_rays();
+  I.build_footprint();
+  I.build_ground();
+  I.build_target();
+}
+
+Simulator::~Simulator() = default;
+Simulator::Simulator(Simulator&&) noexcept = default;
+Simulator& Simulator::operator=(Simulator&&) noexcept = default;
+
+const Scenario& Simulator::scenario() const noexcept { return impl_->s; }
+int Simulator::size() const noexcept { return impl_->s.timing.frames; }
+double Simulator::capture_time(int k) const { return impl_->capture_time(k); }
+double Simulator::stamp(int k) const { return impl_->capture_time(k) + impl_->s.timing.camera_latency; }
+Truth Simulator::truth_at(double t) const { return impl_->truth_at(t); }
+double Simulator::telemetry_start() const noexcept { return impl_->telemetry_start(); }
+
+TelemetrySample Simulator::telemetry_sample(long j) const {
+  if (j < 0) throw std::out_of_range("telemetry sample index must be >= 0");
+  const double t = impl_->telemetry_time(j);
+  return impl_->telemetry_from(t, impl_->truth_at(t), true, std::uint64_t(j));
+}
+
+TelemetrySample Simulator::telemetry_exact(double t) const {
+  return impl_->telemetry_from(t, impl_->truth_at(t), false, 0);
+}
+
+std::vector<TelemetrySample> Simulator::telemetry(double t0, double t1) const { return impl_->telemetry(t0, t1); }
+
+void Simulator::render_truth(const Truth& truth, cv::Mat& out) const {
+  out.create(impl_->s.camera.height, impl_->s.camera.width, CV_8U);
+  impl_->render_clean(truth, out);
+}
+
+void Simulator::render_image(int k, cv::Mat& out) const {
+  if (k < 0 || k >= size()) throw std::out_of_range("frame index " + std::to_string(k) + " outside [0, " + std::to_string(size()) + ")");
+  out.create(impl_->s.camera.height, impl_->s.camera.width, CV_8U);
+  impl_->render_clean(truth(k), out);
+  impl_->add_effects(k, out);
+}
+
+Frame Simulator::render(int k) const {
+  Frame f;
+  render_image(k, f.image);
+  f.index = k;
+  f.truth = truth(k);
+  f.stamp = stamp(k);
+  const double t0 = k == 0 ? -std::numeric_limits<double>::infinity() : stamp(k - 1);
+  f.telemetry = telemetry(t0, f.stamp);
+  return f;
+}
+
+const cv::Mat& Simulator::ground_texture() const noexcept { return impl_->ground; }
+double Simulator::ground_texel() const noexcept { return impl_->texel; }
+double Simulator::nominal_footprint() const noexcept { return impl_->footprint; }
+
+}  // namespace relalt::sim
