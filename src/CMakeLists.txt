@@ -14,3 +14,6 @@ set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME
 if(RELALT_NATIVE)
   target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native>)
 endif()
+# The sim's per-pixel ground mapping is written branch-free to vectorize; GCC only if-converts
+# its float compares without trapping math (FP exceptions are never enabled here).
+set_source_files_properties(sim.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")

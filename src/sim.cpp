@@ -235,6 +235,37 @@ cv::Mat procedural_ground(const GroundSpec& g, double texel, std::uint64_t seed)
   return tile;
 }
 
+/// One row of the ground map: undistorted rays (x, y interleaved) → fixed-point (1/32 texel)
+/// texture coordinates wrapped into the N × M tile and offset by `pad`; -512 marks the sky.
+/// Branch-free single precision, so that it vectorizes (sim.cpp is built -fno-trapping-math).
+/// Pinhole rays are computed (x = x0 + u·dx, y fixed), not read: the ray map is 16 MB at 1080p.
+template <bool kPinhole>
+void ground_row(const float* __restrict r, float x0, float dx, float y0, int* __restrict xs, int* __restrict ys,
+                int W, const float* g, const float* d, float z2, float pad, float fN, float fM) {
+  const float invN = 1.f / fN, invM = 1.f / fM;
+  for (int u = 0; u < W; ++u) {
+    const float x = kPinhole ? x0 + float(u) * dx : r[2 * u];
+    const float y = kPinhole ? y0 : r[2 * u + 1];
+    const float cz = g[6] * x + g[7] * y + g[8];
+    const float dz = d[0] * x + d[1] * y + d[2];
+    const float hz = dz * dz - z2 * (x * x + y * y + 1.f);
+    const float iz = 1.f / cz;
+    float cc = (g[0] * x + g[1] * y + g[2]) * iz, rr = (g[3] * x + g[4] * y + g[5]) * iz;
+    float q = cc * invN;
+    float fk = float(int(q));
+    fk = q < fk ? fk - 1.f : fk;
+    cc -= fk * fN;
+    q = rr * invM;
+    fk = float(int(q));
+    fk = q < fk ? fk - 1.f : fk;
+    rr -= fk * fM;
+    const int X = int((cc + pad) * 32.f + 0.5f), Y = int((rr + pad) * 32.f + 0.5f);
+    const int ok = (cz > 0.f) & (dz > 0.f) & (hz > 0.f) & (cc > -1.f) & (rr > -1.f) & (cc < fN + 1.f) & (rr < fM + 1.f);
+    xs[u] = ok ? X : -512;
+    ys[u] = ok ? Y : -512;
+  }
+}
+
 }  // namespace
 
 // ---- scenario presets ----------------------------------------------------------------------
@@ -426,7 +457,8 @@ struct Simulator::Impl {
   Mat3 Kmat;
   cv::Mat rays;  // CV_32FC2 undistorted normalized (x, y) per pixel; NaN where undistortion fails
   // Ground texture.
-  cv::Mat ground;
+  cv::Mat ground_pad;  // the tile with a wrapped border of kPad texels
+  cv::Mat ground;      // view of the tile inside ground_pad
   double texel = 0.0;
   // Target texture (premultiplied gray and alpha), its texel, and the saddle coordinates.
   // Target textures at several resolutions (a mip ladder, ×1.25 per step); a frame uses the
@@ -438,6 +470,18 @@ struct Simulator::Impl {
   std::vector<TargetLevel> tgt_levels;
   double fp_min = 0.0, fp_max = 0.0;
   double footprint = 0.0;
+  std::vector<std::int16_t> noise_table;  // W·H + extra samples of σ·N(0,1), in 1/16 gray levels
+  static constexpr std::size_t noise_table_extra = 1 << 16;
+
+  void build_noise() {
+    if (!(s.noise.image > 0)) return;
+    const std::size_t n = std::size_t(s.camera.width) * std::size_t(s.camera.height) + noise_table_extra;
+    noise_table.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double z = std::clamp(16.0 * s.noise.image * gauss(s.seed, kImageNoise, (1ull << 40) + i), -32000.0, 32000.0);
+      noise_table[i] = std::int16_t(std::lround(z));
+    }
+  }
 
   // -- motion --
   struct TargetState {
@@ -676,6 +720,8 @@ struct Simulator::Impl {
       }
       ground = gray;
     }
+    cv::copyMakeBorder(ground, ground_pad, kPad, kPad, kPad, kPad, cv::BORDER_WRAP);
+    ground = ground_pad(cv::Rect(kPad, kPad, ground.cols, ground.rows));
   }
 
   TargetLevel make_target_level(int nL) const {
@@ -753,71 +799,87 @@ struct Simulator::Impl {
     return B;
   }
 
+  static constexpr int kPad = 2;       // wrapped border around the ground tile [texels]
+  static constexpr int kSky = 200;     // gray level of rays at or above the horizon
+  static constexpr double kZmin = 0.02;  // rays within ~1° of the horizon show the sky
+
   void render_ground(const Truth& tr, cv::Mat& out) const {
     const int W = s.camera.width, H = s.camera.height;
     const double N = ground.cols, M = ground.rows;
     const Intrinsics& K = s.camera.intrinsics;
-    // Re-centre the tile on the optical axis' ground point (keeps coordinates small).
+    const Mat3 C_vc = tr.C_cv.transpose();
     Mat3 A = ground_A(tr, 0, 0);
     Mat3 G = (tr.C_cv * A).inverse();  // normalized ray → texture (homogeneous)
-    double col0 = 0, row0 = 0;
+    // Texture coordinates of the image corners (undistorted pinhole); below the horizon?
+    bool below = true;
+    Vec2 cs[4];
+    {
+      int i = 0;
+      for (const Vec2& uv : {Vec2(-0.5, -0.5), Vec2(W - 0.5, -0.5), Vec2(-0.5, H - 0.5), Vec2(W - 0.5, H - 0.5)}) {
+        const Vec3 x((uv.x() - K.cx) / K.fx, (uv.y() - K.cy) / K.fy, 1.0);
+        const Vec3 c = G * x;
+        if (!((C_vc * x).normalized().z() > kZmin) || !(c.z() > 0)) below = false;
+        cs[i++] = Vec2(c.x() / c.z(), c.y() / c.z());
+      }
+    }
+    // Fast path (no distortion, no sky): one homography, shifted by whole tiles so the view's
+    // footprint centre lies in the tile; used when the whole footprint fits in the padded tile.
+    if (!K.has_distortion() && below) {
+      const Vec2 mid = 0.25 * (cs[0] + cs[1] + cs[2] + cs[3]);
+      const double col0 = N * std::floor(mid.x() / N), row0 = M * std::floor(mid.y() / M);
+      bool fits = true;
+      for (const Vec2& c : cs) {
+        const double x = c.x() - col0, y = c.y() - row0;
+        if (!(x > 1 - kPad && x < N + kPad - 2 && y > 1 - kPad && y < M + kPad - 2)) fits = false;
+      }
+      if (fits) {
+        Mat3 Kc;
+        Kc << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
+        Mat3 T;  // padded-texture coordinates → tile coordinates shifted by (col0, row0)
+        T << 1, 0, col0 - kPad, 0, 1, row0 - kPad, 0, 0, 1;
+        const Mat3 Hm = Kc * tr.C_cv * A * T;  // padded texture → pixel
+        cv::Mat Hcv(3, 3, CV_64F);
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) Hcv.at<double>(i, j) = Hm(i, j);
+        cv::warpPerspective(ground_pad, out, Hcv, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                            cv::Scalar(kSky));
+        return;
+      }
+    }
+    // General path: per-pixel rays (undistorted) → plane → texture coordinates wrapped into
+    // the tile, written directly in cv::remap's fixed-point format (1/32 texel). Single
+    // precision and branch-free so that the compiler vectorizes it; the tile is re-centred on
+    // the view first so the coordinates stay small.
     {
       const Vec3 c = G * Vec3(0, 0, 1);
-      if (c.z() > 1e-9) {
-        col0 = N * std::floor(c.x() / c.z() / N);
-        row0 = M * std::floor(c.y() / c.z() / M);
-        A = ground_A(tr, col0, row0);
+      if (c.z() > 1e-12) {
+        A = ground_A(tr, N * std::floor(c.x() / c.z() / N), M * std::floor(c.y() / c.z() / M));
         G = (tr.C_cv * A).inverse();
       }
     }
-    // Fast path: no distortion, all four corners below the horizon, small coordinates.
-    bool fast = !K.has_distortion();
-    if (fast) {
-      for (const Vec2& uv : {Vec2(-0.5, -0.5), Vec2(W - 0.5, -0.5), Vec2(-0.5, H - 0.5), Vec2(W - 0.5, H - 0.5)}) {
-        const Vec3 c = G * Vec3((uv.x() - K.cx) / K.fx, (uv.y() - K.cy) / K.fy, 1.0);
-        const Vec3 ray = tr.C_cv.transpose() * Vec3((uv.x() - K.cx) / K.fx, (uv.y() - K.cy) / K.fy, 1.0);
-        if (!(ray.normalized().z() > 0.02) || !(c.z() > 0) || std::abs(c.x() / c.z()) > 30000 ||
-            std::abs(c.y() / c.z()) > 30000)
-          fast = false;
-      }
-    }
-    if (fast) {
-      Mat3 Kc;
-      Kc << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
-      const Mat3 Hm = Kc * tr.C_cv * A;  // texture → pixel
-      cv::Mat Hcv(3, 3, CV_64F);
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) Hcv.at<double>(i, j) = Hm(i, j);
-      cv::warpPerspective(ground, out, Hcv, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_WRAP);
-      return;
-    }
-    // General path: per-pixel rays (undistorted) → plane → wrapped texture coordinates.
-    cv::Mat map(H, W, CV_32FC2);
-    cv::Mat sky;
-    const Mat3 C_vc = tr.C_cv.transpose();
-    const double zmin = 0.02;  // rays within ~1° of the horizon show the sky
+    cv::Mat m1(H, W, CV_16SC2), m2(H, W, CV_16UC1);
+    float g[9], d[3];
+    for (int i = 0; i < 9; ++i) g[i] = float(G(i / 3, i % 3));
+    for (int i = 0; i < 3; ++i) d[i] = float(C_vc(2, i));
+    std::vector<int> Xs(W), Ys(W);
     for (int v = 0; v < H; ++v) {
-      const auto* r = rays.ptr<cv::Vec2f>(v);
-      auto* o = map.ptr<cv::Vec2f>(v);
+      const int* xs = Xs.data();
+      const int* ys = Ys.data();
+      if (K.has_distortion())
+        ground_row<false>(rays.ptr<float>(v), 0.f, 0.f, 0.f, Xs.data(), Ys.data(), W, g, d, float(kZmin * kZmin),
+                          float(kPad), float(N), float(M));
+      else
+        ground_row<true>(nullptr, float(-K.cx / K.fx), float(1.0 / K.fx), float((v - K.cy) / K.fy), Xs.data(),
+                         Ys.data(), W, g, d, float(kZmin * kZmin), float(kPad), float(N), float(M));
+      short* o1 = m1.ptr<short>(v);
+      std::uint16_t* o2 = m2.ptr<std::uint16_t>(v);
       for (int u = 0; u < W; ++u) {
-        const double x = r[u][0], y = r[u][1];
-        const double cz = G(2, 0) * x + G(2, 1) * y + G(2, 2);
-        const double dz = C_vc(2, 0) * x + C_vc(2, 1) * y + C_vc(2, 2);
-        if (!(cz > 0) || !(dz > zmin * std::sqrt(x * x + y * y + 1.0))) {
-          if (sky.empty()) sky = cv::Mat::zeros(H, W, CV_8U);
-          sky.at<std::uint8_t>(v, u) = 255;
-          o[u] = cv::Vec2f(0.f, 0.f);
-          continue;
-        }
-        double cc = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / cz;
-        double rr = (G(1, 0) * x + G(1, 1) * y + G(1, 2)) / cz;
-        cc -= N * std::floor(cc / N);
-        rr -= M * std::floor(rr / M);
-        o[u] = cv::Vec2f(float(cc), float(rr));
+        o1[2 * u] = short(xs[u] >> 5);
+        o1[2 * u + 1] = short(ys[u] >> 5);
+        o2[u] = std::uint16_t(((ys[u] & 31) << 5) | (xs[u] & 31));
       }
     }
-    cv::remap(ground, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_WRAP);
-    if (!sky.empty()) out.setTo(cv::Scalar(200), sky);
+    cv::remap(ground_pad, out, m1, m2, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(kSky));
   }
 
   void render_target(const Truth& tr, cv::Mat& out) const {
@@ -890,21 +952,20 @@ struct Simulator::Impl {
   void add_effects(int k, cv::Mat& out) const {
     if (s.noise.blur > 0) cv::GaussianBlur(out, out, cv::Size(0, 0), s.noise.blur, s.noise.blur, cv::BORDER_REFLECT);
     if (s.noise.image > 0) {
-      // Irwin–Hall(4) approximation of a Gaussian from one 64-bit hash per pixel: mean 2,
-      // variance 1/3 → scaled to unit variance.
-      const double sc = s.noise.image * std::sqrt(3.0) / 65536.0;
-      const std::uint64_t base = hash3(s.seed, kImageNoise, std::uint64_t(k));
+      // A fixed table of Gaussian samples (1/16 gray level) read from a per-frame random offset:
+      // one vectorizable add per pixel instead of a random draw per pixel.
+      const std::size_t n = out.total();
+      const std::size_t off = std::size_t(hash3(s.seed, kImageNoise, std::uint64_t(k)) % noise_table_extra);
+      const std::int16_t* z = noise_table.data() + off;
       for (int v = 0; v < out.rows; ++v) {
-        auto* p = out.ptr<std::uint8_t>(v);
-        std::uint64_t ctr = base + std::uint64_t(v) * std::uint64_t(out.cols) * 0x9E3779B97F4A7C15ull;
+        std::uint8_t* p = out.ptr<std::uint8_t>(v);
+        const std::int16_t* zr = z + std::size_t(v) * std::size_t(out.cols);
         for (int u = 0; u < out.cols; ++u) {
-          const std::uint64_t h = splitmix64(ctr + std::uint64_t(u));
-          const double sum = double(h & 0xFFFF) + double((h >> 16) & 0xFFFF) + double((h >> 32) & 0xFFFF) +
-                             double(h >> 48);
-          const double n = (sum - 2.0 * 65535.0) * sc;
-          p[u] = cv::saturate_cast<std::uint8_t>(double(p[u]) + n);
+          const int val = ((int(p[u]) << 4) + zr[u] + 8) >> 4;
+          p[u] = std::uint8_t(std::clamp(val, 0, 255));
         }
       }
+      (void)n;
     }
   }
 };
@@ -936,6 +997,7 @@ Simulator::Simulator(Scenario s) : impl_(std::make_unique<Impl>()) {
   I.build_footprint();
   I.build_ground();
   I.build_target();
+  I.build_noise();
 }
 
 Simulator::~Simulator() = default;
