@@ -8,6 +8,7 @@ down (+pi/2 = nadir); OpenCV camera axes (x right, y down, z optical axis) and p
 
 from __future__ import annotations
 
+from . import sim
 from ._errors import GeometryError
 from ._core import (
     BatchEstimate,
@@ -51,5 +52,6 @@ __all__ = [
     "ground_elevation",
     "localize_flat",
     "paper_altitude",
+    "sim",
     "velocity_from_fixes",
 ]

@@ -1,0 +1,75 @@
+"""relalt.sim — a flight simulator with exact ground truth (the C++ ``relalt::sim`` room).
+
+It renders what a UAV camera would see — a textured ground plane at real scale, a target of
+known length (a plate with a 2x2 checker marker at each end whose saddle points are the two
+target points), stationary or moving — along a camera trajectory, and outputs per frame the
+image, its time stamp, the telemetry that arrived with it and the exact truth.
+
+Conventions (as all of relalt): metres, radians, seconds; NED local frame (the NED origin is at
+``ground.origin_altitude`` above the datum; the ground plane is ``z = origin_altitude -
+ground.elevation``); FRD body; gimbal elevation positive down (+pi/2 = nadir); OpenCV camera
+axes and pixels (origin at the centre of the top-left pixel).
+
+Time: frame k is captured at ``truth.time``; its ``stamp`` is ``truth.time + camera_latency``
+(frames arrive late), so look telemetry up at ``stamp - latency``. Telemetry samples are stamped
+at their measurement time, at ``timing.telemetry_rate``, with noise (never in the rendering).
+
+Example::
+
+    import relalt
+    sc = relalt.sim.scenario("paper-moving", frames=50, seed=1)
+    sc.noise.image = 0.0                      # edit any field
+    sim = relalt.sim.Simulator(sc)
+    for f in sim:                             # renders frame after frame (GIL released)
+        img = f.image                         # (480, 640) uint8, no copy
+        t = f.truth                           # exact pixels, h, NED points, velocity, pose
+        e = relalt.estimate(t.pixels, sc.camera.intrinsics, t.C_cv, sc.target.length,
+                            camera_ned=t.camera_ned)
+        assert abs(e.altitude - t.altitude) < 1e-9
+    table = sim.truths()                      # all frames' truth as arrays
+    tel = sim.telemetry_table()               # all telemetry as arrays
+
+Everything is a deterministic function of (scenario, seed, frame index).
+"""
+
+from __future__ import annotations
+
+from ._core import sim as _sim
+
+CameraSpec = _sim.CameraSpec
+Frame = _sim.Frame
+FrameIterator = _sim.FrameIterator
+GroundSpec = _sim.GroundSpec
+NoiseSpec = _sim.NoiseSpec
+RoadSpec = _sim.RoadSpec
+Scenario = _sim.Scenario
+Simulator = _sim.Simulator
+TargetSpec = _sim.TargetSpec
+TelemetrySample = _sim.TelemetrySample
+TelemetryTable = _sim.TelemetryTable
+TimingSpec = _sim.TimingSpec
+TrajectorySpec = _sim.TrajectorySpec
+Truth = _sim.Truth
+TruthTable = _sim.TruthTable
+scenario = _sim.scenario
+scenario_names = _sim.scenario_names
+
+__all__ = [
+    "CameraSpec",
+    "Frame",
+    "FrameIterator",
+    "GroundSpec",
+    "NoiseSpec",
+    "RoadSpec",
+    "Scenario",
+    "Simulator",
+    "TargetSpec",
+    "TelemetrySample",
+    "TelemetryTable",
+    "TimingSpec",
+    "TrajectorySpec",
+    "Truth",
+    "TruthTable",
+    "scenario",
+    "scenario_names",
+]
