@@ -429,6 +429,7 @@ void validate(const Scenario& s) {
   if (!(m.camera_latency >= 0.0) || !std::isfinite(m.camera_latency)) bad("timing.camera_latency must be >= 0");
   if (!(m.telemetry_rate > 0.0) || !std::isfinite(m.telemetry_rate)) bad("timing.telemetry_rate must be > 0");
   if (!(m.telemetry_lead >= 0.0) || !std::isfinite(m.telemetry_lead)) bad("timing.telemetry_lead must be >= 0");
+  if (!(m.telemetry_delay >= 0.0) || !std::isfinite(m.telemetry_delay)) bad("timing.telemetry_delay must be >= 0");
 }
 
 // ---- helpers -------------------------------------------------------------------------------
@@ -1041,8 +1042,9 @@ Frame Simulator::render(int k) const {
   f.index = k;
   f.truth = truth(k);
   f.stamp = stamp(k);
-  const double t0 = k == 0 ? -std::numeric_limits<double>::infinity() : stamp(k - 1);
-  f.telemetry = telemetry(t0, f.stamp);
+  const double delay = impl_->s.timing.telemetry_delay;
+  const double t0 = k == 0 ? -std::numeric_limits<double>::infinity() : stamp(k - 1) - delay;
+  f.telemetry = telemetry(t0, f.stamp - delay);
   return f;
 }
 

@@ -35,7 +35,7 @@
 //     reported time stamp is t_k + camera_latency: the frame arrives late and is stamped on
 //     arrival, so a consumer must look telemetry up at stamp − latency.
 //   * Telemetry: one stream of samples at `telemetry_rate`, stamped at their true measurement
-//     time, with noise (white + constant bias) on attitude, gimbal angles, position and absolute
+//     time, delivered `telemetry_delay` later (alongside the first frame that arrives after), with noise (white + constant bias) on attitude, gimbal angles, position and absolute
 //     altitude. The rendering always uses the true pose.
 //   * Determinism: everything is a function of (scenario, seed, index); rendering frame k twice,
 //     in any order, gives identical bytes. Random numbers come from a portable counter-based
@@ -154,6 +154,7 @@ struct TimingSpec {
   double camera_latency = 0.0;    ///< frame stamp − capture time [s]
   double telemetry_rate = 100.0;  ///< telemetry sample rate [Hz]
   double telemetry_lead = 0.5;    ///< telemetry starts this long before the first capture [s]
+  double telemetry_delay = 0.0;   ///< transport delay: a sample reaches the consumer this long after its stamp [s]
 };
 
 struct Scenario {
@@ -234,8 +235,9 @@ struct Frame {
   double stamp = 0.0;    ///< reported time stamp = truth.time + camera_latency [s]
   cv::Mat image;         ///< CV_8UC1, camera.height × camera.width
   Truth truth;
-  /// Telemetry samples with stamp in (previous frame's stamp, this stamp] — for frame 0 every
-  /// sample from the start of telemetry — in time order: what a live consumer has received.
+  /// Telemetry samples that arrived (stamp + telemetry_delay) in (previous frame's stamp, this
+  /// stamp] — for frame 0 everything up to its stamp — in time order: what a live consumer has
+  /// received by the time this frame arrives.
   std::vector<TelemetrySample> telemetry;
 };
 

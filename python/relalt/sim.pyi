@@ -96,6 +96,7 @@ class TimingSpec:
     camera_latency: float
     telemetry_rate: float
     telemetry_lead: float
+    telemetry_delay: float
     def __init__(self) -> None: ...
 
 class Scenario:

@@ -291,7 +291,9 @@ void bind_sim(py::module_& m) {
       .def_readwrite("frame_jitter", &TimingSpec::frame_jitter, "[s]")
       .def_readwrite("camera_latency", &TimingSpec::camera_latency, "frame stamp - capture time [s]")
       .def_readwrite("telemetry_rate", &TimingSpec::telemetry_rate, "[Hz]")
-      .def_readwrite("telemetry_lead", &TimingSpec::telemetry_lead, "telemetry starts this long before frame 0 [s]");
+      .def_readwrite("telemetry_lead", &TimingSpec::telemetry_lead, "telemetry starts this long before frame 0 [s]")
+      .def_readwrite("telemetry_delay", &TimingSpec::telemetry_delay,
+                     "a sample reaches the consumer this long after its stamp [s]");
 
   py::class_<Scenario>(sm, "Scenario",
                        "A complete, editable description of a simulated flight. Get a preset with "
@@ -404,7 +406,8 @@ void bind_sim(py::module_& m) {
                              "(H, W) uint8, a view of the frame's pixels (no copy)")
       .def_readonly("truth", &Frame::truth)
       .def_readonly("telemetry", &Frame::telemetry,
-                    "list of TelemetrySample with stamp in (previous frame's stamp, this stamp]")
+                    "list of TelemetrySample that arrived (stamp + telemetry_delay) in (previous frame's stamp, "
+                    "this stamp]")
       .def("__repr__", [](const Frame& f) {
         std::ostringstream os;
         os << "Frame(index=" << f.index << ", stamp=" << f.stamp << ", telemetry=" << f.telemetry.size() << " samples)";

@@ -296,6 +296,29 @@ TEST(Sim, LatencyShiftsTheStamps) {
   EXPECT_NEAR(s.render(0).telemetry.front().stamp, -sc.timing.telemetry_lead, 1e-12);
 }
 
+TEST(Sim, TelemetryDelayHoldsSamplesBack) {
+  sim::Scenario sc = sim::scenario("paper-stationary", 20, 2);
+  sc.timing.camera_latency = 0.02;
+  sc.timing.telemetry_delay = 0.25;
+  const sim::Simulator s(sc);
+  std::vector<double> all;
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Frame f = s.render(k);
+    for (const auto& m : f.telemetry) {
+      EXPECT_LE(m.stamp + 0.25, f.stamp + 1e-12);
+      if (k > 0) {
+        EXPECT_GT(m.stamp + 0.25, s.stamp(k - 1) - 1e-12);
+      }
+      all.push_back(m.stamp);
+    }
+    // The newest sample a consumer holds is about `delay` older than the frame's stamp.
+    if (!f.telemetry.empty()) {
+      EXPECT_NEAR(f.telemetry.back().stamp, f.stamp - 0.25, 0.011);
+    }
+  }
+  for (std::size_t i = 1; i < all.size(); ++i) EXPECT_NEAR(all[i] - all[i - 1], 0.01, 1e-9);
+}
+
 TEST(Sim, VelocityIsTheDerivativeOfPosition) {
   for (const char* name : {"paper-moving", "uav"}) {
     sim::Scenario sc = sim::scenario(name, 10, 8);
