@@ -26,20 +26,41 @@
 //     target points, exactly `target.length` apart along the target's heading. Point 0 is the
 //     front (centre + l/2 · forward), point 1 the rear; the rear checker is the inverse of the
 //     front one, so the two can be told apart.
-//   * Rendering: each image pixel's undistorted ray is intersected with the plane (a homography
-//     of the texture; cv::warpPerspective when there is no distortion, else cv::remap with the
-//     undistortion map precomputed once), then the target is composited with its own
-//     homography in its bounding box. Optical blur (Gaussian) then additive pixel noise.
-//     Rays at or above the horizon show a uniform sky.
+//   * Rendering: each image pixel's undistorted ray is intersected with the ground plane: a
+//     homography of the texture. cv::warpPerspective when there is no distortion and the view
+//     fits in one tile; otherwise a per-pixel map (the undistortion map is precomputed once;
+//     coordinates wrapped into the tile) fed to cv::remap in its fixed-point format. The
+//     target is composited on top with its own homography inside its bounding box, from a
+//     ladder of target textures (×1.25 resolution steps) so that its texel is never finer
+//     than a pixel: bilinear sampling then anti-aliases its edges and the checker saddles
+//     stay exact (cv::cornerSubPix finds them within ~0.1 px). Then optical blur (Gaussian)
+//     and additive Gaussian pixel noise. Rays within ~1° of the horizon or above show a
+//     uniform sky (gray 200). Images are 8-bit gray (CV_8UC1).
+//     Cost (one thread, measured by the RenderCost test): ~2–4 ms per 640×480 frame and
+//     ~20–25 ms per 1920×1080 frame; construction 0.3 s (4096² tile) to 2 s (8192² tile).
 //   * Time: frame k is captured at t_k = k / fps (+ optional jitter, kept monotonic). Its
 //     reported time stamp is t_k + camera_latency: the frame arrives late and is stamped on
 //     arrival, so a consumer must look telemetry up at stamp − latency.
-//   * Telemetry: one stream of samples at `telemetry_rate`, stamped at their true measurement
-//     time, delivered `telemetry_delay` later (alongside the first frame that arrives after), with noise (white + constant bias) on attitude, gimbal angles, position and absolute
-//     altitude. The rendering always uses the true pose.
+//   * Telemetry: one stream of samples at `telemetry_rate` (all fields in each sample),
+//     stamped at their true measurement time and delivered `telemetry_delay` later (with the
+//     first frame that arrives after that), with noise (white + constant bias) on attitude,
+//     gimbal angles, position and absolute altitude. The rendering always uses the true pose.
+//   * Trajectory: smooth bounded random functions (sums of sinusoids) of time, so the truth
+//     has exact derivatives and can be queried at any time. A tracking gimbal aims at the
+//     target centroid (plus a smooth aiming error) with its elevation clamped; its azimuth is
+//     ill-conditioned when the line of sight passes through the nadir (keep the UAV offset).
 //   * Determinism: everything is a function of (scenario, seed, index); rendering frame k twice,
 //     in any order, gives identical bytes. Random numbers come from a portable counter-based
 //     generator (splitmix64), not from <random>'s implementation-defined distributions.
+//
+// Use (a tracker/pipeline test):
+//   const sim::Simulator s(sim::scenario("paper-moving", /*frames=*/100, /*seed=*/1));
+//   for (int k = 0; k < s.size(); ++k) {
+//     const sim::Frame f = s.render(k);   // f.image CV_8UC1, f.stamp, f.telemetry, f.truth
+//     track(f.image) ... compare with f.truth.pixels (row i = point i, (u, v))
+//     estimate(..., telemetry at f.stamp − latency ...) ... compare with f.truth.altitude
+//   }
+// Presets are plain structs: edit any field (noise off, distortion on, ...) before building.
 #pragma once
 
 #include <array>
