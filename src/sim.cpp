@@ -287,10 +287,10 @@ Scenario scenario(const std::string& name, int frames, std::uint64_t seed) {
     s.ground.tile = 4096;
     s.target = TargetSpec{};  // 125 mm between the points
     s.trajectory.offset_ned = Vec3(0.0, 0.0, -1.3);
-    s.trajectory.wander = Vec3(0.12, 0.12, 0.28);  // hand-held: 1.0–1.6 m above the target
+    s.trajectory.wander = Vec3(0.12, 0.12, 0.33);  // hand-held: 1.0–1.6 m above the target
     s.trajectory.wander_hz = 0.12;
     s.trajectory.yaw = 0.0;
-    s.trajectory.yaw_wander = 35.0 * kDeg;
+    s.trajectory.yaw_wander = 60.0 * kDeg;
     s.trajectory.roll_wander = 4.0 * kDeg;
     s.trajectory.pitch_wander = 4.0 * kDeg;
     s.trajectory.attitude_hz = 0.25;
@@ -315,7 +315,7 @@ Scenario scenario(const std::string& name, int frames, std::uint64_t seed) {
       s.target.roughness = 0.25;
       s.target.roughness_hz = 0.05;
       s.trajectory.follow = 0.8;
-      s.trajectory.wander = Vec3(0.08, 0.08, 0.25);
+      s.trajectory.wander = Vec3(0.08, 0.08, 0.3);
       s.timing.frames = 450;
     }
   } else if (name == "uav") {
@@ -338,10 +338,10 @@ Scenario scenario(const std::string& name, int frames, std::uint64_t seed) {
     s.target.speed = 10.0;
     s.target.roughness = 0.1;
     s.target.roughness_hz = 0.1;
-    s.trajectory.offset_ned = Vec3(-10.0, -12.0, -50.0);
+    s.trajectory.offset_ned = Vec3(-8.0, -14.0, -50.0);
     s.trajectory.follow = 1.0;
-    s.trajectory.wander = Vec3(6.0, 6.0, 1.5);
-    s.trajectory.wander_hz = 0.05;
+    s.trajectory.wander = Vec3(14.0, 14.0, 2.0);
+    s.trajectory.wander_hz = 0.1;
     s.trajectory.yaw = 0.0;
     s.trajectory.yaw_wander = 15.0 * kDeg;
     s.trajectory.roll_wander = 3.0 * kDeg;
