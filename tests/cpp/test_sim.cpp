@@ -1,6 +1,7 @@
 // sim.hpp: the rendering agrees with the truth, the truth with the estimator's geometry, the
 // telemetry with the truth; determinism, latency, velocity, validation.
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -433,4 +434,33 @@ TEST(Sim, RenderCost) {
                 build * 1e3, per * 1e3);
     EXPECT_LT(per, 0.2);  // generous: a shared, loaded machine
   }
+}
+
+TEST(Sim, MarkersAreTrackableThroughTheFlight) {
+  // Pyramidal LK from the true first-frame points, refined by cornerSubPix each frame (the
+  // paper's tracker): it must stay on the saddles. Catches rendering that is inconsistent
+  // between frames (popping textures, misplaced target) and makes the sim useful to trackers.
+  const sim::Simulator s(sim::scenario("paper-moving", 80, 1));
+  cv::Mat prev;
+  std::vector<cv::Point2f> pts;
+  double worst = 0;
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Frame f = s.render(k);
+    if (k == 0) {
+      for (int i = 0; i < 2; ++i) pts.emplace_back(float(f.truth.pixels(i, 0)), float(f.truth.pixels(i, 1)));
+    } else {
+      std::vector<cv::Point2f> next;
+      std::vector<unsigned char> ok;
+      std::vector<float> err;
+      cv::calcOpticalFlowPyrLK(prev, f.image, pts, next, ok, err, cv::Size(21, 21), 3);
+      ASSERT_TRUE(ok[0] && ok[1]) << "frame " << k;
+      cv::cornerSubPix(f.image, next, cv::Size(4, 4), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 30, 1e-3));
+      pts = next;
+    }
+    for (int i = 0; i < 2; ++i)
+      worst = std::max(worst, std::hypot(pts[i].x - f.truth.pixels(i, 0), pts[i].y - f.truth.pixels(i, 1)));
+    prev = f.image;
+  }
+  EXPECT_LT(worst, 0.3);
 }

@@ -279,3 +279,24 @@ def test_stubs_cover_the_sim_module():
                     assert f" {attr}" in stub, f"{name}.{attr}"
     assert sim.scenario.__doc__ and "paper-stationary" in sim.scenario.__doc__
     assert sim.Simulator.__doc__ and sim.__doc__
+
+
+@pytest.mark.parametrize("name", ["paper-stationary", "uav"])
+def test_markers_are_trackable_through_the_flight(name):
+    """LK + cornerSubPix (the paper's tracker) from the true first points stays on the saddles."""
+    sc = sim.scenario(name, frames=40, seed=2)
+    if name == "uav":
+        sc.ground.tile = 2048
+    s = sim.Simulator(sc)
+    prev, pts, worst = None, None, 0.0
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 1e-3)
+    for f in s:
+        if prev is None:
+            pts = f.truth.pixels.astype(np.float32).reshape(-1, 1, 2)
+        else:
+            pts, ok, _ = cv2.calcOpticalFlowPyrLK(prev, f.image, pts, None, winSize=(21, 21), maxLevel=3)
+            assert ok.all()
+            pts = cv2.cornerSubPix(f.image, pts, (4, 4), (-1, -1), crit)
+        worst = max(worst, np.linalg.norm(pts.reshape(2, 2) - f.truth.pixels, axis=1).max())
+        prev = f.image
+    assert worst < 0.3
