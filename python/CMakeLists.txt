@@ -9,6 +9,7 @@ pybind11_add_module(_core
   src/bind_uncertainty.cpp
   src/bind_filter.cpp
   src/bind_telemetry.cpp
+  src/bind_sim.cpp
 )
 target_link_libraries(_core PRIVATE relalt::relalt relalt_warnings)
 install(TARGETS _core LIBRARY DESTINATION relalt COMPONENT python)

@@ -16,3 +16,4 @@
 #include "relalt/uncertainty.hpp"
 #include "relalt/filter.hpp"
 #include "relalt/telemetry.hpp"
+#include "relalt/sim.hpp"

@@ -8,6 +8,7 @@ down (+pi/2 = nadir); OpenCV camera axes (x right, y down, z optical axis) and p
 
 from __future__ import annotations
 
+from . import sim
 from ._errors import GeometryError
 from ._core import (
     BatchEstimate,
@@ -67,5 +68,6 @@ __all__ = [
     "localize_flat",
     "paper_altitude",
     "quaternion_from_euler",
+    "sim",
     "velocity_from_fixes",
 ]

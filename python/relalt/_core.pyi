@@ -241,3 +241,6 @@ class TelemetryBuffer:
     def newest_time(self) -> float: ...
 
 def quaternion_from_euler(roll: Scalar, pitch: Scalar, yaw: Scalar) -> F64: ...
+
+# The submodule relalt._core.sim, re-exported as relalt.sim; its stubs are relalt/sim.pyi.
+from . import sim as sim

@@ -8,6 +8,7 @@ void bind_estimator(pybind11::module_& m);
 void bind_uncertainty(pybind11::module_& m);
 void bind_filter(pybind11::module_& m);
 void bind_telemetry(pybind11::module_& m);
+void bind_sim(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -17,4 +18,5 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_uncertainty(m);
   relalt::bind::bind_filter(m);
   relalt::bind::bind_telemetry(m);
+  relalt::bind::bind_sim(m);
 }
