@@ -1,6 +1,7 @@
 add_library(relalt STATIC
   status.cpp
   batch.cpp
+  tracker.cpp
 )
 add_library(relalt::relalt ALIAS relalt)
 target_compile_features(relalt PUBLIC cxx_std_17)

@@ -1,0 +1,199 @@
+// relalt/tracker.hpp — the two-point target tracker (DESIGN §3, room "tracker").
+//
+// Conventions
+//   Pixels (u, v): u right, v down, origin at the CENTRE of the top-left pixel — OpenCV's
+//   convention and the one relalt's camera model uses. Every position in and out of this
+//   header is in full-frame pixels of the frame passed in, whatever crops are used inside.
+//   Frames: 8-bit, 1 channel (grey) or 3 channels (BGR, OpenCV's order), any size; every frame
+//   of a track has the size of the frame given to init(). Only the regions around the two
+//   points are read (and, for BGR, converted to grey).
+//   This room uses nothing of the estimator: it knows pixels, not cameras.
+//
+// What happens per frame, per point (cost independent of the frame size)
+//   1. Predict: last position + last frame-to-frame motion (constant velocity). A lost point
+//      moves with its partner when the partner is tracked (the two points belong to one rigid
+//      target), otherwise it coasts on its own velocity, damped.
+//   2. Crop a square region of interest (ROI) of side S around the prediction,
+//        S = 2·⌈max_motion + (window/2 + 2)·2^max_level⌉,
+//      so that the LK window fits inside the crop at every pyramid level wherever the point
+//      lands within max_motion of the prediction; build its pyramid (with Scharr derivatives)
+//      once. That pyramid is the "previous" one of the next frame: it is never rebuilt.
+//      Crop parts outside the frame replicate the edge, and their derivatives are zeroed, as
+//      OpenCV's full-frame LK does, so they carry no weight.
+//   3. Pyramidal Lucas–Kanade from the previous ROI to the current one, seeded with the
+//      prediction; the minimum-eigenvalue test (OpenCV's minEigThreshold) rejects windows
+//      without two-dimensional texture.
+//   4. Checks, any failing makes the point LOST in this very frame:
+//        position outside the frame [0, W−1]×[0, H−1] (OpenCV's LK may return status 1 there);
+//        farther than max_motion from the prediction (outside what the ROI was sized for);
+//        forward–backward error: track the result back to the previous frame, seeded
+//        symmetrically (result − predicted motion); the distance to the start > fb_threshold;
+//        appearance: normalized cross-correlation (NCC) of the neighbourhood with the point's
+//        template < min_quality (drift onto an occluder or a look-alike that LK and the
+//        backward pass agree on).
+//   5. The template (template_size², grey) is refreshed from frames where the point tracked
+//      well (fb ≤ template_update_fb and NCC ≥ template_update_quality, fully inside the frame).
+//   6. A lost point is searched for, in the frame it was lost and every frame after, by NCC
+//      matching (cv::matchTemplate) of its template in a window of ±search_radius around its
+//      prediction, with a parabolic sub-pixel peak; a peak ≥ reacquire_threshold re-acquires
+//      it (state reacquired for that frame, tracking afterwards).
+//
+// States: a point is TRACKING, LOST or REACQUIRED; lost is never reported as tracking. Errors in
+// the input (empty frame, wrong type, size change, bad options) are a TrackStatus, never an
+// exception or a crash, and leave the tracker as it was.
+//
+// Allocation: the ROI buffers and pyramids are allocated at init() and reused; update() does not
+// reallocate them. (OpenCV's calcOpticalFlowPyrLK itself allocates a few small headers per
+// call; re-acquisition crops near the frame edge may reallocate its search buffer.)
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <memory>
+
+namespace relalt {
+
+/// Outcome of Tracker::init / Tracker::update as a whole.
+enum class TrackStatus : std::uint8_t {
+  ok = 0,
+  not_initialized,      ///< update() before a successful init()
+  bad_options,          ///< TrackerOptions out of range (see Tracker::validate)
+  empty_frame,          ///< frame.empty()
+  bad_frame_type,       ///< not CV_8UC1 or CV_8UC3
+  frame_size_changed,   ///< frame size differs from the size given to init()
+  bad_seed,             ///< a seed is non-finite or outside the frame
+  no_corner_near_seed,  ///< no trackable Shi–Tomasi corner within seed_radius of a seed
+  seeds_coincide,       ///< both seeds refine to the same corner
+  internal_error,       ///< an OpenCV call threw (e.g. out of memory); the tracker is reset
+};
+
+/// Per-point state.
+enum class PointState : std::uint8_t {
+  tracking = 0,  ///< followed by LK from the previous frame, all checks passed
+  lost,          ///< not measured in this frame; position is the prediction
+  reacquired,    ///< lost before (or LK failed in this frame) and found again by NCC matching
+};
+
+/// Why a point is lost (none when it is not).
+enum class LossCause : std::uint8_t {
+  none = 0,
+  not_initialized,  ///< init() did not succeed
+  no_corner,        ///< init(): no trackable corner near this seed
+  low_texture,      ///< minimum eigenvalue of the LK window below min_eigen
+  lk_failed,        ///< LK reported failure (window left its pyramid, or no convergence)
+  left_frame,       ///< the tracked position is outside the frame
+  too_far,          ///< the tracked position is farther than max_motion from the prediction
+  fb_error,         ///< forward–backward error above fb_threshold
+  low_quality,      ///< NCC with the template below min_quality
+  not_found,        ///< still lost: the re-acquisition search found no match ≥ threshold
+};
+
+struct TrackerOptions {
+  // --- init(): seed refinement (goodFeaturesToTrack + cornerSubPix, as in the paper) ---
+  double seed_radius = 10.0;     ///< px: strongest Shi–Tomasi corner within this radius of a seed
+  double corner_quality = 0.01;  ///< goodFeaturesToTrack qualityLevel (relative to the strongest)
+  int corner_block_size = 3;     ///< goodFeaturesToTrack blockSize
+  int subpix_half_window = 5;    ///< cornerSubPix winSize (half side; the window is 2·this+1)
+  double min_separation = 2.0;   ///< px: refined points closer than this → seeds_coincide
+
+  // --- update(): Lucas–Kanade on ROIs ---
+  int window = 21;            ///< LK window side (odd)
+  int max_level = 2;          ///< pyramid levels above full resolution (OpenCV's maxLevel)
+  double max_motion = 20.0;   ///< px: largest distance of the true position from the prediction
+  int lk_iterations = 30;     ///< LK iterations per level
+  double lk_epsilon = 0.01;   ///< px: LK stops when the update is smaller
+  /// OpenCV's minEigThreshold: minimum eigenvalue of the window's gradient matrix divided by
+  /// the window area, with Scharr derivatives (≈ 32× the gradient in grey levels per pixel)
+  /// and a 2⁻²⁰ scale; 1e-3 ≈ an RMS gradient of 1 grey level/px in the weaker direction.
+  double min_eigen = 1e-3;
+  double fb_threshold = 0.5;  ///< px: forward–backward error above this → lost
+  bool predict = true;        ///< constant-velocity prediction (off: the last position)
+  bool affine_refine = true;  ///< refine LK's result by affine alignment to a key window
+  int affine_iterations = 10;     ///< iteration cap of that alignment
+  double rekey_deformation = 0.1; ///< new key window when the key's affine deformation exceeds this
+
+  // --- appearance and re-acquisition ---
+  int template_size = 25;                ///< side (odd) of the grey template around each point
+  double min_quality = 0.6;              ///< NCC with the template below this → lost
+  double template_update_quality = 0.85; ///< refresh the template only when NCC ≥ this ...
+  double template_update_fb = 0.25;      ///< ... and the forward–backward error ≤ this (px)
+  double search_radius = 32.0;           ///< px: re-acquisition search, ± around the prediction
+  double reacquire_threshold = 0.85;     ///< NCC peak needed to re-acquire
+  double coast_damping = 0.8;            ///< per-frame factor on a lost point's own velocity
+};
+
+struct TrackedPoint {
+  PointState state = PointState::lost;
+  LossCause cause = LossCause::not_initialized;
+  /// Full-frame pixels. Measured when tracking or reacquired; the prediction when lost (NaN if
+  /// the tracker never started).
+  cv::Point2d position{std::numeric_limits<double>::quiet_NaN(),
+                       std::numeric_limits<double>::quiet_NaN()};
+  /// px; NaN when not measured in this frame (lost before LK, re-acquired, init).
+  double fb_error = std::numeric_limits<double>::quiet_NaN();
+  /// NCC of the point's neighbourhood with its template, in [−1, 1]: the LK result's when
+  /// tracking, the match peak when reacquired, the best peak found when lost in a search; NaN
+  /// when not measured (e.g. too little of the template inside the frame).
+  double quality = std::numeric_limits<double>::quiet_NaN();
+  /// LK's minimum eigenvalue (min_eigen's units) at the previous position; NaN if not measured.
+  double min_eigen = std::numeric_limits<double>::quiet_NaN();
+  int frames_lost = 0;  ///< consecutive frames lost, 0 when tracking or reacquired
+};
+
+struct TrackResult {
+  TrackStatus status = TrackStatus::not_initialized;
+  std::array<TrackedPoint, 2> points{};
+
+  /// Both points measured in this frame (tracking or reacquired) and status ok.
+  bool both_measured() const noexcept {
+    return status == TrackStatus::ok && points[0].state != PointState::lost &&
+           points[1].state != PointState::lost;
+  }
+};
+
+class Tracker {
+ public:
+  explicit Tracker(const TrackerOptions& options = {});
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+  Tracker& operator=(Tracker&&) noexcept;
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  /// ok, or bad_options naming nothing: use describe_options() for the first bad field.
+  static TrackStatus validate(const TrackerOptions& options) noexcept;
+  /// Name and constraint of the first invalid field ("" when the options are valid).
+  static const char* describe_options(const TrackerOptions& options) noexcept;
+
+  /// Refines both seeds to the strongest Shi–Tomasi corner within seed_radius (sub-pixel) and
+  /// starts tracking them. On failure the tracker is left uninitialized and the result says
+  /// which seed failed (state lost, cause no_corner / low_texture).
+  TrackResult init(const cv::Mat& frame, const cv::Point2d& p1, const cv::Point2d& p2) noexcept;
+
+  /// Tracks both points into `frame`. On an error status nothing changes and the points are
+  /// those of the last result.
+  TrackResult update(const cv::Mat& frame) noexcept;
+
+  /// Forget the track (initialized() becomes false); buffers are kept.
+  void reset() noexcept;
+  bool initialized() const noexcept;
+  const TrackerOptions& options() const noexcept;
+  /// Side S of the square ROI each point's pyramid is built on (see the header comment).
+  int roi_size() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Stable snake_case names, e.g. "frame_size_changed", "reacquired", "fb_error".
+const char* to_string(TrackStatus s) noexcept;
+const char* to_string(PointState s) noexcept;
+const char* to_string(LossCause s) noexcept;
+/// One sentence a user can act on.
+const char* describe(TrackStatus s) noexcept;
+
+}  // namespace relalt

@@ -1,0 +1,770 @@
+// Two-point tracker: see include/relalt/tracker.hpp for the method and the conventions.
+#include "relalt/tracker.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+namespace relalt {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kLkEigenFloor = 1e-5;  // passed to OpenCV's LK (see Impl::lk)
+
+bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
+
+bool inside(const cv::Point2d& p, const cv::Size& sz) noexcept {
+  return p.x >= 0.0 && p.y >= 0.0 && p.x <= sz.width - 1.0 && p.y <= sz.height - 1.0;
+}
+
+/// Grey pixels of `rect` (inside the frame) written into `dst` (a Mat of rect's size, possibly a
+/// sub-matrix of a larger buffer: it is filled in place, never reallocated).
+void to_grey(const cv::Mat& frame, const cv::Rect& rect, cv::Mat& dst) {
+  if (frame.channels() == 1)
+    frame(rect).copyTo(dst);
+  else
+    cv::cvtColor(frame(rect), dst, cv::COLOR_BGR2GRAY);
+}
+
+/// One point's region of interest: a grey crop with `pad` pixels of margin around an S×S core
+/// (the margin is where buildOpticalFlowPyramid pads level 0, so level 0 is the core itself,
+/// not a copy), and its pyramid.
+struct Roi {
+  cv::Mat buffer;               // (S + 2 pad)², CV_8U
+  cv::Mat core;                 // S×S view into buffer
+  std::vector<cv::Mat> pyramid; // image, derivatives, image, derivatives, ...
+  cv::Point origin;             // full-frame pixel of core(0, 0)
+  int levels = 0;               // levels above 0 actually built
+};
+
+/// Fills roi.buffer from the frame, the part outside the frame replicating its edge.
+/// Returns false when the buffer does not meet the frame at all.
+bool crop_replicate(const cv::Mat& frame, const cv::Point& buffer_origin, cv::Mat& buffer) {
+  const int B = buffer.rows;
+  const cv::Rect want(buffer_origin.x, buffer_origin.y, B, B);
+  const cv::Rect in = want & cv::Rect(0, 0, frame.cols, frame.rows);
+  if (in.empty()) return false;
+  const int x0 = in.x - want.x, x1 = x0 + in.width, y0 = in.y - want.y, y1 = y0 + in.height;
+  cv::Mat dst = buffer(cv::Rect(x0, y0, in.width, in.height));
+  to_grey(frame, in, dst);
+  if (x0 > 0 || x1 < B)
+    for (int y = y0; y < y1; ++y) {
+      uchar* row = buffer.ptr<uchar>(y);
+      if (x0 > 0) std::memset(row, row[x0], static_cast<size_t>(x0));
+      if (x1 < B) std::memset(row + x1, row[x1 - 1], static_cast<size_t>(B - x1));
+    }
+  for (int y = 0; y < y0; ++y) std::memcpy(buffer.ptr<uchar>(y), buffer.ptr<uchar>(y0), B);
+  for (int y = y1; y < B; ++y) std::memcpy(buffer.ptr<uchar>(y), buffer.ptr<uchar>(y1 - 1), B);
+  return true;
+}
+
+/// Zero the derivatives of pyramid pixels whose centre lies outside the frame, so that the
+/// replicated edge carries no weight in LK (what OpenCV's full-frame pyramid does with its
+/// BORDER_CONSTANT derivative padding).
+void zero_outside(Roi& roi, const cv::Size& frame) {
+  for (int l = 0; l <= roi.levels; ++l) {
+    cv::Mat& d = roi.pyramid[static_cast<size_t>(2 * l + 1)];
+    const double s = static_cast<double>(1 << l);
+    auto first = [&](int o) { return std::clamp(static_cast<int>(std::ceil(-o / s)), 0, 1 << 30); };
+    auto last = [&](int o, int n) {  // one past the last inside
+      return std::max(0, static_cast<int>(std::floor((n - 1 - o) / s)) + 1);
+    };
+    const int jx0 = std::min(first(roi.origin.x), d.cols),
+              jx1 = std::clamp(last(roi.origin.x, frame.width), jx0, d.cols);
+    const int jy0 = std::min(first(roi.origin.y), d.rows),
+              jy1 = std::clamp(last(roi.origin.y, frame.height), jy0, d.rows);
+    if (jy0 > 0) d.rowRange(0, jy0).setTo(0);
+    if (jy1 < d.rows) d.rowRange(jy1, d.rows).setTo(0);
+    if (jx0 > 0) d.rowRange(jy0, jy1).colRange(0, jx0).setTo(0);
+    if (jx1 < d.cols) d.rowRange(jy0, jy1).colRange(jx1, d.cols).setTo(0);
+  }
+}
+
+/// NCC of the template (point at templ_pt inside it) with the grey buffer sampled bilinearly so
+/// that the point falls on `at` (buffer coordinates); only samples whose full-frame position
+/// (buffer coordinates + buffer_origin) is inside the frame count. NaN when fewer than half of
+/// the template's pixels are inside, 0 when either side has no variance.
+double ncc_at(const cv::Mat& buffer, const cv::Point& buffer_origin, const cv::Size& frame,
+              const cv::Mat& templ, const cv::Point2d& templ_pt, const cv::Point2d& at) {
+  const cv::Point2d tl = at - templ_pt;
+  const int ix = static_cast<int>(std::floor(tl.x)), iy = static_cast<int>(std::floor(tl.y));
+  const double fx = tl.x - ix, fy = tl.y - iy;
+  const double w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
+  const int n = templ.rows;
+  if (ix < 0 || iy < 0 || ix + n + 1 > buffer.cols || iy + n + 1 > buffer.rows) return kNaN;
+  // Frame rows/columns (buffer coordinates) whose samples lie inside the frame.
+  const double ux0 = -buffer_origin.x, ux1 = frame.width - 1.0 - buffer_origin.x;
+  const double vy0 = -buffer_origin.y, vy1 = frame.height - 1.0 - buffer_origin.y;
+  double st = 0, ss = 0, stt = 0, sss = 0, sts = 0;
+  int count = 0;
+  for (int b = 0; b < n; ++b) {
+    const double y = iy + b + fy;
+    if (y < vy0 || y > vy1) continue;
+    const uchar* r0 = buffer.ptr<uchar>(iy + b) + ix;
+    const uchar* r1 = buffer.ptr<uchar>(iy + b + 1) + ix;
+    const uchar* t = templ.ptr<uchar>(b);
+    for (int a = 0; a < n; ++a) {
+      const double x = ix + a + fx;
+      if (x < ux0 || x > ux1) continue;
+      const double s = w00 * r0[a] + w01 * r0[a + 1] + w10 * r1[a] + w11 * r1[a + 1];
+      const double tv = t[a];
+      st += tv; ss += s; stt += tv * tv; sss += s * s; sts += tv * s;
+      ++count;
+    }
+  }
+  if (2 * count < n * n) return kNaN;
+  const double c = count;
+  const double vt = c * stt - st * st, vs = c * sss - ss * ss;
+  if (!(vt > 1e-6 * c * c) || !(vs > 1e-6 * c * c)) return 0.0;
+  return (c * sts - st * ss) / std::sqrt(vt * vs);
+}
+
+/// Key window for the affine alignment (see Tracker::Impl::align_key).
+struct Key {
+  bool valid = false;
+  std::vector<float> T;   // window² grey values around the point, row-major
+  std::vector<float> SD;  // 6 steepest-descent values per pixel
+  cv::Matx66d Hinv;
+  cv::Matx22d M = cv::Matx22d::eye();  // deformation key → current frame
+};
+
+struct PointTrack {
+  PointState state = PointState::lost;
+  LossCause cause = LossCause::not_initialized;
+  cv::Point2d pos{kNaN, kNaN};  // measured position, or the prediction while lost
+  cv::Point2d vel{0, 0};        // last frame-to-frame motion (px/frame)
+  int frames_lost = 0;
+  Roi roi[2];                   // ping-pong: roi[prev] holds the previous frame
+  int prev = 0;
+  cv::Mat templ;                // template_size², CV_8U
+  cv::Point2d templ_pt;         // the point inside the template (template pixel coordinates)
+  cv::Mat search_grey, match;   // re-acquisition scratch
+  Key key;
+  TrackedPoint out;             // last reported
+};
+
+}  // namespace
+
+struct Tracker::Impl {
+  TrackerOptions opt;
+  bool options_ok = false;
+  bool initialized = false;
+  cv::Size frame_size;
+  int S = 0;    // ROI core side
+  int pad = 0;  // buffer margin = window side
+  std::array<PointTrack, 2> pts;
+  TrackResult last;
+  // LK scratch (one point per call)
+  std::vector<cv::Point2f> p_in{1}, p_out{1};
+  std::vector<uchar> lk_status{1};
+  std::vector<float> lk_err{1};
+
+  cv::TermCriteria criteria() const {
+    return cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.lk_iterations,
+                            opt.lk_epsilon);
+  }
+  cv::Size win() const { return cv::Size(opt.window, opt.window); }
+
+  void allocate() {
+    const int B = S + 2 * pad;
+    for (PointTrack& p : pts) {
+      for (Roi& r : p.roi) {
+        if (r.buffer.rows != B) r.buffer.create(B, B, CV_8U);
+        r.core = r.buffer(cv::Rect(pad, pad, S, S));
+      }
+      if (p.templ.rows != opt.template_size) p.templ.create(opt.template_size, opt.template_size, CV_8U);
+    }
+  }
+
+  /// Crop the ROI centred (to the pixel) on `centre` and build its pyramid.
+  bool build(const cv::Mat& frame, const cv::Point2d& centre, Roi& roi) {
+    roi.origin = cv::Point(static_cast<int>(std::lround(centre.x)) - S / 2,
+                           static_cast<int>(std::lround(centre.y)) - S / 2);
+    if (!crop_replicate(frame, roi.origin - cv::Point(pad, pad), roi.buffer)) return false;
+    roi.levels = cv::buildOpticalFlowPyramid(roi.core, roi.pyramid, win(), opt.max_level, true,
+                                             cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, true);
+    const cv::Rect core_rect(roi.origin.x, roi.origin.y, S, S);
+    if ((core_rect & cv::Rect(0, 0, frame_size.width, frame_size.height)) != core_rect)
+      zero_outside(roi, frame_size);
+    return true;
+  }
+
+  /// One LK call from `from` (point a, full frame) to `to` seeded at b; returns the full-frame
+  /// result, `ok` = LK status, `eig` = min eigenvalue when asked for.
+  cv::Point2d lk(const Roi& from, const Roi& to, const cv::Point2d& a, const cv::Point2d& b,
+                 bool want_eig, bool* ok, double* eig) {
+    p_in[0] = cv::Point2f(static_cast<float>(a.x - from.origin.x), static_cast<float>(a.y - from.origin.y));
+    p_out[0] = cv::Point2f(static_cast<float>(b.x - to.origin.x), static_cast<float>(b.y - to.origin.y));
+    int flags = cv::OPTFLOW_USE_INITIAL_FLOW;
+    if (want_eig) flags |= cv::OPTFLOW_LK_GET_MIN_EIGENVALS;
+    // OpenCV applies minEigThreshold at every level and silently skips a coarse level below
+    // it, which breaks large motions; so it gets a permissive floor here and min_eigen is
+    // tested by the caller on the full-resolution value.
+    cv::calcOpticalFlowPyrLK(from.pyramid, to.pyramid, p_in, p_out, lk_status, lk_err, win(),
+                             opt.max_level, criteria(), flags, kLkEigenFloor);
+    *ok = lk_status[0] != 0;
+    if (eig) *eig = want_eig ? static_cast<double>(lk_err[0]) : kNaN;
+    return cv::Point2d(p_out[0].x + to.origin.x, p_out[0].y + to.origin.y);
+  }
+
+  /// Minimum eigenvalue of the LK window at `a` in `roi` (a zero-motion LK onto itself).
+  double self_eigen(const Roi& roi, const cv::Point2d& a) {
+    bool ok = false;
+    double eig = kNaN;
+    lk(roi, roi, a, a, true, &ok, &eig);
+    return eig;
+  }
+
+  /// Key window of point p at full-frame `a` in `roi` (level 0): grey values and steepest-
+  /// descent images for the inverse-compositional affine alignment, and the inverse Hessian.
+  /// Returns false (no key) when the window's affine Hessian is singular.
+  bool make_key(PointTrack& p, const Roi& roi, const cv::Point2d& a) {
+    Key& key = p.key;
+    key.valid = false;
+    const int hw = opt.window / 2, n = opt.window * opt.window;
+    const cv::Mat& I0 = roi.pyramid[0];
+    const cv::Mat& D0 = roi.pyramid[1];
+    const double ax = a.x - roi.origin.x, ay = a.y - roi.origin.y;
+    const int iax = static_cast<int>(std::floor(ax)), iay = static_cast<int>(std::floor(ay));
+    // Level-0 mats are views with `pad` (≥ window) pixels of valid memory around them.
+    if (iax - hw < 1 - pad || iay - hw < 1 - pad || iax + hw + 2 > I0.cols + pad - 1 ||
+        iay + hw + 2 > I0.rows + pad - 1)
+      return false;
+    const float fx = static_cast<float>(ax - iax), fy = static_cast<float>(ay - iay);
+    const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
+    key.T.resize(static_cast<size_t>(n));
+    key.SD.resize(static_cast<size_t>(6 * n));
+    cv::Matx66d H = cv::Matx66d::zeros();
+    int k = 0;
+    for (int yy = -hw; yy <= hw; ++yy) {
+      const uchar* r0 = I0.ptr<uchar>(iay + yy) + iax;
+      const uchar* r1 = I0.ptr<uchar>(iay + yy + 1) + iax;
+      const short* d0 = D0.ptr<short>(iay + yy) + 2 * iax;
+      const short* d1 = D0.ptr<short>(iay + yy + 1) + 2 * iax;
+      for (int xx = -hw; xx <= hw; ++xx, ++k) {
+        const int c = xx, c2 = 2 * xx;
+        key.T[static_cast<size_t>(k)] = w00 * r0[c] + w01 * r0[c + 1] + w10 * r1[c] + w11 * r1[c + 1];
+        // Scharr derivatives are 32× the gradient.
+        const float gx = (w00 * d0[c2] + w01 * d0[c2 + 2] + w10 * d1[c2] + w11 * d1[c2 + 2]) * (1.f / 32);
+        const float gy = (w00 * d0[c2 + 1] + w01 * d0[c2 + 3] + w10 * d1[c2 + 1] + w11 * d1[c2 + 3]) * (1.f / 32);
+        float* sd = &key.SD[static_cast<size_t>(6 * k)];
+        sd[0] = gx * xx; sd[1] = gx * yy; sd[2] = gy * xx; sd[3] = gy * yy; sd[4] = gx; sd[5] = gy;
+        for (int i = 0; i < 6; ++i)
+          for (int j = i; j < 6; ++j) H(i, j) += static_cast<double>(sd[i]) * sd[j];
+      }
+    }
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
+    if (cv::invert(H, key.Hinv, cv::DECOMP_CHOLESKY) == 0.0) return false;
+    key.M = cv::Matx22d::eye();
+    key.valid = true;
+    return true;
+  }
+
+  /// Inverse-compositional affine Lucas–Kanade of p's key window onto `roi` (level 0), started
+  /// at `b` (full frame) with the key's last deformation. Translational LK follows a window's
+  /// texture, not its centre, when the window rotates or changes scale — a bias proportional
+  /// to the rotation that accumulates frame after frame; aligning the key window with an
+  /// affine model removes it, and aligning to a key (not the previous frame) keeps the
+  /// alignment noise from adding up. Returns false (leaving *x) when it does not converge
+  /// within 1 px of b.
+  bool align_key(PointTrack& p, const Roi& roi, const cv::Point2d& b, cv::Point2d* x) {
+    Key& key = p.key;
+    if (!key.valid) return false;
+    const int hw = opt.window / 2;
+    const cv::Mat& I1 = roi.pyramid[0];
+    // Warp: y = c + M·u (u: offset from the point in the key window, y: level-0 coordinates).
+    cv::Matx22d M = key.M;
+    double cx = b.x - roi.origin.x, cy = b.y - roi.origin.y;
+    const double c0x = cx, c0y = cy;
+    bool converged = false;
+    for (int it = 0; it < opt.affine_iterations; ++it) {
+      cv::Vec6d g = cv::Vec6d::all(0);
+      int k = 0;
+      for (int yy = -hw; yy <= hw; ++yy) {
+        double px = cx - hw * M(0, 0) + yy * M(0, 1), py = cy - hw * M(1, 0) + yy * M(1, 1);
+        for (int xx = -hw; xx <= hw; ++xx, ++k, px += M(0, 0), py += M(1, 0)) {
+          const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
+          if (ix < -pad || iy < -pad || ix + 1 >= I1.cols + pad || iy + 1 >= I1.rows + pad) return false;
+          const float ex = static_cast<float>(px - ix), ey = static_cast<float>(py - iy);
+          const uchar* q0 = I1.ptr<uchar>(iy) + ix;
+          const uchar* q1 = I1.ptr<uchar>(iy + 1) + ix;
+          const float v = (1 - ey) * ((1 - ex) * q0[0] + ex * q0[1]) + ey * ((1 - ex) * q1[0] + ex * q1[1]);
+          const float e = v - key.T[static_cast<size_t>(k)];
+          const float* sd = &key.SD[static_cast<size_t>(6 * k)];
+          for (int i = 0; i < 6; ++i) g[i] += static_cast<double>(sd[i] * e);
+        }
+      }
+      const cv::Vec6d dp = key.Hinv * g;
+      // W ← W ∘ W(dp)⁻¹ with W(dp): u ↦ (I + [dp0 dp1; dp2 dp3])·u + (dp4, dp5).
+      const cv::Matx22d A(1 + dp[0], dp[1], dp[2], 1 + dp[3]);
+      const double det = cv::determinant(A);
+      if (!(std::abs(det) > 1e-6)) return false;
+      const cv::Matx22d Ai = A.inv();
+      const cv::Vec2d t = -(Ai * cv::Vec2d(dp[4], dp[5]));
+      const cv::Vec2d dc = M * t;
+      cx += dc[0];
+      cy += dc[1];
+      M = M * Ai;
+      if (dc[0] * dc[0] + dc[1] * dc[1] < 1e-6) {
+        converged = true;
+        break;
+      }
+    }
+    if (!converged || !(std::isfinite(cx) && std::isfinite(cy)) || std::hypot(cx - c0x, cy - c0y) > 1.0)
+      return false;
+    key.M = M;
+    *x = cv::Point2d(cx + roi.origin.x, cy + roi.origin.y);
+    return true;
+  }
+
+  /// Deformation of the key window so far (largest entry of M − I).
+  static double deformation(const Key& key) {
+    return std::max({std::abs(key.M(0, 0) - 1), std::abs(key.M(0, 1)), std::abs(key.M(1, 0)),
+                     std::abs(key.M(1, 1) - 1)});
+  }
+
+  /// NCC of point p's template at full-frame position x, sampled from roi.
+  double quality(const PointTrack& p, const Roi& roi, const cv::Point2d& x) const {
+    const cv::Point bo = roi.origin - cv::Point(pad, pad);
+    return ncc_at(roi.buffer, bo, frame_size, p.templ, p.templ_pt,
+                  cv::Point2d(x.x - bo.x, x.y - bo.y));
+  }
+
+  /// Template of point p around full-frame position x, cut from roi. Only when it lies fully
+  /// inside the frame; returns whether it was stored.
+  bool store_template(PointTrack& p, const Roi& roi, const cv::Point2d& x) {
+    const int h = opt.template_size / 2;
+    const cv::Point c(static_cast<int>(std::lround(x.x)), static_cast<int>(std::lround(x.y)));
+    const cv::Rect r(c.x - h, c.y - h, opt.template_size, opt.template_size);
+    if ((r & cv::Rect(0, 0, frame_size.width, frame_size.height)) != r) return false;
+    const cv::Point bo = roi.origin - cv::Point(pad, pad);
+    const cv::Rect rb(r.x - bo.x, r.y - bo.y, r.width, r.height);
+    if ((rb & cv::Rect(0, 0, roi.buffer.cols, roi.buffer.rows)) != rb) return false;
+    roi.buffer(rb).copyTo(p.templ);
+    p.templ_pt = cv::Point2d(x.x - r.x, x.y - r.y);
+    return true;
+  }
+
+  /// NCC search for point p's template around `centre`. On success returns true and sets *x.
+  bool search(const cv::Mat& frame, PointTrack& p, const cv::Point2d& centre, cv::Point2d* x,
+              double* peak) {
+    *peak = kNaN;
+    if (!finite(centre)) return false;
+    const int n = opt.template_size;
+    const int sr = static_cast<int>(std::ceil(opt.search_radius));
+    // Template placements (top-left) whose point lands within ±sr of the centre.
+    const cv::Point c(static_cast<int>(std::lround(centre.x - p.templ_pt.x)),
+                      static_cast<int>(std::lround(centre.y - p.templ_pt.y)));
+    const cv::Rect want(c.x - sr, c.y - sr, 2 * sr + n, 2 * sr + n);
+    const cv::Rect r = want & cv::Rect(0, 0, frame.cols, frame.rows);
+    if (r.width < n || r.height < n) return false;
+    cv::Mat src;
+    if (frame.channels() == 1) {
+      src = frame(r);
+    } else {
+      cv::cvtColor(frame(r), p.search_grey, cv::COLOR_BGR2GRAY);
+      src = p.search_grey;
+    }
+    cv::matchTemplate(src, p.templ, p.match, cv::TM_CCOEFF_NORMED);
+    double best = 0;
+    cv::Point loc;
+    cv::minMaxLoc(p.match, nullptr, &best, nullptr, &loc);
+    *peak = best;
+    if (!(best >= opt.reacquire_threshold)) return false;
+    // Parabolic sub-pixel peak, per axis.
+    auto sub = [](float m, float c0, float pl) {
+      const double den = static_cast<double>(m) - 2.0 * c0 + pl;
+      if (!(den < 0)) return 0.0;
+      return std::clamp(0.5 * (static_cast<double>(m) - pl) / den, -0.5, 0.5);
+    };
+    double dx = 0, dy = 0;
+    const cv::Mat& M = p.match;
+    if (loc.x > 0 && loc.x + 1 < M.cols)
+      dx = sub(M.at<float>(loc.y, loc.x - 1), M.at<float>(loc.y, loc.x), M.at<float>(loc.y, loc.x + 1));
+    if (loc.y > 0 && loc.y + 1 < M.rows)
+      dy = sub(M.at<float>(loc.y - 1, loc.x), M.at<float>(loc.y, loc.x), M.at<float>(loc.y + 1, loc.x));
+    *x = cv::Point2d(r.x + loc.x + dx + p.templ_pt.x, r.y + loc.y + dy + p.templ_pt.y);
+    return true;
+  }
+
+  void publish(PointTrack& p) {
+    p.out.state = p.state;
+    p.out.cause = p.state == PointState::lost ? p.cause : LossCause::none;
+    p.out.position = p.pos;
+    p.out.frames_lost = p.frames_lost;
+  }
+
+  void lose(PointTrack& p, LossCause cause, const cv::Point2d& predicted) {
+    p.state = PointState::lost;
+    p.cause = cause;
+    p.pos = predicted;
+    ++p.frames_lost;
+  }
+
+  /// LK step for a point that was measured in the previous frame.
+  void track(const cv::Mat& frame, PointTrack& p) {
+    p.out = TrackedPoint{};
+    const cv::Point2d motion = opt.predict ? p.vel : cv::Point2d(0, 0);
+    const cv::Point2d pred = p.pos + motion;
+    Roi& prev = p.roi[p.prev];
+    Roi& cur = p.roi[1 - p.prev];
+    if (!build(frame, pred, cur)) return lose(p, LossCause::left_frame, pred);
+    bool ok = false;
+    double eig = kNaN;
+    cv::Point2d x = lk(prev, cur, p.pos, pred, true, &ok, &eig);
+    p.out.min_eigen = eig;
+    if (!(eig >= opt.min_eigen)) return lose(p, LossCause::low_texture, pred);
+    if (!ok) return lose(p, LossCause::lk_failed, pred);
+    if (!finite(x) || !inside(x, frame_size)) return lose(p, LossCause::left_frame, pred);
+    if (cv::norm(x - pred) > opt.max_motion) return lose(p, LossCause::too_far, pred);
+    // Backward pass, seeded symmetrically to the forward one.
+    bool ok_back = false;
+    const cv::Point2d back = lk(cur, prev, x, x - motion, false, &ok_back, nullptr);
+    const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
+    p.out.fb_error = fb;
+    if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
+    bool aligned = false;
+    if (opt.affine_refine) aligned = align_key(p, cur, x, &x);
+    const double q = quality(p, cur, x);
+    p.out.quality = q;
+    if (q < opt.min_quality) return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
+    p.vel = x - p.pos;
+    p.pos = x;
+    p.state = PointState::tracking;
+    p.cause = LossCause::none;
+    p.frames_lost = 0;
+    p.prev = 1 - p.prev;
+    if (q >= opt.template_update_quality && fb <= opt.template_update_fb) store_template(p, cur, x);
+    if (opt.affine_refine && (!aligned || deformation(p.key) > opt.rekey_deformation)) make_key(p, cur, x);
+  }
+
+  /// Re-acquisition attempt for a lost point whose prediction is p.pos.
+  void reacquire(const cv::Mat& frame, PointTrack& p) {
+    cv::Point2d x;
+    double peak = kNaN;
+    const bool found = search(frame, p, p.pos, &x, &peak);
+    if (std::isnan(p.out.quality)) p.out.quality = peak;  // keep an NCC measured by track()
+    if (!found || !inside(x, frame_size)) {
+      if (p.cause != LossCause::none && p.frames_lost > 1) p.cause = LossCause::not_found;
+      return;
+    }
+    Roi& cur = p.roi[1 - p.prev];
+    if (!build(frame, x, cur)) return;
+    const double eig = self_eigen(cur, x);
+    if (!(eig >= opt.min_eigen)) return;
+    if (opt.affine_refine) make_key(p, cur, x);
+    p.out.quality = peak;
+    p.out.min_eigen = eig;
+    p.out.fb_error = kNaN;
+    p.pos = x;
+    p.state = PointState::reacquired;
+    p.cause = LossCause::none;
+    p.frames_lost = 0;
+    p.prev = 1 - p.prev;
+  }
+
+  /// Prediction for a point that was already lost before this frame.
+  void coast(PointTrack& p, const PointTrack& partner) {
+    p.out = TrackedPoint{};
+    if (partner.state != PointState::lost) {
+      p.vel = partner.vel;  // the partner's motion in this frame: one rigid target
+    } else {
+      p.vel *= opt.coast_damping;
+    }
+    if (opt.predict || partner.state != PointState::lost) p.pos += p.vel;
+    ++p.frames_lost;
+  }
+};
+
+// --------------------------------------------------------------------------------------------
+
+Tracker::Tracker(const TrackerOptions& options) : impl_(std::make_unique<Impl>()) {
+  impl_->opt = options;
+  impl_->options_ok = validate(options) == TrackStatus::ok;
+  if (impl_->options_ok) {
+    const int hw = options.window / 2;
+    impl_->S = 2 * static_cast<int>(std::ceil(options.max_motion + (hw + 2) * (1 << options.max_level)));
+    impl_->pad = options.window;
+  }
+}
+Tracker::~Tracker() = default;
+Tracker::Tracker(Tracker&&) noexcept = default;
+Tracker& Tracker::operator=(Tracker&&) noexcept = default;
+
+const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
+  auto odd = [](int v) { return v % 2 == 1; };
+  auto fin = [](double v) { return std::isfinite(v); };
+  if (!(fin(o.seed_radius) && o.seed_radius >= 0.0 && o.seed_radius <= 200.0))
+    return "seed_radius must be in [0, 200] px";
+  if (!(fin(o.corner_quality) && o.corner_quality > 0.0 && o.corner_quality < 1.0))
+    return "corner_quality must be in (0, 1)";
+  if (!(o.corner_block_size >= 2 && o.corner_block_size <= 31)) return "corner_block_size must be in [2, 31]";
+  if (!(o.subpix_half_window >= 1 && o.subpix_half_window <= 30)) return "subpix_half_window must be in [1, 30]";
+  if (!(fin(o.min_separation) && o.min_separation >= 0.0)) return "min_separation must be >= 0";
+  if (!(o.window >= 5 && o.window <= 63 && odd(o.window))) return "window must be odd, in [5, 63]";
+  if (!(o.max_level >= 0 && o.max_level <= 5)) return "max_level must be in [0, 5]";
+  if (!(fin(o.max_motion) && o.max_motion >= 1.0 && o.max_motion <= 500.0))
+    return "max_motion must be in [1, 500] px";
+  if (!(o.lk_iterations >= 1 && o.lk_iterations <= 100)) return "lk_iterations must be in [1, 100]";
+  if (!(fin(o.lk_epsilon) && o.lk_epsilon > 0.0 && o.lk_epsilon <= 1.0)) return "lk_epsilon must be in (0, 1]";
+  if (!(fin(o.min_eigen) && o.min_eigen > 0.0)) return "min_eigen must be > 0";
+  if (!(fin(o.fb_threshold) && o.fb_threshold > 0.0)) return "fb_threshold must be > 0";
+  if (!(o.template_size >= 7 && o.template_size <= 101 && odd(o.template_size)))
+    return "template_size must be odd, in [7, 101]";
+  if (!(fin(o.min_quality) && o.min_quality >= -1.0 && o.min_quality < 1.0))
+    return "min_quality must be in [-1, 1)";
+  if (!(fin(o.template_update_quality) && o.template_update_quality >= -1.0 && o.template_update_quality <= 1.0))
+    return "template_update_quality must be in [-1, 1]";
+  if (!(fin(o.template_update_fb) && o.template_update_fb >= 0.0)) return "template_update_fb must be >= 0";
+  if (!(fin(o.search_radius) && o.search_radius >= 0.0 && o.search_radius <= 1000.0))
+    return "search_radius must be in [0, 1000] px";
+  if (!(fin(o.reacquire_threshold) && o.reacquire_threshold > 0.0 && o.reacquire_threshold <= 1.0))
+    return "reacquire_threshold must be in (0, 1]";
+  if (!(fin(o.coast_damping) && o.coast_damping >= 0.0 && o.coast_damping <= 1.0))
+    return "coast_damping must be in [0, 1]";
+  // The template must fit in the ROI margin left around the LK search.
+  const int hw = o.window / 2;
+  const double half = o.max_motion + (hw + 2) * (1 << o.max_level);
+  if (o.template_size / 2 + 1 > half - o.max_motion + o.window)
+    return "template_size too large for window and max_level";
+  return "";
+}
+
+TrackStatus Tracker::validate(const TrackerOptions& o) noexcept {
+  return describe_options(o)[0] == '\0' ? TrackStatus::ok : TrackStatus::bad_options;
+}
+
+const TrackerOptions& Tracker::options() const noexcept { return impl_->opt; }
+bool Tracker::initialized() const noexcept { return impl_->initialized; }
+int Tracker::roi_size() const noexcept { return impl_->S; }
+
+void Tracker::reset() noexcept {
+  impl_->initialized = false;
+  impl_->last = TrackResult{};
+  for (PointTrack& p : impl_->pts) {
+    p.state = PointState::lost;
+    p.cause = LossCause::not_initialized;
+    p.pos = cv::Point2d(kNaN, kNaN);
+    p.vel = cv::Point2d(0, 0);
+    p.frames_lost = 0;
+    p.out = TrackedPoint{};
+  }
+}
+
+namespace {
+
+TrackStatus check_frame(const cv::Mat& frame) noexcept {
+  if (frame.empty()) return TrackStatus::empty_frame;
+  if (frame.type() != CV_8UC1 && frame.type() != CV_8UC3) return TrackStatus::bad_frame_type;
+  if (frame.dims != 2) return TrackStatus::bad_frame_type;
+  return TrackStatus::ok;
+}
+
+}  // namespace
+
+TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv::Point2d& p2) noexcept {
+  Impl& m = *impl_;
+  TrackResult res;
+  if (!m.options_ok) return res.status = TrackStatus::bad_options, res;
+  if ((res.status = check_frame(frame)) != TrackStatus::ok) return res;
+  const cv::Point2d seeds[2] = {p1, p2};
+  for (int i = 0; i < 2; ++i) res.points[i].position = seeds[i];
+  for (const cv::Point2d& s : seeds)
+    if (!finite(s) || !inside(s, frame.size())) return res.status = TrackStatus::bad_seed, res;
+  try {
+    reset();
+    m.frame_size = frame.size();
+    m.allocate();
+    const TrackerOptions& o = m.opt;
+    cv::Point2d refined[2];
+    bool good[2] = {false, false};
+    cv::Mat grey, mask;
+    std::vector<cv::Point2f> corners;
+    for (int i = 0; i < 2; ++i) {
+      // Crop: the seed disc plus the margins goodFeaturesToTrack and cornerSubPix read.
+      const int margin = o.corner_block_size / 2 + o.subpix_half_window + 2;
+      const int rad = static_cast<int>(std::ceil(o.seed_radius));
+      const cv::Point c(static_cast<int>(std::lround(seeds[i].x)), static_cast<int>(std::lround(seeds[i].y)));
+      const cv::Rect r = cv::Rect(c.x - rad - margin, c.y - rad - margin, 2 * (rad + margin) + 1,
+                                  2 * (rad + margin) + 1) &
+                         cv::Rect(0, 0, frame.cols, frame.rows);
+      grey.create(r.size(), CV_8U);
+      to_grey(frame, r, grey);
+      mask = cv::Mat::zeros(r.size(), CV_8U);
+      const cv::Point2d sc(seeds[i].x - r.x, seeds[i].y - r.y);
+      for (int y = 0; y < mask.rows; ++y)
+        for (int x = 0; x < mask.cols; ++x)
+          if ((x - sc.x) * (x - sc.x) + (y - sc.y) * (y - sc.y) <= o.seed_radius * o.seed_radius)
+            mask.at<uchar>(y, x) = 255;
+      corners.clear();
+      cv::goodFeaturesToTrack(grey, corners, 1, o.corner_quality, 1.0, mask, o.corner_block_size, false);
+      if (corners.empty()) {
+        res.points[i].cause = LossCause::no_corner;
+        continue;
+      }
+      const cv::Point2f integer = corners[0];
+      cv::cornerSubPix(grey, corners, cv::Size(o.subpix_half_window, o.subpix_half_window),
+                       cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 0.001));
+      // cornerSubPix may wander off a weak corner: keep the integer one then.
+      cv::Point2f q = corners[0];
+      if (!(std::abs(q.x - integer.x) <= o.subpix_half_window && std::abs(q.y - integer.y) <= o.subpix_half_window))
+        q = integer;
+      refined[i] = cv::Point2d(q.x + r.x, q.y + r.y);
+      res.points[i].position = refined[i];
+      good[i] = inside(refined[i], frame.size());
+      if (!good[i]) res.points[i].cause = LossCause::no_corner;
+    }
+    if (good[0] && good[1] && cv::norm(refined[0] - refined[1]) < o.min_separation) {
+      res.status = TrackStatus::seeds_coincide;
+      return res;
+    }
+    for (int i = 0; i < 2 && good[0] && good[1]; ++i) {
+      PointTrack& p = m.pts[static_cast<size_t>(i)];
+      p.prev = 0;
+      m.build(frame, refined[i], p.roi[0]);
+      const double eig = m.self_eigen(p.roi[0], refined[i]);
+      res.points[i].min_eigen = eig;
+      if (!(eig >= o.min_eigen)) {
+        good[i] = false;
+        res.points[i].cause = LossCause::low_texture;
+        continue;
+      }
+      if (o.affine_refine) m.make_key(p, p.roi[0], refined[i]);
+      if (!m.store_template(p, p.roi[0], refined[i])) {
+        // A corner too close to the edge for a full template: take what the buffer holds.
+        const int h = o.template_size / 2;
+        const cv::Point bo = p.roi[0].origin - cv::Point(m.pad, m.pad);
+        const cv::Point cc(static_cast<int>(std::lround(refined[i].x)) - bo.x,
+                           static_cast<int>(std::lround(refined[i].y)) - bo.y);
+        p.roi[0].buffer(cv::Rect(cc.x - h, cc.y - h, o.template_size, o.template_size)).copyTo(p.templ);
+        p.templ_pt = cv::Point2d(refined[i].x - bo.x - (cc.x - h), refined[i].y - bo.y - (cc.y - h));
+      }
+    }
+    if (!(good[0] && good[1])) {
+      for (int i = 0; i < 2; ++i)
+        if (good[i]) res.points[i].cause = LossCause::not_initialized;
+      res.status = TrackStatus::no_corner_near_seed;
+      reset();
+      return res;
+    }
+    for (int i = 0; i < 2; ++i) {
+      PointTrack& p = m.pts[static_cast<size_t>(i)];
+      p.pos = refined[i];
+      p.vel = cv::Point2d(0, 0);
+      p.state = PointState::tracking;
+      p.cause = LossCause::none;
+      p.frames_lost = 0;
+      p.out = res.points[i];
+      m.publish(p);
+      res.points[i] = p.out;
+    }
+    m.initialized = true;
+    res.status = TrackStatus::ok;
+    m.last = res;
+    return res;
+  } catch (...) {
+    reset();
+    res.status = TrackStatus::internal_error;
+    return res;
+  }
+}
+
+TrackResult Tracker::update(const cv::Mat& frame) noexcept {
+  Impl& m = *impl_;
+  TrackResult res = m.last;
+  if (!m.options_ok) return res.status = TrackStatus::bad_options, res;
+  if (!m.initialized) return res.status = TrackStatus::not_initialized, res;
+  if ((res.status = check_frame(frame)) != TrackStatus::ok) return res;
+  if (frame.size() != m.frame_size) return res.status = TrackStatus::frame_size_changed, res;
+  try {
+    bool was_lost[2];
+    for (int i = 0; i < 2; ++i) was_lost[i] = m.pts[static_cast<size_t>(i)].state == PointState::lost;
+    // Measured points first: a lost point's prediction uses its partner's motion in this frame.
+    for (int i = 0; i < 2; ++i)
+      if (!was_lost[i]) m.track(frame, m.pts[static_cast<size_t>(i)]);
+    for (int i = 0; i < 2; ++i)
+      if (was_lost[i]) m.coast(m.pts[static_cast<size_t>(i)], m.pts[static_cast<size_t>(1 - i)]);
+    for (int i = 0; i < 2; ++i) {
+      PointTrack& p = m.pts[static_cast<size_t>(i)];
+      if (p.state == PointState::lost) m.reacquire(frame, p);
+      m.publish(p);
+      res.points[i] = p.out;
+    }
+    res.status = TrackStatus::ok;
+    m.last = res;
+    return res;
+  } catch (...) {
+    reset();
+    res = TrackResult{};
+    res.status = TrackStatus::internal_error;
+    return res;
+  }
+}
+
+// --------------------------------------------------------------------------------------------
+
+const char* to_string(TrackStatus s) noexcept {
+  switch (s) {
+    case TrackStatus::ok: return "ok";
+    case TrackStatus::not_initialized: return "not_initialized";
+    case TrackStatus::bad_options: return "bad_options";
+    case TrackStatus::empty_frame: return "empty_frame";
+    case TrackStatus::bad_frame_type: return "bad_frame_type";
+    case TrackStatus::frame_size_changed: return "frame_size_changed";
+    case TrackStatus::bad_seed: return "bad_seed";
+    case TrackStatus::no_corner_near_seed: return "no_corner_near_seed";
+    case TrackStatus::seeds_coincide: return "seeds_coincide";
+    case TrackStatus::internal_error: return "internal_error";
+  }
+  return "unknown";
+}
+
+const char* to_string(PointState s) noexcept {
+  switch (s) {
+    case PointState::tracking: return "tracking";
+    case PointState::lost: return "lost";
+    case PointState::reacquired: return "reacquired";
+  }
+  return "unknown";
+}
+
+const char* to_string(LossCause s) noexcept {
+  switch (s) {
+    case LossCause::none: return "none";
+    case LossCause::not_initialized: return "not_initialized";
+    case LossCause::no_corner: return "no_corner";
+    case LossCause::low_texture: return "low_texture";
+    case LossCause::lk_failed: return "lk_failed";
+    case LossCause::left_frame: return "left_frame";
+    case LossCause::too_far: return "too_far";
+    case LossCause::fb_error: return "fb_error";
+    case LossCause::low_quality: return "low_quality";
+    case LossCause::not_found: return "not_found";
+  }
+  return "unknown";
+}
+
+const char* describe(TrackStatus s) noexcept {
+  switch (s) {
+    case TrackStatus::ok: return "success";
+    case TrackStatus::not_initialized: return "call init() with two seed points first";
+    case TrackStatus::bad_options: return "a tracker option is out of range (see Tracker::describe_options)";
+    case TrackStatus::empty_frame: return "the frame is empty";
+    case TrackStatus::bad_frame_type: return "frames must be 8-bit grey (CV_8UC1) or BGR (CV_8UC3)";
+    case TrackStatus::frame_size_changed: return "the frame size differs from the one given to init(); call init() again";
+    case TrackStatus::bad_seed: return "a seed point is not finite or lies outside the frame";
+    case TrackStatus::no_corner_near_seed: return "no trackable corner near a seed point: pick a textured point or raise seed_radius";
+    case TrackStatus::seeds_coincide: return "both seed points refine to the same corner";
+    case TrackStatus::internal_error: return "an OpenCV call failed (e.g. out of memory); the tracker was reset";
+  }
+  return "unknown status";
+}
+
+}  // namespace relalt
