@@ -31,35 +31,36 @@ void to_grey(const cv::Mat& frame, const cv::Rect& rect, cv::Mat& dst) {
     cv::cvtColor(frame(rect), dst, cv::COLOR_BGR2GRAY);
 }
 
-/// One point's region of interest: a grey crop with `pad` pixels of margin around an S×S core
-/// (the margin is where buildOpticalFlowPyramid pads level 0, so level 0 is the core itself,
-/// not a copy), and its pyramid.
+/// One point's region of interest: an S×S grey crop (`core`) inside a buffer with `pad` pixels
+/// of margin, and its pyramid. The margin is where buildOpticalFlowPyramid would pad level 0:
+/// with it, level 0 is the core itself, not a copy. Nothing reads the margin (windows stay in
+/// the core by construction of S), so it is zeroed once and never written.
 struct Roi {
   cv::Mat buffer;               // (S + 2 pad)², CV_8U
-  cv::Mat core;                 // S×S view into buffer
+  cv::Mat core;                 // S×S view into buffer: full-frame pixels origin + (0..S−1)²
   std::vector<cv::Mat> pyramid; // image, derivatives, image, derivatives, ...
   cv::Point origin;             // full-frame pixel of core(0, 0)
   int levels = 0;               // levels above 0 actually built
 };
 
-/// Fills roi.buffer from the frame, the part outside the frame replicating its edge.
-/// Returns false when the buffer does not meet the frame at all.
-bool crop_replicate(const cv::Mat& frame, const cv::Point& buffer_origin, cv::Mat& buffer) {
-  const int B = buffer.rows;
-  const cv::Rect want(buffer_origin.x, buffer_origin.y, B, B);
+/// Fills the square `crop` (a view) with the frame's grey pixels from `origin` on, the part
+/// outside the frame replicating its edge. Returns false when it does not meet the frame.
+bool crop_replicate(const cv::Mat& frame, const cv::Point& origin, cv::Mat& crop) {
+  const int B = crop.rows;
+  const cv::Rect want(origin.x, origin.y, B, B);
   const cv::Rect in = want & cv::Rect(0, 0, frame.cols, frame.rows);
   if (in.empty()) return false;
   const int x0 = in.x - want.x, x1 = x0 + in.width, y0 = in.y - want.y, y1 = y0 + in.height;
-  cv::Mat dst = buffer(cv::Rect(x0, y0, in.width, in.height));
+  cv::Mat dst = crop(cv::Rect(x0, y0, in.width, in.height));
   to_grey(frame, in, dst);
   if (x0 > 0 || x1 < B)
     for (int y = y0; y < y1; ++y) {
-      uchar* row = buffer.ptr<uchar>(y);
+      uchar* row = crop.ptr<uchar>(y);
       if (x0 > 0) std::memset(row, row[x0], static_cast<size_t>(x0));
       if (x1 < B) std::memset(row + x1, row[x1 - 1], static_cast<size_t>(B - x1));
     }
-  for (int y = 0; y < y0; ++y) std::memcpy(buffer.ptr<uchar>(y), buffer.ptr<uchar>(y0), B);
-  for (int y = y1; y < B; ++y) std::memcpy(buffer.ptr<uchar>(y), buffer.ptr<uchar>(y1 - 1), B);
+  for (int y = 0; y < y0; ++y) std::memcpy(crop.ptr<uchar>(y), crop.ptr<uchar>(y0), static_cast<size_t>(B));
+  for (int y = y1; y < B; ++y) std::memcpy(crop.ptr<uchar>(y), crop.ptr<uchar>(y1 - 1), static_cast<size_t>(B));
   return true;
 }
 
@@ -85,9 +86,9 @@ void zero_outside(Roi& roi, const cv::Size& frame) {
   }
 }
 
-/// NCC of the template (point at templ_pt inside it) with the grey buffer sampled bilinearly so
-/// that the point falls on `at` (buffer coordinates); only samples whose full-frame position
-/// (buffer coordinates + buffer_origin) is inside the frame count. NaN when fewer than half of
+/// NCC of the template (point at templ_pt inside it) with the grey crop sampled bilinearly so
+/// that the point falls on `at` (crop coordinates); only samples whose full-frame position
+/// (crop coordinates + buffer_origin) is inside the frame count. NaN when fewer than half of
 /// the template's pixels are inside, 0 when either side has no variance.
 double ncc_at(const cv::Mat& buffer, const cv::Point& buffer_origin, const cv::Size& frame,
               const cv::Mat& templ, const cv::Point2d& templ_pt, const cv::Point2d& at) {
@@ -138,6 +139,8 @@ struct PointTrack {
   LossCause cause = LossCause::not_initialized;
   cv::Point2d pos{kNaN, kNaN};  // measured position, or the prediction while lost
   cv::Point2d vel{0, 0};        // last frame-to-frame motion (px/frame)
+  cv::Point2d measured{kNaN, kNaN};  // last measured position ...
+  long measured_frame = 0;           // ... and the frame number it was measured in
   int frames_lost = 0;
   Roi roi[2];                   // ping-pong: roi[prev] holds the previous frame
   int prev = 0;
@@ -154,6 +157,7 @@ struct Tracker::Impl {
   TrackerOptions opt;
   bool options_ok = false;
   bool initialized = false;
+  long frame_no = 0;  // frames since init
   cv::Size frame_size;
   int S = 0;    // ROI core side
   int pad = 0;  // buffer margin = window side
@@ -174,7 +178,7 @@ struct Tracker::Impl {
     const int B = S + 2 * pad;
     for (PointTrack& p : pts) {
       for (Roi& r : p.roi) {
-        if (r.buffer.rows != B) r.buffer.create(B, B, CV_8U);
+        if (r.buffer.rows != B) r.buffer = cv::Mat::zeros(B, B, CV_8U);
         r.core = r.buffer(cv::Rect(pad, pad, S, S));
       }
       if (p.templ.rows != opt.template_size) p.templ.create(opt.template_size, opt.template_size, CV_8U);
@@ -185,7 +189,7 @@ struct Tracker::Impl {
   bool build(const cv::Mat& frame, const cv::Point2d& centre, Roi& roi) {
     roi.origin = cv::Point(static_cast<int>(std::lround(centre.x)) - S / 2,
                            static_cast<int>(std::lround(centre.y)) - S / 2);
-    if (!crop_replicate(frame, roi.origin - cv::Point(pad, pad), roi.buffer)) return false;
+    if (!crop_replicate(frame, roi.origin, roi.core)) return false;
     roi.levels = cv::buildOpticalFlowPyramid(roi.core, roi.pyramid, win(), opt.max_level, true,
                                              cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, true);
     const cv::Rect core_rect(roi.origin.x, roi.origin.y, S, S);
@@ -231,10 +235,7 @@ struct Tracker::Impl {
     const cv::Mat& D0 = roi.pyramid[1];
     const double ax = a.x - roi.origin.x, ay = a.y - roi.origin.y;
     const int iax = static_cast<int>(std::floor(ax)), iay = static_cast<int>(std::floor(ay));
-    // Level-0 mats are views with `pad` (≥ window) pixels of valid memory around them.
-    if (iax - hw < 1 - pad || iay - hw < 1 - pad || iax + hw + 2 > I0.cols + pad - 1 ||
-        iay + hw + 2 > I0.rows + pad - 1)
-      return false;
+    if (iax - hw < 0 || iay - hw < 0 || iax + hw + 1 >= I0.cols || iay + hw + 1 >= I0.rows) return false;
     const float fx = static_cast<float>(ax - iax), fy = static_cast<float>(ay - iay);
     const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
     key.T.resize(static_cast<size_t>(n));
@@ -283,24 +284,33 @@ struct Tracker::Impl {
     double cx = b.x - roi.origin.x, cy = b.y - roi.origin.y;
     const double c0x = cx, c0y = cy;
     bool converged = false;
+    const float* T = key.T.data();
+    const float* SD = key.SD.data();
     for (int it = 0; it < opt.affine_iterations; ++it) {
-      cv::Vec6d g = cv::Vec6d::all(0);
-      int k = 0;
+      // The warped window must stay inside the core (its corners bound it: the warp is affine).
+      for (int sy = -1; sy <= 1; sy += 2)
+        for (int sx = -1; sx <= 1; sx += 2) {
+          const double px = cx + hw * (sx * M(0, 0) + sy * M(0, 1)), py = cy + hw * (sx * M(1, 0) + sy * M(1, 1));
+          if (!(px >= 0 && py >= 0 && px < I1.cols - 1 && py < I1.rows - 1)) return false;
+        }
+      float g[6] = {0, 0, 0, 0, 0, 0};
+      const float m00 = static_cast<float>(M(0, 0)), m10 = static_cast<float>(M(1, 0));
       for (int yy = -hw; yy <= hw; ++yy) {
-        double px = cx - hw * M(0, 0) + yy * M(0, 1), py = cy - hw * M(1, 0) + yy * M(1, 1);
-        for (int xx = -hw; xx <= hw; ++xx, ++k, px += M(0, 0), py += M(1, 0)) {
-          const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
-          if (ix < -pad || iy < -pad || ix + 1 >= I1.cols + pad || iy + 1 >= I1.rows + pad) return false;
-          const float ex = static_cast<float>(px - ix), ey = static_cast<float>(py - iy);
+        float px = static_cast<float>(cx - hw * M(0, 0) + yy * M(0, 1));
+        float py = static_cast<float>(cy - hw * M(1, 0) + yy * M(1, 1));
+        for (int xx = -hw; xx <= hw; ++xx, px += m00, py += m10, ++T, SD += 6) {
+          const int ix = static_cast<int>(px), iy = static_cast<int>(py);  // px, py ≥ 0
+          const float ex = px - ix, ey = py - iy;
           const uchar* q0 = I1.ptr<uchar>(iy) + ix;
-          const uchar* q1 = I1.ptr<uchar>(iy + 1) + ix;
-          const float v = (1 - ey) * ((1 - ex) * q0[0] + ex * q0[1]) + ey * ((1 - ex) * q1[0] + ex * q1[1]);
-          const float e = v - key.T[static_cast<size_t>(k)];
-          const float* sd = &key.SD[static_cast<size_t>(6 * k)];
-          for (int i = 0; i < 6; ++i) g[i] += static_cast<double>(sd[i] * e);
+          const uchar* q1 = q0 + I1.step;
+          const float top = q0[0] + ex * (q0[1] - q0[0]), bottom = q1[0] + ex * (q1[1] - q1[0]);
+          const float e = top + ey * (bottom - top) - *T;
+          for (int i = 0; i < 6; ++i) g[i] += SD[i] * e;
         }
       }
-      const cv::Vec6d dp = key.Hinv * g;
+      T = key.T.data();
+      SD = key.SD.data();
+      const cv::Vec6d dp = key.Hinv * cv::Vec6d(g[0], g[1], g[2], g[3], g[4], g[5]);
       // W ← W ∘ W(dp)⁻¹ with W(dp): u ↦ (I + [dp0 dp1; dp2 dp3])·u + (dp4, dp5).
       const cv::Matx22d A(1 + dp[0], dp[1], dp[2], 1 + dp[3]);
       const double det = cv::determinant(A);
@@ -331,9 +341,8 @@ struct Tracker::Impl {
 
   /// NCC of point p's template at full-frame position x, sampled from roi.
   double quality(const PointTrack& p, const Roi& roi, const cv::Point2d& x) const {
-    const cv::Point bo = roi.origin - cv::Point(pad, pad);
-    return ncc_at(roi.buffer, bo, frame_size, p.templ, p.templ_pt,
-                  cv::Point2d(x.x - bo.x, x.y - bo.y));
+    return ncc_at(roi.core, roi.origin, frame_size, p.templ, p.templ_pt,
+                  cv::Point2d(x.x - roi.origin.x, x.y - roi.origin.y));
   }
 
   /// Template of point p around full-frame position x, cut from roi. Only when it lies fully
@@ -343,10 +352,9 @@ struct Tracker::Impl {
     const cv::Point c(static_cast<int>(std::lround(x.x)), static_cast<int>(std::lround(x.y)));
     const cv::Rect r(c.x - h, c.y - h, opt.template_size, opt.template_size);
     if ((r & cv::Rect(0, 0, frame_size.width, frame_size.height)) != r) return false;
-    const cv::Point bo = roi.origin - cv::Point(pad, pad);
-    const cv::Rect rb(r.x - bo.x, r.y - bo.y, r.width, r.height);
-    if ((rb & cv::Rect(0, 0, roi.buffer.cols, roi.buffer.rows)) != rb) return false;
-    roi.buffer(rb).copyTo(p.templ);
+    const cv::Rect rb(r.x - roi.origin.x, r.y - roi.origin.y, r.width, r.height);
+    if ((rb & cv::Rect(0, 0, roi.core.cols, roi.core.rows)) != rb) return false;
+    roi.core(rb).copyTo(p.templ);
     p.templ_pt = cv::Point2d(x.x - r.x, x.y - r.y);
     return true;
   }
@@ -436,6 +444,8 @@ struct Tracker::Impl {
     if (q < opt.min_quality) return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
     p.vel = x - p.pos;
     p.pos = x;
+    p.measured = x;
+    p.measured_frame = frame_no;
     p.state = PointState::tracking;
     p.cause = LossCause::none;
     p.frames_lost = 0;
@@ -462,7 +472,12 @@ struct Tracker::Impl {
     p.out.quality = peak;
     p.out.min_eigen = eig;
     p.out.fb_error = kNaN;
+    // Velocity: the mean motion since the last measurement (the one that led here was wrong or
+    // unknown).
+    p.vel = (x - p.measured) * (1.0 / static_cast<double>(std::max(1L, frame_no - p.measured_frame)));
     p.pos = x;
+    p.measured = x;
+    p.measured_frame = frame_no;
     p.state = PointState::reacquired;
     p.cause = LossCause::none;
     p.frames_lost = 0;
@@ -529,10 +544,8 @@ const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
   if (!(fin(o.coast_damping) && o.coast_damping >= 0.0 && o.coast_damping <= 1.0))
     return "coast_damping must be in [0, 1]";
   // The template must fit in the ROI margin left around the LK search.
-  const int hw = o.window / 2;
-  const double half = o.max_motion + (hw + 2) * (1 << o.max_level);
-  if (o.template_size / 2 + 1 > half - o.max_motion + o.window)
-    return "template_size too large for window and max_level";
+  if (o.template_size / 2 + 1 > (o.window / 2 + 2) * (1 << o.max_level))
+    return "template_size must be <= (window/2 + 2)·2^max_level·2 − 3";
   return "";
 }
 
@@ -640,10 +653,10 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
       if (!m.store_template(p, p.roi[0], refined[i])) {
         // A corner too close to the edge for a full template: take what the buffer holds.
         const int h = o.template_size / 2;
-        const cv::Point bo = p.roi[0].origin - cv::Point(m.pad, m.pad);
+        const cv::Point bo = p.roi[0].origin;
         const cv::Point cc(static_cast<int>(std::lround(refined[i].x)) - bo.x,
                            static_cast<int>(std::lround(refined[i].y)) - bo.y);
-        p.roi[0].buffer(cv::Rect(cc.x - h, cc.y - h, o.template_size, o.template_size)).copyTo(p.templ);
+        p.roi[0].core(cv::Rect(cc.x - h, cc.y - h, o.template_size, o.template_size)).copyTo(p.templ);
         p.templ_pt = cv::Point2d(refined[i].x - bo.x - (cc.x - h), refined[i].y - bo.y - (cc.y - h));
       }
     }
@@ -657,6 +670,8 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
     for (int i = 0; i < 2; ++i) {
       PointTrack& p = m.pts[static_cast<size_t>(i)];
       p.pos = refined[i];
+      p.measured = refined[i];
+      p.measured_frame = 0;
       p.vel = cv::Point2d(0, 0);
       p.state = PointState::tracking;
       p.cause = LossCause::none;
@@ -666,6 +681,7 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
       res.points[i] = p.out;
     }
     m.initialized = true;
+    m.frame_no = 0;
     res.status = TrackStatus::ok;
     m.last = res;
     return res;
@@ -684,6 +700,7 @@ TrackResult Tracker::update(const cv::Mat& frame) noexcept {
   if ((res.status = check_frame(frame)) != TrackStatus::ok) return res;
   if (frame.size() != m.frame_size) return res.status = TrackStatus::frame_size_changed, res;
   try {
+    ++m.frame_no;
     bool was_lost[2];
     for (int i = 0; i < 2; ++i) was_lost[i] = m.pts[static_cast<size_t>(i)].state == PointState::lost;
     // Measured points first: a lost point's prediction uses its partner's motion in this frame.
