@@ -15,6 +15,10 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kLkEigenFloor = 1e-5;  // passed to OpenCV's LK (see Impl::lk)
+// px: the affine alignment may correct LK's result by this much. LK assumes constant brightness
+// and is off by 1–2 px after an exposure change, which the gain-invariant alignment is not;
+// beyond this the alignment is taken to have found another optimum.
+constexpr double kMaxAlignMove = 3.0;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -167,6 +171,7 @@ struct Tracker::Impl {
   std::vector<cv::Point2f> p_in{1}, p_out{1};
   std::vector<uchar> lk_status{1};
   std::vector<float> lk_err{1};
+  std::vector<float> sample;  // align_key scratch: window² samples
 
   cv::TermCriteria criteria() const {
     return cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.lk_iterations,
@@ -175,6 +180,7 @@ struct Tracker::Impl {
   cv::Size win() const { return cv::Size(opt.window, opt.window); }
 
   void allocate() {
+    sample.resize(static_cast<size_t>(opt.window * opt.window));
     const int B = S + 2 * pad;
     for (PointTrack& p : pts) {
       for (Roi& r : p.roi) {
@@ -213,7 +219,8 @@ struct Tracker::Impl {
                              opt.max_level, criteria(), flags, kLkEigenFloor);
     *ok = lk_status[0] != 0;
     if (eig) *eig = want_eig ? static_cast<double>(lk_err[0]) : kNaN;
-    return cv::Point2d(p_out[0].x + to.origin.x, p_out[0].y + to.origin.y);
+    // In double: float + int would round at full-frame magnitude (2.4e-4 px at u = 3840).
+    return cv::Point2d(static_cast<double>(p_out[0].x) + to.origin.x, static_cast<double>(p_out[0].y) + to.origin.y);
   }
 
   /// Minimum eigenvalue of the LK window at `a` in `roi` (a zero-motion LK onto itself).
@@ -272,8 +279,8 @@ struct Tracker::Impl {
   /// texture, not its centre, when the window rotates or changes scale — a bias proportional
   /// to the rotation that accumulates frame after frame; aligning the key window with an
   /// affine model removes it, and aligning to a key (not the previous frame) keeps the
-  /// alignment noise from adding up. Returns false (leaving *x) when it does not converge
-  /// within 1 px of b.
+  /// alignment noise from adding up. Gain and offset are compensated (exposure changes).
+  /// Returns false (leaving *x) when it does not converge within kMaxAlignMove of b.
   bool align_key(PointTrack& p, const Roi& roi, const cv::Point2d& b, cv::Point2d* x) {
     Key& key = p.key;
     if (!key.valid) return false;
@@ -286,31 +293,77 @@ struct Tracker::Impl {
     bool converged = false;
     const float* T = key.T.data();
     const float* SD = key.SD.data();
+    // The frame in core coordinates: samples outside it are the replicated edge, not the scene.
+    const double fx0 = -roi.origin.x, fy0 = -roi.origin.y;
+    const double fx1 = frame_size.width - 1.0 - roi.origin.x, fy1 = frame_size.height - 1.0 - roi.origin.y;
     for (int it = 0; it < opt.affine_iterations; ++it) {
-      // The warped window must stay inside the core (its corners bound it: the warp is affine).
+      // The warped window must stay inside the core (its corners bound it: the warp is affine);
+      // when part of it is outside the frame, those samples are masked out and the Hessian is
+      // that of the rest (the key's precomputed one holds for the whole window only).
+      bool whole = true;
       for (int sy = -1; sy <= 1; sy += 2)
         for (int sx = -1; sx <= 1; sx += 2) {
           const double px = cx + hw * (sx * M(0, 0) + sy * M(0, 1)), py = cy + hw * (sx * M(1, 0) + sy * M(1, 1));
           if (!(px >= 0 && py >= 0 && px < I1.cols - 1 && py < I1.rows - 1)) return false;
+          whole = whole && px >= fx0 && py >= fy0 && px <= fx1 && py <= fy1;
         }
-      float g[6] = {0, 0, 0, 0, 0, 0};
+      // Pass 1: sample the warped window (NaN where masked), and the statistics of both sides.
       const float m00 = static_cast<float>(M(0, 0)), m10 = static_cast<float>(M(1, 0));
+      float* V = sample.data();
+      double sv = 0, svv = 0, st = 0, stt = 0;
+      int used = 0;
       for (int yy = -hw; yy <= hw; ++yy) {
         float px = static_cast<float>(cx - hw * M(0, 0) + yy * M(0, 1));
         float py = static_cast<float>(cy - hw * M(1, 0) + yy * M(1, 1));
-        for (int xx = -hw; xx <= hw; ++xx, px += m00, py += m10, ++T, SD += 6) {
+        for (int xx = -hw; xx <= hw; ++xx, px += m00, py += m10, ++T, ++V) {
+          if (!whole && !(px >= fx0 && py >= fy0 && px <= fx1 && py <= fy1)) {
+            *V = std::numeric_limits<float>::quiet_NaN();
+            continue;
+          }
           const int ix = static_cast<int>(px), iy = static_cast<int>(py);  // px, py ≥ 0
           const float ex = px - ix, ey = py - iy;
           const uchar* q0 = I1.ptr<uchar>(iy) + ix;
           const uchar* q1 = q0 + I1.step;
           const float top = q0[0] + ex * (q0[1] - q0[0]), bottom = q1[0] + ex * (q1[1] - q1[0]);
-          const float e = top + ey * (bottom - top) - *T;
-          for (int i = 0; i < 6; ++i) g[i] += SD[i] * e;
+          const float v = top + ey * (bottom - top);
+          *V = v;
+          sv += v; svv += static_cast<double>(v) * v; st += *T; stt += static_cast<double>(*T) * *T;
+          ++used;
         }
       }
       T = key.T.data();
+      if (3 * used < opt.window * opt.window) return false;  // too little of the window left
+      // Gain and offset: the window is matched to the key in mean and standard deviation, so a
+      // change of exposure (brightness constancy broken) does not bias the alignment.
+      const double mv = sv / used, mt = st / used;
+      const double dv = std::sqrt(std::max(0.0, svv / used - mv * mv)), dt = std::sqrt(std::max(0.0, stt / used - mt * mt));
+      if (!(dv > 0.5 && dt > 0.5)) return false;  // flat: no alignment possible
+      const float gain = static_cast<float>(dt / dv), off = static_cast<float>(mt - gain * mv);
+      // Pass 2: residuals, gradient (and the Hessian of the unmasked part when masked).
+      float g[6] = {0, 0, 0, 0, 0, 0};
+      cv::Matx66d H = cv::Matx66d::zeros();
+      V = sample.data();
+      for (int k = 0; k < opt.window * opt.window; ++k, ++T, ++V, SD += 6) {
+        if (!whole && std::isnan(*V)) continue;
+        const float e = gain * *V + off - *T;
+        for (int i = 0; i < 6; ++i) g[i] += SD[i] * e;
+        if (!whole)
+          for (int i = 0; i < 6; ++i)
+            for (int j = i; j < 6; ++j) H(i, j) += static_cast<double>(SD[i]) * SD[j];
+      }
+      T = key.T.data();
       SD = key.SD.data();
-      const cv::Vec6d dp = key.Hinv * cv::Vec6d(g[0], g[1], g[2], g[3], g[4], g[5]);
+      cv::Vec6d dp;
+      if (whole) {
+        dp = key.Hinv * cv::Vec6d(g[0], g[1], g[2], g[3], g[4], g[5]);
+      } else {
+        for (int i = 0; i < 6; ++i)
+          for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
+        cv::Matx<double, 6, 1> sol;
+        if (!cv::solve(H, cv::Matx<double, 6, 1>(g[0], g[1], g[2], g[3], g[4], g[5]), sol, cv::DECOMP_CHOLESKY))
+          return false;
+        dp = cv::Vec6d(sol.val);
+      }
       // W ← W ∘ W(dp)⁻¹ with W(dp): u ↦ (I + [dp0 dp1; dp2 dp3])·u + (dp4, dp5).
       const cv::Matx22d A(1 + dp[0], dp[1], dp[2], 1 + dp[3]);
       const double det = cv::determinant(A);
@@ -326,7 +379,7 @@ struct Tracker::Impl {
         break;
       }
     }
-    if (!converged || !(std::isfinite(cx) && std::isfinite(cy)) || std::hypot(cx - c0x, cy - c0y) > 1.0)
+    if (!converged || !(std::isfinite(cx) && std::isfinite(cy)) || std::hypot(cx - c0x, cy - c0y) > kMaxAlignMove)
       return false;
     key.M = M;
     *x = cv::Point2d(cx + roi.origin.x, cy + roi.origin.y);
@@ -385,18 +438,18 @@ struct Tracker::Impl {
     cv::minMaxLoc(p.match, nullptr, &best, nullptr, &loc);
     *peak = best;
     if (!(best >= opt.reacquire_threshold)) return false;
+    // A maximum on the border of the score map is not a peak: the true one may lie beyond it
+    // (outside the search window or, near the frame edge, where the template does not fit).
+    if (loc.x == 0 || loc.y == 0 || loc.x == p.match.cols - 1 || loc.y == p.match.rows - 1) return false;
     // Parabolic sub-pixel peak, per axis.
     auto sub = [](float m, float c0, float pl) {
       const double den = static_cast<double>(m) - 2.0 * c0 + pl;
       if (!(den < 0)) return 0.0;
       return std::clamp(0.5 * (static_cast<double>(m) - pl) / den, -0.5, 0.5);
     };
-    double dx = 0, dy = 0;
     const cv::Mat& M = p.match;
-    if (loc.x > 0 && loc.x + 1 < M.cols)
-      dx = sub(M.at<float>(loc.y, loc.x - 1), M.at<float>(loc.y, loc.x), M.at<float>(loc.y, loc.x + 1));
-    if (loc.y > 0 && loc.y + 1 < M.rows)
-      dy = sub(M.at<float>(loc.y - 1, loc.x), M.at<float>(loc.y, loc.x), M.at<float>(loc.y + 1, loc.x));
+    const double dx = sub(M.at<float>(loc.y, loc.x - 1), M.at<float>(loc.y, loc.x), M.at<float>(loc.y, loc.x + 1));
+    const double dy = sub(M.at<float>(loc.y - 1, loc.x), M.at<float>(loc.y, loc.x), M.at<float>(loc.y + 1, loc.x));
     *x = cv::Point2d(r.x + loc.x + dx + p.templ_pt.x, r.y + loc.y + dy + p.templ_pt.y);
     return true;
   }
@@ -428,17 +481,21 @@ struct Tracker::Impl {
     cv::Point2d x = lk(prev, cur, p.pos, pred, true, &ok, &eig);
     p.out.min_eigen = eig;
     if (!(eig >= opt.min_eigen)) return lose(p, LossCause::low_texture, pred);
-    if (!ok) return lose(p, LossCause::lk_failed, pred);
-    if (!finite(x) || !inside(x, frame_size)) return lose(p, LossCause::left_frame, pred);
+    if (!ok || !finite(x)) return lose(p, LossCause::lk_failed, pred);
     if (cv::norm(x - pred) > opt.max_motion) return lose(p, LossCause::too_far, pred);
-    // Backward pass, seeded symmetrically to the forward one.
+    // Backward pass, seeded at the forward pass's start: a wrong forward result moves the
+    // backward optimum away from it (by the forward error, for a shifted or periodic match),
+    // while an unseeded backward pass fails on its own on weakly textured points that the
+    // forward pass got right (the first frame, before any velocity is known, is the hard one).
     bool ok_back = false;
-    const cv::Point2d back = lk(cur, prev, x, x - motion, false, &ok_back, nullptr);
+    const cv::Point2d back = lk(cur, prev, x, p.pos, false, &ok_back, nullptr);
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
     if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
     bool aligned = false;
     if (opt.affine_refine) aligned = align_key(p, cur, x, &x);
+    // After the refinement, which may move the point by up to a pixel.
+    if (!inside(x, frame_size)) return lose(p, LossCause::left_frame, pred);
     const double q = quality(p, cur, x);
     p.out.quality = q;
     if (q < opt.min_quality) return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
@@ -466,9 +523,17 @@ struct Tracker::Impl {
     }
     Roi& cur = p.roi[1 - p.prev];
     if (!build(frame, x, cur)) return;
+    // Refine the NCC match by aligning the key window (the point's appearance when it was last
+    // tracked well, with its deformation then); keep that key when it converges.
+    if (opt.affine_refine) {
+      cv::Point2d y;
+      if (align_key(p, cur, x, &y) && inside(y, frame_size))
+        x = y;
+      else
+        make_key(p, cur, x);
+    }
     const double eig = self_eigen(cur, x);
     if (!(eig >= opt.min_eigen)) return;
-    if (opt.affine_refine) make_key(p, cur, x);
     p.out.quality = peak;
     p.out.min_eigen = eig;
     p.out.fb_error = kNaN;
@@ -629,9 +694,11 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
       cv::Point2f q = corners[0];
       if (!(std::abs(q.x - integer.x) <= o.subpix_half_window && std::abs(q.y - integer.y) <= o.subpix_half_window))
         q = integer;
-      refined[i] = cv::Point2d(q.x + r.x, q.y + r.y);
+      refined[i] = cv::Point2d(static_cast<double>(q.x) + r.x, static_cast<double>(q.y) + r.y);
       res.points[i].position = refined[i];
-      good[i] = inside(refined[i], frame.size());
+      // The corner itself must lie within the radius (1 px of slack for the sub-pixel step):
+      // the rim of the disc may hold the tail of a corner's response from outside it.
+      good[i] = inside(refined[i], frame.size()) && cv::norm(refined[i] - seeds[i]) <= o.seed_radius + 1.0;
       if (!good[i]) res.points[i].cause = LossCause::no_corner;
     }
     if (good[0] && good[1] && cv::norm(refined[0] - refined[1]) < o.min_separation) {

@@ -26,8 +26,8 @@
 //   4. Checks, any failing makes the point LOST in this very frame:
 //        position outside the frame [0, W−1]×[0, H−1] (OpenCV's LK may return status 1 there);
 //        farther than max_motion from the prediction (outside what the ROI was sized for);
-//        forward–backward error: track the result back to the previous frame, seeded
-//        symmetrically (result − predicted motion); the distance to the start > fb_threshold;
+//        forward–backward error: track the result back to the previous frame (seeded at the
+//        start point); the distance to the start > fb_threshold;
 //        appearance: normalized cross-correlation (NCC) of the neighbourhood with the point's
 //        template < min_quality (drift onto an occluder or a look-alike that LK and the
 //        backward pass agree on).
