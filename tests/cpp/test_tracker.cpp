@@ -303,82 +303,92 @@ TEST(Tracker, PredictionCarriesMotionBeyondMaxMotion) {
 
 // --- loss and re-acquisition ------------------------------------------------------------------
 
-// The camera pans so that point A (left) leaves the frame through its left edge at v px/frame,
-// stays out, and comes back; B stays well inside. A must be lost in the first frame it is
-// outside and every frame it stays outside, and measured again (reacquired) within 4 frames of
-// being back inside — or, if later, as soon as its template neighbourhood (template_size/2 + 1
-// px, the first place matchTemplate can see a peak) is back inside; B is tracked throughout.
-// At 1 px/frame LK still follows A a few pixels past the edge (half its window inside): only the
-// frame test reports it lost there. Near the edge (truth within 10 px of it) A is still tracked
-// to 0.3 px on average: the alignment's samples that fall outside the frame are masked out.
-class TrackerLeaving : public ::testing::TestWithParam<double> {};
+// The camera pans so that a point A near the left edge leaves the frame at v px/frame, stays out
+// and comes back; B stays well inside. Run for up to 5 such points A (corners of the left strip).
+// Each A must be lost in the first frame it is outside and every frame it stays outside, and be
+// measured again within 4 frames of being back inside — or, if later, as soon as its template
+// neighbourhood (template_size/2 + 1 px, the first place matchTemplate can see a peak) is back
+// inside; B is tracked throughout. A measured position is never outside the frame (at 1 px/frame
+// LK follows a point a few pixels past the edge with half its window inside: only the frame test
+// stops it). Within 10 px of the edge the points are still tracked to 0.25 px on average: the
+// alignment's samples that fall outside the frame are masked out.
+struct LeaveCase {
+  double v;       // px/frame
+  double travel;  // px, out and back
+  double umax;    // A's u in frame 0 below this: out for ≥ 3 frames
+};
+
+class TrackerLeaving : public ::testing::TestWithParam<LeaveCase> {};
 
 TEST_P(TrackerLeaving, PointLeavingTheFrameIsLostAndReacquired) {
-  const double v = GetParam();
+  const LeaveCase lc = GetParam();
+  const double v = lc.v;
   const cv::Mat photo = load("graf1.png");
   ASSERT_FALSE(photo.empty());
   const cv::Size size(640, 480);
-  const int turn = static_cast<int>(std::lround(96.0 / v));
+  const int turn = static_cast<int>(std::lround(lc.travel / v));
   auto tx = [&](int k) { return k <= turn ? -v * k : -v * turn + v * (k - turn); };
   const Sequence s = make_sequence(photo, size, 2 * turn + 2, [&](int k) {
     return translation(cv::Point2d(tx(k), 0.5 * k), size, photo.size());
   });
-  // A: a corner near the left edge (x in [40, 80]); B: a corner near the centre.
   std::vector<cv::Point2f> c;
-  cv::goodFeaturesToTrack(grey(s.frames[0]), c, 300, 0.01, 10.0, cv::noArray(), 3);
-  cv::Point2d A(-1, -1), B(-1, -1);
+  cv::goodFeaturesToTrack(grey(s.frames[0]), c, 400, 0.01, 10.0, cv::noArray(), 3);
+  std::vector<cv::Point2d> As;
+  cv::Point2d B(-1, -1);
   for (const auto& p : c) {
-    // u ≤ 78 takes A out for at least 3 frames (at 6 px/frame).
-    if (A.x < 0 && p.x > 30 && p.x < 78 && p.y > 60 && p.y < 420) A = p;
+    if (As.size() < 5 && p.x > 20 && p.x < lc.umax && p.y > 60 && p.y < 420) As.emplace_back(p);
     if (B.x < 0 && std::abs(p.x - 400) < 60 && std::abs(p.y - 240) < 80) B = p;
   }
-  ASSERT_GE(A.x, 0);
+  ASSERT_GE(As.size(), 3u);
   ASSERT_GE(B.x, 0);
-  const TrackRun r = track_sequence(s, {A, B});
-  int outside = 0, first_back = -1, reacquired_at = -1, visible_again = -1, n_near = 0;
-  double near_edge = 0;
   const double th = TrackerOptions{}.template_size / 2 + 1;
-  for (size_t f = 0; f < r.res.size(); ++f) {
-    const TrackedPoint& a = r.res[f].points[0];
-    const bool in = inside(r.truth[f][0], size);
-    if (std::abs(r.truth[f][0].x) < 1.5) continue;  // on the edge: in or out is sub-pixel noise
-    if (!in) {
-      ++outside;
-      EXPECT_EQ(a.state, PointState::lost) << "frame " << f + 1 << " truth " << r.truth[f][0];
-    } else if (outside > 0 && first_back < 0) {
-      first_back = static_cast<int>(f);
+  int n_near = 0;
+  double near_edge = 0;
+  for (const cv::Point2d& A : As) {
+    const TrackRun r = track_sequence(s, {A, B});
+    int outside = 0, first_back = -1, reacquired_at = -1, visible_again = -1;
+    for (size_t f = 0; f < r.res.size(); ++f) {
+      const TrackedPoint& a = r.res[f].points[0];
+      const cv::Point2d t = r.truth[f][0];
+      if (a.state != PointState::lost) {
+        EXPECT_TRUE(inside(a.position, size)) << "frame " << f + 1 << ": measured outside the frame " << a.position;
+      }
+      if (a.state == PointState::tracking && t.x >= 0 && t.x < 10) {
+        near_edge += r.error(f, 0);
+        ++n_near;
+      }
+      EXPECT_EQ(r.res[f].points[1].state, PointState::tracking) << "B, frame " << f + 1;
+      EXPECT_LE(r.error(f, 1), 0.3) << "B, frame " << f + 1;
+      if (std::abs(t.x) < 1.5) continue;  // on the edge: in or out is sub-pixel noise
+      if (!inside(t, size)) {
+        ++outside;
+        EXPECT_EQ(a.state, PointState::lost) << "A " << A << ", frame " << f + 1 << ", truth " << t;
+      } else if (outside > 0 && first_back < 0) {
+        first_back = static_cast<int>(f);
+      }
+      if (first_back >= 0 && visible_again < 0 && t.x >= th) visible_again = static_cast<int>(f);
+      if (first_back >= 0 && reacquired_at < 0 && a.state != PointState::lost) reacquired_at = static_cast<int>(f);
     }
-    if (first_back >= 0 && visible_again < 0 && r.truth[f][0].x >= th) visible_again = static_cast<int>(f);
-    if (a.state != PointState::lost) {
-      EXPECT_TRUE(inside(a.position, size)) << "frame " << f + 1 << ": measured outside the frame " << a.position;
-    }
-    if (a.state == PointState::tracking && r.truth[f][0].x < 10) {
-      near_edge += r.error(f, 0);
-      ++n_near;
-    }
-    if (first_back >= 0 && reacquired_at < 0 && a.state != PointState::lost) reacquired_at = static_cast<int>(f);
-    EXPECT_EQ(r.res[f].points[1].state, PointState::tracking) << "B, frame " << f + 1;
-    EXPECT_LE(r.error(f, 1), 0.3) << "B, frame " << f + 1;
+    EXPECT_GE(outside, 3) << "the test must take A out of the frame";
+    ASSERT_GE(first_back, 0);
+    ASSERT_GE(visible_again, 0);
+    ASSERT_GE(reacquired_at, 0) << "A " << A << " never re-acquired";
+    EXPECT_LE(reacquired_at, std::max(first_back + 4, visible_again)) << "A " << A;
+    EXPECT_EQ(r.res[static_cast<size_t>(reacquired_at)].points[0].state, PointState::reacquired);
+    EXPECT_LE(r.error(static_cast<size_t>(reacquired_at), 0), 0.5) << "A " << A;
+    EXPECT_EQ(r.res.back().points[0].state, PointState::tracking) << "A " << A;
+    EXPECT_LE(r.error(r.res.size() - 1, 0), 0.5) << "A " << A;
+    EXPECT_LE(r.worst_measured_error(), 1.0) << "A " << A;
   }
-  EXPECT_GE(outside, 3) << "the test must take A out of the frame";
-  std::printf("  %.0f px/frame: A outside the frame in %d frames, back at frame %d, measured again at frame %d; "
-              "mean error within 10 px of the edge %.3f px (%d frames)\n",
-              v, outside, first_back + 1, reacquired_at + 1, near_edge / std::max(1, n_near), n_near);
-  EXPECT_GE(n_near, 2);
-  EXPECT_LE(near_edge / std::max(1, n_near), 0.3);
-  ASSERT_GE(first_back, 0);
-  ASSERT_GE(reacquired_at, 0) << "A never re-acquired";
-  ASSERT_GE(visible_again, 0);
-  EXPECT_LE(reacquired_at, std::max(first_back + 4, visible_again));
-  EXPECT_EQ(r.res[static_cast<size_t>(reacquired_at)].points[0].state, PointState::reacquired);
-  EXPECT_LE(r.error(static_cast<size_t>(reacquired_at), 0), 0.5);
-  EXPECT_EQ(r.res.back().points[0].state, PointState::tracking);
-  EXPECT_LE(r.error(r.res.size() - 1, 0), 0.5);
-  EXPECT_LE(r.worst_measured_error(), 1.0);
+  std::printf("  %.0f px/frame, %zu points: mean error within 10 px of the edge %.3f px (%d frames)\n", v,
+              As.size(), near_edge / std::max(1, n_near), n_near);
+  EXPECT_GE(n_near, 5);
+  EXPECT_LE(near_edge / std::max(1, n_near), 0.25);
 }
 
-INSTANTIATE_TEST_SUITE_P(Speeds, TrackerLeaving, ::testing::Values(6.0, 1.0),
-                         [](const auto& info) { return "px_per_frame_" + std::to_string(static_cast<int>(info.param)); });
+INSTANTIATE_TEST_SUITE_P(Speeds, TrackerLeaving,
+                         ::testing::Values(LeaveCase{6.0, 96.0, 78.0}, LeaveCase{1.0, 48.0, 45.0}),
+                         [](const auto& info) { return "px_per_frame_" + std::to_string(static_cast<int>(info.param.v)); });
 
 namespace {
 
@@ -672,6 +682,12 @@ TEST(TrackerInit, RespectsTheSeedRadius) {
   r = wide.init(img, st + cv::Point2d(-13, 0), br);
   ASSERT_EQ(r.status, TrackStatus::ok);
   EXPECT_LE(cv::norm(r.points[0].position - tl), 0.25);
+  // The Shi–Tomasi pixel on the disc's rim (10 px) but the corner it refines to 11.6 px away:
+  // not within the radius.
+  r = t.init(img, st + cv::Point2d(10, 0), br);
+  EXPECT_EQ(r.status, TrackStatus::no_corner_near_seed);
+  r = t.init(img, st + cv::Point2d(8, 0), br);
+  EXPECT_EQ(r.status, TrackStatus::ok);
   // Both seeds at the same corner.
   r = t.init(img, st + cv::Point2d(3, 0), st + cv::Point2d(0, 3));
   EXPECT_EQ(r.status, TrackStatus::seeds_coincide);
