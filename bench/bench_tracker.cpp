@@ -53,10 +53,19 @@ const Sequence& sequence(int width, int height) {
     s.bgr.push_back(bgr);
     s.grey.push_back(grey);
   }
-  // Two well-textured corners of the photo, the same at every frame size: photo points
-  // (330, 250) and (480, 400) mapped into frame 0, and refined by init().
-  s.p1 = cv::Point2d(width / 2.0 - photo.cols / 2.0 + 330, height / 2.0 - photo.rows / 2.0 + 250);
-  s.p2 = cv::Point2d(width / 2.0 - photo.cols / 2.0 + 480, height / 2.0 - photo.rows / 2.0 + 400);
+  // Two well-textured corners of the photo, the same at every frame size: the strongest corners
+  // within 30 px of photo points (330, 250) and (480, 400), in frame 0.
+  auto corner_near = [&](double px, double py) {
+    const cv::Point2d c(width / 2.0 - photo.cols / 2.0 + px, height / 2.0 - photo.rows / 2.0 + py);
+    cv::Mat mask = cv::Mat::zeros(s.grey[0].size(), CV_8U);
+    cv::circle(mask, cv::Point(static_cast<int>(c.x), static_cast<int>(c.y)), 30, cv::Scalar(255), cv::FILLED);
+    std::vector<cv::Point2f> q;
+    cv::goodFeaturesToTrack(s.grey[0], q, 1, 0.01, 1.0, mask, 3);
+    if (q.empty()) throw std::runtime_error("no corner near the benchmark seed");
+    return cv::Point2d(q[0]);
+  };
+  s.p1 = corner_near(330, 250);
+  s.p2 = corner_near(480, 400);
   return cache.emplace(key, std::move(s)).first->second;
 }
 
