@@ -6,6 +6,7 @@ pybind11_add_module(_core
   src/module.cpp
   src/common.cpp
   src/bind_estimator.cpp
+  src/bind_tracker.cpp
 )
 target_link_libraries(_core PRIVATE relalt::relalt relalt_warnings)
 install(TARGETS _core LIBRARY DESTINATION relalt COMPONENT python)

@@ -8,12 +8,18 @@ down (+pi/2 = nadir); OpenCV camera axes (x right, y down, z optical axis) and p
 
 from __future__ import annotations
 
-from ._errors import GeometryError
+from ._errors import GeometryError, TrackerError
 from ._core import (
     BatchEstimate,
     Estimate,
     Intrinsics,
+    LossCause,
+    PointState,
     Status,
+    Tracker,
+    TrackerOptions,
+    TrackResult,
+    TrackStatus,
     __version__,
     body_from_ned,
     body_from_ned_quaternion,
@@ -36,7 +42,14 @@ __all__ = [
     "Estimate",
     "GeometryError",
     "Intrinsics",
+    "LossCause",
+    "PointState",
     "Status",
+    "TrackResult",
+    "TrackStatus",
+    "Tracker",
+    "TrackerError",
+    "TrackerOptions",
     "__version__",
     "body_from_ned",
     "body_from_ned_quaternion",

@@ -5,10 +5,12 @@
 
 namespace relalt::bind {
 void bind_estimator(pybind11::module_& m);
+void bind_tracker(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "relalt compiled core (use the relalt package, not this module)";
   m.attr("__version__") = RELALT_VERSION_STRING;
   relalt::bind::bind_estimator(m);
+  relalt::bind::bind_tracker(m);
 }

@@ -1,0 +1,335 @@
+// Bindings of the tracker room: relalt.Tracker, TrackResult, TrackerOptions and their enums.
+//
+// Images are numpy uint8 arrays, (H, W) grey, (H, W, 1) grey or (H, W, 3) BGR, wrapped in a
+// cv::Mat header without copying: any row stride works (a view such as frame[10:200, 30:300]),
+// but pixels within a row must be packed (no column step, no negative strides).
+#include <pybind11/native_enum.h>
+#include <pybind11/stl.h>
+
+#include <array>
+#include <cmath>
+#include <sstream>
+#include <string>
+
+#include "common.hpp"
+#include "relalt/tracker.hpp"
+
+namespace relalt::bind {
+
+namespace {
+
+using U8Array = py::array_t<std::uint8_t>;
+
+/// A cv::Mat header over a numpy uint8 image (no copy). TypeError for a non-uint8 array,
+/// ValueError for a bad shape or a layout cv::Mat cannot describe. `keep` holds the array.
+cv::Mat image_view(py::handle obj, const char* name, py::array* keep) {
+  if (!py::isinstance<py::array>(obj))
+    throw py::type_error(std::string(name) + " must be a numpy uint8 array, got " +
+                         std::string(py::str(py::type::handle_of(obj).attr("__name__"))));
+  py::array a = py::reinterpret_borrow<py::array>(obj);
+  if (!a.dtype().is(py::dtype::of<std::uint8_t>()))
+    throw py::type_error(std::string(name) + " must have dtype uint8, got " + std::string(py::str(a.dtype())));
+  const int nd = static_cast<int>(a.ndim());
+  const bool grey = nd == 2 || (nd == 3 && a.shape(2) == 1);
+  if (!(grey || (nd == 3 && a.shape(2) == 3)))
+    throw py::value_error(std::string(name) + " must have shape (H, W), (H, W, 1) or (H, W, 3) (BGR), got " +
+                          shape_str(a));
+  if (a.shape(0) == 0 || a.shape(1) == 0) throw py::value_error(std::string(name) + " is empty, shape " + shape_str(a));
+  const py::ssize_t cn = grey ? 1 : 3;
+  // (The stride of a size-1 channel axis is irrelevant: numpy makes it 0 for arr[:, :, None].)
+  const bool packed = a.strides(1) == cn && (nd == 2 || grey || a.strides(2) == 1) && a.strides(0) >= a.shape(1) * cn;
+  if (!packed)
+    throw py::value_error(std::string(name) +
+                          ": pixels within a row must be contiguous (no column step or negative strides); "
+                          "pass np.ascontiguousarray(" + name + ")");
+  if (a.shape(0) > (1 << 30) || a.shape(1) > (1 << 30)) throw py::value_error(std::string(name) + " is too large");
+  *keep = a;
+  return cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), grey ? CV_8UC1 : CV_8UC3,
+                 const_cast<void*>(a.data()), static_cast<size_t>(a.strides(0)));
+}
+
+// --- options from keyword arguments ----------------------------------------------------------
+
+bool take_bool(py::handle v, const char* name) {
+  if (!py::isinstance<py::bool_>(v) && !py::isinstance(v, py::module_::import("numpy").attr("bool_")))
+    throw py::type_error(std::string(name) + " must be a bool");
+  return v.cast<bool>();
+}
+
+int take_int(py::handle v, const char* name) {
+  if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__index__"))
+    throw py::type_error(std::string(name) + " must be an int");
+  const long long x = v.attr("__index__")().cast<long long>();
+  if (x < -(1LL << 30) || x > (1LL << 30)) throw py::value_error(std::string(name) + " is out of range");
+  return static_cast<int>(x);
+}
+
+double take_double(py::handle v, const char* name) { return finite_scalar(v, name); }
+
+struct Field {
+  const char* name;
+  enum Kind { real, integer, boolean } kind;
+  double TrackerOptions::*d = nullptr;
+  int TrackerOptions::*i = nullptr;
+  bool TrackerOptions::*b = nullptr;
+  const char* doc;
+};
+
+constexpr std::size_t kFields = 23;
+
+/// Every TrackerOptions field, in declaration order: the Python keywords and attributes.
+const std::array<Field, kFields>& fields() {
+  using O = TrackerOptions;
+  static const std::array<Field, kFields> f = {{
+      {"seed_radius", Field::real, &O::seed_radius, nullptr, nullptr, "px: strongest Shi–Tomasi corner within this radius of a seed"},
+      {"corner_quality", Field::real, &O::corner_quality, nullptr, nullptr, "goodFeaturesToTrack qualityLevel"},
+      {"corner_block_size", Field::integer, nullptr, &O::corner_block_size, nullptr, "goodFeaturesToTrack blockSize"},
+      {"subpix_half_window", Field::integer, nullptr, &O::subpix_half_window, nullptr, "cornerSubPix half window"},
+      {"min_separation", Field::real, &O::min_separation, nullptr, nullptr, "px: refined seeds closer than this coincide"},
+      {"window", Field::integer, nullptr, &O::window, nullptr, "LK window side (odd)"},
+      {"max_level", Field::integer, nullptr, &O::max_level, nullptr, "pyramid levels above full resolution"},
+      {"max_motion", Field::real, &O::max_motion, nullptr, nullptr, "px: largest distance of the true position from the prediction"},
+      {"lk_iterations", Field::integer, nullptr, &O::lk_iterations, nullptr, "LK iterations per level"},
+      {"lk_epsilon", Field::real, &O::lk_epsilon, nullptr, nullptr, "px: LK convergence step"},
+      {"min_eigen", Field::real, &O::min_eigen, nullptr, nullptr, "minimum eigenvalue threshold (OpenCV's minEigThreshold units)"},
+      {"fb_threshold", Field::real, &O::fb_threshold, nullptr, nullptr, "px: forward–backward error above this → lost"},
+      {"predict", Field::boolean, nullptr, nullptr, &O::predict, "constant-velocity prediction"},
+      {"affine_refine", Field::boolean, nullptr, nullptr, &O::affine_refine, "affine alignment to a key window"},
+      {"affine_iterations", Field::integer, nullptr, &O::affine_iterations, nullptr, "iteration cap of the alignment"},
+      {"rekey_deformation", Field::real, &O::rekey_deformation, nullptr, nullptr, "new key window beyond this deformation"},
+      {"template_size", Field::integer, nullptr, &O::template_size, nullptr, "side (odd) of the NCC template"},
+      {"min_quality", Field::real, &O::min_quality, nullptr, nullptr, "NCC with the template below this → lost"},
+      {"template_update_quality", Field::real, &O::template_update_quality, nullptr, nullptr, "refresh the template only above this NCC"},
+      {"template_update_fb", Field::real, &O::template_update_fb, nullptr, nullptr, "... and at most this forward–backward error (px)"},
+      {"search_radius", Field::real, &O::search_radius, nullptr, nullptr, "px: re-acquisition search around the prediction"},
+      {"reacquire_threshold", Field::real, &O::reacquire_threshold, nullptr, nullptr, "NCC peak needed to re-acquire"},
+      {"coast_damping", Field::real, &O::coast_damping, nullptr, nullptr, "per-frame factor on a lost point's own velocity"},
+  }};
+  return f;
+}
+
+TrackerOptions options_from(const py::kwargs& kw, const char* who) {
+  TrackerOptions o;
+  for (auto item : kw) {
+    const std::string key = py::str(item.first);
+    bool known = false;
+    for (const Field& f : fields()) {
+      if (key != f.name) continue;
+      known = true;
+      switch (f.kind) {
+        case Field::real: o.*(f.d) = take_double(item.second, f.name); break;
+        case Field::integer: o.*(f.i) = take_int(item.second, f.name); break;
+        case Field::boolean: o.*(f.b) = take_bool(item.second, f.name); break;
+      }
+    }
+    if (!known) throw py::type_error(std::string(who) + "() got an unexpected keyword argument '" + key + "'");
+  }
+  const char* why = Tracker::describe_options(o);
+  if (why[0] != '\0') throw py::value_error(std::string("bad tracker option: ") + why);
+  return o;
+}
+
+py::object field_value(const TrackerOptions& o, const Field& f) {
+  switch (f.kind) {
+    case Field::real: return py::float_(o.*(f.d));
+    case Field::integer: return py::int_(o.*(f.i));
+    case Field::boolean: return py::bool_(o.*(f.b));
+  }
+  return py::none();
+}
+
+// --- results -----------------------------------------------------------------------------------
+
+template <typename F>
+py::array_t<double> per_point(const TrackResult& r, F f) {
+  py::array_t<double> a(2);
+  auto m = a.mutable_unchecked<1>();
+  for (int i = 0; i < 2; ++i) m(i) = f(r.points[static_cast<std::size_t>(i)]);
+  return a;
+}
+
+/// Raises relalt.TrackerError (a ValueError with .status and .result) for a failed init().
+[[noreturn]] void raise_track(const TrackResult& r, const std::string& msg) {
+  py::object cls = py::module_::import("relalt._errors").attr("TrackerError");
+  py::object exc = cls(py::cast(r.status), msg, py::cast(r));
+  PyErr_SetObject(cls.ptr(), exc.ptr());
+  throw py::error_already_set();
+}
+
+std::string point_str(int i, const cv::Point2d& p) {
+  std::ostringstream os;
+  os << "point " << i << " (u=" << p.x << ", v=" << p.y << ")";
+  return os.str();
+}
+
+}  // namespace
+
+void bind_tracker(py::module_& m) {
+  py::native_enum<TrackStatus>(m, "TrackStatus", "enum.IntEnum",
+                               "Outcome of Tracker.init/update as a whole (relalt::TrackStatus).")
+      .value("ok", TrackStatus::ok)
+      .value("not_initialized", TrackStatus::not_initialized)
+      .value("bad_options", TrackStatus::bad_options)
+      .value("empty_frame", TrackStatus::empty_frame)
+      .value("bad_frame_type", TrackStatus::bad_frame_type)
+      .value("frame_size_changed", TrackStatus::frame_size_changed)
+      .value("bad_seed", TrackStatus::bad_seed)
+      .value("no_corner_near_seed", TrackStatus::no_corner_near_seed)
+      .value("seeds_coincide", TrackStatus::seeds_coincide)
+      .value("internal_error", TrackStatus::internal_error)
+      .finalize();
+  py::native_enum<PointState>(m, "PointState", "enum.IntEnum", "Per-point tracker state.")
+      .value("tracking", PointState::tracking)
+      .value("lost", PointState::lost)
+      .value("reacquired", PointState::reacquired)
+      .finalize();
+  py::native_enum<LossCause>(m, "LossCause", "enum.IntEnum", "Why a point is lost (none when it is not).")
+      .value("none", LossCause::none)
+      .value("not_initialized", LossCause::not_initialized)
+      .value("no_corner", LossCause::no_corner)
+      .value("low_texture", LossCause::low_texture)
+      .value("lk_failed", LossCause::lk_failed)
+      .value("left_frame", LossCause::left_frame)
+      .value("too_far", LossCause::too_far)
+      .value("fb_error", LossCause::fb_error)
+      .value("low_quality", LossCause::low_quality)
+      .value("not_found", LossCause::not_found)
+      .finalize();
+
+  py::class_<TrackResult>(m, "TrackResult",
+                          "One frame's result: per point state, position (u, v) in full-frame pixels "
+                          "(origin at the centre of the top-left pixel), forward–backward error and quality.")
+      .def_property_readonly("status", [](const TrackResult& r) { return r.status; })
+      .def_property_readonly("points", [](const TrackResult& r) {
+        py::array_t<double> a({py::ssize_t(2), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<2>();
+        for (int i = 0; i < 2; ++i) {
+          v(i, 0) = r.points[static_cast<std::size_t>(i)].position.x;
+          v(i, 1) = r.points[static_cast<std::size_t>(i)].position.y;
+        }
+        return a;
+      }, "(2, 2) float64 [[u1, v1], [u2, v2]]: measured when tracking or reacquired, the prediction when lost")
+      .def_property_readonly("states", [](const TrackResult& r) {
+        return py::make_tuple(r.points[0].state, r.points[1].state);
+      }, "(PointState, PointState)")
+      .def_property_readonly("causes", [](const TrackResult& r) {
+        return py::make_tuple(r.points[0].cause, r.points[1].cause);
+      }, "(LossCause, LossCause): why each point is lost (LossCause.none when it is not)")
+      .def_property_readonly("fb_error", [](const TrackResult& r) {
+        return per_point(r, [](const TrackedPoint& p) { return p.fb_error; });
+      }, "(2,) float64 px: forward–backward error, NaN when not measured")
+      .def_property_readonly("quality", [](const TrackResult& r) {
+        return per_point(r, [](const TrackedPoint& p) { return p.quality; });
+      }, "(2,) float64: NCC with the point's template in [-1, 1], NaN when not measured")
+      .def_property_readonly("min_eigen", [](const TrackResult& r) {
+        return per_point(r, [](const TrackedPoint& p) { return p.min_eigen; });
+      }, "(2,) float64: LK's minimum eigenvalue (OpenCV's minEigThreshold units), NaN when not measured")
+      .def_property_readonly("frames_lost", [](const TrackResult& r) {
+        return py::make_tuple(r.points[0].frames_lost, r.points[1].frames_lost);
+      }, "(int, int): consecutive frames lost")
+      .def_property_readonly("both_measured", &TrackResult::both_measured,
+                             "status ok and neither point lost")
+      .def("__repr__", [](const TrackResult& r) {
+        std::ostringstream os;
+        os << "TrackResult(status=" << to_string(r.status);
+        for (int i = 0; i < 2; ++i) {
+          const TrackedPoint& p = r.points[static_cast<std::size_t>(i)];
+          os << ", p" << i << "=(" << p.position.x << ", " << p.position.y << ", " << to_string(p.state);
+          if (p.state == PointState::lost) os << ": " << to_string(p.cause);
+          os << ")";
+        }
+        return os.str() + ")";
+      });
+
+  py::class_<TrackerOptions> opts(m, "TrackerOptions",
+                                  "Tracker options (relalt::TrackerOptions), read-only; TrackerOptions() holds "
+                                  "the defaults. TrackerOptions(**kw) validates like Tracker(**kw).");
+  opts.def(py::init([](const py::kwargs& kw) { return options_from(kw, "TrackerOptions"); }));
+  for (const Field& f : fields())
+    opts.def_property_readonly(f.name, [f](const TrackerOptions& o) { return field_value(o, f); }, f.doc);
+  opts.def("__repr__", [](const TrackerOptions& o) {
+    std::string s = "TrackerOptions(";
+    for (std::size_t k = 0; k < kFields; ++k)
+      s += std::string(k ? ", " : "") + fields()[k].name + "=" + std::string(py::repr(field_value(o, fields()[k])));
+    return s + ")";
+  });
+  opts.def("__eq__", [](const TrackerOptions& a, const TrackerOptions& b) {
+    for (const Field& f : fields())
+      if (!field_value(a, f).equal(field_value(b, f))) return false;
+    return true;
+  });
+  opts.def("_asdict", [](const TrackerOptions& o) {
+    py::dict d;
+    for (const Field& f : fields()) d[f.name] = field_value(o, f);
+    return d;
+  }, "the options as keyword arguments: Tracker(**options._asdict())");
+
+  py::class_<Tracker>(m, "Tracker",
+                      "Two-point tracker: Shi–Tomasi seeds, pyramidal Lucas–Kanade on regions around the "
+                      "points (cost independent of the frame size), forward–backward check, appearance "
+                      "check, NCC re-acquisition.\n\n"
+                      "Tracker(**options): keyword options as in TrackerOptions (TrackerOptions() shows the "
+                      "defaults); an unknown keyword raises TypeError, a bad value ValueError.\n"
+                      "Images: numpy uint8 (H, W) grey or (H, W, 3) BGR, used without copying.")
+      .def(py::init([](const py::kwargs& kw) { return std::make_unique<Tracker>(options_from(kw, "Tracker")); }))
+      .def("init", [](Tracker& t, py::handle image, py::handle points) {
+        py::array keep;
+        const cv::Mat frame = image_view(image, "image", &keep);
+        const DArray p = as_array(points, "points");
+        check_shape(p, "points", {2, 2});
+        check_finite(p, "points");
+        const cv::Point2d a(p.at(0, 0), p.at(0, 1)), b(p.at(1, 0), p.at(1, 1));
+        for (int i = 0; i < 2; ++i) {
+          const cv::Point2d q = i ? b : a;
+          if (!(q.x >= 0 && q.y >= 0 && q.x <= frame.cols - 1 && q.y <= frame.rows - 1))
+            throw py::value_error("points: " + point_str(i, q) + " is outside the image (" +
+                                  std::to_string(frame.cols) + " × " + std::to_string(frame.rows) + ")");
+        }
+        TrackResult r;
+        {
+          py::gil_scoped_release nogil;
+          r = t.init(frame, a, b);
+        }
+        if (r.status == TrackStatus::no_corner_near_seed) {
+          std::string which;
+          for (int i = 0; i < 2; ++i)
+            if (r.points[static_cast<std::size_t>(i)].cause == LossCause::no_corner ||
+                r.points[static_cast<std::size_t>(i)].cause == LossCause::low_texture)
+              which += (which.empty() ? "" : " and ") + point_str(i, i ? b : a);
+          raise_track(r, "init: no trackable corner within seed_radius=" + std::to_string(t.options().seed_radius) +
+                             " px of " + which + " (TrackerError.result has the details)");
+        }
+        if (r.status == TrackStatus::seeds_coincide)
+          raise_track(r, "init: both points refine to the same corner");
+        if (r.status != TrackStatus::ok) raise_track(r, std::string("init: ") + describe(r.status));
+        return r;
+      }, py::arg("image"), py::arg("points"),
+      "Start tracking: refine both points (2, 2) [[u1, v1], [u2, v2]] to the strongest Shi–Tomasi "
+      "corner within seed_radius (sub-pixel). Raises TypeError/ValueError for bad arguments and "
+      "relalt.TrackerError (a ValueError with .status and .result) when a point has no trackable corner.")
+      .def("update", [](Tracker& t, py::handle image) {
+        py::array keep;
+        const cv::Mat frame = image_view(image, "image", &keep);
+        TrackResult r;
+        {
+          py::gil_scoped_release nogil;
+          r = t.update(frame);
+        }
+        switch (r.status) {
+          case TrackStatus::ok: return r;
+          case TrackStatus::not_initialized: throw std::runtime_error("update: call init() first");
+          case TrackStatus::frame_size_changed:
+            throw py::value_error("image: its size changed since init() (call init() again), got shape " +
+                                  shape_str(keep));
+          default: raise_track(r, std::string("update: ") + describe(r.status));
+        }
+      }, py::arg("image"),
+      "Track both points into the next image (same size as init's). A lost point is a state in the "
+      "result, not an error.")
+      .def("reset", &Tracker::reset, "Forget the track.")
+      .def_property_readonly("initialized", &Tracker::initialized)
+      .def_property_readonly("roi_size", &Tracker::roi_size, "side of each point's square region of interest [px]")
+      .def_property_readonly("options", [](const Tracker& t) { return t.options(); }, "the options in effect (a copy)");
+}
+
+}  // namespace relalt::bind
