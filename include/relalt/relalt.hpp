@@ -13,3 +13,4 @@
 #include "relalt/localization.hpp"
 #include "relalt/batch.hpp"
 #include "relalt/paper.hpp"
+#include "relalt/tracker.hpp"

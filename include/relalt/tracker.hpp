@@ -9,6 +9,10 @@
 //   points are read (and, for BGR, converted to grey).
 //   This room uses nothing of the estimator: it knows pixels, not cameras.
 //
+// init(): each seed is refined to the strongest Shi–Tomasi corner within seed_radius
+// (cv::goodFeaturesToTrack with a disc mask, then cv::cornerSubPix, as in the paper) — the corner
+// itself must lie within the radius — and must pass the minimum-eigenvalue test below.
+//
 // What happens per frame, per point (cost independent of the frame size)
 //   1. Predict: last position + last frame-to-frame motion (constant velocity). A lost point
 //      moves with its partner when the partner is tracked (the two points belong to one rigid
@@ -20,31 +24,45 @@
 //      once. That pyramid is the "previous" one of the next frame: it is never rebuilt.
 //      Crop parts outside the frame replicate the edge, and their derivatives are zeroed, as
 //      OpenCV's full-frame LK does, so they carry no weight.
-//   3. Pyramidal Lucas–Kanade from the previous ROI to the current one, seeded with the
-//      prediction; the minimum-eigenvalue test (OpenCV's minEigThreshold) rejects windows
-//      without two-dimensional texture.
-//   4. Checks, any failing makes the point LOST in this very frame:
-//        position outside the frame [0, W−1]×[0, H−1] (OpenCV's LK may return status 1 there);
-//        farther than max_motion from the prediction (outside what the ROI was sized for);
-//        forward–backward error: track the result back to the previous frame (seeded at the
-//        start point); the distance to the start > fb_threshold;
-//        appearance: normalized cross-correlation (NCC) of the neighbourhood with the point's
-//        template < min_quality (drift onto an occluder or a look-alike that LK and the
-//        backward pass agree on).
-//   5. The template (template_size², grey) is refreshed from frames where the point tracked
-//      well (fb ≤ template_update_fb and NCC ≥ template_update_quality, fully inside the frame).
-//   6. A lost point is searched for, in the frame it was lost and every frame after, by NCC
-//      matching (cv::matchTemplate) of its template in a window of ±search_radius around its
-//      prediction, with a parabolic sub-pixel peak; a peak ≥ reacquire_threshold re-acquires
-//      it (state reacquired for that frame, tracking afterwards).
+//   3. Pyramidal Lucas–Kanade (cv::calcOpticalFlowPyrLK on the ROI pyramids) from the previous
+//      ROI to the current one, seeded with the prediction. Minimum-eigenvalue test: the LK
+//      window's (OpenCV's minEigThreshold measure) must reach min_eigen; the result must lie
+//      within max_motion of the prediction (what the ROI was sized for).
+//   4. Forward–backward check: track the result back to the previous frame (seeded at the start
+//      point); the distance to the start must not exceed fb_threshold.
+//   5. Refinement: inverse-compositional affine alignment of the point's KEY window (window², a
+//      grey patch kept from an earlier frame with its steepest-descent images and Hessian) onto
+//      the current ROI, started at LK's result with the key's last deformation. Translational
+//      LK follows the window's texture rather than its centre when the window rotates or scales
+//      (a bias ∝ the rotation that would accumulate frame after frame); the affine model removes
+//      it, and aligning to a key rather than to the previous frame keeps the alignment noise
+//      from adding up. The window is matched to the key in mean and standard deviation (an
+//      exposure change does not bias it) and samples outside the frame are masked out. A new
+//      key is taken when the deformation exceeds rekey_deformation or the alignment fails.
+//   6. The refined position must lie inside the frame [0, W−1]×[0, H−1] (OpenCV's LK may report
+//      status 1 for points outside the image), and the normalized cross-correlation (NCC) of its
+//      neighbourhood with the
+//      point's template (template_size², grey) must reach min_quality: this catches drift onto
+//      an occluder or a look-alike that LK and the backward pass agree on.
+//   Any failing test makes the point LOST in this very frame.
+//   7. The template is refreshed from frames where the point tracked well (fb ≤
+//      template_update_fb and NCC ≥ template_update_quality, fully inside the frame).
+//   8. A lost point is searched for, in the frame it was lost and every frame after, by NCC
+//      matching (cv::matchTemplate) of its template within ±search_radius of its prediction; a
+//      peak ≥ reacquire_threshold that is a true peak (not on the border of the score map:
+//      near the frame edge the template must be fully back inside), refined by the key
+//      alignment and passing the minimum-eigenvalue test, re-acquires it (state reacquired for
+//      that frame, tracking afterwards, velocity from the motion since it was last measured).
 //
-// States: a point is TRACKING, LOST or REACQUIRED; lost is never reported as tracking. Errors in
-// the input (empty frame, wrong type, size change, bad options) are a TrackStatus, never an
-// exception or a crash, and leave the tracker as it was.
+// States: a point is TRACKING, LOST or REACQUIRED; lost is never reported as tracking, and a
+// measured (tracking or reacquired) position always lies inside the frame. Errors in the input
+// (empty frame, wrong type, size change, bad options) are a TrackStatus, never an exception or
+// a crash, and leave the tracker as it was.
 //
-// Allocation: the ROI buffers and pyramids are allocated at init() and reused; update() does not
-// reallocate them. (OpenCV's calcOpticalFlowPyrLK itself allocates a few small headers per
-// call; re-acquisition crops near the frame edge may reallocate its search buffer.)
+// Allocation: the ROI buffers, pyramids, templates and key windows are allocated at init() and
+// reused: in steady state (both points tracked) update() allocates no cv::Mat memory (tested
+// with a counting cv::MatAllocator). OpenCV's calcOpticalFlowPyrLK still allocates a few small
+// std::vector headers per call; re-acquisition searches allocate.
 #pragma once
 
 #include <opencv2/core.hpp>

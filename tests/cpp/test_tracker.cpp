@@ -828,6 +828,76 @@ TEST(Tracker, ResultDoesNotDependOnTheFrameSize) {
     }
 }
 
+namespace {
+
+/// Counts cv::Mat data allocations made through the default allocator while installed.
+class CountingAllocator : public cv::MatAllocator {
+ public:
+  explicit CountingAllocator(cv::MatAllocator* base) : base_(base) {}
+  cv::UMatData* allocate(int dims, const int* sizes, int type, void* data, size_t* step, cv::AccessFlag flags,
+                         cv::UMatUsageFlags usage) const override {
+    ++count;
+    return base_->allocate(dims, sizes, type, data, step, flags, usage);
+  }
+  bool allocate(cv::UMatData* u, cv::AccessFlag flags, cv::UMatUsageFlags usage) const override {
+    return base_->allocate(u, flags, usage);
+  }
+  void deallocate(cv::UMatData* u) const override { base_->deallocate(u); }
+  mutable int count = 0;
+
+ private:
+  cv::MatAllocator* base_;
+};
+
+/// Installs an allocator as OpenCV's default and puts the previous one back (OpenCV 4.6's
+/// setDefaultAllocator(nullptr) leaves no default at all).
+class DefaultAllocatorScope {
+ public:
+  explicit DefaultAllocatorScope(cv::MatAllocator* a) : prev_(cv::Mat::getDefaultAllocator()) {
+    cv::Mat::setDefaultAllocator(a);
+  }
+  ~DefaultAllocatorScope() { cv::Mat::setDefaultAllocator(prev_); }
+  DefaultAllocatorScope(const DefaultAllocatorScope&) = delete;
+  DefaultAllocatorScope& operator=(const DefaultAllocatorScope&) = delete;
+
+ private:
+  cv::MatAllocator* prev_;
+};
+
+}  // namespace
+
+// Steady state: once the first update has run, update() allocates no cv::Mat memory (ROI
+// buffers, pyramids, templates and key windows are reused), grey or BGR, through rotation and
+// scale that make the key windows renew.
+TEST(Tracker, SteadyStateUpdateAllocatesNoMatMemory) {
+  const cv::Mat photo = load("graf1.png");
+  ASSERT_FALSE(photo.empty());
+  const cv::Size size(640, 480);
+  Path path;
+  path.rot = 0.15;
+  const Sequence s = make_sequence(photo, size, 30, [&](int k) { return pose(path, k, size, photo.size()); });
+  std::mt19937_64 rng(37);
+  const auto seeds = seed_pairs(s.frames[0], 1, margins(size, 120, 110), rng)[0];
+  for (bool colour : {true, false}) {
+    Tracker t;
+    ASSERT_EQ(t.init(colour ? s.frames[0] : grey(s.frames[0]), seeds[0], seeds[1]).status, TrackStatus::ok);
+    ASSERT_TRUE(t.update(colour ? s.frames[1] : grey(s.frames[1])).both_measured());
+    std::vector<cv::Mat> frames;
+    for (size_t k = 2; k < s.frames.size(); ++k) frames.push_back(colour ? s.frames[k] : grey(s.frames[k]));
+    CountingAllocator counting(cv::Mat::getDefaultAllocator());
+    int tracked = 0;
+    {
+      const DefaultAllocatorScope scope(&counting);
+      for (const cv::Mat& f : frames) {
+        const TrackResult r = t.update(f);
+        tracked += r.points[0].state == PointState::tracking && r.points[1].state == PointState::tracking;
+      }
+    }
+    EXPECT_EQ(tracked, static_cast<int>(frames.size())) << (colour ? "BGR" : "grey");
+    EXPECT_EQ(counting.count, 0) << (colour ? "BGR" : "grey");
+  }
+}
+
 TEST(Tracker, NamesAreStable) {
   EXPECT_STREQ(to_string(TrackStatus::frame_size_changed), "frame_size_changed");
   EXPECT_STREQ(to_string(PointState::reacquired), "reacquired");
