@@ -172,6 +172,8 @@ struct TrackResult {
   }
 };
 
+/// One tracker follows one pair of points. Not thread-safe: use one Tracker per thread (separate
+/// trackers share nothing). A moved-from Tracker may only be destroyed or assigned to.
 class Tracker {
  public:
   explicit Tracker(const TrackerOptions& options = {});

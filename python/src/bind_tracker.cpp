@@ -270,7 +270,8 @@ void bind_tracker(py::module_& m) {
                       "check, NCC re-acquisition.\n\n"
                       "Tracker(**options): keyword options as in TrackerOptions (TrackerOptions() shows the "
                       "defaults); an unknown keyword raises TypeError, a bad value ValueError.\n"
-                      "Images: numpy uint8 (H, W) grey or (H, W, 3) BGR, used without copying.")
+                      "Images: numpy uint8 (H, W) grey or (H, W, 3) BGR, used without copying. init() and "
+                      "update() release the GIL; a Tracker must not be used from two threads at once.")
       .def(py::init([](const py::kwargs& kw) { return std::make_unique<Tracker>(options_from(kw, "Tracker")); }))
       .def("init", [](Tracker& t, py::handle image, py::handle points) {
         py::array keep;

@@ -186,6 +186,10 @@ struct PhotoCase {
   bool colour;
 };
 
+void PrintTo(const PhotoCase& c, std::ostream* os) {
+  *os << c.file << " " << c.width << "x" << c.height << (c.colour ? " BGR" : " grey");
+}
+
 class TrackerAccuracy : public ::testing::TestWithParam<PhotoCase> {};
 
 // Up to 15 px/frame (the first update, unpredicted, is the fastest), rotation ±2.9°, scale ±5 %,
@@ -317,6 +321,10 @@ struct LeaveCase {
   double travel;  // px, out and back
   double umax;    // A's u in frame 0 below this: out for ≥ 3 frames
 };
+
+void PrintTo(const LeaveCase& c, std::ostream* os) {
+  *os << c.v << " px/frame, " << c.travel << " px out and back";
+}
 
 class TrackerLeaving : public ::testing::TestWithParam<LeaveCase> {};
 
