@@ -6,6 +6,7 @@
 namespace relalt::bind {
 void bind_estimator(pybind11::module_& m);
 void bind_tracker(pybind11::module_& m);
+void bind_sim(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -13,4 +14,5 @@ PYBIND11_MODULE(_core, m) {
   m.attr("__version__") = RELALT_VERSION_STRING;
   relalt::bind::bind_estimator(m);
   relalt::bind::bind_tracker(m);
+  relalt::bind::bind_sim(m);
 }
