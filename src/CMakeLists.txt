@@ -3,6 +3,7 @@ add_library(relalt STATIC
   batch.cpp
   filter.cpp
   telemetry.cpp
+  tracker.cpp
   sim.cpp
 )
 add_library(relalt::relalt ALIAS relalt)

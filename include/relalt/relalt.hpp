@@ -16,4 +16,5 @@
 #include "relalt/uncertainty.hpp"
 #include "relalt/filter.hpp"
 #include "relalt/telemetry.hpp"
+#include "relalt/tracker.hpp"
 #include "relalt/sim.hpp"

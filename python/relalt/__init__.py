@@ -9,17 +9,23 @@ down (+pi/2 = nadir); OpenCV camera axes (x right, y down, z optical axis) and p
 from __future__ import annotations
 
 from . import sim
-from ._errors import GeometryError
+from ._errors import GeometryError, TrackerError
 from ._core import (
     BatchEstimate,
     Estimate,
     EstimateWithCovariance,
     FilterUpdate,
     Intrinsics,
+    LossCause,
+    PointState,
     Status,
     TargetFilter,
     TelemetryBuffer,
     TelemetryState,
+    Tracker,
+    TrackerOptions,
+    TrackResult,
+    TrackStatus,
     __version__,
     attitude_cov_from_angles,
     attitude_jacobian_angles,
@@ -47,10 +53,17 @@ __all__ = [
     "FilterUpdate",
     "GeometryError",
     "Intrinsics",
+    "LossCause",
+    "PointState",
     "Status",
     "TargetFilter",
     "TelemetryBuffer",
     "TelemetryState",
+    "TrackResult",
+    "TrackStatus",
+    "Tracker",
+    "TrackerError",
+    "TrackerOptions",
     "__version__",
     "attitude_cov_from_angles",
     "attitude_jacobian_angles",

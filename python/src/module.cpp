@@ -8,6 +8,7 @@ void bind_estimator(pybind11::module_& m);
 void bind_uncertainty(pybind11::module_& m);
 void bind_filter(pybind11::module_& m);
 void bind_telemetry(pybind11::module_& m);
+void bind_tracker(pybind11::module_& m);
 void bind_sim(pybind11::module_& m);
 }  // namespace relalt::bind
 
@@ -18,5 +19,6 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_uncertainty(m);
   relalt::bind::bind_filter(m);
   relalt::bind::bind_telemetry(m);
+  relalt::bind::bind_tracker(m);
   relalt::bind::bind_sim(m);
 }
