@@ -1,6 +1,10 @@
 add_library(relalt STATIC
   status.cpp
   batch.cpp
+  filter.cpp
+  telemetry.cpp
+  tracker.cpp
+  sim.cpp
 )
 add_library(relalt::relalt ALIAS relalt)
 target_compile_features(relalt PUBLIC cxx_std_17)
@@ -26,3 +30,6 @@ option(RELALT_MULTIVERSION "Compile estimate_batch's loops for AVX2 too, chosen 
 if(NOT RELALT_MULTIVERSION)
   set_property(SOURCE batch.cpp APPEND PROPERTY COMPILE_DEFINITIONS RELALT_NO_MULTIVERSION)
 endif()
+# The sim's per-pixel ground mapping is written branch-free to vectorize; GCC only if-converts
+# its float compares without trapping math (FP exceptions are never enabled here).
+set_source_files_properties(sim.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")

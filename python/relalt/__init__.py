@@ -8,13 +8,27 @@ down (+pi/2 = nadir); OpenCV camera axes (x right, y down, z optical axis) and p
 
 from __future__ import annotations
 
-from ._errors import GeometryError
+from . import sim
+from ._errors import GeometryError, TrackerError
 from ._core import (
     BatchEstimate,
     Estimate,
+    EstimateWithCovariance,
+    FilterUpdate,
     Intrinsics,
+    LossCause,
+    PointState,
     Status,
+    TargetFilter,
+    TelemetryBuffer,
+    TelemetryState,
+    Tracker,
+    TrackerOptions,
+    TrackResult,
+    TrackStatus,
     __version__,
+    attitude_cov_from_angles,
+    attitude_jacobian_angles,
     body_from_ned,
     body_from_ned_quaternion,
     camera_from_gimbal,
@@ -28,16 +42,31 @@ from ._core import (
     ground_elevation,
     localize_flat,
     paper_altitude,
+    quaternion_from_euler,
     velocity_from_fixes,
 )
 
 __all__ = [
     "BatchEstimate",
     "Estimate",
+    "EstimateWithCovariance",
+    "FilterUpdate",
     "GeometryError",
     "Intrinsics",
+    "LossCause",
+    "PointState",
     "Status",
+    "TargetFilter",
+    "TelemetryBuffer",
+    "TelemetryState",
+    "TrackResult",
+    "TrackStatus",
+    "Tracker",
+    "TrackerError",
+    "TrackerOptions",
     "__version__",
+    "attitude_cov_from_angles",
+    "attitude_jacobian_angles",
     "body_from_ned",
     "body_from_ned_quaternion",
     "camera_from_gimbal",
@@ -51,5 +80,7 @@ __all__ = [
     "ground_elevation",
     "localize_flat",
     "paper_altitude",
+    "quaternion_from_euler",
+    "sim",
     "velocity_from_fixes",
 ]
