@@ -276,7 +276,14 @@ inline EstimateJacobian estimate_jacobian(const Vec2& uv1, const Vec2& uv2, cons
   }
   detail::linearize(xy1, detail::J_xy_uv(K, xy1), xy2, detail::J_xy_uv(K, xy2), d_c,
                     n_ned.normalized(), C_cv, length, p_c_ned, opt.altitude, &r);
-  if (r.status != Status::ok) r.J_y_z.setConstant(std::numeric_limits<double>::quiet_NaN());
+  if (r.status != Status::ok) {
+    r.J_y_z.setConstant(std::numeric_limits<double>::quiet_NaN());
+  } else {
+    // The numbers are estimate()'s own: its fast path rounds differently from locate() (by
+    // ~1e-15 relative), and callers compare the two bit for bit. Same status (ok): estimate()'s
+    // statuses are the reference path's, which linearize() follows.
+    static_cast<Estimate&>(r) = estimate(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
+  }
   return r;
 }
 
