@@ -97,3 +97,136 @@ def paper_altitude(s: ArrayLike, t: ArrayLike, C_cv: ArrayLike, f: Scalar, lengt
 
 # The submodule relalt._core.sim, re-exported as relalt.sim; its stubs are relalt/sim.pyi.
 from . import sim as sim
+# ---- tracker ---------------------------------------------------------------------------------
+# Images: numpy uint8, (H, W) or (H, W, 1) grey or (H, W, 3) BGR, used without copying (rows may
+# be strided; pixels within a row must be packed). Pixels (u, v): origin at the centre of the
+# top-left pixel, as OpenCV.
+
+U8 = npt.NDArray[np.uint8]
+
+class TrackStatus(enum.IntEnum):
+    ok = 0
+    not_initialized = 1
+    bad_options = 2
+    empty_frame = 3
+    bad_frame_type = 4
+    frame_size_changed = 5
+    bad_seed = 6
+    no_corner_near_seed = 7
+    seeds_coincide = 8
+    internal_error = 9
+
+class PointState(enum.IntEnum):
+    tracking = 0
+    lost = 1
+    reacquired = 2
+
+class LossCause(enum.IntEnum):
+    none = 0
+    not_initialized = 1
+    no_corner = 2
+    low_texture = 3
+    lk_failed = 4
+    left_frame = 5
+    too_far = 6
+    fb_error = 7
+    low_quality = 8
+    not_found = 9
+
+class TrackerOptions:
+    def __init__(self, *, seed_radius: float = 10.0, corner_quality: float = 0.01,
+                 corner_block_size: int = 3, subpix_half_window: int = 5, min_separation: float = 2.0,
+                 window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
+                 lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
+                 predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
+                 rekey_deformation: float = 0.1, template_size: int = 25, min_quality: float = 0.6,
+                 template_update_quality: float = 0.85, template_update_fb: float = 0.25,
+                 search_radius: float = 32.0, reacquire_threshold: float = 0.85,
+                 coast_damping: float = 0.8) -> None: ...
+    @property
+    def seed_radius(self) -> float: ...
+    @property
+    def corner_quality(self) -> float: ...
+    @property
+    def corner_block_size(self) -> int: ...
+    @property
+    def subpix_half_window(self) -> int: ...
+    @property
+    def min_separation(self) -> float: ...
+    @property
+    def window(self) -> int: ...
+    @property
+    def max_level(self) -> int: ...
+    @property
+    def max_motion(self) -> float: ...
+    @property
+    def lk_iterations(self) -> int: ...
+    @property
+    def lk_epsilon(self) -> float: ...
+    @property
+    def min_eigen(self) -> float: ...
+    @property
+    def fb_threshold(self) -> float: ...
+    @property
+    def predict(self) -> bool: ...
+    @property
+    def affine_refine(self) -> bool: ...
+    @property
+    def affine_iterations(self) -> int: ...
+    @property
+    def rekey_deformation(self) -> float: ...
+    @property
+    def template_size(self) -> int: ...
+    @property
+    def min_quality(self) -> float: ...
+    @property
+    def template_update_quality(self) -> float: ...
+    @property
+    def template_update_fb(self) -> float: ...
+    @property
+    def search_radius(self) -> float: ...
+    @property
+    def reacquire_threshold(self) -> float: ...
+    @property
+    def coast_damping(self) -> float: ...
+    def _asdict(self) -> dict[str, Union[float, int, bool]]: ...
+
+class TrackResult:
+    @property
+    def status(self) -> TrackStatus: ...
+    @property
+    def points(self) -> F64: ...
+    @property
+    def states(self) -> Tuple[PointState, PointState]: ...
+    @property
+    def causes(self) -> Tuple[LossCause, LossCause]: ...
+    @property
+    def fb_error(self) -> F64: ...
+    @property
+    def quality(self) -> F64: ...
+    @property
+    def min_eigen(self) -> F64: ...
+    @property
+    def frames_lost(self) -> Tuple[int, int]: ...
+    @property
+    def both_measured(self) -> bool: ...
+
+class Tracker:
+    def __init__(self, *, seed_radius: float = 10.0, corner_quality: float = 0.01,
+                 corner_block_size: int = 3, subpix_half_window: int = 5, min_separation: float = 2.0,
+                 window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
+                 lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
+                 predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
+                 rekey_deformation: float = 0.1, template_size: int = 25, min_quality: float = 0.6,
+                 template_update_quality: float = 0.85, template_update_fb: float = 0.25,
+                 search_radius: float = 32.0, reacquire_threshold: float = 0.85,
+                 coast_damping: float = 0.8) -> None: ...
+    def init(self, image: U8, points: ArrayLike) -> TrackResult: ...
+    def update(self, image: U8) -> TrackResult: ...
+    def reset(self) -> None: ...
+    @property
+    def initialized(self) -> bool: ...
+    @property
+    def roi_size(self) -> int: ...
+    @property
+    def options(self) -> TrackerOptions: ...
