@@ -6,6 +6,9 @@ pybind11_add_module(_core
   src/module.cpp
   src/common.cpp
   src/bind_estimator.cpp
+  src/bind_uncertainty.cpp
+  src/bind_filter.cpp
+  src/bind_telemetry.cpp
   src/bind_sim.cpp
   src/bind_tracker.cpp
 )

@@ -1,6 +1,8 @@
 add_library(relalt STATIC
   status.cpp
   batch.cpp
+  filter.cpp
+  telemetry.cpp
   sim.cpp
   tracker.cpp
 )

@@ -13,5 +13,8 @@
 #include "relalt/localization.hpp"
 #include "relalt/batch.hpp"
 #include "relalt/paper.hpp"
+#include "relalt/uncertainty.hpp"
+#include "relalt/filter.hpp"
+#include "relalt/telemetry.hpp"
 #include "relalt/sim.hpp"
 #include "relalt/tracker.hpp"
