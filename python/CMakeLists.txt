@@ -11,6 +11,10 @@ pybind11_add_module(_core
   src/bind_telemetry.cpp
   src/bind_sim.cpp
   src/bind_tracker.cpp
+  src/bind_pipeline.cpp
+  src/bind_io.cpp
 )
-target_link_libraries(_core PRIVATE relalt::relalt relalt_warnings)
+# relalt run: video/image-folder reading and the calibration YAML (the library itself needs neither).
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
+target_link_libraries(_core PRIVATE relalt::relalt relalt_warnings ${OpenCV_LIBS})
 install(TARGETS _core LIBRARY DESTINATION relalt COMPONENT python)

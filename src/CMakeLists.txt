@@ -5,6 +5,7 @@ add_library(relalt STATIC
   telemetry.cpp
   sim.cpp
   tracker.cpp
+  pipeline.cpp
 )
 add_library(relalt::relalt ALIAS relalt)
 target_compile_features(relalt PUBLIC cxx_std_17)

@@ -18,3 +18,4 @@
 #include "relalt/telemetry.hpp"
 #include "relalt/sim.hpp"
 #include "relalt/tracker.hpp"
+#include "relalt/pipeline.hpp"

@@ -10,6 +10,8 @@ void bind_filter(pybind11::module_& m);
 void bind_telemetry(pybind11::module_& m);
 void bind_sim(pybind11::module_& m);
 void bind_tracker(pybind11::module_& m);
+void bind_pipeline(pybind11::module_& m);
+void bind_io(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -21,4 +23,6 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_telemetry(m);
   relalt::bind::bind_sim(m);
   relalt::bind::bind_tracker(m);
+  relalt::bind::bind_pipeline(m);
+  relalt::bind::bind_io(m);
 }

@@ -1,0 +1,176 @@
+// relalt/pipeline.hpp — one call per frame: image + time → tracked points → telemetry at the
+// capture time → estimate → uncertainty → filter → a result record (DESIGN §3, room "pipeline").
+//
+// Conventions (DESIGN §1): metres, radians, seconds; NED local frame (x north, y east, z down);
+// body FRD; gimbal azimuth/elevation with POSITIVE ELEVATION DOWN (+π/2 = nadir with a level
+// body); OpenCV camera axes and pixels (u, v), origin at the centre of the top-left pixel.
+// C_cv = C_cg(mount) · C_gb(azimuth, elevation) · C_bv(q_vb). A fixed-mount camera is a gimbal
+// with constant angles in the telemetry (e.g. elevation +π/2 for a camera looking down).
+// Altitudes are up; the camera's absolute altitude (telemetry `altitude`) is above a datum.
+//
+// Per frame, process(t, frame) with t the frame's time stamp (same clock as the telemetry):
+//   1. Tracker::update(frame) (tracker.hpp): the two points and their states.
+//   2. capture time t_c = t − options.telemetry.latency; telemetry interpolated at t_c
+//      (telemetry.hpp): attitude (slerp), gimbal, position, absolute altitude.
+//   3. camera centre p_c = p + C_vb·lever_body + C_vg·lever_gimbal (frames.hpp camera_position;
+//      zero lever arms when the telemetry position is already the camera's).
+//   4. estimate_with_uncertainty() (uncertainty.hpp) with the NoiseModel built from
+//      options.noise: h, σ_h, both target points, centroid and its covariance — only when both
+//      points are measured (tracking or reacquired) in this frame.
+//   5. TargetFilter::update(t_c, estimate) (filter.hpp): filtered position and velocity; with the
+//      absolute altitude known, update_ground(): the ground elevation under the target A_c − h,
+//      raw and filtered. Without a measurement the filter is only predicted to t_c.
+// process_points(t, uv1, uv2) runs steps 2–5 for points tracked by other means.
+// Telemetry is pushed with add_telemetry(sample) (time stamps increasing); samples may arrive
+// before or after the frames that need them as long as they are in the buffer when the frame is
+// processed (a frame whose capture time is past the newest sample gets
+// PipelineStatus::no_telemetry).
+//
+// Errors never throw per frame: PipelineResult::status says what happened, and the detailed
+// statuses of each stage are kept (track_status, telemetry_status, estimate_status,
+// filter_update). Numbers that could not be computed are NaN.
+// Not thread-safe: one Pipeline per video stream.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include <opencv2/core.hpp>
+
+#include "relalt/filter.hpp"
+#include "relalt/telemetry.hpp"
+#include "relalt/tracker.hpp"
+#include "relalt/uncertainty.hpp"
+
+namespace relalt {
+
+/// What the pipeline could do with one frame.
+enum class PipelineStatus : std::uint8_t {
+  ok = 0,             ///< estimate made and accepted by the filter
+  not_started,        ///< process() before a successful start()
+  track_failed,       ///< the tracker returned an error status (see track_status)
+  point_lost,         ///< a point is lost in this frame: no estimate, the filter only predicts
+  no_telemetry,       ///< no telemetry at the capture time (see telemetry_status)
+  estimate_failed,    ///< the geometry failed (see estimate_status), e.g. a ray above the horizon
+  rejected,           ///< estimate made, but the filter's gate rejected it (see filter_update)
+  bad_input,          ///< non-finite time, a time earlier than the previous frame, bad frame
+};
+
+/// Stable snake_case name, e.g. "point_lost".
+const char* to_string(PipelineStatus s) noexcept;
+
+/// Input noise used for the per-frame covariance (σ values; 0 = exact).
+struct PipelineNoise {
+  double pixel = 0.3;       ///< σ of each tracked pixel coordinate [px]
+  double attitude = 0.0;    ///< σ of each body attitude axis (roll, pitch, yaw) [rad]
+  double gimbal = 0.0;      ///< σ of the gimbal azimuth and elevation [rad]
+  double length = 0.0;      ///< σ of the target length [m]
+  double position = 0.0;    ///< σ of each camera position axis [m]
+  double altitude = 0.0;    ///< σ of the camera's absolute altitude [m] (ground elevation)
+};
+
+struct PipelineOptions {
+  TrackerOptions tracker{};
+  TelemetryOptions telemetry{};    ///< latency: frame stamp − capture time [s]; max_gap
+  std::size_t telemetry_capacity = 2048;  ///< samples kept (ring buffer)
+  FilterOptions filter{};
+  PipelineNoise noise{};
+  Mount mount = Mount::opencv;     ///< camera mount on the gimbal (frames.hpp)
+  Vec3 lever_body = Vec3::Zero();  ///< r_b: gimbal pivot from the telemetry position, body axes [m]
+  Vec3 lever_gimbal = Vec3::Zero();  ///< r_g: camera centre from the pivot, gimbal axes [m]
+  Vec3 plane_normal = Vec3::UnitZ();  ///< target plane normal, NED (level ground: down)
+  EstimateOptions estimate{};
+
+  /// Empty string when valid, else the first bad field and its constraint.
+  const char* describe_invalid() const noexcept;
+};
+
+/// One frame's outcome.
+struct PipelineResult {
+  static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  PipelineStatus status = PipelineStatus::not_started;
+  int frame = -1;                  ///< frames processed before this one (0 for the first)
+  double time = nan;               ///< the frame's time stamp [s]
+  double capture_time = nan;       ///< time − latency [s]: the instant of the telemetry and filter
+
+  // Stage 1: tracker
+  TrackStatus track_status = TrackStatus::not_initialized;
+  std::array<TrackedPoint, 2> points{};  ///< positions [px] and states (process_points: tracking)
+
+  // Stage 2–3: telemetry
+  Status telemetry_status = Status::stale_telemetry;
+  TelemetryState telemetry{};
+  Mat3 C_cv = Mat3::Constant(nan);
+  Vec3 camera_ned = Vec3::Constant(nan);  ///< camera centre [m]
+
+  // Stage 4: estimate
+  Status estimate_status = Status::not_initialized;
+  double altitude = nan;           ///< h: camera height above the target plane [m]
+  double altitude_sigma = nan;     ///< σ_h [m]
+  Eigen::Matrix<double, 2, 3, Eigen::RowMajor> points_ned =
+      Eigen::Matrix<double, 2, 3, Eigen::RowMajor>::Constant(nan);  ///< target points [m]
+  Vec3 centroid_ned = Vec3::Constant(nan);  ///< their midpoint [m]
+  Mat3 centroid_cov = Mat3::Constant(nan);  ///< [m²]
+  double ground_raw = nan;         ///< A_c − h [m, up] (NaN without an absolute altitude)
+
+  // Stage 5: filter
+  FilterUpdate filter_update{};    ///< of the centroid (status not_initialized when not fed)
+  bool filter_valid = false;       ///< the filter holds a state at capture_time
+  Vec3 position_ned = Vec3::Constant(nan);   ///< filtered centroid [m]
+  Vec3 velocity_ned = Vec3::Constant(nan);   ///< filtered velocity [m/s]
+  Mat3 position_cov = Mat3::Constant(nan);
+  Mat3 velocity_cov = Mat3::Constant(nan);
+  double ground_elevation = nan;   ///< filtered ground elevation [m, up] (NaN while unknown)
+  double ground_sigma = nan;       ///< its σ [m]
+
+  /// An estimate was made in this frame (status ok or rejected).
+  bool has_estimate() const noexcept { return estimate_status == Status::ok; }
+};
+
+class Pipeline {
+ public:
+  /// Intrinsics of the camera, target length [m] (> 0), options. std::invalid_argument for
+  /// invalid intrinsics, length or options (the message names the field).
+  Pipeline(const Intrinsics& intrinsics, double length, const PipelineOptions& options = {});
+
+  /// Feed one telemetry sample (time stamps strictly increasing). Status::ok or push()'s status.
+  Status add_telemetry(const TelemetrySample& sample) noexcept;
+
+  /// Start (or restart) tracking at seed pixels p1, p2 in `frame` and process that frame.
+  /// On a tracker failure status is track_failed and the pipeline stays not started.
+  PipelineResult start(double t, const cv::Mat& frame, const cv::Point2d& p1, const cv::Point2d& p2) noexcept;
+
+  /// Track into the next frame and process it.
+  PipelineResult process(double t, const cv::Mat& frame) noexcept;
+
+  /// Points from elsewhere (both treated as measured); no tracker involved.
+  PipelineResult process_points(double t, const Vec2& uv1, const Vec2& uv2) noexcept;
+
+  /// Forget the track and the filter (telemetry is kept).
+  void reset() noexcept;
+
+  bool started() const noexcept { return started_; }
+  const PipelineOptions& options() const noexcept { return opt_; }
+  const Intrinsics& intrinsics() const noexcept { return K_; }
+  double length() const noexcept { return length_; }
+  const TelemetryBuffer& telemetry() const noexcept { return tel_; }
+  const TargetFilter& filter() const noexcept { return filter_; }
+  const Tracker& tracker() const noexcept { return tracker_; }
+
+ private:
+  PipelineResult begin(double t) const noexcept;
+  void estimate_stage(PipelineResult& r, bool measured) noexcept;
+
+  Intrinsics K_;
+  double length_;
+  PipelineOptions opt_;
+  Tracker tracker_;
+  TelemetryBuffer tel_;
+  TargetFilter filter_;
+  NoiseModel noise_base_;
+  bool started_ = false;
+  int frames_ = 0;
+  double last_t_ = -std::numeric_limits<double>::infinity();
+};
+
+}  // namespace relalt

@@ -1,0 +1,154 @@
+// Input for `relalt run`: frames from a video file (anything cv::VideoCapture reads) or from a
+// folder of images (sorted by name), and intrinsics from the YAML/XML that OpenCV's calibration
+// writes (camera_matrix, distortion_coefficients; cv::FileStorage). cv2 is not a runtime
+// dependency of the package, so this reading is done here.
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "common.hpp"
+#include "relalt/camera.hpp"
+
+namespace relalt::bind {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class FrameSource {
+ public:
+  explicit FrameSource(const std::string& path) : path_(path) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw py::value_error("no such file or folder: " + path);
+    if (fs::is_directory(path, ec)) {
+      static const std::vector<std::string> exts = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm"};
+      for (const auto& e : fs::directory_iterator(path)) {
+        if (!e.is_regular_file()) continue;
+        std::string ext = e.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+        if (std::find(exts.begin(), exts.end(), ext) != exts.end()) files_.push_back(e.path().string());
+      }
+      std::sort(files_.begin(), files_.end());
+      if (files_.empty()) throw py::value_error("no images (.png, .jpg, ...) in folder " + path);
+      folder_ = true;
+    } else {
+      if (!cap_.open(path) || !cap_.isOpened()) throw py::value_error("cannot open video " + path);
+      fps_ = cap_.get(cv::CAP_PROP_FPS);
+      const double n = cap_.get(cv::CAP_PROP_FRAME_COUNT);
+      count_ = n > 0 ? static_cast<long>(n) : -1;
+    }
+  }
+
+  /// Next frame as grey uint8 (H, W), or None at the end.
+  py::object next() {
+    cv::Mat img;
+    {
+      py::gil_scoped_release nogil;
+      if (folder_) {
+        if (index_ < static_cast<long>(files_.size())) {
+          img = cv::imread(files_[static_cast<std::size_t>(index_)], cv::IMREAD_GRAYSCALE);
+          if (img.empty()) {
+            py::gil_scoped_acquire g;
+            throw py::value_error("cannot read image " + files_[static_cast<std::size_t>(index_)]);
+          }
+        }
+      } else {
+        cv::Mat raw;
+        if (cap_.read(raw) && !raw.empty()) {
+          if (raw.channels() == 3) cv::cvtColor(raw, img, cv::COLOR_BGR2GRAY);
+          else if (raw.channels() == 4) cv::cvtColor(raw, img, cv::COLOR_BGRA2GRAY);
+          else img = raw;
+          if (img.depth() != CV_8U) img.convertTo(img, CV_8U);
+        }
+      }
+    }
+    if (img.empty()) return py::none();
+    ++index_;
+    if (!img.isContinuous()) img = img.clone();
+    py::array_t<std::uint8_t> a({img.rows, img.cols});
+    std::memcpy(a.mutable_data(), img.data, static_cast<std::size_t>(img.rows) * img.cols);
+    return a;
+  }
+
+  bool folder() const { return folder_; }
+  double fps() const { return fps_; }
+  long count() const { return folder_ ? static_cast<long>(files_.size()) : count_; }
+  long index() const { return index_; }
+  const std::vector<std::string>& files() const { return files_; }
+
+ private:
+  std::string path_;
+  bool folder_ = false;
+  std::vector<std::string> files_;
+  cv::VideoCapture cap_;
+  double fps_ = 0.0;
+  long count_ = -1;
+  long index_ = 0;
+};
+
+Intrinsics read_intrinsics(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw py::value_error("no such file: " + path);
+  cv::FileStorage f;
+  try {
+    f.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw py::value_error("cannot parse " + path + " as OpenCV YAML/XML");
+  }
+  if (!f.isOpened()) throw py::value_error("cannot parse " + path + " as OpenCV YAML/XML");
+  cv::Mat K, D;
+  try {
+    f["camera_matrix"] >> K;
+    f["distortion_coefficients"] >> D;
+  } catch (const cv::Exception&) {
+    throw py::value_error(path + ": camera_matrix / distortion_coefficients are not matrices");
+  }
+  if (K.empty()) throw py::value_error(path + ": no camera_matrix (a 3x3 matrix, as OpenCV's calibration writes)");
+  if (K.rows != 3 || K.cols != 3) throw py::value_error(path + ": camera_matrix must be 3x3");
+  K.convertTo(K, CV_64F);
+  Intrinsics I;
+  I.fx = K.at<double>(0, 0);
+  I.fy = K.at<double>(1, 1);
+  I.cx = K.at<double>(0, 2);
+  I.cy = K.at<double>(1, 2);
+  if (!D.empty()) {
+    D.convertTo(D, CV_64F);
+    D = D.reshape(1, 1);
+    if (D.cols > 5) {
+      for (int j = 5; j < D.cols; ++j)
+        if (D.at<double>(0, j) != 0.0)
+          throw py::value_error(path + ": distortion_coefficients beyond k3 (rational/thin-prism models) are not supported");
+    }
+    for (int j = 0; j < std::min(5, D.cols); ++j) I.distortion[static_cast<std::size_t>(j)] = D.at<double>(0, j);
+  }
+  if (!I.valid()) throw py::value_error(path + ": camera_matrix has a non-positive or non-finite focal length");
+  return I;
+}
+
+}  // namespace
+
+void bind_io(py::module_& m) {
+  py::class_<FrameSource>(m, "FrameSource",
+                          "Frames of a video file (cv::VideoCapture) or of a folder of images (sorted by "
+                          "name), as grey uint8 (H, W) arrays. ValueError when it cannot be opened.")
+      .def(py::init<const std::string&>(), py::arg("path"))
+      .def("read", &FrameSource::next, "The next frame, or None at the end.")
+      .def_property_readonly("is_folder", &FrameSource::folder)
+      .def_property_readonly("fps", &FrameSource::fps, "the video's frame rate (0 for a folder or unknown)")
+      .def_property_readonly("count", &FrameSource::count, "number of frames (-1 when the video does not say)")
+      .def_property_readonly("index", &FrameSource::index, "frames read so far")
+      .def_property_readonly("files", &FrameSource::files, "the image files of a folder, in order");
+  m.def("read_intrinsics", &read_intrinsics, py::arg("path"),
+        "Intrinsics from an OpenCV calibration file (YAML/XML with camera_matrix and "
+        "distortion_coefficients (k1, k2, p1, p2[, k3])). ValueError naming the problem.");
+}
+
+}  // namespace relalt::bind

@@ -1,0 +1,308 @@
+// Bindings of the pipeline room: relalt.Pipeline, PipelineResult, PipelineStatus.
+//
+// Images as in bind_tracker.cpp: numpy uint8 (H, W), (H, W, 1) or (H, W, 3) BGR, wrapped without
+// copying (rows may be strided, pixels within a row packed).
+#include <pybind11/native_enum.h>
+#include <pybind11/stl.h>
+
+#include <sstream>
+#include <string>
+
+#include "common.hpp"
+#include "relalt/pipeline.hpp"
+
+namespace relalt::bind {
+
+namespace {
+
+cv::Mat image_view(py::handle obj, const char* name, py::array* keep) {
+  if (!py::isinstance<py::array>(obj))
+    throw py::type_error(std::string(name) + " must be a numpy uint8 array");
+  py::array a = py::reinterpret_borrow<py::array>(obj);
+  if (!a.dtype().is(py::dtype::of<std::uint8_t>()))
+    throw py::type_error(std::string(name) + " must have dtype uint8, got " + std::string(py::str(a.dtype())));
+  const int nd = static_cast<int>(a.ndim());
+  const bool grey = nd == 2 || (nd == 3 && a.shape(2) == 1);
+  if (!(grey || (nd == 3 && a.shape(2) == 3)))
+    throw py::value_error(std::string(name) + " must have shape (H, W), (H, W, 1) or (H, W, 3) (BGR), got " +
+                          shape_str(a));
+  if (a.shape(0) == 0 || a.shape(1) == 0) throw py::value_error(std::string(name) + " is empty");
+  const py::ssize_t cn = grey ? 1 : 3;
+  const bool packed = a.strides(1) == cn && (nd == 2 || grey || a.strides(2) == 1) && a.strides(0) >= a.shape(1) * cn;
+  if (!packed)
+    throw py::value_error(std::string(name) + ": pixels within a row must be contiguous; pass np.ascontiguousarray(" +
+                          name + ")");
+  *keep = a;
+  return cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), grey ? CV_8UC1 : CV_8UC3,
+                 const_cast<void*>(a.data()), static_cast<size_t>(a.strides(0)));
+}
+
+Mount parse_mount(const std::string& mount) {
+  if (mount == "opencv") return Mount::opencv;
+  if (mount == "paper") return Mount::paper;
+  throw py::value_error("mount must be 'opencv' or 'paper', got '" + mount + "'");
+}
+
+double nonneg(py::handle v, const char* name) {
+  const double x = finite_scalar(v, name);
+  if (x < 0) throw py::value_error(std::string(name) + " must be >= 0");
+  return x;
+}
+
+py::array_t<double> mat(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  py::array_t<double> a({M.rows(), M.cols()});
+  auto v = a.mutable_unchecked<2>();
+  for (Eigen::Index i = 0; i < M.rows(); ++i)
+    for (Eigen::Index j = 0; j < M.cols(); ++j) v(i, j) = M(i, j);
+  return a;
+}
+
+py::array_t<double> vec(const Vec3& x) {
+  py::array_t<double> a(3);
+  auto v = a.mutable_unchecked<1>();
+  for (int i = 0; i < 3; ++i) v(i) = x(i);
+  return a;
+}
+
+struct PyPipeline {
+  std::unique_ptr<Pipeline> p;
+};
+
+}  // namespace
+
+void bind_pipeline(py::module_& m) {
+  py::native_enum<PipelineStatus>(m, "PipelineStatus", "enum.IntEnum",
+                                  "What the pipeline could do with one frame (relalt::PipelineStatus).")
+      .value("ok", PipelineStatus::ok, "estimate made and accepted by the filter")
+      .value("not_started", PipelineStatus::not_started, "process() before a successful start()")
+      .value("track_failed", PipelineStatus::track_failed, "the tracker returned an error")
+      .value("point_lost", PipelineStatus::point_lost, "a point is lost: no estimate, the filter only predicts")
+      .value("no_telemetry", PipelineStatus::no_telemetry, "no telemetry at the capture time")
+      .value("estimate_failed", PipelineStatus::estimate_failed, "the geometry failed (estimate_status)")
+      .value("rejected", PipelineStatus::rejected, "estimate made, rejected by the filter's gate")
+      .value("bad_input", PipelineStatus::bad_input, "non-finite or decreasing time, or a bad frame")
+      .finalize();
+
+  using R = PipelineResult;
+  py::class_<R>(m, "PipelineResult",
+                "One frame's outcome: points and states, altitude and σ, target points, centroid and "
+                "covariance, filtered position and velocity, ground elevation. NaN where not computed.")
+      .def_readonly("status", &R::status)
+      .def_readonly("frame", &R::frame, "frames processed before this one")
+      .def_readonly("time", &R::time, "the frame's time stamp [s]")
+      .def_readonly("capture_time", &R::capture_time, "time − latency [s]")
+      .def_readonly("track_status", &R::track_status)
+      .def_property_readonly("points", [](const R& r) {
+        Eigen::Matrix2d P;
+        for (int i = 0; i < 2; ++i) P.row(i) << r.points[static_cast<std::size_t>(i)].position.x,
+                                                r.points[static_cast<std::size_t>(i)].position.y;
+        return mat(P);
+      }, "(2, 2) [[u1, v1], [u2, v2]] px")
+      .def_property_readonly("states", [](const R& r) { return py::make_tuple(r.points[0].state, r.points[1].state); },
+                             "(PointState, PointState)")
+      .def_readonly("telemetry_status", &R::telemetry_status)
+      .def_readonly("telemetry", &R::telemetry, "TelemetryState at the capture time")
+      .def_property_readonly("C_cv", [](const R& r) { return mat(r.C_cv); }, "NED → camera (3, 3)")
+      .def_property_readonly("camera_ned", [](const R& r) { return vec(r.camera_ned); }, "camera centre (3,) [m]")
+      .def_readonly("estimate_status", &R::estimate_status)
+      .def_readonly("altitude", &R::altitude, "h [m]")
+      .def_readonly("altitude_sigma", &R::altitude_sigma, "σ_h [m]")
+      .def_property_readonly("points_ned", [](const R& r) { return mat(r.points_ned); }, "(2, 3) [m]")
+      .def_property_readonly("centroid_ned", [](const R& r) { return vec(r.centroid_ned); }, "(3,) [m]")
+      .def_property_readonly("centroid_cov", [](const R& r) { return mat(r.centroid_cov); }, "(3, 3) [m²]")
+      .def_readonly("ground_raw", &R::ground_raw, "A_c − h [m, up]")
+      .def_readonly("filter_update", &R::filter_update)
+      .def_readonly("filter_valid", &R::filter_valid)
+      .def_property_readonly("position_ned", [](const R& r) { return vec(r.position_ned); }, "filtered (3,) [m]")
+      .def_property_readonly("velocity_ned", [](const R& r) { return vec(r.velocity_ned); }, "filtered (3,) [m/s]")
+      .def_property_readonly("position_cov", [](const R& r) { return mat(r.position_cov); })
+      .def_property_readonly("velocity_cov", [](const R& r) { return mat(r.velocity_cov); })
+      .def_readonly("ground_elevation", &R::ground_elevation, "filtered ground elevation [m, up]")
+      .def_readonly("ground_sigma", &R::ground_sigma)
+      .def_property_readonly("has_estimate", &R::has_estimate)
+      .def("__repr__", [](const R& r) {
+        std::ostringstream os;
+        os << "PipelineResult(frame=" << r.frame << ", time=" << r.time << ", status=" << to_string(r.status)
+           << ", altitude=" << r.altitude << ")";
+        return os.str();
+      });
+
+  py::class_<PyPipeline>(
+      m, "Pipeline",
+      "Per-frame pipeline: tracker → telemetry at capture time (time − latency) → estimate with "
+      "covariance → Kalman filter. Push telemetry with add_telemetry(); start(t, image, points) "
+      "seeds the tracker; process(t, image) each further frame; process_points(t, points) for "
+      "points tracked elsewhere. Per-frame problems are a PipelineResult.status, not exceptions.")
+      .def(py::init([](const Intrinsics& K, py::handle length, py::handle tracker, py::handle latency,
+                       py::handle max_gap, py::handle capacity, py::handle pixel_sigma, py::handle attitude_sigma,
+                       py::handle gimbal_sigma, py::handle length_sigma, py::handle position_sigma,
+                       py::handle altitude_sigma, py::handle accel_psd, py::handle v0, py::handle gate,
+                       py::handle max_rejections, py::handle timeout, py::handle ground_psd, py::handle ground_gate,
+                       const std::string& mount, py::handle lever_body, py::handle lever_gimbal,
+                       py::handle plane_normal) {
+             PipelineOptions o;
+             if (!tracker.is_none()) o.tracker = tracker.cast<TrackerOptions>();
+             o.telemetry.latency = finite_scalar(latency, "latency");
+             o.telemetry.max_gap = finite_scalar(max_gap, "max_gap");
+             if (!(o.telemetry.max_gap > 0)) throw py::value_error("max_gap must be > 0");
+             const long long cap = capacity.cast<long long>();
+             if (cap < 2 || cap > (1LL << 26)) throw py::value_error("telemetry_capacity must be in [2, 2^26]");
+             o.telemetry_capacity = static_cast<std::size_t>(cap);
+             o.noise.pixel = nonneg(pixel_sigma, "pixel_sigma");
+             o.noise.attitude = nonneg(attitude_sigma, "attitude_sigma");
+             o.noise.gimbal = nonneg(gimbal_sigma, "gimbal_sigma");
+             o.noise.length = nonneg(length_sigma, "length_sigma");
+             o.noise.position = nonneg(position_sigma, "position_sigma");
+             o.noise.altitude = nonneg(altitude_sigma, "altitude_sigma");
+             o.filter.accel_psd = nonneg(accel_psd, "accel_psd");
+             o.filter.initial_velocity_sigma = finite_scalar(v0, "initial_velocity_sigma");
+             o.filter.gate = finite_scalar(gate, "gate");
+             o.filter.max_rejections = max_rejections.cast<int>();
+             o.filter.timeout = finite_scalar(timeout, "timeout");
+             o.filter.ground_psd = nonneg(ground_psd, "ground_psd");
+             o.filter.ground_gate = finite_scalar(ground_gate, "ground_gate");
+             o.mount = parse_mount(mount);
+             o.lever_body = vec3(lever_body, "lever_body");
+             o.lever_gimbal = vec3(lever_gimbal, "lever_gimbal");
+             o.plane_normal = vec3(plane_normal, "plane_normal");
+             const double l = finite_scalar(length, "length");
+             if (!(l > 0)) throw py::value_error("length must be > 0");
+             if (!K.valid()) throw py::value_error("intrinsics are invalid");
+             const char* bad = o.describe_invalid();
+             if (bad[0] != '\0') throw py::value_error(std::string("bad pipeline option: ") + bad);
+             return PyPipeline{std::make_unique<Pipeline>(K, l, o)};
+           }),
+           py::arg("intrinsics"), py::arg("length"), py::kw_only(), py::arg("tracker") = py::none(),
+           py::arg("latency") = 0.0, py::arg("max_gap") = 0.5, py::arg("telemetry_capacity") = 2048,
+           py::arg("pixel_sigma") = 0.3, py::arg("attitude_sigma") = 0.0, py::arg("gimbal_sigma") = 0.0,
+           py::arg("length_sigma") = 0.0, py::arg("position_sigma") = 0.0, py::arg("altitude_sigma") = 0.0,
+           py::arg("accel_psd") = 0.05, py::arg("initial_velocity_sigma") = 3.0, py::arg("gate") = 11.345,
+           py::arg("max_rejections") = 5, py::arg("timeout") = 2.0, py::arg("ground_psd") = 0.05,
+           py::arg("ground_gate") = 6.635, py::arg("mount") = "opencv",
+           py::arg("lever_body") = py::make_tuple(0, 0, 0), py::arg("lever_gimbal") = py::make_tuple(0, 0, 0),
+           py::arg("plane_normal") = py::make_tuple(0, 0, 1))
+      .def("add_telemetry", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle euler,
+                               py::handle az, py::handle el, py::handle position, py::handle altitude) {
+        if (quaternion.is_none() == euler.is_none())
+          throw py::value_error("give exactly one of quaternion=(w, x, y, z) or euler=(roll, pitch, yaw)");
+        TelemetrySample s;
+        const double tt = finite_scalar(t, "t");
+        const Vec3 p = vec3(position, "position_ned");
+        const double a = finite_scalar(az, "azimuth"), e = finite_scalar(el, "elevation");
+        const double alt = altitude.is_none() ? std::numeric_limits<double>::quiet_NaN() : finite_scalar(altitude, "altitude");
+        if (!euler.is_none()) {
+          const Vec3 r = vec3(euler, "euler");
+          s = TelemetrySample::from_euler(tt, r.x(), r.y(), r.z(), a, e, p, alt);
+        } else {
+          const DArray q = as_array(quaternion, "quaternion");
+          check_shape(q, "quaternion", {4});
+          check_finite(q, "quaternion");
+          s.t = tt;
+          s.q_vb = Eigen::Quaterniond(q.at(0), q.at(1), q.at(2), q.at(3));
+          s.azimuth = a;
+          s.elevation = e;
+          s.p_ned = p;
+          s.altitude = alt;
+        }
+        const Status st = self.p->add_telemetry(s);
+        if (st == Status::bad_time) throw py::value_error("t must be later than the newest telemetry sample");
+        if (st != Status::ok) raise_status(st, "add_telemetry");
+      }, py::arg("t"), py::kw_only(), py::arg("quaternion") = py::none(), py::arg("euler") = py::none(),
+      py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("position_ned") = py::make_tuple(0, 0, 0),
+      py::arg("altitude") = py::none(),
+      "Push one sample: time [s], attitude as quaternion (w, x, y, z) body → NED or euler (roll, pitch, "
+      "yaw) [rad], gimbal azimuth/elevation [rad], position NED [m], absolute altitude [m, up] or None.")
+      .def("add_telemetry_table", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle azimuth,
+                                     py::handle elevation, py::handle position, py::handle altitude) {
+        const DArray T = as_array(t, "t");
+        check_shape(T, "t", {-1});
+        const py::ssize_t n = T.shape(0);
+        const DArray Q = as_array(quaternion, "quaternion");
+        check_shape(Q, "quaternion", {n, 4});
+        const DArray A = as_array(azimuth, "azimuth"), E = as_array(elevation, "elevation");
+        check_shape(A, "azimuth", {n});
+        check_shape(E, "elevation", {n});
+        const DArray P = as_array(position, "position_ned");
+        check_shape(P, "position_ned", {n, 3});
+        DArray H;
+        if (!altitude.is_none()) {
+          H = as_array(altitude, "altitude");
+          check_shape(H, "altitude", {n});
+        }
+        int pushed = 0;
+        for (py::ssize_t i = 0; i < n; ++i) {
+          TelemetrySample s;
+          s.t = T.at(i);
+          s.q_vb = Eigen::Quaterniond(Q.at(i, 0), Q.at(i, 1), Q.at(i, 2), Q.at(i, 3));
+          s.azimuth = A.at(i);
+          s.elevation = E.at(i);
+          s.p_ned = Vec3(P.at(i, 0), P.at(i, 1), P.at(i, 2));
+          s.altitude = altitude.is_none() ? std::numeric_limits<double>::quiet_NaN() : H.at(i);
+          const Status st = self.p->add_telemetry(s);
+          if (st == Status::bad_time)
+            throw py::value_error("t must increase: row " + std::to_string(i) + " is not later than the newest sample");
+          if (st != Status::ok)
+            throw py::value_error("telemetry row " + std::to_string(i) + ": " + describe(st));
+          ++pushed;
+        }
+        return pushed;
+      }, py::arg("t"), py::arg("quaternion"), py::arg("azimuth"), py::arg("elevation"), py::arg("position_ned"),
+      py::arg("altitude") = py::none(),
+      "Push N samples from arrays: t (N,), quaternion (N, 4) (w, x, y, z), azimuth (N,), elevation (N,), "
+      "position_ned (N, 3), altitude (N,) or None. Returns N.")
+      .def("start", [](PyPipeline& self, py::handle t, py::handle image, py::handle points) {
+        py::array keep;
+        const cv::Mat frame = image_view(image, "image", &keep);
+        const DArray p = as_array(points, "points");
+        check_shape(p, "points", {2, 2});
+        check_finite(p, "points");
+        const double tt = finite_scalar(t, "t");
+        PipelineResult r;
+        {
+          py::gil_scoped_release nogil;
+          r = self.p->start(tt, frame, cv::Point2d(p.at(0, 0), p.at(0, 1)), cv::Point2d(p.at(1, 0), p.at(1, 1)));
+        }
+        if (r.status == PipelineStatus::track_failed) {
+          py::object cls = py::module_::import("relalt._errors").attr("TrackerError");
+          TrackResult tr;
+          tr.status = r.track_status;
+          tr.points = r.points;
+          const std::string msg = std::string("start: the tracker could not start on points: ") +
+                                  (r.track_status == TrackStatus::no_corner_near_seed ? "no trackable corner near a seed"
+                                                                                        : "status " + std::to_string(int(r.track_status)));
+          py::object exc = cls(py::cast(r.track_status), msg, py::cast(tr));
+          PyErr_SetObject(cls.ptr(), exc.ptr());
+          throw py::error_already_set();
+        }
+        if (r.status == PipelineStatus::bad_input) throw py::value_error("start: t must be finite");
+        return r;
+      }, py::arg("t"), py::arg("image"), py::arg("points"),
+      "Seed the tracker at points (2, 2) [[u1, v1], [u2, v2]] in image and process it. Raises "
+      "relalt.TrackerError when a seed has no trackable corner.")
+      .def("process", [](PyPipeline& self, py::handle t, py::handle image) {
+        py::array keep;
+        const cv::Mat frame = image_view(image, "image", &keep);
+        const double tt = finite_scalar(t, "t");
+        PipelineResult r;
+        {
+          py::gil_scoped_release nogil;
+          r = self.p->process(tt, frame);
+        }
+        return r;
+      }, py::arg("t"), py::arg("image"), "Track into the next image (time stamp t [s]) and process it.")
+      .def("process_points", [](PyPipeline& self, py::handle t, py::handle points) {
+        const DArray p = as_array(points, "points");
+        check_shape(p, "points", {2, 2});
+        return self.p->process_points(finite_scalar(t, "t"), Vec2(p.at(0, 0), p.at(0, 1)), Vec2(p.at(1, 0), p.at(1, 1)));
+      }, py::arg("t"), py::arg("points"), "Process points (2, 2) tracked by other means (both measured).")
+      .def("reset", [](PyPipeline& self) { self.p->reset(); }, "Forget the track and the filter (telemetry is kept).")
+      .def_property_readonly("started", [](const PyPipeline& self) { return self.p->started(); })
+      .def_property_readonly("length", [](const PyPipeline& self) { return self.p->length(); })
+      .def_property_readonly("latency", [](const PyPipeline& self) { return self.p->options().telemetry.latency; })
+      .def_property_readonly("telemetry_size", [](const PyPipeline& self) { return self.p->telemetry().size(); })
+      .def_property_readonly("telemetry_range", [](const PyPipeline& self) {
+        return py::make_tuple(self.p->telemetry().oldest_time(), self.p->telemetry().newest_time());
+      }, "(oldest, newest) sample times [s] (NaN when empty)");
+}
+
+}  // namespace relalt::bind

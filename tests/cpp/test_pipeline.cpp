@@ -1,0 +1,136 @@
+// Pipeline: tracker → telemetry at capture time → estimate → filter, end to end on the sim.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "relalt/pipeline.hpp"
+#include "relalt/sim.hpp"
+
+namespace relalt {
+namespace {
+
+TelemetrySample to_sample(const sim::TelemetrySample& s) {
+  TelemetrySample o;
+  o.t = s.stamp;
+  o.q_vb = Eigen::Quaterniond(s.q_vb(0), s.q_vb(1), s.q_vb(2), s.q_vb(3));
+  o.azimuth = s.gimbal_azimuth;
+  o.elevation = s.gimbal_elevation;
+  o.p_ned = s.uav_ned;
+  o.altitude = s.camera_altitude;
+  return o;
+}
+
+PipelineOptions options_for(const sim::Scenario& sc) {
+  PipelineOptions o;
+  o.telemetry.latency = sc.timing.camera_latency;
+  o.lever_body = sc.trajectory.lever_body;
+  o.lever_gimbal = sc.trajectory.lever_gimbal;
+  o.noise.pixel = 0.2;
+  o.noise.attitude = std::max(sc.noise.attitude, 1e-4);
+  o.noise.gimbal = sc.noise.gimbal;
+  o.noise.position = sc.noise.position;
+  o.noise.altitude = sc.noise.altitude;
+  return o;
+}
+
+TEST(Pipeline, RejectsBadConstruction) {
+  const Intrinsics K{500, 500, 320, 240, {}};
+  EXPECT_THROW(Pipeline(K, 0.0), std::invalid_argument);
+  EXPECT_THROW(Pipeline(Intrinsics{-1, 500, 320, 240, {}}, 1.0), std::invalid_argument);
+  PipelineOptions o;
+  o.noise.pixel = -1;
+  EXPECT_THROW(Pipeline(K, 1.0, o), std::invalid_argument);
+  o = PipelineOptions{};
+  o.tracker.window = 4;
+  EXPECT_THROW(Pipeline(K, 1.0, o), std::invalid_argument);
+}
+
+TEST(Pipeline, StatusesWithoutTrackOrTelemetry) {
+  const Intrinsics K{500, 500, 320, 240, {}};
+  Pipeline p(K, 1.0);
+  cv::Mat img(480, 640, CV_8UC1, cv::Scalar(0));
+  EXPECT_EQ(p.process(0.0, img).status, PipelineStatus::not_started);
+  const PipelineResult r = p.process_points(0.0, Vec2(300, 240), Vec2(340, 240));
+  EXPECT_EQ(r.status, PipelineStatus::no_telemetry);
+  EXPECT_EQ(r.telemetry_status, Status::stale_telemetry);
+  EXPECT_TRUE(std::isnan(r.altitude));
+  EXPECT_EQ(p.process_points(std::nan(""), Vec2(300, 240), Vec2(340, 240)).status, PipelineStatus::bad_input);
+}
+
+TEST(Pipeline, ProcessPointsIsExactWithExactTelemetry) {
+  sim::Scenario sc = sim::scenario("uav", 30, 3);
+  const sim::Simulator s(sc);
+  PipelineOptions o = options_for(sc);
+  Pipeline p(sc.camera.intrinsics, sc.target.length, o);
+  for (double t = s.telemetry_start(); t < s.stamp(s.size() - 1) + 0.1; t += 0.02) {
+    sim::TelemetrySample e = s.telemetry_exact(t);
+    ASSERT_EQ(p.add_telemetry(to_sample(e)), Status::ok);
+  }
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Truth tr = s.truth(k);
+    const PipelineResult r =
+        p.process_points(s.stamp(k), tr.pixels.row(0).transpose(), tr.pixels.row(1).transpose());
+    ASSERT_EQ(r.status, PipelineStatus::ok) << k;
+    EXPECT_NEAR(r.capture_time, tr.time, 1e-12);
+    // Telemetry at 50 Hz, slerp/linear between exact samples: small interpolation error only.
+    EXPECT_NEAR(r.altitude, tr.altitude, 2e-3 * tr.altitude) << k;
+    EXPECT_LT((r.centroid_ned - tr.centroid_ned).norm(), 0.1) << k;
+    EXPECT_NEAR(r.ground_raw, tr.ground_elevation, 0.1) << k;
+    EXPECT_TRUE(r.centroid_cov.allFinite());
+    EXPECT_GT(r.altitude_sigma, 0.0);
+  }
+}
+
+TEST(Pipeline, TracksThePaperStationaryTarget) {
+  const sim::Scenario sc = sim::scenario("paper-stationary", 40, 1);
+  const sim::Simulator s(sc);
+  Pipeline p(sc.camera.intrinsics, sc.target.length, options_for(sc));
+  int ok = 0;
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Frame f = s.render(k);
+    for (const auto& ts : f.telemetry) ASSERT_EQ(p.add_telemetry(to_sample(ts)), Status::ok);
+    const PipelineResult r =
+        k == 0 ? p.start(f.stamp, f.image, cv::Point2d(f.truth.pixels(0, 0) + 2, f.truth.pixels(0, 1) - 1),
+                         cv::Point2d(f.truth.pixels(1, 0) - 1, f.truth.pixels(1, 1) + 2))
+               : p.process(f.stamp, f.image);
+    ASSERT_NE(r.status, PipelineStatus::track_failed);
+    if (r.status != PipelineStatus::ok) continue;
+    ++ok;
+    EXPECT_LT(std::abs(r.altitude - f.truth.altitude) / f.truth.altitude, 0.02) << k;
+    EXPECT_LT((r.position_ned - f.truth.centroid_ned).head<2>().norm(), 0.015) << k;
+  }
+  EXPECT_GE(ok, 38);
+  EXPECT_TRUE(p.filter().valid());
+}
+
+TEST(Pipeline, LostPointOnlyPredicts) {
+  const sim::Scenario sc = sim::scenario("paper-moving", 12, 2);
+  const sim::Simulator s(sc);
+  Pipeline p(sc.camera.intrinsics, sc.target.length, options_for(sc));
+  cv::Mat blank;
+  PipelineResult r;
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Frame f = s.render(k);
+    for (const auto& ts : f.telemetry) p.add_telemetry(to_sample(ts));
+    if (k == 0) {
+      r = p.start(f.stamp, f.image, cv::Point2d(f.truth.pixels(0, 0), f.truth.pixels(0, 1)),
+                  cv::Point2d(f.truth.pixels(1, 0), f.truth.pixels(1, 1)));
+    } else if (k < 10) {
+      r = p.process(f.stamp, f.image);
+    } else {
+      blank = cv::Mat(f.image.size(), CV_8UC1, cv::Scalar(128));  // target gone
+      r = p.process(f.stamp, blank);
+      EXPECT_EQ(r.status, PipelineStatus::point_lost);
+      EXPECT_TRUE(std::isnan(r.altitude));
+      EXPECT_TRUE(r.filter_valid);  // predicted
+      EXPECT_NEAR(p.filter().time(), r.capture_time, 1e-12);
+    }
+  }
+  // A wrong-size frame is bad input and changes nothing.
+  cv::Mat small(10, 10, CV_8UC1, cv::Scalar(0));
+  EXPECT_EQ(p.process(100.0, small).status, PipelineStatus::bad_input);
+  EXPECT_EQ(p.process(0.0, blank).status, PipelineStatus::bad_input);  // time went back
+}
+
+}  // namespace
+}  // namespace relalt
