@@ -1,44 +1,624 @@
-"""The ``relalt`` command line."""
+"""The ``relalt`` command line.
+
+``relalt demo``  runs simulated flights (relalt.sim) through relalt.Pipeline and writes, per
+scenario, a per-frame CSV (estimates beside truth), PNG plots like the paper's Figs. 5-9 and a
+summary table. With no arguments: the paper's two experiments into ./relalt-demo.
+
+``relalt run``   replays a real video (or a folder of images) with a telemetry CSV, the camera's
+OpenCV calibration YAML and the target's length, and writes the same CSV and plots.
+"""
 
 from __future__ import annotations
 
 import argparse
+import csv
 import math
+import os
 import sys
-from typing import Sequence
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import _core
+from . import sim as _sim
+
+DEFAULT_OUT = "relalt-demo"
+PAPER_SCENARIOS = ("paper-stationary", "paper-moving")
+SCENARIOS = ("paper-stationary", "paper-moving", "uav")
+DEG = math.pi / 180.0
 
 
-def _builtin_example() -> int:
-    """A worked example on built-in numbers: a gimballed camera 50 m above a 4.5 m car."""
-    deg = math.pi / 180
-    K = _core.Intrinsics(1400.0, 1400.0, 959.5, 539.5, (-0.08, 0.03, 0.0, 0.0, 0.0))
-    C_cv = _core.camera_from_ned(2 * deg, -3 * deg, 120 * deg, 0.0, 85 * deg)
-    p_c = np.array([100.0, -20.0, -50.0])
-    front = np.array([104.0, -18.0, 0.0])
-    rear = front + 4.5 * np.array([-0.6, 0.8, 0.0])
-    pixels = K.project(np.stack([C_cv @ (front - p_c), C_cv @ (rear - p_c)]))
-    e = _core.estimate(pixels, K, C_cv, 4.5, camera_ned=p_c)
-    print("relalt demo: built-in example (a 4.5 m car seen from 50 m, heading 120 deg)")
-    print(f"  pixels            {pixels[0].round(2)} {pixels[1].round(2)}")
-    print(f"  relative altitude {e.altitude:.6f} m   (truth 50 m)")
-    print(f"  car centre NED    {e.centroid_ned.round(4)}   (truth {((front + rear) / 2).round(4)})")
-    print(f"  ground elevation  {_core.ground_elevation(312.0, e.altitude):.3f} m "
-          "(camera at 312 m above the datum)")
-    return 0 if abs(e.altitude - 50.0) < 1e-6 else 1
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2."""
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="relalt", description=__doc__)
-    parser.add_argument("--version", action="version", version=f"relalt {_core.__version__}")
-    sub = parser.add_subparsers(dest="command")
-    sub.add_parser("demo", help="run the built-in demonstration")
+# ---- per-scenario pipeline options --------------------------------------------------------------
+
+#: Filter tuning per scenario (the rest follows from the scenario's noise): a stationary target,
+#: a slowly hand-moved one (~4 cm/s on a rough circle), a car (~10 m/s, gentle speed changes).
+SCENARIO_FILTER: Dict[str, Dict[str, float]] = {
+    "paper-stationary": dict(accel_psd=1e-6, ground_psd=1e-6),
+    "paper-moving": dict(accel_psd=2e-5, ground_psd=1e-6),
+    "uav": dict(accel_psd=0.3, ground_psd=1e-4),
+}
+
+
+def pipeline_options(sc: Any) -> Dict[str, Any]:
+    """Pipeline keyword options for a simulated scenario: its latency, lever arms and noise σ,
+    and the filter tuning of SCENARIO_FILTER."""
+    opts: Dict[str, Any] = dict(
+        latency=sc.timing.camera_latency,
+        lever_body=tuple(sc.trajectory.lever_body),
+        lever_gimbal=tuple(sc.trajectory.lever_gimbal),
+        pixel_sigma=0.2,
+        attitude_sigma=max(sc.noise.attitude, 1e-4),
+        gimbal_sigma=sc.noise.gimbal,
+        position_sigma=sc.noise.position,
+        altitude_sigma=max(sc.noise.altitude, 1e-3),
+    )
+    opts.update(SCENARIO_FILTER.get(sc.name, {}))
+    return opts
+
+
+# ---- the per-frame loop -------------------------------------------------------------------------
+
+COLUMNS = [
+    "frame", "time", "capture_time", "status", "u1", "v1", "u2", "v2", "state1", "state2",
+    "altitude", "altitude_sigma", "north", "east", "down", "north_sigma", "east_sigma",
+    "filtered_north", "filtered_east", "filtered_down",
+    "raw_v_north", "raw_v_east", "filtered_v_north", "filtered_v_east", "filtered_v_down",
+    "ground_raw", "ground_elevation", "ground_sigma", "camera_north", "camera_east", "camera_down",
+]
+TRUTH_COLUMNS = [
+    "true_altitude", "true_north", "true_east", "true_down", "true_v_north", "true_v_east",
+    "true_ground_elevation", "true_u1", "true_v1", "true_u2", "true_v2",
+]
+
+
+def _progress(total: Optional[int], desc: str) -> Any:
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is in the cli extra
+        return None
+    return tqdm(total=total, desc=desc, unit="frame", file=sys.stderr, leave=False,
+                disable=not sys.stderr.isatty())
+
+
+def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: np.ndarray,
+               total: Optional[int], desc: str) -> Dict[str, np.ndarray]:
+    """Feeds (stamp, image) pairs through the pipeline (the first starts the tracker at seeds);
+    returns the per-frame columns (COLUMNS) as arrays."""
+    rows: List[List[float]] = []
+    bar = _progress(total, desc)
+    prev: Optional[Tuple[float, np.ndarray]] = None
+    try:
+        for k, (t, img) in enumerate(frames):
+            r = pipe.start(t, img, seeds) if k == 0 else pipe.process(t, img)
+            c = r.centroid_ned
+            raw_v = (math.nan, math.nan)
+            if r.has_estimate:
+                if prev is not None and r.capture_time > prev[0]:
+                    dv = (c[:2] - prev[1]) / (r.capture_time - prev[0])
+                    raw_v = (dv[0], dv[1])
+                prev = (r.capture_time, c[:2].copy())
+            else:
+                prev = None
+            cov = r.centroid_cov
+            p, v, cam, uv = r.position_ned, r.velocity_ned, r.camera_ned, r.points
+            rows.append([
+                k, r.time, r.capture_time, int(r.status), uv[0, 0], uv[0, 1], uv[1, 0], uv[1, 1],
+                int(r.states[0]), int(r.states[1]), r.altitude, r.altitude_sigma, c[0], c[1], c[2],
+                math.sqrt(cov[0, 0]) if r.has_estimate else math.nan,
+                math.sqrt(cov[1, 1]) if r.has_estimate else math.nan,
+                p[0], p[1], p[2], raw_v[0], raw_v[1], v[0], v[1], v[2],
+                r.ground_raw, r.ground_elevation, r.ground_sigma, cam[0], cam[1], cam[2],
+            ])
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    a = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    return {name: a[:, i] for i, name in enumerate(COLUMNS)}
+
+
+def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> None:
+    ints = {"frame", "status", "state1", "state2"}
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        n = len(cols[names[0]])
+        for i in range(n):
+            row = []
+            for name in names:
+                x = cols[name][i]
+                if name in ints:
+                    row.append(str(int(x)))
+                elif name == "status":
+                    row.append(str(int(x)))
+                else:
+                    row.append("" if not np.isfinite(x) else f"{x:.9g}")
+            w.writerow(row)
+
+
+# ---- demo ---------------------------------------------------------------------------------------
+
+def _sim_frames(s: Any) -> Iterator[Tuple[float, np.ndarray]]:
+    for f in s:
+        yield f.stamp, f.image
+
+
+def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
+             options: Optional[Dict[str, Any]] = None) -> Tuple[Any, Dict[str, np.ndarray]]:
+    """Runs scenario `name` (relalt.sim preset, `frames` or its full length) through a Pipeline.
+    Returns (scenario, columns with truth)."""
+    sc = _sim.scenario(name, frames=-1 if frames is None else int(frames), seed=seed)
+    s = _sim.Simulator(sc)
+    opts = pipeline_options(sc)
+    if options:
+        opts.update(options)
+    pipe = _core.Pipeline(sc.camera.intrinsics, sc.target.length, **opts)
+    tel = s.telemetry_table()
+    pipe.add_telemetry_table(tel.stamp, tel.q_vb, tel.gimbal_azimuth, tel.gimbal_elevation,
+                             tel.uav_ned, tel.camera_altitude)
+    truth0 = s.truth(0)
+    seeds = np.round(np.asarray(truth0.pixels))  # a user's click: the nearest pixel
+    cols = run_frames(pipe, _sim_frames(s), seeds, len(s), name)
+    tt = s.truths()
+    cols["true_altitude"] = np.asarray(tt.altitude)
+    cen = np.asarray(tt.centroid_ned)
+    cols["true_north"], cols["true_east"], cols["true_down"] = cen[:, 0], cen[:, 1], cen[:, 2]
+    vel = np.asarray(tt.velocity_ned)
+    cols["true_v_north"], cols["true_v_east"] = vel[:, 0], vel[:, 1]
+    cols["true_ground_elevation"] = np.asarray(tt.ground_elevation)
+    px = np.asarray(tt.pixels).reshape(-1, 4)
+    cols["true_u1"], cols["true_v1"], cols["true_u2"], cols["true_v2"] = px.T
+    return sc, cols
+
+
+@dataclass
+class Metric:
+    name: str
+    value: float
+    unit: str
+    target: Optional[float] = None  # pass when value <= target
+
+    @property
+    def passed(self) -> Optional[bool]:
+        return None if self.target is None else bool(np.isfinite(self.value) and self.value <= self.target)
+
+
+@dataclass
+class Summary:
+    scenario: str
+    frames: int
+    estimated: int
+    seconds: float
+    metrics: List[Metric] = field(default_factory=list)
+
+    def get(self, name: str) -> Metric:
+        for m in self.metrics:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    @property
+    def passed(self) -> bool:
+        return all(m.passed is not False for m in self.metrics)
+
+
+def _nanmax(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.max(x)) if x.size else math.nan
+
+
+def _rms(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
+
+
+def summarize(name: str, cols: Dict[str, np.ndarray], fps: float, seconds: float) -> Summary:
+    """The demo's accuracy figures and the targets they are held to."""
+    n = len(cols["frame"])
+    est = np.isfinite(cols["altitude"])
+    s = Summary(name, n, int(est.sum()), seconds)
+    alt_err = 100.0 * np.abs(cols["altitude"] - cols["true_altitude"]) / cols["true_altitude"]
+    s.metrics.append(Metric("altitude error max", _nanmax(alt_err), "%",
+                            2.0 if name in ("paper-stationary", "uav") else None))
+    s.metrics.append(Metric("altitude error median", float(np.nanmedian(alt_err)) if est.any() else math.nan, "%"))
+    dn = cols["north"] - cols["true_north"]
+    de = cols["east"] - cols["true_east"]
+    raw_xy = np.maximum(np.abs(dn), np.abs(de))
+    fdn = cols["filtered_north"] - cols["true_north"]
+    fde = cols["filtered_east"] - cols["true_east"]
+    filt_xy = np.maximum(np.abs(fdn), np.abs(fde))
+    scale, unit = (1000.0, "mm") if name.startswith("paper") else (1.0, "m")
+    if name == "paper-stationary":
+        mean_err = math.hypot(np.nanmean(dn[est]), np.nanmean(de[est])) if est.any() else math.nan
+        s.metrics.append(Metric("error of the mean position", scale * mean_err, unit, 3.0))
+    s.metrics.append(Metric("position error max |x|,|y| raw", scale * _nanmax(raw_xy), unit))
+    s.metrics.append(Metric("position error max |x|,|y| filtered", scale * _nanmax(filt_xy), unit,
+                            15.0 if name == "paper-moving" else None))
+    s.metrics.append(Metric("position error RMS raw", scale * _rms(np.hypot(dn, de)), unit))
+    s.metrics.append(Metric("position error RMS filtered", scale * _rms(np.hypot(fdn, fde)), unit))
+    # Velocity after a 1 s warm-up of the filter (it starts at v = 0).
+    warm = cols["capture_time"] >= cols["capture_time"][0] + 1.0
+    vr = np.hypot(cols["raw_v_north"] - cols["true_v_north"], cols["raw_v_east"] - cols["true_v_east"])
+    vf = np.hypot(cols["filtered_v_north"] - cols["true_v_north"], cols["filtered_v_east"] - cols["true_v_east"])
+    both = warm & np.isfinite(vr) & np.isfinite(vf)
+    vscale, vunit = (100.0, "cm/s") if name.startswith("paper") else (1.0, "m/s")
+    rms_raw, rms_f = _rms(vr[both]), _rms(vf[both])
+    s.metrics.append(Metric("velocity RMS raw (differencing)", vscale * rms_raw, vunit))
+    s.metrics.append(Metric("velocity RMS filtered", vscale * rms_f, vunit))
+    s.metrics.append(Metric("velocity RMS filtered / raw", rms_f / rms_raw if rms_raw > 0 else math.nan, "",
+                            0.2 if name == "paper-moving" else None))
+    if name == "uav":
+        g = np.abs(cols["ground_elevation"] - cols["true_ground_elevation"])
+        s.metrics.append(Metric("ground elevation error max (after 1 s)", _nanmax(g[warm]), "m", 1.0))
+        s.metrics.append(Metric("ground elevation error, last frame", float(g[-1]), "m"))
+    return s
+
+
+def format_summary(s: Summary) -> str:
+    lines = [f"{s.scenario}: {s.frames} frames, {s.estimated} with an estimate, {s.seconds:.1f} s"]
+    w = max(len(m.name) for m in s.metrics) + 2
+    for m in s.metrics:
+        verdict = ""
+        if m.target is not None:
+            verdict = f"  target <= {m.target:g} {m.unit}".rstrip() + ("  PASS" if m.passed else "  FAIL")
+        val = "nan" if not np.isfinite(m.value) else f"{m.value:.3f}"
+        lines.append(f"  {m.name:<{w}}{val:>10} {m.unit:<5}{verdict}")
+    return "\n".join(lines)
+
+
+def _plt() -> Any:
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    return plt
+
+
+def write_plots(out: str, cols: Dict[str, np.ndarray], title: str, truth: bool) -> List[str]:
+    """top_view.png, altitude.png, velocity.png (and ground.png when known) in `out`."""
+    plt = _plt()
+    if plt is None:
+        print("relalt: matplotlib is not installed (pip install 'relalt[cli]'): no plots", file=sys.stderr)
+        return []
+    files = []
+    k = cols["frame"]
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    ax.plot(cols["camera_east"], cols["camera_north"], "-", color="0.6", lw=1, label="camera")
+    if truth:
+        ax.plot(cols["true_east"], cols["true_north"], "k-", lw=1.5, label="truth")
+    ax.plot(cols["east"], cols["north"], ".", ms=3, color="tab:orange", label="estimate")
+    ax.plot(cols["filtered_east"], cols["filtered_north"], "-", color="tab:blue", lw=1.2, label="filtered")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"{title}: top view")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    files.append(os.path.join(out, "top_view.png"))
+    fig.savefig(files[-1], dpi=90, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    if truth:
+        ax.plot(k, cols["true_altitude"], "k-", lw=1.5, label="truth")
+    h, sh = cols["altitude"], cols["altitude_sigma"]
+    ax.fill_between(k, h - 2 * sh, h + 2 * sh, color="tab:orange", alpha=0.25, lw=0, label="±2σ")
+    ax.plot(k, h, ".", ms=3, color="tab:orange", label="estimate")
+    ax.set_xlabel("frame")
+    ax.set_ylabel("relative altitude h [m]")
+    ax.set_title(f"{title}: relative altitude")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    files.append(os.path.join(out, "altitude.png"))
+    fig.savefig(files[-1], dpi=90, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for ax, comp in zip(axes, ("north", "east")):
+        ax.plot(k, cols[f"raw_v_{comp}"], ".", ms=3, color="tab:orange", alpha=0.7, label="differencing")
+        ax.plot(k, cols[f"filtered_v_{comp}"], "-", color="tab:blue", lw=1.2, label="filtered")
+        if truth:
+            ax.plot(k, cols[f"true_v_{comp}"], "k-", lw=1.2, label="truth")
+        ax.set_ylabel(f"v {comp} [m/s]")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f"{title}: target velocity")
+    axes[0].legend(loc="best", fontsize=8)
+    axes[1].set_xlabel("frame")
+    files.append(os.path.join(out, "velocity.png"))
+    fig.savefig(files[-1], dpi=90, bbox_inches="tight")
+    plt.close(fig)
+
+    if np.isfinite(cols["ground_raw"]).any():
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        ax.plot(k, cols["ground_raw"], ".", ms=3, color="tab:orange", label="A_c − h")
+        ax.plot(k, cols["ground_elevation"], "-", color="tab:blue", label="filtered")
+        if truth:
+            ax.plot(k, cols["true_ground_elevation"], "k-", label="truth")
+        ax.set_xlabel("frame")
+        ax.set_ylabel("ground elevation [m]")
+        ax.set_title(f"{title}: ground elevation under the target")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+        files.append(os.path.join(out, "ground.png"))
+        fig.savefig(files[-1], dpi=90, bbox_inches="tight")
+        plt.close(fig)
+    return files
+
+
+def demo_scenario(name: str, out: str, frames: Optional[int] = None, seed: int = 1,
+                  plots: bool = True) -> Summary:
+    t0 = time.perf_counter()
+    sc, cols = simulate(name, frames, seed)
+    seconds = time.perf_counter() - t0
+    d = os.path.join(out, name)
+    os.makedirs(d, exist_ok=True)
+    write_csv(os.path.join(d, "frames.csv"), cols, COLUMNS + TRUTH_COLUMNS)
+    if plots:
+        write_plots(d, cols, name, truth=True)
+    s = summarize(name, cols, sc.timing.fps, seconds)
+    with open(os.path.join(d, "summary.txt"), "w") as f:
+        f.write(format_summary(s) + "\n")
+    return s
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    names = [args.scenario] if args.scenario else list(PAPER_SCENARIOS)
+    if args.frames is not None and args.frames < 2:
+        raise CliError("--frames must be >= 2")
+    t0 = time.perf_counter()
+    ok = True
+    for name in names:
+        s = demo_scenario(name, args.out, args.frames, args.seed, plots=not args.no_plots)
+        print(format_summary(s))
+        print(f"  -> {os.path.join(args.out, name)}/ (frames.csv, *.png, summary.txt)")
+        ok &= s.passed
+    print(f"relalt demo: {len(names)} scenario(s) in {time.perf_counter() - t0:.1f} s; "
+          f"targets {'all met' if ok else 'NOT all met'}")
+    return 0 if ok else 1
+
+
+# ---- run: real video + telemetry CSV ---------------------------------------------------------
+
+TELEMETRY_DOC = """\
+telemetry CSV: a header row, then one row per sample, time stamps increasing. Columns (any order,
+others ignored): t [s, the video's clock]; attitude as roll, pitch, yaw [rad, 3-2-1] or qw, qx,
+qy, qz (Hamilton, body to NED); north, east, down [m, NED, the camera (or UAV with
+--lever-body/--lever-gimbal)]; optional azimuth, elevation [rad, gimbal, +elevation down;
+default 0 and pi/2: a camera looking straight down]; optional altitude [m, up, absolute: gives
+the ground elevation]."""
+
+
+def read_telemetry_csv(path: str) -> Dict[str, np.ndarray]:
+    if not os.path.isfile(path):
+        raise CliError(f"telemetry file not found: {path}")
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise CliError(f"{path}: empty file") from None
+        rows = [r for r in reader if r and any(x.strip() for x in r)]
+    idx = {h: i for i, h in enumerate(header)}
+    need = ["t", "north", "east", "down"]
+    if all(c in idx for c in ("qw", "qx", "qy", "qz")):
+        att = ["qw", "qx", "qy", "qz"]
+    elif all(c in idx for c in ("roll", "pitch", "yaw")):
+        att = ["roll", "pitch", "yaw"]
+    else:
+        raise CliError(f"{path}: missing attitude columns: need roll, pitch, yaw or qw, qx, qy, qz "
+                       f"(header: {', '.join(header)})")
+    for c in need:
+        if c not in idx:
+            raise CliError(f"{path}: missing column '{c}' (need t, north, east, down; header: {', '.join(header)})")
+    if not rows:
+        raise CliError(f"{path}: no telemetry rows")
+    opt = [c for c in ("azimuth", "elevation", "altitude") if c in idx]
+    data: Dict[str, List[float]] = {c: [] for c in need + att + opt}
+    for line, r in enumerate(rows, start=2):
+        for c in data:
+            i = idx[c]
+            s = r[i].strip() if i < len(r) else ""
+            try:
+                x = float(s)
+            except ValueError:
+                raise CliError(f"{path} line {line}: column '{c}': {s!r} is not a number") from None
+            if not math.isfinite(x):
+                raise CliError(f"{path} line {line}: column '{c}' is not finite")
+            data[c].append(x)
+    out = {c: np.asarray(v, dtype=float) for c, v in data.items()}
+    if np.any(np.diff(out["t"]) <= 0):
+        i = int(np.argmax(np.diff(out["t"]) <= 0)) + 3
+        raise CliError(f"{path} line {i}: column 't' must increase")
+    n = len(out["t"])
+    if att[0] == "roll":
+        out["quaternion"] = np.array([_quat_from_euler(*e) for e in zip(out["roll"], out["pitch"], out["yaw"])])
+    else:
+        q = np.stack([out["qw"], out["qx"], out["qy"], out["qz"]], axis=1)
+        norm = np.linalg.norm(q, axis=1)
+        if np.any(norm < 1e-9):
+            raise CliError(f"{path}: a zero quaternion (line {int(np.argmax(norm < 1e-9)) + 2})")
+        out["quaternion"] = q / norm[:, None]
+    out.setdefault("azimuth", np.zeros(n))
+    out.setdefault("elevation", np.full(n, math.pi / 2))
+    return out
+
+
+def _quat_from_euler(roll: float, pitch: float, yaw: float) -> Tuple[float, float, float, float]:
+    """q_vb = q_z(yaw) ⊗ q_y(pitch) ⊗ q_x(roll), (w, x, y, z)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
+            cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr)
+
+
+def _floats(text: str, n: int, what: str) -> List[float]:
+    try:
+        v = [float(x) for x in text.replace(" ", "").split(",")]
+    except ValueError:
+        raise CliError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
+    if len(v) != n or not all(math.isfinite(x) for x in v):
+        raise CliError(f"{what} must be {n} comma-separated finite numbers, got {text!r}")
+    return v
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    if not (args.length > 0 and math.isfinite(args.length)):
+        raise CliError("--length must be > 0 [m]")
+    pts = np.array(_floats(args.points, 4, "--points"), dtype=float).reshape(2, 2)
+    if not os.path.exists(args.video):
+        raise CliError(f"video not found: {args.video}")
+    if not os.path.isfile(args.intrinsics):
+        raise CliError(f"intrinsics file not found: {args.intrinsics}")
+    K = _core.read_intrinsics(args.intrinsics)
+    tel = read_telemetry_csv(args.telemetry)
+    src = _core.FrameSource(args.video)
+    fps = args.fps if args.fps else src.fps
+    if not (fps and fps > 0):
+        raise CliError("the frame rate is unknown (a folder of images, or a video without one): pass --fps")
+    n = src.count
+    latency = args.latency
+    # Frame k is stamped t0 + k / fps; its capture time is that minus the latency.
+    t_first = args.t0 - latency
+    t_last = args.t0 + (max(n, 1) - 1) / fps - latency
+    if n > 0 and (t_last < tel["t"][0] or t_first > tel["t"][-1]):
+        raise CliError(f"the video's frames (capture times {t_first:.3f}..{t_last:.3f} s) do not overlap the "
+                       f"telemetry ({tel['t'][0]:.3f}..{tel['t'][-1]:.3f} s): check --t0, --fps, --latency")
+    lever_b = _floats(args.lever_body, 3, "--lever-body")
+    lever_g = _floats(args.lever_gimbal, 3, "--lever-gimbal")
+    pipe = _core.Pipeline(K, args.length, latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
+                          pixel_sigma=args.pixel_sigma, attitude_sigma=args.attitude_sigma * DEG,
+                          gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
+                          altitude_sigma=args.altitude_sigma, accel_psd=args.accel_psd,
+                          telemetry_capacity=max(2, len(tel["t"])))
+    pipe.add_telemetry_table(tel["t"], tel["quaternion"], tel["azimuth"], tel["elevation"],
+                             np.stack([tel["north"], tel["east"], tel["down"]], axis=1), tel.get("altitude"))
+
+    def frames() -> Iterator[Tuple[float, np.ndarray]]:
+        k = 0
+        while True:
+            img = src.read()
+            if img is None:
+                return
+            yield args.t0 + k / fps, img
+            k += 1
+
+    h, w = None, None
+    first = src.read()
+    if first is None:
+        raise CliError(f"{args.video}: no frames")
+    h, w = first.shape
+    if not (0 <= pts[:, 0].min() and pts[:, 0].max() <= w - 1 and 0 <= pts[:, 1].min() and pts[:, 1].max() <= h - 1):
+        raise CliError(f"--points {args.points} lie outside the {w}x{h} image")
+
+    def all_frames() -> Iterator[Tuple[float, np.ndarray]]:
+        yield args.t0, first
+        k = 1
+        for t, img in frames():
+            yield args.t0 + k / fps, img
+            k += 1
+
+    t0 = time.perf_counter()
+    try:
+        cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video))
+    except _core_tracker_error() as e:
+        raise CliError(f"cannot start tracking at --points {args.points}: {e}") from None
+    seconds = time.perf_counter() - t0
+    est = np.isfinite(cols["altitude"])
+    if not est.any():
+        bad = np.isfinite(cols["capture_time"]) & (cols["status"] == int(_core.PipelineStatus.no_telemetry))
+        if bad.all():
+            raise CliError("no frame has telemetry at its capture time: check --t0, --fps, --latency")
+    os.makedirs(args.out, exist_ok=True)
+    write_csv(os.path.join(args.out, "frames.csv"), cols, COLUMNS)
+    if not args.no_plots:
+        write_plots(args.out, cols, os.path.basename(os.path.normpath(args.video)), truth=False)
+    statuses = {}
+    for s in cols["status"].astype(int):
+        nm = _core.PipelineStatus(s).name
+        statuses[nm] = statuses.get(nm, 0) + 1
+    alt = cols["altitude"][est]
+    print(f"relalt run: {len(cols['frame'])} frames in {seconds:.1f} s, {int(est.sum())} with an estimate "
+          f"({', '.join(f'{k}: {v}' for k, v in sorted(statuses.items()))})")
+    if alt.size:
+        print(f"  altitude h: median {np.median(alt):.3f} m, range {alt.min():.3f}..{alt.max():.3f} m, "
+              f"median sigma {np.nanmedian(cols['altitude_sigma'][est]):.3f} m")
+        g = cols["ground_elevation"][np.isfinite(cols["ground_elevation"])]
+        if g.size:
+            print(f"  ground elevation (filtered, last): {g[-1]:.3f} m")
+    print(f"  -> {args.out}/ (frames.csv, *.png)")
+    return 0
+
+
+def _core_tracker_error() -> type:
+    from ._errors import TrackerError
+    return TrackerError
+
+
+# ---- main -----------------------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="relalt", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"relalt {_core.__version__}")
+    sub = p.add_subparsers(dest="command")
+    d = sub.add_parser("demo", help="simulated flights through the pipeline: CSV, plots, summary")
+    d.add_argument("--scenario", choices=SCENARIOS,
+                   help="one scenario (default: paper-stationary and paper-moving)")
+    d.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})")
+    d.add_argument("--frames", type=int, default=None, help="frames per scenario (default: the preset's)")
+    d.add_argument("--seed", type=int, default=1, help="simulation seed (default 1)")
+    d.add_argument("--no-plots", action="store_true", help="CSV and summary only")
+    r = sub.add_parser("run", help="replay a real video with a telemetry CSV",
+                       epilog=TELEMETRY_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
+    r.add_argument("--video", required=True, help="video file (anything OpenCV reads) or a folder of images")
+    r.add_argument("--telemetry", required=True, help="telemetry CSV (columns below)")
+    r.add_argument("--intrinsics", required=True, help="OpenCV calibration YAML (camera_matrix, distortion_coefficients)")
+    r.add_argument("--length", required=True, type=float, help="target length [m]")
+    r.add_argument("--points", required=True, help="u1,v1,u2,v2: the two target points in the first frame [px]")
+    r.add_argument("--latency", type=float, default=0.0, help="camera latency: frame time − capture time [s]")
+    r.add_argument("--fps", type=float, default=None, help="frame rate (needed for a folder of images)")
+    r.add_argument("--t0", type=float, default=0.0, help="time stamp of the first frame on the telemetry clock [s]")
+    r.add_argument("--out", default="relalt-run", help="output folder (default ./relalt-run)")
+    r.add_argument("--lever-body", default="0,0,0", help="gimbal pivot from the telemetry position, body axes [m]")
+    r.add_argument("--lever-gimbal", default="0,0,0", help="camera from the pivot, gimbal axes [m]")
+    r.add_argument("--pixel-sigma", type=float, default=0.3, help="tracked pixel σ [px]")
+    r.add_argument("--attitude-sigma", type=float, default=0.3, help="attitude σ per axis [deg]")
+    r.add_argument("--gimbal-sigma", type=float, default=0.1, help="gimbal angle σ [deg]")
+    r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m]")
+    r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m]")
+    r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³]")
+    r.add_argument("--no-plots", action="store_true", help="CSV only")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command in (None, "demo"):
-        return _builtin_example()
+    if args.command is None:
+        args = parser.parse_args(["demo"])
+    try:
+        if args.command == "demo":
+            return cmd_demo(args)
+        if args.command == "run":
+            return cmd_run(args)
+    except CliError as e:
+        print(f"relalt: error: {e}", file=sys.stderr)
+        return 2
+    except (ValueError, OSError) as e:
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        print(f"relalt: error: {msg}", file=sys.stderr)
+        return 2
     parser.error(f"unknown command {args.command}")
     return 2
 

@@ -59,6 +59,7 @@ TEST(Pipeline, StatusesWithoutTrackOrTelemetry) {
 
 TEST(Pipeline, ProcessPointsIsExactWithExactTelemetry) {
   sim::Scenario sc = sim::scenario("uav", 30, 3);
+  sc.ground.tile = 512;  // nothing is rendered here
   const sim::Simulator s(sc);
   PipelineOptions o = options_for(sc);
   Pipeline p(sc.camera.intrinsics, sc.target.length, o);
