@@ -154,13 +154,14 @@ def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
              options: Optional[Dict[str, Any]] = None) -> Tuple[Any, Dict[str, np.ndarray]]:
     """Runs scenario `name` (relalt.sim preset, `frames` or its full length) through a Pipeline.
     Returns (scenario, columns with truth)."""
-    sc = _sim.scenario(name, frames=-1 if frames is None else int(frames), seed=seed)
+    sc = _sim.scenario(name, frames=None if frames is None else int(frames), seed=seed)
     s = _sim.Simulator(sc)
     opts = pipeline_options(sc)
     if options:
         opts.update(options)
-    pipe = _core.Pipeline(sc.camera.intrinsics, sc.target.length, **opts)
     tel = s.telemetry_table()
+    opts.setdefault("telemetry_capacity", max(2048, len(tel)))  # a replay keeps the whole log
+    pipe = _core.Pipeline(sc.camera.intrinsics, sc.target.length, **opts)
     pipe.add_telemetry_table(tel.stamp, tel.q_vb, tel.gimbal_azimuth, tel.gimbal_elevation,
                              tel.uav_ned, tel.camera_altitude)
     truth0 = s.truth(0)

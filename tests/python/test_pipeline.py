@@ -12,6 +12,7 @@ def _pipe_for(sc, **kw):
     from relalt.cli import pipeline_options
 
     opts = pipeline_options(sc)
+    opts["telemetry_capacity"] = 8192
     opts.update(kw)
     return relalt.Pipeline(sc.camera.intrinsics, sc.target.length, **opts)
 
