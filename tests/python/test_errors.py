@@ -155,11 +155,12 @@ def test_stubs_and_marker_ship_with_the_package():
     assert relalt.estimate.__doc__ and "GeometryError" in relalt.estimate.__doc__
 
 
-def test_cli_demo_runs(capsys):
+def test_cli_demo_runs(capsys, tmp_path):
     from relalt.cli import main
 
-    assert main(["demo"]) == 0
-    assert "relative altitude" in capsys.readouterr().out
+    assert main(["demo", "--scenario", "paper-stationary", "--frames", "10", "--no-plots",
+                 "--out", str(tmp_path)]) == 0
+    assert "altitude error max" in capsys.readouterr().out
 
 
 def test_readme_python_example_runs(capsys):
