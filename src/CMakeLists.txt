@@ -3,8 +3,9 @@ add_library(relalt STATIC
   batch.cpp
   filter.cpp
   telemetry.cpp
-  tracker.cpp
   sim.cpp
+  tracker.cpp
+  pipeline.cpp
 )
 add_library(relalt::relalt ALIAS relalt)
 target_compile_features(relalt PUBLIC cxx_std_17)

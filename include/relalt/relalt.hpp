@@ -16,5 +16,6 @@
 #include "relalt/uncertainty.hpp"
 #include "relalt/filter.hpp"
 #include "relalt/telemetry.hpp"
-#include "relalt/tracker.hpp"
 #include "relalt/sim.hpp"
+#include "relalt/tracker.hpp"
+#include "relalt/pipeline.hpp"

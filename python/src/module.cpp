@@ -8,8 +8,10 @@ void bind_estimator(pybind11::module_& m);
 void bind_uncertainty(pybind11::module_& m);
 void bind_filter(pybind11::module_& m);
 void bind_telemetry(pybind11::module_& m);
-void bind_tracker(pybind11::module_& m);
 void bind_sim(pybind11::module_& m);
+void bind_tracker(pybind11::module_& m);
+void bind_pipeline(pybind11::module_& m);
+void bind_io(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -19,6 +21,8 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_uncertainty(m);
   relalt::bind::bind_filter(m);
   relalt::bind::bind_telemetry(m);
-  relalt::bind::bind_tracker(m);
   relalt::bind::bind_sim(m);
+  relalt::bind::bind_tracker(m);
+  relalt::bind::bind_pipeline(m);
+  relalt::bind::bind_io(m);
 }
