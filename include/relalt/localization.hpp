@@ -101,7 +101,7 @@ inline Estimate estimate_reference(const Vec2& uv1, const Vec2& uv2, const Intri
   return detail::locate(s_c, t_c, d_c, C_cv, length, p_c_ned, opt.altitude);
 }
 
-/// Margins of the fast path (see locate_kernel): far above the rounding differences between it
+/// Margins of the fast path (see kernel_scale): far above the rounding differences between it
 /// and the reference path (~1e-15), far below any threshold a user would set.
 constexpr double kFastCosMargin = 1e-13;   ///< absolute, on cos α and cos β
 constexpr double kFastSepMargin = 1e-13;   ///< relative to ‖a‖ + ‖b‖, on ‖a − b‖
@@ -109,25 +109,6 @@ constexpr double kFastMaxCoord = 1e50;     ///< |x|, |y| of the normalized coord
 constexpr double kFastMaxValue = 1e100;    ///< |length|, |p_c| components
 constexpr double kFastMaxDepth = 1e200;    ///< ranges λ1, λ2
 
-/// The hot path of estimate() for one frame in plain doubles and without branches, so that
-/// estimate_batch() runs it in SIMD lanes over many frames while estimate() runs the very same
-/// code for one: both give bit-identical numbers.
-///
-/// In: normalized undistorted coordinates (x1, y1), (x2, y2) of the two points, i.e. bearings
-/// s = (x1, y1, 1), t = (x2, y2, 1); C_cv row-major c00…c22; the unit plane normal (n0, n1, n2)
-/// in NED; the length l; the camera centre p. The DESIGN §2 math, rearranged so that only two
-/// divisions and one square root lie on the dependency chain to the points. With g = C_cv n
-/// (unit to the rotation tolerance), ĝ = g/‖g‖, a = s/(s·ĝ), b = t/(t·ĝ):
-///   a − b = ‖g‖ w / ((s·g)(t·g)),   w = (t·g) s − (s·g) t,
-/// so with k = l/‖w‖:
-///   h = l/‖a − b‖ = k (s·g)(t·g)/‖g‖,   h a = k (t·g) s,   h b = k (s·g) t,
-///   P = p + k (t·g) C_vc s,   Q = p + k (s·g) C_vc t,   M = (P + Q)/2,
-///   λ1 = h‖a‖ = k (t·g)‖s‖,   λ2 = k (s·g)‖t‖,
-///   cos α = (s·g)/(‖s‖‖g‖),   cos β = (t·g)/(‖t‖‖g‖).
-/// Returns true only when the reference path would certainly return Status::ok for this frame:
-/// l in (0, 1e100], |p| <= 1e100, ‖s‖, ‖t‖ <= 1e50, cos α, cos β above min_cos by a margin, ‖a − b‖ above
-/// min_separation by a margin, ranges below 1e200. (The caller checks the pose: rotation,
-/// intrinsics, normal.) The outputs are meaningful only when it returns true.
 /// The fast paths' rotation check: C_cv (row-major c00…c22) orthonormal within tol less a
 /// margin, det > 0.5, all finite. Cheaper than is_rotation() and branch-free; it implies
 /// is_rotation(C_cv, tol) for tol <= kMaxFastTolerance, where the rounding of C Cᵀ − I and of
@@ -151,6 +132,25 @@ inline bool rotation_ok(double c00, double c01, double c02, double c10, double c
          (std::abs(e01) <= t) & (std::abs(e02) <= t) & (std::abs(e12) <= t) & (det > 0.5);
 }
 
+/// The hot path of estimate() for one frame in plain doubles and without branches, so that
+/// estimate_batch() runs it in SIMD lanes over many frames while estimate() runs the very same
+/// code for one: both give bit-identical numbers.
+///
+/// In: normalized undistorted coordinates (x1, y1), (x2, y2) of the two points, i.e. bearings
+/// s = (x1, y1, 1), t = (x2, y2, 1); C_cv row-major c00…c22; the unit plane normal (n0, n1, n2)
+/// in NED; the length l; the camera centre p. The DESIGN §2 math, rearranged so that only two
+/// divisions and one square root lie on the dependency chain to the points. With g = C_cv n
+/// (unit to the rotation tolerance), ĝ = g/‖g‖, a = s/(s·ĝ), b = t/(t·ĝ):
+///   a − b = ‖g‖ w / ((s·g)(t·g)),   w = (t·g) s − (s·g) t,
+/// so with k = l/‖w‖:
+///   h = l/‖a − b‖ = k (s·g)(t·g)/‖g‖,   h a = k (t·g) s,   h b = k (s·g) t,
+///   P = p + k (t·g) C_vc s,   Q = p + k (s·g) C_vc t,   M = (P + Q)/2,
+///   λ1 = h‖a‖ = k (t·g)‖s‖,   λ2 = k (s·g)‖t‖,
+///   cos α = (s·g)/(‖s‖‖g‖),   cos β = (t·g)/(‖t‖‖g‖).
+/// Returns true only when the reference path would certainly return Status::ok for this frame:
+/// l in (0, 1e100], |p| <= 1e100, ‖s‖, ‖t‖ <= 1e50, cos α, cos β above min_cos by a margin,
+/// ‖a − b‖ above min_separation by a margin, ranges below 1e200. (The caller checks the pose: rotation,
+/// intrinsics, normal.) The outputs are meaningful only when it returns true.
 /// It is two stages, which estimate_batch() runs as two loops (fewer live values per loop, so
 /// fewer register spills with SSE2's 16 registers): kernel_scale() (h, ranges, the scale factors
 /// k (t·g), k (s·g), every check but p's) and kernel_points() (P, Q, M, p's check).
@@ -184,13 +184,13 @@ inline bool kernel_scale(double x1, double y1, double x2, double y2, double c00,
   o.dep1 = o.ks * sn;
   o.dep2 = o.kt * tn;
   // cos α > min_cos ⇔ s·g > min_cos ‖s‖‖g‖; given both, ‖a − b‖ > m ⇔ ‖w‖ > m (s·g)(t·g)/‖g‖,
-  // and ‖a‖ + ‖b‖ = ‖g‖ (‖s‖/(s·g) + ‖t‖/(t·g)). ‖s‖ <= 1e50 bounds |x1|, |y1| (and fails for
+  // and (‖a‖ + ‖b‖)(s·g)(t·g)/‖g‖ = ‖s‖(t·g) + ‖t‖(s·g). ‖s‖ <= 1e50 bounds |x1|, |y1| (and fails for
   // a NaN or Inf in them); likewise ‖t‖.
   // Non-short-circuit &: no branches, and a NaN anywhere fails its comparison.
   const double cos_min = min_cos + kFastCosMargin;
   return (sn <= kFastMaxCoord) & (tn <= kFastMaxCoord) & (l > 0.0) & (l <= kFastMaxValue) &
          (sg > cos_min * (sn * gn)) & (tg > cos_min * (tn * gn)) &
-         (wn > min_sep * stg * ign + kFastSepMargin * gn * (sn * tg + tn * sg)) &
+         (wn > min_sep * stg * ign + kFastSepMargin * (sn * tg + tn * sg)) &
          (o.dep1 <= kFastMaxDepth) & (o.dep2 <= kFastMaxDepth);
 }
 
