@@ -161,17 +161,24 @@ def main(argv=None) -> int:
         f = frames[next(it) % m]
         return relalt.estimate(f[0], K, f[1], f[2])
 
+    def call_keyword():
+        f = frames[next(it) % m]
+        return relalt.estimate(f[0], K, f[1], f[2], camera_ned=f[3])
+
     def call_empty():  # the benchmark loop's own cost, subtracted
         f = frames[next(it) % m]
         return f
 
     per = {}
-    for name, fn in (("empty", call_empty), ("full", call_full), ("default", call_default)):
+    for name, fn in (("empty", call_empty), ("full", call_full), ("default", call_default),
+                     ("keyword", call_keyword)):
         per[name] = min(timeit.repeat(fn, number=calls // 5, repeat=5 if not args.smoke else 1)) / (calls // 5)
     t_full = per["full"] - per["empty"]
     t_def = per["default"] - per["empty"]
+    t_kw = per["keyword"] - per["empty"]
     print(f"one relalt.estimate call: {t_full * 1e6:.3f} us with camera_ned, {t_def * 1e6:.3f} us with "
-          f"the defaults (target <= 2 us; loop overhead {per['empty'] * 1e6:.3f} us subtracted); "
+          f"the defaults, {t_kw * 1e6:.3f} us with camera_ned= as a keyword (target <= 2 us; loop "
+          f"overhead {per['empty'] * 1e6:.3f} us subtracted); "
           f"estimate_batch per frame is {t_full / (t_b / n):.0f}x cheaper")
     return 0
 

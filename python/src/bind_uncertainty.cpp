@@ -180,8 +180,14 @@ void bind_uncertainty(py::module_& m) {
     const NoiseArgs noise = parse_noise(pixel_sigma, pixel_cov, attitude_cov, angle_sigmas, angles,
                                         length_sigma, camera_cov);
     const double* d = px.data();
-    EstimateWithCovariance e =
-        estimate_with_uncertainty(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, noise.model, p_c, n);
+    EstimateWithCovariance e;
+    if (noise.any) {
+      e = estimate_with_uncertainty(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, noise.model, p_c, n);
+    } else {
+      // No noise argument: the covariances are NaN (cleared below), so their propagation is
+      // skipped; the estimate and its Jacobian are the same.
+      static_cast<EstimateJacobian&>(e) = estimate_jacobian(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, p_c, n);
+    }
     if (e.status != Status::ok) raise_status(e.status, "estimate");
     if (!noise.any) clear_covariances(&e);
     return e;
