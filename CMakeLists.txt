@@ -11,6 +11,9 @@ option(RELALT_BUILD_TESTS "Build the GoogleTest suite" ${_relalt_top})
 option(RELALT_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" OFF)
 option(RELALT_BUILD_PYTHON "Build the pybind11 module (used by pip install .)" OFF)
 option(RELALT_NATIVE "Compile with -march=native (not portable)" OFF)
+option(RELALT_BUILD_FUZZ "Build the libFuzzer harnesses in fuzz/ (Clang; the fuzz preset)" OFF)
+set(RELALT_SANITIZE "" CACHE STRING
+    "Sanitizers for every target of this build, e.g. address,undefined (the asan preset)")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -33,11 +36,29 @@ add_library(relalt_warnings INTERFACE)
 target_compile_options(relalt_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 
+# Sanitizers (docs/robustness.md). Whole-build flags, so the library, the tests and the fuzz
+# replayers are all instrumented; OpenCV and the system libraries are not.
+if(RELALT_SANITIZE)
+  add_compile_options(-fsanitize=${RELALT_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${RELALT_SANITIZE})
+endif()
+if(RELALT_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "RELALT_BUILD_FUZZ needs Clang (libFuzzer): CC=clang CXX=clang++ or the fuzz preset")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(src)
 
 if(RELALT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
+endif()
+if(RELALT_BUILD_FUZZ OR RELALT_BUILD_TESTS)
+  add_subdirectory(fuzz)
 endif()
 if(RELALT_BUILD_BENCH)
   add_subdirectory(bench)

@@ -24,7 +24,7 @@ const char* to_string(Status s) noexcept {
 const char* describe(Status s) noexcept {
   switch (s) {
     case Status::ok: return "success";
-    case Status::non_finite_input: return "an input contains NaN or Inf";
+    case Status::non_finite_input: return "an input contains NaN or Inf, or is so large or small that a result is not representable";
     case Status::bad_length: return "the target length must be finite and > 0";
     case Status::bad_intrinsics: return "the intrinsics need finite fx > 0, fy > 0, cx, cy and distortion";
     case Status::bad_rotation: return "the rotation matrix is not orthonormal with det +1";

@@ -9,7 +9,9 @@
 // cancellation. Ranges (the paper's depths, Eqs. 3–4): λ1 = h/cos α, λ2 = h/cos β.
 // With a tilted plane h is the distance from the camera to that plane along its normal.
 //
-// Header-only, noexcept, no allocation. Every degenerate case has its own Status.
+// Header-only, noexcept, no allocation. Every degenerate case has its own Status; status ok
+// guarantees a finite, normal h > 0 and finite depths (inputs so large or small that they are
+// not representable give non_finite_input), and a failure leaves every number NaN.
 #pragma once
 
 #include <limits>
@@ -47,31 +49,43 @@ inline AltitudeResult altitude_from_bearings(const Vec3& s_c, const Vec3& t_c, c
     r.status = Status::bad_length;
     return r;
   }
-  const double dn = d_c.norm();
-  if (!(dn > 0.0)) {
+  Vec3 s, t, d;  // unit vectors; the norms cannot overflow or underflow (detail::unit)
+  if (!detail::unit(d_c, &d)) {
     r.status = Status::bad_plane_normal;
     return r;
   }
-  const double sn = s_c.norm(), tn = t_c.norm();
-  if (!(sn > 0.0 && tn > 0.0 && s_c.z() > 0.0 && t_c.z() > 0.0)) {
+  if (!(s_c.z() > 0.0 && t_c.z() > 0.0 && detail::unit(s_c, &s) && detail::unit(t_c, &t))) {
     r.status = Status::behind_camera;
     return r;
   }
-  const Vec3 s = s_c / sn, t = t_c / tn, d = d_c / dn;
   r.cos = Cosines{s.dot(d), t.dot(d), s.dot(t)};
-  if (!(r.cos.alpha > opt.min_cos && r.cos.beta > opt.min_cos)) {
+  // cos > 0 whatever the options say: a ray at or above the horizon never meets the plane.
+  if (!(r.cos.alpha > opt.min_cos && r.cos.beta > opt.min_cos && r.cos.alpha > 0.0 && r.cos.beta > 0.0)) {
     r.status = Status::ray_above_horizon;
     return r;
   }
-  r.a_c = s / r.cos.alpha;
-  r.b_c = t / r.cos.beta;
-  const double sep = (r.a_c - r.b_c).norm();
-  if (!(sep > opt.min_separation)) {
+  const Vec3 a = s / r.cos.alpha, b = t / r.cos.beta;
+  if (!(a.allFinite() && b.allFinite())) {  // only with min_cos ~ 0: the ray grazes the horizon
+    r.status = Status::ray_above_horizon;
+    return r;
+  }
+  const double sep = (a - b).norm();
+  if (!(sep > opt.min_separation && sep > 0.0)) {
     r.status = Status::coincident_points;
     return r;
   }
-  r.altitude = length / sep;
-  r.depths = Vec2(r.altitude / r.cos.alpha, r.altitude / r.cos.beta);
+  const double h = length / sep;
+  const Vec2 depths(h / r.cos.alpha, h / r.cos.beta);
+  // Out of range: h overflows, underflows or is subnormal (e.g. l = 1e300 with nearly
+  // coincident points, l = 1e-320), or a depth overflows. Never an ok with inf or 0.
+  if (!(std::isnormal(h) && depths.allFinite())) {
+    r.status = Status::non_finite_input;
+    return r;
+  }
+  r.a_c = a;
+  r.b_c = b;
+  r.altitude = h;
+  r.depths = depths;
   return r;
 }
 

@@ -7,6 +7,8 @@
 //   camera   N × 3       (NED camera centre), one shared (camera_stride = 0), or null for the origin
 // Outputs (any may be null): status N, altitude N, depths N × 2, points N × 2 × 3, centroid N × 3.
 // A frame that fails gets its status and NaN in its numbers; the others are unaffected.
+// pixels, C_cv and length must point to that many doubles; a null one (with n > 0) fails every
+// frame with Status::non_finite_input instead of reading through it.
 #pragma once
 
 #include <cstddef>

@@ -75,11 +75,14 @@ inline bool radial_monotone(const std::array<double, 5>& k, double r2) noexcept 
   if (A == 0.0) {
     if (B != 0.0) roots[n++] = -C / B;
   } else {
+    // The stable form (no cancellation when |4AC| << B², e.g. a tiny k3: the textbook formula
+    // then loses the critical point and calls a folded model monotone).
     const double disc = B * B - 4.0 * A * C;
+    if (!std::isfinite(disc)) return false;  // |k| ~ 1e150: no meaningful lens
     if (disc >= 0.0) {
-      const double sq = std::sqrt(disc);
-      roots[n++] = (-B - sq) / (2.0 * A);
-      roots[n++] = (-B + sq) / (2.0 * A);
+      const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+      roots[n++] = q / A;
+      if (q != 0.0) roots[n++] = C / q;
     }
   }
   for (int i = 0; i < n; ++i)
@@ -89,9 +92,12 @@ inline bool radial_monotone(const std::array<double, 5>& k, double r2) noexcept 
 
 }  // namespace detail
 
-/// Camera-frame point (any scale, z > 0) → pixel. Status::behind_camera when z <= 0.
+/// Camera-frame point (any scale, z > 0) → pixel. Status::behind_camera when z <= 0,
+/// bad_intrinsics unless K.valid(), non_finite_input for a non-finite point or a pixel that
+/// overflows (*uv is then not finite).
 inline Status project(const Intrinsics& K, const Vec3& X_c, Vec2* uv) noexcept {
   if (!X_c.allFinite()) return Status::non_finite_input;
+  if (!K.valid()) return Status::bad_intrinsics;
   if (!(X_c.z() > 0.0)) return Status::behind_camera;
   Vec2 xy(X_c.x() / X_c.z(), X_c.y() / X_c.z());
   if (K.has_distortion()) xy = detail::distort(K.distortion, xy);
@@ -99,10 +105,14 @@ inline Status project(const Intrinsics& K, const Vec3& X_c, Vec2* uv) noexcept {
   return uv->allFinite() ? Status::ok : Status::non_finite_input;
 }
 
-/// Pixel → normalized undistorted coordinates (x, y) with X_c ∝ (x, y, 1).
+/// Pixel → normalized undistorted coordinates (x, y) with X_c ∝ (x, y, 1). *xy is written only
+/// on success. bad_intrinsics unless K.valid(); non_finite_input for a non-finite pixel or one so
+/// far out that (u − cx)/fx overflows.
 inline Status undistort(const Intrinsics& K, const Vec2& uv, Vec2* xy) noexcept {
   if (!uv.allFinite()) return Status::non_finite_input;
+  if (!K.valid()) return Status::bad_intrinsics;
   const Vec2 xd((uv.x() - K.cx) / K.fx, (uv.y() - K.cy) / K.fy);
+  if (!xd.allFinite()) return Status::non_finite_input;
   if (!K.has_distortion()) {
     *xy = xd;
     return Status::ok;
@@ -138,12 +148,12 @@ inline Status undistort(const Intrinsics& K, const Vec2& uv, Vec2* xy) noexcept 
   return Status::ok;
 }
 
-/// Pixel → unit bearing in camera axes.
+/// Pixel → unit bearing in camera axes (z > 0). *bearing_c is written only on success.
 inline Status unproject(const Intrinsics& K, const Vec2& uv, Vec3* bearing_c) noexcept {
   Vec2 xy;
   const Status s = undistort(K, uv, &xy);
   if (s != Status::ok) return s;
-  *bearing_c = Vec3(xy.x(), xy.y(), 1.0).normalized();
+  detail::unit(Vec3(xy.x(), xy.y(), 1.0), bearing_c);  // never zero; safe for pixels far outside
   return Status::ok;
 }
 

@@ -51,8 +51,42 @@ inline Mat3 body_from_ned(double roll, double pitch, double yaw) noexcept {
   return C;
 }
 
-/// C_bv from the Hamilton quaternion q_vb = (w, x, y, z) (body → NED). Normalized here.
+namespace detail {
+
+/// Largest |v_i| when Σ v_i² would overflow, underflow or lose precision (subnormal), else 0:
+/// callers divide by it first. Plain normalization stays bit-for-bit the usual `v / ‖v‖`.
+template <typename V>
+inline double norm_rescale(const V& v) noexcept {
+  const double sq = v.squaredNorm();
+  if (sq > 1e-290 && sq < 1e290) return 0.0;
+  return v.cwiseAbs().maxCoeff();
+}
+
+/// u = v / ‖v‖ without overflow or underflow in ‖v‖ (v finite). False, u untouched, for v = 0.
+template <typename V>
+inline bool unit(const V& v, V* u) noexcept {
+  const double m = norm_rescale(v);
+  if (m == 0.0) {
+    const double n = std::sqrt(v.squaredNorm());
+    if (!(n > 0.0)) return false;
+    *u = v / n;
+    return true;
+  }
+  if (!(m > 0.0 && std::isfinite(m))) return false;
+  const V w = v / m;
+  *u = w / std::sqrt(w.squaredNorm());
+  return true;
+}
+
+}  // namespace detail
+
+/// C_bv from the Hamilton quaternion q_vb = (w, x, y, z) (body → NED). Normalized here (any
+/// finite non-zero magnitude; a zero quaternion gives NaN).
 inline Mat3 body_from_ned_quaternion(double w, double x, double y, double z) noexcept {
+  const double m = detail::norm_rescale(Eigen::Vector4d(w, x, y, z));
+  if (m > 0.0 && std::isfinite(m)) {
+    w /= m; x /= m; y /= m; z /= m;
+  }
   const double n = std::sqrt(w * w + x * x + y * y + z * z);
   w /= n; x /= n; y /= n; z /= n;
   // R(q) (body → NED), transposed in place.

@@ -37,9 +37,9 @@ inline Status check_pose(const Intrinsics& K, const Mat3& C_cv, const Vec3& p_c_
   if (!(C_cv.allFinite() && p_c_ned.allFinite() && n_ned.allFinite())) return Status::non_finite_input;
   if (!K.valid()) return Status::bad_intrinsics;
   if (!is_rotation(C_cv, tol)) return Status::bad_rotation;
-  const double nn = n_ned.norm();
-  if (!(nn > 0.0)) return Status::bad_plane_normal;
-  *d_c = C_cv * (n_ned / nn);
+  Vec3 n;
+  if (!unit(n_ned, &n)) return Status::bad_plane_normal;
+  *d_c = C_cv * n;
   return Status::ok;
 }
 
@@ -48,6 +48,12 @@ inline Status check_pose(const Intrinsics& K, const Mat3& C_cv, const Vec3& p_c_
 namespace detail {
 
 /// Altitude and NED points from bearings and the unit normal d_c (inputs already checked).
+inline Estimate failed(Status s) noexcept {
+  Estimate e;
+  e.status = s;
+  return e;
+}
+
 inline Estimate locate(const Vec3& s_c, const Vec3& t_c, const Vec3& d_c, const Mat3& C_cv,
                        double length, const Vec3& p_c_ned, const AltitudeOptions& opt) noexcept {
   Estimate e;
@@ -60,12 +66,8 @@ inline Estimate locate(const Vec3& s_c, const Vec3& t_c, const Vec3& d_c, const 
   e.points_ned.row(0) = (p_c_ned + a.altitude * (C_vc * a.a_c)).transpose();
   e.points_ned.row(1) = (p_c_ned + a.altitude * (C_vc * a.b_c)).transpose();
   e.centroid_ned = 0.5 * (e.points_ned.row(0) + e.points_ned.row(1)).transpose();
-  return e;
-}
-
-inline Estimate failed(Status s) noexcept {
-  Estimate e;
-  e.status = s;
+  // A point or the centroid overflows (a camera position near DBL_MAX): out of range.
+  if (!(e.points_ned.allFinite() && e.centroid_ned.allFinite())) return failed(Status::non_finite_input);
   return e;
 }
 
@@ -79,7 +81,10 @@ inline Estimate estimate_from_bearings(const Vec3& s_c, const Vec3& t_c, const M
   if (!(C_cv.allFinite() && p_c_ned.allFinite() && n_ned.allFinite()))
     return detail::failed(Status::non_finite_input);
   if (!is_rotation(C_cv, opt.rotation_tolerance)) return detail::failed(Status::bad_rotation);
-  return detail::locate(s_c, t_c, C_cv * n_ned, C_cv, length, p_c_ned, opt.altitude);
+  // Only the direction of n matters; scale a huge or tiny one first so C_cv·n cannot overflow.
+  const double m = detail::norm_rescale(n_ned);
+  const Vec3 n = m > 0.0 ? Vec3(n_ned / m) : n_ned;
+  return detail::locate(s_c, t_c, C_cv * n, C_cv, length, p_c_ned, opt.altitude);
 }
 
 /// Target from two pixels: the library's main call.
@@ -116,10 +121,20 @@ inline Fix localize_flat(const Vec2& uv, const Intrinsics& K, const Mat3& C_cv, 
   Status s = detail::check_pose(K, C_cv, p_c_ned, n_ned, opt.rotation_tolerance, &d_c);
   if (s == Status::ok && !(altitude > 0.0)) s = Status::bad_altitude;
   if (s == Status::ok) s = unproject(K, uv, &s_c);
-  if (s == Status::ok && !(s_c.dot(d_c) > opt.altitude.min_cos)) s = Status::ray_above_horizon;
-  f.status = s;
-  if (s != Status::ok) return f;
-  f.p_ned = p_c_ned + altitude * (C_cv.transpose() * (s_c / s_c.dot(d_c)));
+  const double c = s == Status::ok ? s_c.dot(d_c) : 0.0;
+  if (s == Status::ok && !(c > opt.altitude.min_cos && c > 0.0)) s = Status::ray_above_horizon;
+  const Vec3 a = s == Status::ok ? Vec3(s_c / c) : Vec3::Zero();
+  if (s == Status::ok && !a.allFinite()) s = Status::ray_above_horizon;  // min_cos ~ 0, grazing ray
+  if (s != Status::ok) {
+    f.status = s;
+    return f;
+  }
+  const Vec3 p = p_c_ned + altitude * (C_cv.transpose() * a);
+  if (!p.allFinite()) {  // out of range (an altitude or camera position near DBL_MAX)
+    f.status = Status::non_finite_input;
+    return f;
+  }
+  f.p_ned = p;
   return f;
 }
 
@@ -142,7 +157,9 @@ inline Velocity velocity_from_fixes(const Vec3& p0_ned, double t0, const Vec3& p
   } else if (!(t1 > t0)) {
     v.status = Status::bad_time;
   } else {
-    v.v_ned = (p1_ned - p0_ned) / (t1 - t0);
+    const Vec3 vel = (p1_ned - p0_ned) / (t1 - t0);
+    if (vel.allFinite()) v.v_ned = vel;
+    else v.status = Status::non_finite_input;  // out of range: the difference overflows
   }
   return v;
 }

@@ -10,7 +10,8 @@ namespace relalt {
 
 enum class Status : std::uint8_t {
   ok = 0,
-  non_finite_input,   ///< a NaN or Inf in any numeric input
+  non_finite_input,   ///< a NaN or Inf in any numeric input, or finite input out of range (a result
+                      ///< would overflow, underflow to 0 or be subnormal, e.g. l = 1e300)
   bad_length,         ///< target length l <= 0
   bad_intrinsics,     ///< fx, fy <= 0 or non-finite intrinsics/distortion
   bad_rotation,       ///< C_cv not orthonormal (beyond tolerance) or det < 0

@@ -11,6 +11,9 @@ function(relalt_test name)
   target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings GTest::gtest GTest::gtest_main
                         ${OpenCV_LIBS})
   target_compile_definitions(${name} PRIVATE RELALT_OPENCV_DATA_DIR="${RELALT_OPENCV_DATA_DIR}")
+  if(RELALT_SANITIZE)
+    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

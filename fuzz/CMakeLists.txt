@@ -1,0 +1,37 @@
+# fuzz/ — fuzz harnesses. One line per harness: relalt_fuzzer(<name>) builds fuzz/<name>.cpp
+# (which defines LLVMFuzzerTestOneInput) and uses the seeds in fuzz/corpus/<name>/.
+#
+#   RELALT_BUILD_FUZZ=ON (Clang only; the `fuzz` preset, build/fuzz): a libFuzzer executable,
+#       instrumented with ASan + UBSan (see the top-level CMakeLists.txt). scripts/fuzz.sh runs
+#       each one for a while; docs/robustness.md has the long-run command.
+#   otherwise, with tests on (any compiler, incl. the asan preset): the same source linked with
+#       replay_main.cpp, and a ctest entry fuzz_replay.<name> that runs it over the committed
+#       corpus, so the seeds and every input that ever failed stay regression tests.
+function(relalt_fuzzer name)
+  set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  if(RELALT_BUILD_FUZZ)
+    add_executable(${name} ${name}.cpp)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(${name} ${name}.cpp replay_main.cpp)
+    if(RELALT_SANITIZE)
+      target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+    endif()
+    add_test(NAME fuzz_replay.${name} COMMAND ${name} ${corpus})
+  endif()
+  target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings)
+  set_property(GLOBAL APPEND PROPERTY RELALT_FUZZERS ${name})
+endfunction()
+
+relalt_fuzzer(fuzz_estimate)   # estimate(), estimate_batch(), localize_flat()
+relalt_fuzzer(fuzz_camera)     # project(), unproject() with distortion
+# Later rooms, one line each when they land (harness fuzz/<name>.cpp + seeds fuzz/corpus/<name>/):
+#   relalt_fuzzer(fuzz_telemetry)   # telemetry buffer: insert/query, interpolation, CSV parsing
+#   relalt_fuzzer(fuzz_tracker)     # tracker update on synthetic images of fuzzed size/content
+
+# The list scripts/fuzz.sh runs.
+get_property(_fuzzers GLOBAL PROPERTY RELALT_FUZZERS)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/fuzzers.txt "")
+foreach(f IN LISTS _fuzzers)
+  file(APPEND ${CMAKE_CURRENT_BINARY_DIR}/fuzzers.txt "${f}\n")
+endforeach()
