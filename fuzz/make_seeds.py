@@ -70,6 +70,8 @@ estimate = {
     "forward-horizon": bytes([0]) + K() + angles(el=0.0) + typ(1.0, 0.01, 100) + pixels(600, 300, 700, 500),
     # Regressions: results out of range used to come back as status ok with 0, a subnormal or inf.
     "regress-subnormal-length": bytes([0]) + K() + angles() + raw(3.6669631284840653e-317),
+    "regress-zero-altitude": bytes([0]) + K() + angles() + raw(5e-324) + raw(-1000) + raw(360) + raw(5000)
+    + raw(360),
     "regress-length-overflow": bytes([0]) + K() + angles() + raw(1.7e308) + raw(600) + raw(300) + raw(600.01)
     + raw(300),
     "regress-camera-overflow": bytes([CAMERA]) + K() + angles() + raw(1.7e308) + raw(1.7e308) + raw(1.7e308),
