@@ -68,7 +68,8 @@ estimate = {
     "options-min-cos-0": bytes([OPTIONS]) + K() + angles(el=0.2) + raw(0.0) + raw(0.0) + raw(1e-6)
     + typ(1.0, 0.01, 100) + pixels(600, 700, 700, 900),
     "forward-horizon": bytes([0]) + K() + angles(el=0.0) + typ(1.0, 0.01, 100) + pixels(600, 300, 700, 500),
-    # Regressions: results out of range used to come back as status ok with 0, a subnormal or inf.
+    # Regressions: results out of range used to come back as status ok with 0, a subnormal or inf
+    # (camera-overflow: the midpoint of two representable points overflowed).
     "regress-subnormal-length": bytes([0]) + K() + angles() + raw(3.6669631284840653e-317),
     "regress-zero-altitude": bytes([0]) + K() + angles() + raw(5e-324) + raw(-1000) + raw(360) + raw(5000)
     + raw(360),

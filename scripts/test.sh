@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Quick start, command 2: set up and run every test. C++: build, ctest, build a consumer project
-# against the installed package. Python: pip install, pytest. Ends with ctest's and pytest's
-# summaries.
+# against the installed package; the whole ctest suite again under ASan + UBSan (build/asan); each
+# fuzz harness for FUZZ_SECONDS (default 20; build/fuzz). Python: pip install, pytest. Ends with
+# ctest's and pytest's summaries.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 cd "$ROOT"
@@ -23,6 +24,15 @@ if [ -x "$BUILD/bench/relalt_bench" ]; then
   echo "[test] benchmark smoke run"
   "$BUILD/bench/relalt_bench" --benchmark_min_time=0.01 >/dev/null
 fi
+
+echo "[test] C++ under AddressSanitizer + UndefinedBehaviorSanitizer (asan preset, build/asan)"
+cmake --preset asan -G Ninja >/dev/null
+cmake --build "$ROOT/build/asan" -j "$JOBS"
+ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=1" UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1" \
+  ctest --preset asan -j "$JOBS"
+
+echo "[test] fuzzing: each libFuzzer harness for ${FUZZ_SECONDS:-20} s (scripts/fuzz.sh, build/fuzz)"
+JOBS="$JOBS" bash "$ROOT/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}"
 
 echo "[test] Python package"
 "$VENV_PY" -m pip install -q --disable-pip-version-check "$ROOT[test,cli]"

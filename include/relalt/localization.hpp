@@ -65,7 +65,8 @@ inline Estimate locate(const Vec3& s_c, const Vec3& t_c, const Vec3& d_c, const 
   e.depths = a.depths;
   e.points_ned.row(0) = (p_c_ned + a.altitude * (C_vc * a.a_c)).transpose();
   e.points_ned.row(1) = (p_c_ned + a.altitude * (C_vc * a.b_c)).transpose();
-  e.centroid_ned = 0.5 * (e.points_ned.row(0) + e.points_ned.row(1)).transpose();
+  // 0.5·P + 0.5·Q: the same number as (P + Q)/2 but no overflow for points near DBL_MAX.
+  e.centroid_ned = (0.5 * e.points_ned.row(0) + 0.5 * e.points_ned.row(1)).transpose();
   // A point or the centroid overflows (a camera position near DBL_MAX): out of range.
   if (!(e.points_ned.allFinite() && e.centroid_ned.allFinite())) return failed(Status::non_finite_input);
   return e;

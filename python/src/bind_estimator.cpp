@@ -95,7 +95,7 @@ void bind_estimator(py::module_& m) {
           if (s != Status::ok) raise_status(s, "project");
           return py::array(py::cast(uv));
         }
-        check_shape(a, "points_camera", {-1, 3});
+        if (!(a.ndim() == 2 && a.shape(1) == 3)) shape_error(a, "points_camera", "(N, 3) or (3,)");
         py::array_t<double> out({a.shape(0), py::ssize_t(2)});
         auto o = out.mutable_unchecked<2>();
         for (py::ssize_t i = 0; i < a.shape(0); ++i) {
@@ -118,7 +118,7 @@ void bind_estimator(py::module_& m) {
           if (s != Status::ok) raise_status(s, "unproject");
           return py::array(py::cast(b));
         }
-        check_shape(a, "pixels", {-1, 2});
+        if (!(a.ndim() == 2 && a.shape(1) == 2)) shape_error(a, "pixels", "(N, 2) or (2,)");
         py::array_t<double> out({a.shape(0), py::ssize_t(3)});
         auto o = out.mutable_unchecked<2>();
         for (py::ssize_t i = 0; i < a.shape(0); ++i) {
@@ -216,7 +216,7 @@ void bind_estimator(py::module_& m) {
     if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
     const Vec3 p_c = vec3(camera_ned, "camera_ned");
     const Vec3 n = vec3(plane_normal, "plane_normal_ned");
-    if (!(n.norm() > 0)) throw py::value_error("plane_normal_ned must be non-zero");
+    if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const double* d = px.data();
     const Estimate e = estimate(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, p_c, n);
     check_estimate(e, "estimate");
@@ -236,7 +236,7 @@ void bind_estimator(py::module_& m) {
     const double l = finite_scalar(length, "length");
     if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
     const Vec3 n = vec3(plane_normal, "plane_normal_ned");
-    if (!(n.norm() > 0)) throw py::value_error("plane_normal_ned must be non-zero");
+    if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const double* d = b.data();
     const Estimate e = estimate_from_bearings(Vec3(d[0], d[1], d[2]), Vec3(d[3], d[4], d[5]), C, l,
                                               vec3(camera_ned, "camera_ned"), n);
@@ -266,17 +266,23 @@ void bind_estimator(py::module_& m) {
     const DArray px = as_array(pixels, "pixels");
     check_shape(px, "pixels", {-1, 2, 2});
     const py::ssize_t n = px.shape(0);
+    const std::string N = std::to_string(n);
     const DArray C = as_array(C_cv, "C_cv");
-    if (!(C.ndim() == 2 && C.shape(0) == 3 && C.shape(1) == 3)) check_shape(C, "C_cv", {n, 3, 3});
+    if (!(C.ndim() == 2 && C.shape(0) == 3 && C.shape(1) == 3) &&
+        !(C.ndim() == 3 && C.shape(0) == n && C.shape(1) == 3 && C.shape(2) == 3))
+      shape_error(C, "C_cv", ("(" + N + ", 3, 3) or (3, 3)").c_str());
     const DArray L = as_array(length, "length");
-    if (L.ndim() != 0) check_shape(L, "length", {n});
+    if (!(L.ndim() == 0 || (L.ndim() == 1 && L.shape(0) == n)))
+      shape_error(L, "length", ("(" + N + ",) or () (a scalar)").c_str());
     DArray P;
     if (!camera_ned.is_none()) {
       P = as_array(camera_ned, "camera_ned");
-      if (P.ndim() != 1) check_shape(P, "camera_ned", {n, 3});
-      else check_shape(P, "camera_ned", {3});
+      if (!(P.ndim() == 1 && P.shape(0) == 3) && !(P.ndim() == 2 && P.shape(0) == n && P.shape(1) == 3))
+        shape_error(P, "camera_ned", ("(" + N + ", 3) or (3,) (or None)").c_str());
     }
+    // Shared by every frame, so checked like estimate()'s: a bad one raises.
     const Vec3 nrm = vec3(plane_normal, "plane_normal_ned");
+    if (!nonzero(nrm)) throw py::value_error("plane_normal_ned must be non-zero");
     BatchEstimate out{py::array_t<std::uint8_t>(n), py::array_t<double>(n),
                       py::array_t<double>({n, py::ssize_t(2)}), py::array_t<double>({n, py::ssize_t(2), py::ssize_t(3)}),
                       py::array_t<double>({n, py::ssize_t(3)})};
@@ -315,7 +321,7 @@ void bind_estimator(py::module_& m) {
     const double h = finite_scalar(altitude, "altitude");
     if (!(h > 0)) throw py::value_error("altitude must be > 0, got " + std::to_string(h));
     const Vec3 n = vec3(plane_normal, "plane_normal_ned");
-    if (!(n.norm() > 0)) throw py::value_error("plane_normal_ned must be non-zero");
+    if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const Fix f = localize_flat(uv, K, C, h, vec3(camera_ned, "camera_ned"), n);
     if (f.status != Status::ok) raise_status(f.status, "localize_flat");
     return f.p_ned;

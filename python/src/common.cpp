@@ -19,7 +19,15 @@ DArray as_array(py::handle obj, const char* name) {
   if (obj.is_none()) throw py::type_error(std::string(name) + " must be a numeric array, not None");
   if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
     throw py::type_error(std::string(name) + " must be a numeric array, not a string");
+  // A masked array's mask would be dropped silently, its masked values read as data.
+  static const py::handle masked = py::object(py::module_::import("numpy.ma").attr("MaskedArray")).release();
+  if (PyObject_IsInstance(obj.ptr(), masked.ptr()) == 1)
+    throw py::type_error(std::string(name) +
+                         " must not be a masked array (its mask would be ignored); use .filled(np.nan) or "
+                         ".compressed()");
   // Only bool, integer and real dtypes convert; complex, object, string, datetime do not.
+  // Any layout is accepted and read correctly: non-contiguous, Fortran-ordered, negative or zero
+  // strides and non-native byte order are copied to a C-contiguous float64 array first.
   py::array arr = py::array::ensure(obj);
   if (!arr) {
     PyErr_Clear();
@@ -52,6 +60,12 @@ void check_shape(const DArray& a, const char* name, std::initializer_list<py::ss
   throw py::value_error(os.str());
 }
 
+void shape_error(const DArray& a, const char* name, const char* expected) {
+  throw py::value_error(std::string(name) + " must have shape " + expected + ", got " + shape_str(a));
+}
+
+bool nonzero(const Vec3& v) { return (v.array() != 0.0).any(); }
+
 void check_finite(const DArray& a, const char* name) {
   const double* p = a.data();
   for (py::ssize_t i = 0; i < a.size(); ++i)
@@ -65,7 +79,9 @@ double finite_scalar(py::handle obj, const char* name) {
                          std::string(py::str(py::type::of(obj).attr("__name__"))));
   const double v = PyFloat_AsDouble(obj.ptr());
   if (v == -1.0 && PyErr_Occurred()) {
+    const bool overflow = PyErr_ExceptionMatches(PyExc_OverflowError);
     PyErr_Clear();
+    if (overflow) throw py::value_error(std::string(name) + " must be finite, got a number beyond the float64 range");
     throw py::type_error(std::string(name) + " must be a real number");
   }
   if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(v));

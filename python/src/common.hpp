@@ -15,12 +15,19 @@ namespace relalt::bind {
 namespace py = pybind11;
 using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-/// obj as a C-contiguous float64 array (a copy only when needed). TypeError naming `name` for
-/// non-numeric input (strings, objects, complex).
+/// obj as a C-contiguous float64 array (a copy only when needed: any layout, stride or byte order
+/// is read correctly). TypeError naming `name` for non-numeric input (strings, objects, complex)
+/// and for masked arrays (their mask would be lost).
 DArray as_array(py::handle obj, const char* name);
 
 /// ValueError naming `name` unless a.shape == shape (-1: any extent).
 void check_shape(const DArray& a, const char* name, std::initializer_list<py::ssize_t> shape);
+
+/// ValueError "<name> must have shape <expected>, got (...)" (for arguments taking several shapes).
+[[noreturn]] void shape_error(const DArray& a, const char* name, const char* expected);
+
+/// Not the zero vector (a tiny one is fine: only the direction of a plane normal matters).
+bool nonzero(const Vec3& v);
 
 /// ValueError naming `name` if any element is NaN or Inf.
 void check_finite(const DArray& a, const char* name);

@@ -5,7 +5,7 @@ include(GoogleTest)
 set(RELALT_OPENCV_DATA_DIR "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
     "OpenCV's sample data (Debian package opencv-doc): calibrated chessboard photos")
 
-# One executable per room; each test case is its own ctest entry.
+# One executable per room; each test case is its own ctest entry (one per executable when sanitized).
 function(relalt_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings GTest::gtest GTest::gtest_main
@@ -14,7 +14,13 @@ function(relalt_test name)
   if(RELALT_SANITIZE)
     target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(RELALT_SANITIZE)
+    # Sanitized builds: one ctest entry per executable (the same tests, all of them): each process
+    # start costs ~0.3 s under ASan, ×700 test cases.
+    add_test(NAME ${name} COMMAND ${name})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 relalt_test(test_frames)

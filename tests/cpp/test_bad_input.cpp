@@ -724,6 +724,8 @@ std::vector<NamedCase> named_cases() {
        [] { return bear(kS, kT, nadir(), 1, Vec3(0, 0, 5e-324)); }},
       // Out-of-range magnitudes: never an ok with inf.
       {"camera_near_max_overflows_points", Status::non_finite_input,
+       [=] { return est(kA, kB, kK, nadir(), 1e300, Vec3(dmax, dmax, dmax)); }},
+      {"camera_at_max_midpoint_representable", Status::ok,
        [=] { return est(kA, kB, kK, nadir(), 1, Vec3(dmax, dmax, dmax)); }},
       {"camera_huge_but_representable", Status::ok, [] { return est(kA, kB, kK, nadir(), 1, Vec3(1e300, -1e300, 1e300)); }},
       {"localize_flat_camera_max_overflows", Status::non_finite_input,
