@@ -143,7 +143,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const double f_min = std::min(K.fx, K.fy);
       const double pixel_ulp = 1e-15 * (px.cwiseAbs().maxCoeff() + std::max(std::abs(K.cx), std::abs(K.cy))) +
                                4 * std::numeric_limits<double>::denorm_min();  // subnormal fx
-      FUZZ_CHECK((back - want).norm() <= (1e-9 * (1.0 + x.norm()) + pixel_ulp / f_min) / smin);
+      // undistort() accepts a residual up to 1e-12·(1 + |x_d|) in distorted coordinates: worth
+      // that / σ_min(J) in x (x_d is huge for huge coefficients, e.g. k1 = 1.6e7).
+      const Vec2 xd = K.has_distortion() ? detail::distort(K.distortion, x) : x;
+      FUZZ_CHECK((back - want).norm() <= (1e-9 * (1.0 + x.norm() + xd.norm()) + pixel_ulp / f_min) / smin);
     }
   }
   // RELALT_FUZZ_PRINT=1: print the decoded inputs of every run (to inspect a seed or a crash).

@@ -23,7 +23,9 @@ namespace relalt {
 
 struct AltitudeOptions {
   double min_cos = 1e-6;         ///< a ray with cos(angle to the normal) <= this is "at the horizon"
+                                 ///< (cos <= 0 is rejected whatever this says)
   double min_separation = 1e-10; ///< ‖a − b‖ (unit-depth units, i.e. relative to h) below this: coincident
+                                 ///< (0 is rejected whatever this says)
 };
 
 struct AltitudeResult {

@@ -8,6 +8,10 @@
 //   Ground elevation under the target: A_c − h, A_c the camera's absolute altitude (up).
 //   Velocity from two time-stamped fixes: (p1 − p0)/(t1 − t0).
 // Frames: NED local (x north, y east, z down); camera OpenCV axes; see frames.hpp.
+// Every call is noexcept. status ok ⇒ every number of the result is finite (h normal and > 0);
+// status != ok ⇒ every number is NaN. Finite inputs whose results would overflow (a camera near
+// DBL_MAX, l = 1e300 with nearly coincident points) give Status::non_finite_input.
+// The bad-input matrix and its tests: docs/robustness.md.
 #pragma once
 
 #include "relalt/altitude.hpp"
