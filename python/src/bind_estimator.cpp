@@ -37,8 +37,8 @@ Intrinsics make_intrinsics(py::handle fx, py::handle fy, py::handle cx, py::hand
 }
 
 // Single-frame estimate with Python errors; shared by estimate() and estimate_from_bearings().
-void check_estimate(const Estimate& e, const char* what) {
-  if (e.status != Status::ok) raise_status(e.status, what);
+void check_estimate(const Estimate& e, const char* what, const char* range_args) {
+  if (e.status != Status::ok) raise_status(e.status, what, range_args);
 }
 
 struct BatchEstimate {
@@ -92,7 +92,7 @@ void bind_estimator(py::module_& m) {
           const Vec3 X = vec3(pts, "points_camera");
           Vec2 uv;
           const Status s = project(K, X, &uv);
-          if (s != Status::ok) raise_status(s, "project");
+          if (s != Status::ok) raise_status(s, "project", "points_camera and the intrinsics");
           return py::array(py::cast(uv));
         }
         if (!(a.ndim() == 2 && a.shape(1) == 3)) shape_error(a, "points_camera", "(N, 3) or (3,)");
@@ -115,7 +115,7 @@ void bind_estimator(py::module_& m) {
           const Vec2 uv = vec2(px, "pixels");
           Vec3 b;
           const Status s = unproject(K, uv, &b);
-          if (s != Status::ok) raise_status(s, "unproject");
+          if (s != Status::ok) raise_status(s, "unproject", "pixels and the intrinsics");
           return py::array(py::cast(b));
         }
         if (!(a.ndim() == 2 && a.shape(1) == 2)) shape_error(a, "pixels", "(N, 2) or (2,)");
@@ -219,7 +219,7 @@ void bind_estimator(py::module_& m) {
     if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const double* d = px.data();
     const Estimate e = estimate(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, p_c, n);
-    check_estimate(e, "estimate");
+    check_estimate(e, "estimate", "length, camera_ned, pixels and the intrinsics");
     return e;
   }, py::arg("pixels"), py::arg("intrinsics"), py::arg("C_cv"), py::arg("length"),
   py::arg("camera_ned") = py::make_tuple(0, 0, 0), py::arg("plane_normal_ned") = py::make_tuple(0, 0, 1),
@@ -240,7 +240,7 @@ void bind_estimator(py::module_& m) {
     const double* d = b.data();
     const Estimate e = estimate_from_bearings(Vec3(d[0], d[1], d[2]), Vec3(d[3], d[4], d[5]), C, l,
                                               vec3(camera_ned, "camera_ned"), n);
-    check_estimate(e, "estimate_from_bearings");
+    check_estimate(e, "estimate_from_bearings", "length, camera_ned and bearings");
     return e;
   }, py::arg("bearings"), py::arg("C_cv"), py::arg("length"), py::arg("camera_ned") = py::make_tuple(0, 0, 0),
   py::arg("plane_normal_ned") = py::make_tuple(0, 0, 1),
@@ -323,7 +323,7 @@ void bind_estimator(py::module_& m) {
     const Vec3 n = vec3(plane_normal, "plane_normal_ned");
     if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const Fix f = localize_flat(uv, K, C, h, vec3(camera_ned, "camera_ned"), n);
-    if (f.status != Status::ok) raise_status(f.status, "localize_flat");
+    if (f.status != Status::ok) raise_status(f.status, "localize_flat", "altitude, camera_ned, pixel and the intrinsics");
     return f.p_ned;
   }, py::arg("pixel"), py::arg("intrinsics"), py::arg("C_cv"), py::arg("altitude"),
   py::arg("camera_ned") = py::make_tuple(0, 0, 0), py::arg("plane_normal_ned") = py::make_tuple(0, 0, 1),
@@ -337,7 +337,7 @@ void bind_estimator(py::module_& m) {
     const Velocity v = velocity_from_fixes(vec3(p0, "p0_ned"), finite_scalar(t0, "t0"), vec3(p1, "p1_ned"),
                                            finite_scalar(t1, "t1"));
     if (v.status == Status::bad_time) throw py::value_error("t1 must be later than t0");
-    if (v.status != Status::ok) raise_status(v.status, "velocity_from_fixes");
+    if (v.status != Status::ok) raise_status(v.status, "velocity_from_fixes", "p0_ned, p1_ned, t0 and t1");
     return v.v_ned;
   }, py::arg("p0_ned"), py::arg("t0"), py::arg("p1_ned"), py::arg("t1"),
   "Finite-difference velocity (3,) [m/s] between two fixes.");
@@ -345,7 +345,7 @@ void bind_estimator(py::module_& m) {
   m.def("paper_altitude", [](py::handle s, py::handle t, py::handle C_cv, py::handle f, py::handle length) {
     const PaperResult r = paper_altitude(vec3(s, "s"), vec3(t, "t"), mat3(C_cv, "C_cv"), finite_scalar(f, "f"),
                                          finite_scalar(length, "length"));
-    if (r.status != Status::ok) raise_status(r.status, "paper_altitude");
+    if (r.status != Status::ok) raise_status(r.status, "paper_altitude", "s, t, C_cv, f and length");
     return r.altitude;
   }, py::arg("s"), py::arg("t"), py::arg("C_cv"), py::arg("f"), py::arg("length"),
   "REFERENCE ONLY: the paper's literal Eqs. 14-15, which return -h whenever tr C_cv < 1. "

@@ -117,8 +117,11 @@ Mat3 rotation(py::handle obj, const char* name, double tol) {
   return R;
 }
 
-void raise_status(Status s, const char* context) {
-  const std::string msg = std::string(context) + ": " + describe(s) + " (" + to_string(s) + ")";
+void raise_status(Status s, const char* context, const char* range_args) {
+  std::string msg = std::string(context) + ": " + describe(s) + " (" + to_string(s) + ")";
+  if (s == Status::non_finite_input && range_args)
+    msg = std::string(context) + ": the inputs are finite but out of range, a result would overflow or underflow; "
+          "check the magnitudes of " + range_args + " (" + to_string(s) + ")";
   switch (s) {
     case Status::undistort_failed:
     case Status::behind_camera:

@@ -43,7 +43,10 @@ Mat3 rotation(py::handle obj, const char* name, double tol = 1e-6);
 
 /// Raises for a failed status: relalt.GeometryError (a ValueError carrying .status) for
 /// degenerate geometry, ValueError for invalid input. `context` names the call or argument.
-[[noreturn]] void raise_status(Status s, const char* context);
+/// The bindings check finiteness first, so non_finite_input from the core means finite input out
+/// of range (a result would overflow or underflow): `range_args` names the arguments whose
+/// magnitude to check.
+[[noreturn]] void raise_status(Status s, const char* context, const char* range_args = nullptr);
 
 /// "(2, 3)" for an array's shape, for messages.
 std::string shape_str(const py::array& a);

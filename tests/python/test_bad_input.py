@@ -367,8 +367,9 @@ def test_degenerate_geometry_raises_geometry_error(fn, kwargs, status):
          "velocity_difference_overflows", "velocity_time_step_subnormal", "project_overflows"],
 )
 def test_out_of_range_results_raise_instead_of_returning_inf(fn, kwargs):
-    with pytest.raises(ValueError, match="non_finite_input"):
+    with pytest.raises(ValueError, match="out of range.*check the magnitudes of .*(non_finite_input)") as info:
         call(fn, **kwargs)
+    assert any(name in str(info.value) for name in kwargs)  # names the argument(s) to check
     still_works()
 
 
