@@ -51,13 +51,14 @@ inline Status check_pose(const Intrinsics& K, const Mat3& C_cv, const Vec3& p_c_
 
 namespace detail {
 
-/// Altitude and NED points from bearings and the unit normal d_c (inputs already checked).
+/// A failed estimate: the status and NaN everywhere else.
 inline Estimate failed(Status s) noexcept {
   Estimate e;
   e.status = s;
   return e;
 }
 
+/// Altitude and NED points from bearings and the unit normal d_c (inputs already checked).
 inline Estimate locate(const Vec3& s_c, const Vec3& t_c, const Vec3& d_c, const Mat3& C_cv,
                        double length, const Vec3& p_c_ned, const AltitudeOptions& opt) noexcept {
   Estimate e;
