@@ -155,8 +155,19 @@ def test_stubs_and_marker_ship_with_the_package():
     assert relalt.estimate.__doc__ and "GeometryError" in relalt.estimate.__doc__
 
 
-def test_cli_demo_runs(capsys):
+def test_cli_demo_runs(capsys, tmp_path):
     from relalt.cli import main
 
-    assert main(["demo"]) == 0
-    assert "relative altitude" in capsys.readouterr().out
+    assert main(["demo", "--scenario", "paper-stationary", "--frames", "10", "--no-plots",
+                 "--out", str(tmp_path)]) == 0
+    assert "altitude error max" in capsys.readouterr().out
+
+
+def test_readme_python_example_runs(capsys):
+    import pathlib
+    import re
+
+    readme = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+    code = re.search(r"## Python\n\n```python\n(.*?)```", readme.read_text(), re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    assert "h = 50.00 m, car at N 102.65 E -16.20" in capsys.readouterr().out
