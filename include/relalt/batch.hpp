@@ -13,6 +13,8 @@
 // (detail::kernel_scale / kernel_points in localization.hpp) in loops the compiler vectorizes;
 // a frame the kernel cannot vouch for (failing, or near a threshold) is redone by estimate().
 // So every status and number equals what estimate() returns for that frame, bit for bit.
+// pixels, C_cv and length must point to that many doubles; a null one (with n > 0) fails every
+// frame with Status::non_finite_input instead of reading through it.
 #pragma once
 
 #include <cstddef>

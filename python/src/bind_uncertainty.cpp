@@ -176,13 +176,13 @@ void bind_uncertainty(py::module_& m) {
     if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
     const Vec3 p_c = vec3(camera_ned, "camera_ned");
     const Vec3 n = vec3(plane_normal, "plane_normal_ned");
-    if (!(n.norm() > 0)) throw py::value_error("plane_normal_ned must be non-zero");
+    if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const NoiseArgs noise = parse_noise(pixel_sigma, pixel_cov, attitude_cov, angle_sigmas, angles,
                                         length_sigma, camera_cov);
     const double* d = px.data();
     EstimateWithCovariance e =
         estimate_with_uncertainty(Vec2(d[0], d[1]), Vec2(d[2], d[3]), K, C, l, noise.model, p_c, n);
-    if (e.status != Status::ok) raise_status(e.status, "estimate");
+    if (e.status != Status::ok) raise_status(e.status, "estimate", "length, camera_ned, pixels and the intrinsics");
     if (!noise.any) clear_covariances(&e);
     return e;
   }, py::arg("pixels"), py::arg("intrinsics"), py::arg("C_cv"), py::arg("length"),

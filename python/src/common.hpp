@@ -15,12 +15,19 @@ namespace relalt::bind {
 namespace py = pybind11;
 using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-/// obj as a C-contiguous float64 array (a copy only when needed). TypeError naming `name` for
-/// non-numeric input (strings, objects, complex).
+/// obj as a C-contiguous float64 array (a copy only when needed: any layout, stride or byte order
+/// is read correctly). TypeError naming `name` for non-numeric input (strings, objects, complex)
+/// and for masked arrays (their mask would be lost).
 DArray as_array(py::handle obj, const char* name);
 
 /// ValueError naming `name` unless a.shape == shape (-1: any extent).
 void check_shape(const DArray& a, const char* name, std::initializer_list<py::ssize_t> shape);
+
+/// ValueError "<name> must have shape <expected>, got (...)" (for arguments taking several shapes).
+[[noreturn]] void shape_error(const DArray& a, const char* name, const char* expected);
+
+/// Not the zero vector (a tiny one is fine: only the direction of a plane normal matters).
+bool nonzero(const Vec3& v);
 
 /// ValueError naming `name` if any element is NaN or Inf.
 void check_finite(const DArray& a, const char* name);
@@ -36,7 +43,10 @@ Mat3 rotation(py::handle obj, const char* name, double tol = 1e-6);
 
 /// Raises for a failed status: relalt.GeometryError (a ValueError carrying .status) for
 /// degenerate geometry, ValueError for invalid input. `context` names the call or argument.
-[[noreturn]] void raise_status(Status s, const char* context);
+/// The bindings check finiteness first, so non_finite_input from the core means finite input out
+/// of range (a result would overflow or underflow): `range_args` names the arguments whose
+/// magnitude to check.
+[[noreturn]] void raise_status(Status s, const char* context, const char* range_args = nullptr);
 
 /// "(2, 3)" for an array's shape, for messages.
 std::string shape_str(const py::array& a);
