@@ -181,6 +181,11 @@ void finish(const Intrinsics& K, const BatchInput& in, const BatchOutput& out, c
 
 void estimate_batch(const Intrinsics& K, const BatchInput& in, const BatchOutput& out,
                     const EstimateOptions& opt) noexcept {
+  // A missing input array fails every frame rather than being read through.
+  if (!(in.pixels && in.C_cv && in.length)) {
+    for (std::size_t i = 0; i < in.n; ++i) write(out, i, detail::failed(Status::non_finite_input));
+    return;
+  }
   // The conditions estimate()'s fast path checks once per call hold for the whole batch here.
   const Vec3& n_ned = in.plane_normal_ned;
   const double nn = n_ned.allFinite() ? n_ned.norm() : 0.0;

@@ -5,13 +5,22 @@ include(GoogleTest)
 set(RELALT_OPENCV_DATA_DIR "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
     "OpenCV's sample data (Debian package opencv-doc): calibrated chessboard photos")
 
-# One executable per room; each test case is its own ctest entry.
+# One executable per room; each test case is its own ctest entry (one per executable when sanitized).
 function(relalt_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings GTest::gtest GTest::gtest_main
                         ${OpenCV_LIBS})
   target_compile_definitions(${name} PRIVATE RELALT_OPENCV_DATA_DIR="${RELALT_OPENCV_DATA_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(RELALT_SANITIZE)
+    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+  endif()
+  if(RELALT_SANITIZE)
+    # Sanitized builds: one ctest entry per executable (the same tests, all of them): each process
+    # start costs ~0.3 s under ASan, ×700 test cases.
+    add_test(NAME ${name} COMMAND ${name})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 relalt_test(test_frames)
@@ -29,3 +38,4 @@ relalt_test(test_tracker)
 relalt_test(test_pipeline)
 relalt_test(test_fast_path)
 relalt_test(test_alloc)
+relalt_test(test_bad_input)
