@@ -8,6 +8,7 @@ set(RELALT_BENCH_SOURCES
   bench_main.cpp
   bench_estimator.cpp
   bench_tracker.cpp
+  bench_rooms.cpp
 )
 
 add_executable(relalt_bench ${RELALT_BENCH_SOURCES})
