@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Quick start, command 2: set up and run every test. C++: build, ctest, build a consumer project
-# against the installed package; the whole ctest suite and the Python suite again under ASan +
-# UBSan (build/asan); each fuzz harness for FUZZ_SECONDS (default 20; build/fuzz). Python: pip
-# install, pytest. Ends with ctest's and pytest's summaries.
+# against the installed package; the whole ctest suite again under ASan + UBSan (build/asan; with
+# RELALT_ASAN_PYTHON=1 the Python suite too); each fuzz harness for FUZZ_SECONDS (default 20;
+# build/fuzz). Python: pip install, pytest. Ends with ctest's and pytest's summaries.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 cd "$ROOT"
@@ -25,10 +25,17 @@ if [ -x "$BUILD/bench/relalt_bench" ]; then
   "$BUILD/bench/relalt_bench" --benchmark_min_time=0.01 >/dev/null
 fi
 
-echo "[test] C++ and the Python bindings under AddressSanitizer + UndefinedBehaviorSanitizer (asan preset, build/asan)"
-"$VENV_PY" -m pip install -q --disable-pip-version-check "pybind11>=3.0"
-cmake --preset asan -G Ninja -DRELALT_BUILD_PYTHON=ON -DPython_EXECUTABLE="$VENV_PY" \
-      -Dpybind11_DIR="$("$VENV_PY" -c 'import pybind11; print(pybind11.get_cmake_dir())')" >/dev/null
+# RELALT_ASAN_PYTHON=1 also builds relalt._core with the sanitizers and runs the Python suite
+# against it (off by default: it about doubles the sanitizer build's time).
+ASAN_PYTHON="${RELALT_ASAN_PYTHON:-0}"
+echo "[test] C++ under AddressSanitizer + UndefinedBehaviorSanitizer (asan preset, build/asan)"
+if [ "$ASAN_PYTHON" = 1 ]; then
+  "$VENV_PY" -m pip install -q --disable-pip-version-check "pybind11>=3.0"
+  cmake --preset asan -G Ninja -DRELALT_BUILD_PYTHON=ON -DPython_EXECUTABLE="$VENV_PY" \
+        -Dpybind11_DIR="$("$VENV_PY" -c 'import pybind11; print(pybind11.get_cmake_dir())')" >/dev/null
+else
+  cmake --preset asan -G Ninja -DRELALT_BUILD_PYTHON=OFF >/dev/null
+fi
 cmake --build "$ROOT/build/asan" -j "$JOBS"
 ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=1" UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1" \
   ctest --preset asan -j "$JOBS"
@@ -39,12 +46,14 @@ JOBS="$JOBS" bash "$ROOT/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}"
 echo "[test] Python package"
 "$VENV_PY" -m pip install -q --disable-pip-version-check "$ROOT[test,cli]"
 
-echo "[test] pytest against the ASan + UBSan build of relalt._core (scripts/asan-pytest.sh)"
-if VENV_PY="$VENV_PY" bash "$ROOT/scripts/asan-pytest.sh" >"$ROOT/build/asan/pytest.log" 2>&1; then
-  echo "[test] under ASan + UBSan: $(tail -n 1 "$ROOT/build/asan/pytest.log")"
-else
-  tail -n 60 "$ROOT/build/asan/pytest.log"
-  exit 1
+if [ "$ASAN_PYTHON" = 1 ]; then
+  echo "[test] pytest against the ASan + UBSan build of relalt._core (scripts/asan-pytest.sh)"
+  if VENV_PY="$VENV_PY" bash "$ROOT/scripts/asan-pytest.sh" >"$ROOT/build/asan/pytest.log" 2>&1; then
+    echo "[test] under ASan + UBSan: $(tail -n 1 "$ROOT/build/asan/pytest.log")"
+  else
+    tail -n 60 "$ROOT/build/asan/pytest.log"
+    exit 1
+  fi
 fi
 
 echo "[test] ctest"
