@@ -46,6 +46,8 @@ JOBS="$JOBS" bash "$ROOT/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}"
 echo "[test] Python package"
 "$VENV_PY" -m pip install -q --disable-pip-version-check "$ROOT[test,cli]"
 
+echo "[test] Python benchmark smoke run"
+"$VENV_PY" "$ROOT/bench/bench_python.py" --smoke
 if [ "$ASAN_PYTHON" = 1 ]; then
   echo "[test] pytest against the ASan + UBSan build of relalt._core (scripts/asan-pytest.sh)"
   if VENV_PY="$VENV_PY" bash "$ROOT/scripts/asan-pytest.sh" >"$ROOT/build/asan/pytest.log" 2>&1; then

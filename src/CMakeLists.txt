@@ -16,7 +16,20 @@ target_include_directories(relalt PUBLIC
 target_link_libraries(relalt PUBLIC Eigen3::Eigen ${OpenCV_LIBS} PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
 set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME relalt)
 if(RELALT_NATIVE)
-  target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native>)
+  # -ffp-contract=off: with FMA available GCC would fuse multiply-adds differently in the
+  # vectorized batch loop and in scalar estimate(); unfused, both give the same bits.
+  target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native -ffp-contract=off>)
+endif()
+# The batch loop's square roots vectorize only when they need not set errno (relalt never reads
+# errno; results are unchanged); no FMA contraction, so the vector loops give estimate()'s bits.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
+endif()
+# estimate_batch's vector loops are also compiled for AVX2 and picked at load time on CPUs that
+# have it (GCC/Clang function multi-versioning, x86-64 only; the library stays portable).
+option(RELALT_MULTIVERSION "Compile estimate_batch's loops for AVX2 too, chosen at run time" ON)
+if(NOT RELALT_MULTIVERSION)
+  set_property(SOURCE batch.cpp APPEND PROPERTY COMPILE_DEFINITIONS RELALT_NO_MULTIVERSION)
 endif()
 # The sim's per-pixel ground mapping is written branch-free to vectorize; GCC only if-converts
 # its float compares without trapping math (FP exceptions are never enabled here).
