@@ -118,6 +118,7 @@ constexpr double kFastCosMargin = 1e-13;   ///< absolute, on cos α and cos β
 constexpr double kFastSepMargin = 1e-13;   ///< relative to ‖a‖ + ‖b‖, on ‖a − b‖
 constexpr double kFastMaxCoord = 1e50;     ///< |x|, |y| of the normalized coordinates
 constexpr double kFastMaxValue = 1e100;    ///< |length|, |p_c| components
+constexpr double kFastMinLength = 1e-100;  ///< smaller lengths take the reference path (h may underflow)
 constexpr double kFastMaxDepth = 1e200;    ///< ranges λ1, λ2
 
 /// The fast paths' rotation check: C_cv (row-major c00…c22) orthonormal within tol less a
@@ -198,8 +199,10 @@ inline bool kernel_scale(double x1, double y1, double x2, double y2, double c00,
   // and (‖a‖ + ‖b‖)(s·g)(t·g)/‖g‖ = ‖s‖(t·g) + ‖t‖(s·g). ‖s‖ <= 1e50 bounds |x1|, |y1| (and fails for
   // a NaN or Inf in them); likewise ‖t‖.
   // Non-short-circuit &: no branches, and a NaN anywhere fails its comparison.
-  const double cos_min = min_cos + kFastCosMargin;
-  return (sn <= kFastMaxCoord) & (tn <= kFastMaxCoord) & (l > 0.0) & (l <= kFastMaxValue) &
+  // min_cos < 0 means 0 (the reference path rejects cos <= 0 whatever the option); a NaN stays
+  // NaN and sends the frame to the reference path.
+  const double cos_min = (min_cos < 0.0 ? 0.0 : min_cos) + kFastCosMargin;
+  return (sn <= kFastMaxCoord) & (tn <= kFastMaxCoord) & (l >= kFastMinLength) & (l <= kFastMaxValue) &
          (sg > cos_min * (sn * gn)) & (tg > cos_min * (tn * gn)) &
          (wn > min_sep * stg * ign + kFastSepMargin * (sn * tg + tn * sg)) &
          (o.dep1 <= kFastMaxDepth) & (o.dep2 <= kFastMaxDepth);
