@@ -13,8 +13,14 @@ shift || true
 JOBS="${JOBS:-$(nproc)}"
 BUILD="$ROOT/build/fuzz"
 
-CC=clang CXX=clang++ cmake --preset fuzz -G Ninja >/dev/null
-cmake --build "$BUILD" -j "$JOBS" >/dev/null
+# Quiet when it works; the log's tail when configuring or building fails.
+mkdir -p "$BUILD"
+if ! { CC=clang CXX=clang++ cmake --preset fuzz -G Ninja && cmake --build "$BUILD" -j "$JOBS"; } \
+       >"$BUILD/build.log" 2>&1; then
+  echo "[fuzz] building the harnesses FAILED ($BUILD/build.log):"
+  grep -E -A3 'error|FAILED' "$BUILD/build.log" | head -n 60
+  exit 1
+fi
 HARNESSES=("$@")
 [ ${#HARNESSES[@]} -eq 0 ] && mapfile -t HARNESSES < "$BUILD/fuzz/fuzzers.txt"
 

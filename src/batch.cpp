@@ -1,13 +1,13 @@
 // estimate_batch(): estimate() over N frames, in blocks that the compiler vectorizes.
 //
 // Each block of kBlock frames goes through:
-//   1. (a lens with distortion only) undistort() of both pixels of each frame: the one scalar
-//      step, as estimate() does it;
+//   1. the normalized coordinates of both pixels: with distortion, undistort() of each (the one
+//      scalar step, as estimate() does it); without, normalize_loop (as
+//      detail::normalized_pinhole());
 //   2. scale_loop: detail::kernel_scale() (h, ranges, scale factors, the checks) and
-//      detail::rotation_ok() straight from the caller's row-major arrays (normalized
-//      coordinates as detail::normalized_pinhole() when there is no distortion);
+//      detail::rotation_ok() straight from the caller's row-major arrays;
 //   3. points_loop: detail::kernel_points() (the two points, the centroid);
-//      both loops branch-free over __restrict pointers, so GCC vectorizes them (SSE2: 2 frames
+//      the loops are branch-free over __restrict pointers, so GCC vectorizes them (SSE2: 2 frames
 //      per instruction; 4 or 8 with RELALT_NATIVE);
 //   4. finish: the statuses; a frame the kernel cannot vouch for (failing, or near a
 //      threshold) is redone by estimate() itself, which gives its exact status and NaNs.
@@ -84,28 +84,30 @@ struct Shared {
 
 /// The vector passes over m frames, reading and writing row-major arrays directly (the
 /// caller's, or the block's stand-ins). Every pointer is __restrict (the outputs never overlap
-/// the inputs), so the compiler needs no alias checks. Pass A: kernel_scale() and the rotation
-/// check; pass B: kernel_points().
-template <bool kDistorted>
-RELALT_BATCH_CLONES void scale_loop(std::size_t m, const Shared& c, const double* __restrict px,
+/// the inputs), so the compiler needs no alias checks. Pass 0 (pinhole lens only): the
+/// normalized coordinates; pass A: kernel_scale() and the rotation check; pass B:
+/// kernel_points(). (Plain functions, not templates: Clang cannot multiversion templates.)
+RELALT_BATCH_CLONES void normalize_loop(std::size_t m, const Shared& c, const double* __restrict px,
+                                        double* __restrict x1s, double* __restrict y1s,
+                                        double* __restrict x2s, double* __restrict y2s,
+                                        double* __restrict ok_out) noexcept {
+  const double cx = c.cx, cy = c.cy, ifx = c.ifx, ify = c.ify;
+  for (std::size_t j = 0; j < m; ++j) {  // as detail::normalized_pinhole()
+    x1s[j] = (px[4 * j] - cx) * ifx; y1s[j] = (px[4 * j + 1] - cy) * ify;
+    x2s[j] = (px[4 * j + 2] - cx) * ifx; y2s[j] = (px[4 * j + 3] - cy) * ify;
+    ok_out[j] = 1.0;
+  }
+}
+
+RELALT_BATCH_CLONES void scale_loop(std::size_t m, const Shared& c,
                 const double* __restrict C, std::size_t cs, const double* __restrict L,
                 std::size_t ls, double* __restrict x1s, double* __restrict y1s,
                 double* __restrict x2s, double* __restrict y2s, double* __restrict ok_io,
                 double* __restrict kss, double* __restrict kts, double* __restrict alt,
                 double* __restrict dep) noexcept {
-  const double cx = c.cx, cy = c.cy, ifx = c.ifx, ify = c.ify;
   const double n0 = c.n0, n1 = c.n1, n2 = c.n2, tol = c.tol, min_cos = c.min_cos, min_sep = c.min_sep;
   for (std::size_t j = 0; j < m; ++j) {
-    double x1, y1, x2, y2, pre;
-    if constexpr (kDistorted) {
-      x1 = x1s[j]; y1 = y1s[j]; x2 = x2s[j]; y2 = y2s[j];
-      pre = ok_io[j];
-    } else {  // as detail::normalized_pinhole()
-      x1 = (px[4 * j] - cx) * ifx; y1 = (px[4 * j + 1] - cy) * ify;
-      x2 = (px[4 * j + 2] - cx) * ifx; y2 = (px[4 * j + 3] - cy) * ify;
-      x1s[j] = x1; y1s[j] = y1; x2s[j] = x2; y2s[j] = y2;
-      pre = 1.0;
-    }
+    const double x1 = x1s[j], y1 = y1s[j], x2 = x2s[j], y2 = y2s[j], pre = ok_io[j];
     const double* Cj = C + cs * j;
     detail::KernelScale k;
     const bool ok = detail::kernel_scale(x1, y1, x2, y2, Cj[0], Cj[1], Cj[2], Cj[3], Cj[4], Cj[5],
@@ -144,13 +146,12 @@ RELALT_BATCH_CLONES void points_loop(std::size_t m, const double* __restrict C, 
 }
 
 /// The vector passes over frames i0 … i0 + m − 1.
-template <bool kDistorted>
 void compute(const Shared& c, const BatchInput& in, const BatchOutput& out, std::size_t i0,
              std::size_t m, Block& b) noexcept {
   static const double kZero3[3] = {0.0, 0.0, 0.0};
   const std::size_t ps = in.camera_ned ? in.camera_stride : 0;
   const double* C = in.C_cv + in.C_cv_stride * i0;
-  scale_loop<kDistorted>(m, c, in.pixels + 4 * i0, C, in.C_cv_stride,
+  scale_loop(m, c, C, in.C_cv_stride,
                          in.length + in.length_stride * i0, in.length_stride, b.x1, b.y1, b.x2,
                          b.y2, b.ok, b.ks, b.kt, out.altitude ? out.altitude + i0 : b.altitude,
                          out.depths ? out.depths + 2 * i0 : b.depths);
@@ -200,12 +201,11 @@ void estimate_batch(const Intrinsics& K, const BatchInput& in, const BatchOutput
   Block b;
   for (std::size_t i0 = 0; i0 < in.n; i0 += kBlock) {
     const std::size_t m = in.n - i0 < kBlock ? in.n - i0 : kBlock;
-    if (distorted) {
+    if (distorted)
       undistort_block(K, in, i0, m, b);
-      compute<true>(c, in, out, i0, m, b);
-    } else {
-      compute<false>(c, in, out, i0, m, b);
-    }
+    else
+      normalize_loop(m, c, in.pixels + 4 * i0, b.x1, b.y1, b.x2, b.y2, b.ok);
+    compute(c, in, out, i0, m, b);
     finish(K, in, out, opt, i0, m, b);
   }
 }

@@ -141,7 +141,8 @@ inline bool rotation_ok(double c00, double c01, double c02, double c10, double c
   const double det = c00 * (c11 * c22 - c12 * c21) - c01 * (c10 * c22 - c12 * c20) +
                      c02 * (c10 * c21 - c11 * c20);
   const double t = tol - kRotationMargin;
-  return (std::abs(e00) <= t) & (std::abs(e11) <= t) & (std::abs(e22) <= t) &
+  // int & bool: branch-free, and no -Wbitwise-instead-of-logical (Clang).
+  return static_cast<int>(std::abs(e00) <= t) & (std::abs(e11) <= t) & (std::abs(e22) <= t) &
          (std::abs(e01) <= t) & (std::abs(e02) <= t) & (std::abs(e12) <= t) & (det > 0.5);
 }
 
@@ -221,7 +222,7 @@ inline bool kernel_points(double x1, double y1, double x2, double y2, double c00
   o.M0 = 0.5 * (o.P0 + o.Q0);
   o.M1 = 0.5 * (o.P1 + o.Q1);
   o.M2 = 0.5 * (o.P2 + o.Q2);
-  return (std::abs(p0) <= kFastMaxValue) & (std::abs(p1) <= kFastMaxValue) &
+  return static_cast<int>(std::abs(p0) <= kFastMaxValue) & (std::abs(p1) <= kFastMaxValue) &
          (std::abs(p2) <= kFastMaxValue);
 }
 
