@@ -19,11 +19,17 @@ const std::vector<Frame>& frames() {
   return f;
 }
 
+/// As a flight controller and gimbal give it: σ per pixel coordinate (diagonal), and the attitude
+/// covariance from σ of roll, pitch, yaw, azimuth, elevation (a full 3×3, so the general
+/// is_covariance() path is timed, not the diagonal shortcut).
 NoiseModel noise_model() {
+  const Frame& f = frames()[0];
   NoiseModel m;
   m.pixel1_cov = Mat2::Identity() * 0.25;
   m.pixel2_cov = Mat2::Identity() * 0.25;
-  m.attitude_cov = Mat3::Identity() * 1e-5;
+  Eigen::Matrix<double, 5, 1> sigmas;
+  sigmas << 0.005, 0.005, 0.02, 0.003, 0.003;
+  m.attitude_cov = attitude_cov_from_angles(f.roll, f.pitch, f.yaw, f.azimuth, f.elevation, sigmas);
   m.length_sigma = 0.05;
   m.camera_cov = Mat3::Identity() * 0.09;
   return m;
@@ -47,7 +53,10 @@ void BM_filter_update(benchmark::State& state) {
   std::normal_distribution<double> n(0.0, 0.3);
   std::vector<Vec3> z(kPool);
   for (std::size_t k = 0; k < kPool; ++k) z[k] = Vec3(n(rng), n(rng), n(rng));  // fix noise
-  const Mat3 R = Mat3::Identity() * 0.09;
+  // A centroid covariance as an oblique view gives it: elongated along the line of sight (a
+  // full 3×3, so the general is_covariance() path is timed, not the diagonal shortcut).
+  const Mat3 rot = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  const Mat3 R = rot * Vec3(0.01, 0.02, 0.25).asDiagonal() * rot.transpose();
   double t = 0.0;
   std::size_t i = 0;
   for (auto _ : state) {

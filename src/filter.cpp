@@ -30,18 +30,59 @@ void TargetFilter::initialize(double t, const Vec3& z, const Mat3& R) noexcept {
   rejections_ = 0;
 }
 
-void TargetFilter::propagate(double dt) noexcept {
-  if (dt == 0.0) return;
-  // x ← F x;  P ← F P Fᵀ + Q, with F = [[I, dt I], [0, I]] applied blockwise.
-  x_.head<3>() += dt * x_.tail<3>();
-  const Mat3 Ppp = P_.topLeftCorner<3, 3>(), Ppv = P_.topRightCorner<3, 3>(),
-             Pvv = P_.bottomRightCorner<3, 3>();
-  const double q = opt_.accel_psd, dt2 = dt * dt;
+namespace {
+
+/// The Cholesky factor A = L·Lᵀ of a symmetric 3×3 from its lower triangle; false unless A is
+/// positive definite (a pivot <= 0 or NaN), as Eigen::LLT decides it. Written out because
+/// Eigen's LLT runs its general blocked algorithm even at 3×3 (~10× the instructions).
+struct Chol3 {
+  double l00, l10, l11, l20, l21, l22;
+
+  bool factor(const Mat3& A) noexcept {
+    const double d0 = A(0, 0);
+    if (!(d0 > 0.0)) return false;
+    l00 = std::sqrt(d0);
+    l10 = A(1, 0) / l00;
+    l20 = A(2, 0) / l00;
+    const double d1 = A(1, 1) - l10 * l10;
+    if (!(d1 > 0.0)) return false;
+    l11 = std::sqrt(d1);
+    l21 = (A(2, 1) - l20 * l10) / l11;
+    const double d2 = A(2, 2) - l20 * l20 - l21 * l21;
+    if (!(d2 > 0.0)) return false;
+    l22 = std::sqrt(d2);
+    return true;
+  }
+
+  /// A⁻¹·b.
+  Vec3 solve(const Vec3& b) const noexcept {
+    const double y0 = b(0) / l00;  // L y = b
+    const double y1 = (b(1) - l10 * y0) / l11;
+    const double y2 = (b(2) - l20 * y0 - l21 * y1) / l22;
+    const double x2 = y2 / l22;  // Lᵀ x = y
+    const double x1 = (y1 - l21 * x2) / l11;
+    const double x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+    return Vec3(x0, x1, x2);
+  }
+};
+
+/// x ← F x;  P ← F P Fᵀ + Q, with F = [[I, dt I], [0, I]] applied blockwise.
+void propagate_cv(Vec6& x, Mat6& P, double dt, double q) noexcept {
+  x.head<3>() += dt * x.tail<3>();
+  const Mat3 Ppp = P.topLeftCorner<3, 3>(), Ppv = P.topRightCorner<3, 3>(),
+             Pvv = P.bottomRightCorner<3, 3>();
+  const double dt2 = dt * dt;
   const Mat3 I = Mat3::Identity();
-  P_.topLeftCorner<3, 3>() = Ppp + dt * (Ppv + Ppv.transpose()) + dt2 * Pvv + (q * dt2 * dt / 3.0) * I;
-  P_.topRightCorner<3, 3>() = Ppv + dt * Pvv + (q * dt2 / 2.0) * I;
-  P_.bottomLeftCorner<3, 3>() = P_.topRightCorner<3, 3>().transpose();
-  P_.bottomRightCorner<3, 3>() = Pvv + (q * dt) * I;
+  P.topLeftCorner<3, 3>() = Ppp + dt * (Ppv + Ppv.transpose()) + dt2 * Pvv + (q * dt2 * dt / 3.0) * I;
+  P.topRightCorner<3, 3>() = Ppv + dt * Pvv + (q * dt2 / 2.0) * I;
+  P.bottomLeftCorner<3, 3>() = P.topRightCorner<3, 3>().transpose();
+  P.bottomRightCorner<3, 3>() = Pvv + (q * dt) * I;
+}
+
+}  // namespace
+
+void TargetFilter::propagate(double dt) noexcept {
+  if (dt != 0.0) propagate_cv(x_, P_, dt, opt_.accel_psd);
 }
 
 Status TargetFilter::predict(double t) noexcept {
@@ -64,8 +105,9 @@ FilterUpdate TargetFilter::update(double t, const Vec3& z, const Mat3& R) noexce
     u.status = Status::non_finite_input;
     return u;
   }
-  const Eigen::LLT<Mat3> LR(R);
-  if (!is_covariance(R) || LR.info() != Eigen::Success) {
+  // A measurement covariance must be symmetric and positive definite (it becomes P at a reset).
+  Chol3 LR;
+  if (!detail::is_symmetric(R) || !LR.factor(R)) {
     u.status = Status::bad_covariance;
     return u;
   }
@@ -82,18 +124,20 @@ FilterUpdate TargetFilter::update(double t, const Vec3& z, const Mat3& R) noexce
   }
   // Innovation against the prediction at t (computed without committing, so that a measurement
   // whose S fails to factor leaves the filter exactly as it was).
-  TargetFilter pred = *this;
-  pred.propagate(t - t_);
-  pred.t_ = t;
-  const Vec3 y = z - pred.x_.head<3>();
-  const Mat3 S = pred.P_.topLeftCorner<3, 3>() + R;
-  const Eigen::LLT<Mat3> LS(S);
-  if (LS.info() != Eigen::Success) {
+  Vec6 x = x_;
+  Mat6 P = P_;
+  if (t != t_) propagate_cv(x, P, t - t_, opt_.accel_psd);
+  const Vec3 y = z - x.head<3>();
+  const Mat3 S = P.topLeftCorner<3, 3>() + R;
+  Chol3 LS;
+  if (!LS.factor(S)) {
     u.status = Status::bad_covariance;
     return u;
   }
   const double nis = y.dot(LS.solve(y));
-  *this = pred;
+  x_ = x;
+  P_ = P;
+  t_ = t;
   nis_ = u.nis = nis;
   if (!(nis <= opt_.gate)) {
     ++rejections_;
@@ -108,14 +152,18 @@ FilterUpdate TargetFilter::update(double t, const Vec3& z, const Mat3& R) noexce
     u.rejections = rejections_;
     return u;
   }
-  // K = P Hᵀ S⁻¹ (6×3); Joseph form P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ.
-  const Eigen::Matrix<double, 6, 3> PHt = P_.leftCols<3>();
-  const Eigen::Matrix<double, 6, 3> K = LS.solve(PHt.transpose()).transpose();
+  // K = P Hᵀ S⁻¹ (6×3) with H = [I 0]; Joseph form P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ, where
+  // (I − KH)·X = X − K·X.topRows(3) and X·(I − KH)ᵀ = X − X.leftCols(3)·Kᵀ: no 6×6 product.
+  Eigen::Matrix<double, 6, 3> K;  // Kᵀ = S⁻¹·H·P, column by column (P symmetric)
+  for (int i = 0; i < 6; ++i) K.row(i) = LS.solve(P_.col(i).head<3>()).transpose();
   x_ += K * y;
-  Mat6 IKH = Mat6::Identity();
-  IKH.leftCols<3>() -= K;
-  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
-  P_ = 0.5 * (P_ + P_.transpose()).eval();
+  Mat6 A = P_;
+  A.noalias() -= K * P_.topRows<3>();
+  Mat6 B = A;
+  B.noalias() -= A.leftCols<3>() * K.transpose();
+  const Eigen::Matrix<double, 6, 3> KR = K * R;
+  B.noalias() += KR * K.transpose();
+  P_ = 0.5 * (B + B.transpose());
   t_accept_ = t;
   rejections_ = 0;
   u.status = Status::ok;

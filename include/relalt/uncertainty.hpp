@@ -96,17 +96,40 @@ struct NoiseModel {
   }
 };
 
+namespace detail {
+
+/// True when C is finite and symmetric to 1e-9 relative to max |C_ij|.
+template <int N>
+inline bool is_symmetric(const Eigen::Matrix<double, N, N>& C) noexcept {
+  if (!C.allFinite()) return false;
+  return (C - C.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * C.cwiseAbs().maxCoeff();
+}
+
+}  // namespace detail
+
 /// True when C is finite, symmetric (to 1e-9 relative) and positive semi-definite (eigenvalues
 /// >= −1e-12 · max |C_ij|).
 template <int N>
 inline bool is_covariance(const Eigen::Matrix<double, N, N>& C) noexcept {
-  if (!C.allFinite()) return false;
+  if (!detail::is_symmetric(C)) return false;
   const double scale = C.cwiseAbs().maxCoeff();
   if (scale == 0.0) return true;
-  if ((C - C.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) return false;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es(
-      C, Eigen::EigenvaluesOnly);
-  return es.info() == Eigen::Success && es.eigenvalues().minCoeff() >= -1e-12 * scale;
+  const double tol = -1e-12 * scale;
+  // Cheaper answers first (per-frame calls): a diagonal matrix is its eigenvalues; a 2×2 has an
+  // accurate closed form. The 3×3 closed form loses up to ~2e-8·scale on the smallest eigenvalue
+  // (cancellation; LDLᵀ does no better on singular matrices), so it decides only when that
+  // eigenvalue is far from zero, and the iterative solver (backward stable) decides the rest —
+  // singular ones included (rank-deficient attitude noise is common).
+  if ((C - Eigen::Matrix<double, N, N>(C.diagonal().asDiagonal())).isZero(0.0))
+    return C.diagonal().minCoeff() >= tol;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es;
+  if constexpr (N == 2 || N == 3) {
+    es.computeDirect(C, Eigen::EigenvaluesOnly);
+    const double lo = es.eigenvalues().minCoeff();
+    if (N == 2 || std::abs(lo) >= 1e-6 * scale) return lo >= tol;  // NaN: iterative
+  }
+  es.compute(C, Eigen::EigenvaluesOnly);
+  return es.info() == Eigen::Success && es.eigenvalues().minCoeff() >= tol;
 }
 
 /// Status::ok, or Status::bad_covariance for a non-finite, asymmetric or indefinite block or a
@@ -190,64 +213,64 @@ inline Mat2 J_xy_uv(const Intrinsics& K, const Vec2& xy) noexcept {
   return J_xd_x.inverse() * J_xd_uv;  // 2×2 closed-form inverse; det > 0 checked by undistort
 }
 
-/// Fills e (status, h, depths, points, centroid) and J_y_z from normalized coordinates xy1, xy2
-/// with their Jacobians J_xy1_uv, J_xy2_uv; d_c is the unit normal in camera axes, n_ned the unit
-/// normal in NED.
+/// J_y_z at the solution of estimate() (altitude h, status ok) from the normalized coordinates
+/// xy1, xy2 with their Jacobians J_xy1_uv, J_xy2_uv; d_c is the unit normal in camera axes, n_ned
+/// the unit normal in NED.
 inline void linearize(const Vec2& xy1, const Mat2& J_xy1_uv, const Vec2& xy2, const Mat2& J_xy2_uv,
                       const Vec3& d_c, const Vec3& n_ned, const Mat3& C_cv, double length,
-                      const Vec3& p_c_ned, const AltitudeOptions& opt,
-                      EstimateJacobian* out) noexcept {
+                      double h, JacobianYZ* J_y_z) noexcept {
   const Vec3 s(xy1.x(), xy1.y(), 1.0), t(xy2.x(), xy2.y(), 1.0);
-  // The same unit bearings as unproject(), so the numbers equal estimate()'s bit for bit.
-  static_cast<Estimate&>(*out) = locate(s.normalized(), t.normalized(), d_c, C_cv, length, p_c_ned, opt);
-  if (out->status != Status::ok) return;
   const Mat3 C_vc = C_cv.transpose();
   const double sd = s.dot(d_c), td = t.dot(d_c);
   const Vec3 a = s / sd, b = t / td;
   const Vec3 w = a - b;
   const double wn2 = w.squaredNorm();
-  const double h = out->altitude;
 
-  Eigen::Matrix<double, 3, 2> J_s_xy = Eigen::Matrix<double, 3, 2>::Zero();
-  J_s_xy(0, 0) = 1.0;
-  J_s_xy(1, 1) = 1.0;
+  // Block by block: a depends on pixel 1 and the attitude only, b on pixel 2 and the attitude,
+  // so no product runs over the zero columns. J_s_xy (s = (x, y, 1)) selects the first two
+  // columns of (I − a·dᵀ)/(s·d).
+  using I = InputIndex;
+  using O = OutputIndex;
+  using Mat32 = Eigen::Matrix<double, 3, 2>;
   const Mat3 J_d_th = C_cv * skew(n_ned);
-  const Eigen::Matrix<double, 3, 2> J_a_uv = (Mat3::Identity() - a * d_c.transpose()) / sd * J_s_xy * J_xy1_uv;
-  const Eigen::Matrix<double, 3, 2> J_b_uv = (Mat3::Identity() - b * d_c.transpose()) / td * J_s_xy * J_xy2_uv;
-  const Mat3 J_a_th = -a * a.transpose() * J_d_th;
-  const Mat3 J_b_th = -b * b.transpose() * J_d_th;
+  const Mat32 J_a_uv = ((Mat3::Identity() - a * d_c.transpose()).leftCols<2>() / sd) * J_xy1_uv;
+  const Mat32 J_b_uv = ((Mat3::Identity() - b * d_c.transpose()).leftCols<2>() / td) * J_xy2_uv;
+  const Mat3 J_a_th = -a * (a.transpose() * J_d_th);
+  const Mat3 J_b_th = -b * (b.transpose() * J_d_th);
+  const Eigen::RowVector3d J_h_a = -h * w.transpose() / wn2;  // J_h_b = −J_h_a
 
-  // Intermediate m = [a; b] (6) and h, as functions of z.
-  Eigen::Matrix<double, 6, InputIndex::size> J_m_z = Eigen::Matrix<double, 6, InputIndex::size>::Zero();
-  J_m_z.block<3, 2>(0, InputIndex::pixel1) = J_a_uv;
-  J_m_z.block<3, 2>(3, InputIndex::pixel2) = J_b_uv;
-  J_m_z.block<3, 3>(0, InputIndex::attitude) = J_a_th;
-  J_m_z.block<3, 3>(3, InputIndex::attitude) = J_b_th;
-
-  const Eigen::RowVector3d J_h_a = -h * w.transpose() / wn2;
-  Eigen::Matrix<double, 1, InputIndex::size> J_h_z =
-      J_h_a * (J_m_z.topRows<3>() - J_m_z.bottomRows<3>());
-  J_h_z(InputIndex::length) = h / length;
-
-  JacobianYZ& J = out->J_y_z;
+  JacobianYZ& J = *J_y_z;
   J.setZero();
-  J.row(OutputIndex::altitude) = J_h_z;
-  const double an = a.norm(), bn = b.norm();
-  J.row(OutputIndex::depths) = an * J_h_z + h * (a.transpose() / an) * J_m_z.topRows<3>();
-  J.row(OutputIndex::depths + 1) = bn * J_h_z + h * (b.transpose() / bn) * J_m_z.bottomRows<3>();
+  auto J_h = J.row(O::altitude);
+  J_h.segment<2>(I::pixel1) = J_h_a * J_a_uv;
+  J_h.segment<2>(I::pixel2) = -J_h_a * J_b_uv;
+  J_h.segment<3>(I::attitude) = J_h_a * (J_a_th - J_b_th);
+  J_h(I::length) = h / length;
 
+  // λ1 = h‖a‖, λ2 = h‖b‖.
+  const double an = a.norm(), bn = b.norm();
+  const Eigen::RowVector3d ha_n = h * a.transpose() / an, hb_n = h * b.transpose() / bn;
+  J.row(O::depths) = an * J_h;
+  J.row(O::depths + 1) = bn * J_h;
+  J.block<1, 2>(O::depths, I::pixel1) += ha_n * J_a_uv;
+  J.block<1, 3>(O::depths, I::attitude) += ha_n * J_a_th;
+  J.block<1, 2>(O::depths + 1, I::pixel2) += hb_n * J_b_uv;
+  J.block<1, 3>(O::depths + 1, I::attitude) += hb_n * J_b_th;
+
+  // P = p_c + h·C_vc·a, Q = p_c + h·C_vc·b; the attitude also turns C_vc: −h·[C_vc·a]×.
   const Vec3 Ca = C_vc * a, Cb = C_vc * b;
-  auto J_P = J.block<3, InputIndex::size>(OutputIndex::point1, 0);
-  auto J_Q = J.block<3, InputIndex::size>(OutputIndex::point2, 0);
-  J_P = Ca * J_h_z + h * C_vc * J_m_z.topRows<3>();
-  J_Q = Cb * J_h_z + h * C_vc * J_m_z.bottomRows<3>();
-  J_P.block<3, 3>(0, InputIndex::attitude) -= h * skew(Ca);
-  J_Q.block<3, 3>(0, InputIndex::attitude) -= h * skew(Cb);
-  J_P.block<3, 3>(0, InputIndex::camera) = Mat3::Identity();
-  J_Q.block<3, 3>(0, InputIndex::camera) = Mat3::Identity();
-  J.block<3, InputIndex::size>(OutputIndex::centroid, 0) =
-      0.5 * (J.block<3, InputIndex::size>(OutputIndex::point1, 0) +
-             J.block<3, InputIndex::size>(OutputIndex::point2, 0));
+  const Mat3 hC_vc = h * C_vc;
+  auto J_P = J.block<3, I::size>(O::point1, 0);
+  auto J_Q = J.block<3, I::size>(O::point2, 0);
+  J_P.noalias() = Ca * J_h;
+  J_Q.noalias() = Cb * J_h;
+  J_P.block<3, 2>(0, I::pixel1) += hC_vc * J_a_uv;
+  J_Q.block<3, 2>(0, I::pixel2) += hC_vc * J_b_uv;
+  J_P.block<3, 3>(0, I::attitude) += hC_vc * J_a_th - h * skew(Ca);
+  J_Q.block<3, 3>(0, I::attitude) += hC_vc * J_b_th - h * skew(Cb);
+  J_P.block<3, 3>(0, I::camera) = Mat3::Identity();
+  J_Q.block<3, 3>(0, I::camera) = Mat3::Identity();
+  J.block<3, I::size>(O::centroid, 0) = 0.5 * (J_P + J_Q);
 }
 
 }  // namespace detail
@@ -260,41 +283,62 @@ inline EstimateJacobian estimate_jacobian(const Vec2& uv1, const Vec2& uv2, cons
                                           const Vec3& n_ned = Vec3::UnitZ(),
                                           const EstimateOptions& opt = {}) noexcept {
   EstimateJacobian r;
-  if (!(uv1.allFinite() && uv2.allFinite() && std::isfinite(length))) {
-    r.status = Status::non_finite_input;
-    return r;
-  }
+  static_cast<Estimate&>(r) = estimate(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
+  if (r.status != Status::ok) return r;  // J_y_z stays NaN
+  // estimate() succeeded, so the pose, the intrinsics and both pixels are valid: the same d_c and
+  // normalized coordinates again (cheap next to the Jacobian), and the linearization at its h.
   Vec3 d_c;
   Vec2 xy1, xy2;
-  Status s = detail::check_pose(K, C_cv, p_c_ned, n_ned, opt.rotation_tolerance, &d_c);
-  if (s == Status::ok && !(length > 0.0)) s = Status::bad_length;
-  if (s == Status::ok) s = undistort(K, uv1, &xy1);
-  if (s == Status::ok) s = undistort(K, uv2, &xy2);
-  if (s != Status::ok) {
-    r.status = s;
-    return r;
-  }
+  detail::check_pose(K, C_cv, p_c_ned, n_ned, opt.rotation_tolerance, &d_c);
+  undistort(K, uv1, &xy1);
+  undistort(K, uv2, &xy2);
   detail::linearize(xy1, detail::J_xy_uv(K, xy1), xy2, detail::J_xy_uv(K, xy2), d_c,
-                    n_ned.normalized(), C_cv, length, p_c_ned, opt.altitude, &r);
-  if (r.status != Status::ok) {
-    r.J_y_z.setConstant(std::numeric_limits<double>::quiet_NaN());
-  } else {
-    // The numbers are estimate()'s own: its fast path rounds differently from locate() (by
-    // ~1e-15 relative), and callers compare the two bit for bit. Same status (ok): estimate()'s
-    // statuses are the reference path's, which linearize() follows.
-    static_cast<Estimate&>(r) = estimate(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
-  }
+                    n_ned.normalized(), C_cv, length, r.altitude, &r.J_y_z);
   return r;
 }
 
-/// Σ_y = J_y_z Σ_z J_y_zᵀ, and its blocks, into `out` (whose J_y_z must be set).
+/// Σ_y = J_y_z Σ_z J_y_zᵀ, and its blocks, into `out` (whose J_y_z must be set, as
+/// estimate_jacobian() sets it). Uses the structure of J_y_z and Σ_z rather than two dense 12×11
+/// products (~4× fewer operations; test_uncertainty checks it against the dense product):
+/// Σ_z is block-diagonal; the camera position enters h and the depths not at all and P and Q
+/// through the identity; the centroid's rows are the mean of P's and Q's.
 inline void propagate(const NoiseModel& noise, EstimateWithCovariance* out) noexcept {
-  out->output_cov = out->J_y_z * noise.input_cov() * out->J_y_z.transpose();
-  out->output_cov = 0.5 * (out->output_cov + out->output_cov.transpose()).eval();
-  out->altitude_sigma = std::sqrt(out->output_cov(OutputIndex::altitude, OutputIndex::altitude));
-  out->depths_cov = out->output_cov.block<2, 2>(OutputIndex::depths, OutputIndex::depths);
-  out->points_cov = out->output_cov.block<6, 6>(OutputIndex::point1, OutputIndex::point1);
-  out->centroid_cov = out->output_cov.block<3, 3>(OutputIndex::centroid, OutputIndex::centroid);
+  using I = InputIndex;
+  using O = OutputIndex;
+  constexpr int kRows = O::centroid;   // h, λ1, λ2, P, Q
+  constexpr int kCols = I::camera;     // pixels, attitude, length
+  // Row-major copies, so that every entry of the symmetric S = (J·Σ)·Jᵀ is one contiguous dot
+  // product of length 8 and only the upper triangle is computed (Eigen's operator* would take
+  // its blocked GEMM path at this size, ~2× the instructions).
+  using Rows = Eigen::Matrix<double, kRows, kCols, Eigen::RowMajor>;
+  const Rows J = out->J_y_z.topLeftCorner<kRows, kCols>();
+  Rows JS;  // J · Σ, block by block
+  JS.middleCols<2>(I::pixel1).noalias() = J.middleCols<2>(I::pixel1) * noise.pixel1_cov;
+  JS.middleCols<2>(I::pixel2).noalias() = J.middleCols<2>(I::pixel2) * noise.pixel2_cov;
+  JS.middleCols<3>(I::attitude).noalias() = J.middleCols<3>(I::attitude) * noise.attitude_cov;
+  JS.col(I::length) = J.col(I::length) * (noise.length_sigma * noise.length_sigma);
+  Eigen::Matrix<double, kRows, kRows> S;
+  for (int i = 0; i < kRows; ++i)
+    for (int j = i; j < kRows; ++j) S(j, i) = S(i, j) = JS.row(i).dot(J.row(j));
+  const Mat3 Sc = 0.5 * (noise.camera_cov + noise.camera_cov.transpose());
+  S.block<3, 3>(O::point1, O::point1) += Sc;
+  S.block<3, 3>(O::point1, O::point2) += Sc;
+  S.block<3, 3>(O::point2, O::point1) += Sc;
+  S.block<3, 3>(O::point2, O::point2) += Sc;
+
+  OutputCov& M = out->output_cov;
+  M.topLeftCorner<kRows, kRows>() = S;
+  const Eigen::Matrix<double, kRows, 3> S_y_c =
+      0.5 * (S.middleCols<3>(O::point1) + S.middleCols<3>(O::point2));
+  M.block<kRows, 3>(0, O::centroid) = S_y_c;
+  M.block<3, kRows>(O::centroid, 0) = S_y_c.transpose();
+  const Mat3 S_cc = 0.5 * (S_y_c.middleRows<3>(O::point1) + S_y_c.middleRows<3>(O::point2));
+  M.block<3, 3>(O::centroid, O::centroid) = 0.5 * (S_cc + S_cc.transpose());
+
+  out->altitude_sigma = std::sqrt(M(O::altitude, O::altitude));
+  out->depths_cov = M.block<2, 2>(O::depths, O::depths);
+  out->points_cov = M.block<6, 6>(O::point1, O::point1);
+  out->centroid_cov = M.block<3, 3>(O::centroid, O::centroid);
 }
 
 /// estimate() with the first-order covariance of every output under `noise`.
