@@ -5,6 +5,7 @@ find_package(pybind11 3.0 CONFIG REQUIRED)
 pybind11_add_module(_core
   src/module.cpp
   src/common.cpp
+  src/image.cpp
   src/bind_estimator.cpp
   src/bind_uncertainty.cpp
   src/bind_filter.cpp

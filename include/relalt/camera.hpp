@@ -55,8 +55,13 @@ inline Vec2 distort(const std::array<double, 5>& k, const Vec2& xy,
   if (J_xd_x) {
     const double drho = 2.0 * k1 + r2 * (4.0 * k2 + 6.0 * k3 * r2);  // ∂ρ/∂(r²)·2
     const double off = drho * x * y + 2.0 * p1 * x + 2.0 * p2 * y;
-    (*J_xd_x) << rho + drho * x * x + 2.0 * p1 * y + 6.0 * p2 * x, off,
-                 off, rho + drho * y * y + 6.0 * p1 * y + 2.0 * p2 * x;
+    // Element by element, not Eigen's comma initializer: inlined through the Python module's
+    // LTO build (GCC 12), the comma form left three of the four entries unwritten.
+    Eigen::Matrix2d& J = *J_xd_x;
+    J(0, 0) = rho + drho * x * x + 2.0 * p1 * y + 6.0 * p2 * x;
+    J(0, 1) = off;
+    J(1, 0) = off;
+    J(1, 1) = rho + drho * y * y + 6.0 * p1 * y + 2.0 * p2 * x;
   }
   return d;
 }
