@@ -14,6 +14,8 @@
 // The bad-input matrix and its tests: docs/robustness.md.
 #pragma once
 
+#include <algorithm>
+
 #include "relalt/altitude.hpp"
 #include "relalt/camera.hpp"
 
@@ -202,7 +204,9 @@ inline bool kernel_scale(double x1, double y1, double x2, double y2, double c00,
   // a NaN or Inf in them); likewise ‖t‖.
   // Non-short-circuit &: no branches, and a NaN anywhere fails its comparison.
   // A ray at or above the horizon never passes, whatever min_cos says (NaN fails too).
-  const double cos_min = (min_cos > 0.0 ? min_cos : (min_cos == min_cos ? 0.0 : min_cos)) + kFastCosMargin;
+  // std::max(min_cos, 0): 0 for a negative min_cos, NaN stays NaN; one select, so the loop of
+  // estimate_batch() still vectorizes (a nested ?: here made it scalar).
+  const double cos_min = std::max(min_cos, 0.0) + kFastCosMargin;
   return (sn <= kFastMaxCoord) & (tn <= kFastMaxCoord) & (l >= kFastMinLength) & (l <= kFastMaxValue) &
          (sg > cos_min * (sn * gn)) & (tg > cos_min * (tn * gn)) &
          (wn > min_sep * stg * ign + kFastSepMargin * (sn * tg + tn * sg)) &
