@@ -2,6 +2,7 @@
 // result, and the attitude-noise helpers.
 #include <pybind11/stl.h>
 
+#include <array>
 #include <sstream>
 
 #include "common.hpp"
@@ -118,6 +119,12 @@ NoiseArgs parse_noise(py::handle pixel_sigma, py::handle pixel_cov, py::handle a
   return r;
 }
 
+/// estimate()'s parameters in order: the first six may be positional, the rest are keyword-only.
+constexpr std::array<const char*, 13> kEstimateArgs = {
+    "pixels", "intrinsics", "C_cv", "length", "camera_ned", "plane_normal_ned", "pixel_sigma",
+    "pixel_cov", "attitude_cov", "angle_sigmas", "angles", "length_sigma", "camera_cov"};
+constexpr std::size_t kEstimatePositional = 6, kEstimateRequired = 4;
+
 void clear_covariances(EstimateWithCovariance* e) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   e->altitude_sigma = nan;
@@ -164,21 +171,28 @@ void bind_uncertainty(py::module_& m) {
         return os.str();
       });
 
-  m.def("estimate", [](py::handle pixels, const Intrinsics& K, py::handle C_cv, py::handle length,
-                       py::handle camera_ned, py::handle plane_normal, py::handle pixel_sigma,
-                       py::handle pixel_cov, py::handle attitude_cov, py::handle angle_sigmas,
-                       py::handle angles, py::handle length_sigma, py::handle camera_cov) {
-    const DArray px = as_array(pixels, "pixels");
+  // Arguments parsed here rather than by pybind11: its keyword path looks every one of the 13
+  // names up in the kwargs dict (a new str each), ~1 µs per call with a single keyword.
+  {
+  py::options no_generated_signature;  // the docstring's first line is the real signature
+  no_generated_signature.disable_function_signatures();
+  m.def("estimate", [](py::args args, py::kwargs kwargs) {
+    std::array<py::handle, kEstimateArgs.size()> a{};  // null: not given
+    parse_arguments("estimate", kEstimateArgs.data(), kEstimateArgs.size(), kEstimatePositional, kEstimateRequired,
+                    args, kwargs, a.data());
+    const DArray px = as_array(a[0], "pixels");
     check_shape(px, "pixels", {2, 2});
     check_finite(px, "pixels");
-    const Mat3 C = rotation(C_cv, "C_cv");
-    const double l = finite_scalar(length, "length");
+    const Intrinsics& K = intrinsics_arg(a[1], "intrinsics");
+    const Mat3 C = rotation(a[2], "C_cv");
+    const double l = finite_scalar(a[3], "length");
     if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
-    const Vec3 p_c = vec3(camera_ned, "camera_ned");
-    const Vec3 n = vec3(plane_normal, "plane_normal_ned");
+    const Vec3 p_c = a[4] ? vec3(a[4], "camera_ned") : Vec3::Zero();
+    const Vec3 n = a[5] ? vec3(a[5], "plane_normal_ned") : Vec3::UnitZ();
     if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
-    const NoiseArgs noise = parse_noise(pixel_sigma, pixel_cov, attitude_cov, angle_sigmas, angles,
-                                        length_sigma, camera_cov);
+    const py::handle none = py::none();
+    auto opt = [&](std::size_t i) { return a[i] ? a[i] : none; };
+    const NoiseArgs noise = parse_noise(opt(6), opt(7), opt(8), opt(9), opt(10), opt(11), opt(12));
     const double* d = px.data();
     EstimateWithCovariance e;
     if (noise.any) {
@@ -191,11 +205,10 @@ void bind_uncertainty(py::module_& m) {
     if (e.status != Status::ok) raise_status(e.status, "estimate", "length, camera_ned, pixels and the intrinsics");
     if (!noise.any) clear_covariances(&e);
     return e;
-  }, py::arg("pixels"), py::arg("intrinsics"), py::arg("C_cv"), py::arg("length"),
-  py::arg("camera_ned") = py::make_tuple(0, 0, 0), py::arg("plane_normal_ned") = py::make_tuple(0, 0, 1),
-  py::kw_only(), py::arg("pixel_sigma") = py::none(), py::arg("pixel_cov") = py::none(),
-  py::arg("attitude_cov") = py::none(), py::arg("angle_sigmas") = py::none(), py::arg("angles") = py::none(),
-  py::arg("length_sigma") = py::none(), py::arg("camera_cov") = py::none(),
+  },
+  "estimate(pixels, intrinsics, C_cv, length, camera_ned=(0, 0, 0), plane_normal_ned=(0, 0, 1), *, "
+  "pixel_sigma=None, pixel_cov=None, attitude_cov=None, angle_sigmas=None, angles=None, "
+  "length_sigma=None, camera_cov=None) -> EstimateWithCovariance\n\n"
   "Relative altitude and target position from two pixels (2, 2) of a target of known length [m], "
   "with their first-order uncertainty.\n\n"
   "C_cv rotates NED into camera axes (see camera_from_ned). Raises ValueError naming a bad argument, "
@@ -211,6 +224,7 @@ void bind_uncertainty(py::module_& m) {
   "  length_sigma  σ of the target length [m]\n"
   "  camera_cov    (3, 3) covariance of camera_ned [m²]\n"
   "Returns an EstimateWithCovariance (.altitude_sigma, .depths_cov, .points_cov, .centroid_cov, ...).");
+  }  // the generated signatures are back on for the rest
 
   m.def("attitude_jacobian_angles", [](py::handle r, py::handle p, py::handle y, py::handle az, py::handle el) {
     return Eigen::Matrix<double, 3, 5>(attitude_jacobian_angles(

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <string_view>
 
 namespace relalt::bind {
 
@@ -69,6 +70,38 @@ void shape_error(const DArray& a, const char* name, const char* expected) {
 }
 
 bool nonzero(const Vec3& v) { return (v.array() != 0.0).any(); }
+
+void parse_arguments(const char* fn, const char* const* names, std::size_t n, std::size_t max_positional,
+                     std::size_t required, const py::args& args, const py::kwargs& kwargs, py::handle* out) {
+  const std::size_t np = args.size();
+  if (np > max_positional)
+    throw py::type_error(std::string(fn) + "() takes at most " + std::to_string(max_positional) +
+                         " positional arguments (" + std::to_string(np) + " given)");
+  for (std::size_t i = 0; i < n; ++i) out[i] = i < np ? args[i] : py::handle();
+  for (const auto& item : kwargs) {
+    Py_ssize_t len = 0;
+    const char* key = PyUnicode_AsUTF8AndSize(item.first.ptr(), &len);
+    if (!key) throw py::error_already_set();
+    const std::string_view k(key, static_cast<std::size_t>(len));
+    std::size_t i = 0;
+    while (i < n && k != names[i]) ++i;
+    if (i == n)
+      throw py::type_error(std::string(fn) + "() got an unexpected keyword argument '" + std::string(k) + "'");
+    if (out[i])
+      throw py::type_error(std::string(fn) + "() got multiple values for argument '" + std::string(k) + "'");
+    out[i] = item.second;
+  }
+  for (std::size_t i = 0; i < required; ++i)
+    if (!out[i])
+      throw py::type_error(std::string(fn) + "() missing required argument '" + names[i] + "'");
+}
+
+const Intrinsics& intrinsics_arg(py::handle obj, const char* name) {
+  if (!py::isinstance<Intrinsics>(obj))
+    throw py::type_error(std::string(name) + " must be a relalt.Intrinsics, got " +
+                         std::string(py::str(py::type::handle_of(obj).attr("__name__"))));
+  return obj.cast<const Intrinsics&>();
+}
 
 void check_finite(const DArray& a, const char* name) {
   const double* p = a.data();

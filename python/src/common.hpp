@@ -7,6 +7,7 @@
 
 #include <initializer_list>
 
+#include "relalt/camera.hpp"
 #include "relalt/frames.hpp"
 #include "relalt/status.hpp"
 
@@ -25,6 +26,16 @@ void check_shape(const DArray& a, const char* name, std::initializer_list<py::ss
 
 /// ValueError "<name> must have shape <expected>, got (...)" (for arguments taking several shapes).
 [[noreturn]] void shape_error(const DArray& a, const char* name, const char* expected);
+
+/// Python's own argument binding for a function taking `names` (the first `max_positional` may be
+/// positional, the first `required` must be given): out[i] is the object passed for names[i], or
+/// a null handle. TypeError as Python words it for too many positional arguments, an unknown or
+/// repeated keyword, a missing required argument. One pass over the keywords actually given.
+void parse_arguments(const char* fn, const char* const* names, std::size_t n, std::size_t max_positional,
+                     std::size_t required, const py::args& args, const py::kwargs& kwargs, py::handle* out);
+
+/// obj as a relalt.Intrinsics; TypeError naming `name` otherwise.
+const Intrinsics& intrinsics_arg(py::handle obj, const char* name);
 
 /// Not the zero vector (a tiny one is fine: only the direction of a plane normal matters).
 bool nonzero(const Vec3& v);

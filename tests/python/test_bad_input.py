@@ -546,3 +546,34 @@ def test_every_layout_reads_the_same_numbers(fn, name, tag):
 )
 def test_batch_layouts_read_the_same_numbers(name, variant):
     assert_same(call("estimate_batch", **{name: variant}), call("estimate_batch"))
+
+
+# ---- estimate()'s own argument parsing (it binds its arguments itself, for speed) --------------
+
+@pytest.mark.parametrize("args, kwargs, match", [
+    ((PX,), {}, "missing required argument 'intrinsics'"),
+    ((PX, K, C), {}, "missing required argument 'length'"),
+    ((PX, K, C, 1.5), dict(foo=1), "unexpected keyword argument 'foo'"),
+    ((PX, K, C, 1.5), dict(pixels=PX), "multiple values for argument 'pixels'"),
+    ((PX, K, C, 1.5, (0, 0, 0)), dict(camera_ned=(0, 0, 0)), "multiple values for argument 'camera_ned'"),
+    ((PX, K, C, 1.5, (0, 0, 0), (0, 0, 1), 0.5), {}, "at most 6 positional arguments"),
+    ((), dict(intrinsics=K, C_cv=C, length=1.5), "missing required argument 'pixels'"),
+])
+def test_estimate_argument_binding_errors(args, kwargs, match):
+    with pytest.raises(TypeError, match=match):
+        relalt.estimate(*args, **kwargs)
+    still_works()
+
+
+def test_estimate_positional_and_keyword_calls_agree():
+    p_c, n = np.array([10.0, -5.0, -60.0]), np.array([0.0, 0.05, 1.0])
+    ref = relalt.estimate(PX, K, C, 1.5, p_c, n, pixel_sigma=0.5)
+    for r in (relalt.estimate(PX, K, C, 1.5, p_c, plane_normal_ned=n, pixel_sigma=0.5),
+              relalt.estimate(pixel_sigma=0.5, plane_normal_ned=n, camera_ned=p_c, length=1.5, C_cv=C,
+                              intrinsics=K, pixels=PX),
+              relalt.estimate(PX, K, C_cv=C, length=1.5, camera_ned=p_c, plane_normal_ned=n, pixel_sigma=0.5)):
+        assert_same(r, ref)
+        np.testing.assert_array_equal(r.centroid_cov, ref.centroid_cov)
+    # The defaults are (0, 0, 0) and (0, 0, 1), given or not.
+    assert_same(relalt.estimate(PX, K, C, 1.5), relalt.estimate(PX, K, C, 1.5, (0, 0, 0), (0, 0, 1)))
+    assert np.isnan(relalt.estimate(PX, K, C, 1.5).altitude_sigma)
