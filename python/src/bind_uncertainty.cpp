@@ -31,6 +31,26 @@ void check_sigmas(const DArray& a, const char* name) {
     if (a.data()[i] < 0) throw py::value_error(std::string(name) + " must be >= 0");
 }
 
+/// Σ_θ from σ of (roll, pitch, yaw[, azimuth, elevation]) `sigmas` at `angles` [rad]; ValueError
+/// naming `name` or angles.
+Mat3 attitude_cov_arg(py::handle sigmas, const char* name, py::handle angles) {
+  const DArray s = as_array(sigmas, name);
+  if (!(s.ndim() == 1 && (s.shape(0) == 3 || s.shape(0) == 5)))
+    throw py::value_error(std::string(name) + " must have shape (5,) (roll, pitch, yaw, azimuth, elevation) "
+                          "or (3,) (roll, pitch, yaw), got " + shape_str(s));
+  check_sigmas(s, name);
+  const DArray a = as_array(angles, "angles");
+  check_shape(a, "angles", {s.shape(0)});
+  check_finite(a, "angles");
+  Eigen::Matrix<double, 5, 1> sig = Eigen::Matrix<double, 5, 1>::Zero();
+  double ang[5] = {0, 0, 0, 0, 0};
+  for (py::ssize_t i = 0; i < s.shape(0); ++i) {
+    sig(i) = s.data()[i];
+    ang[i] = a.data()[i];
+  }
+  return attitude_cov_from_angles(ang[0], ang[1], ang[2], ang[3], ang[4], sig);
+}
+
 struct NoiseArgs {
   bool any = false;
   NoiseModel model;
@@ -84,23 +104,9 @@ NoiseArgs parse_noise(py::handle pixel_sigma, py::handle pixel_cov, py::handle a
   }
   if (!angle_sigmas.is_none()) {
     r.any = true;
-    const DArray s = as_array(angle_sigmas, "angle_sigmas");
-    if (!(s.ndim() == 1 && (s.shape(0) == 3 || s.shape(0) == 5)))
-      throw py::value_error("angle_sigmas must have shape (5,) (roll, pitch, yaw, azimuth, elevation) or (3,) "
-                            "(roll, pitch, yaw), got " + shape_str(s));
-    check_sigmas(s, "angle_sigmas");
     if (angles.is_none())
       throw py::value_error("angle_sigmas needs angles=(roll, pitch, yaw[, azimuth, elevation]) [rad]");
-    const DArray a = as_array(angles, "angles");
-    check_shape(a, "angles", {s.shape(0)});
-    check_finite(a, "angles");
-    Eigen::Matrix<double, 5, 1> sig = Eigen::Matrix<double, 5, 1>::Zero();
-    double ang[5] = {0, 0, 0, 0, 0};
-    for (py::ssize_t i = 0; i < s.shape(0); ++i) {
-      sig(i) = s.data()[i];
-      ang[i] = a.data()[i];
-    }
-    m.attitude_cov = attitude_cov_from_angles(ang[0], ang[1], ang[2], ang[3], ang[4], sig);
+    m.attitude_cov = attitude_cov_arg(angle_sigmas, "angle_sigmas", angles);
   } else if (!angles.is_none()) {
     throw py::value_error("angles is only used with angle_sigmas");
   }
@@ -235,20 +241,7 @@ void bind_uncertainty(py::module_& m) {
   "unit error of (roll, pitch, yaw, azimuth, elevation) [rad].");
 
   m.def("attitude_cov_from_angles", [](py::handle angles, py::handle sigmas) {
-    const DArray s = as_array(sigmas, "sigmas");
-    if (!(s.ndim() == 1 && (s.shape(0) == 3 || s.shape(0) == 5)))
-      throw py::value_error("sigmas must have shape (5,) or (3,), got " + shape_str(s));
-    check_sigmas(s, "sigmas");
-    const DArray a = as_array(angles, "angles");
-    check_shape(a, "angles", {s.shape(0)});
-    check_finite(a, "angles");
-    Eigen::Matrix<double, 5, 1> sig = Eigen::Matrix<double, 5, 1>::Zero();
-    double ang[5] = {0, 0, 0, 0, 0};
-    for (py::ssize_t i = 0; i < s.shape(0); ++i) {
-      sig(i) = s.data()[i];
-      ang[i] = a.data()[i];
-    }
-    return attitude_cov_from_angles(ang[0], ang[1], ang[2], ang[3], ang[4], sig);
+    return attitude_cov_arg(sigmas, "sigmas", angles);
   }, py::arg("angles"), py::arg("sigmas"),
   "Covariance (3, 3) of δθ (NED axes) from independent σ of (roll, pitch, yaw[, azimuth, elevation]) "
   "[rad] at those angles [rad].");
