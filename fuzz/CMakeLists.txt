@@ -25,9 +25,8 @@ endfunction()
 
 relalt_fuzzer(fuzz_estimate)   # estimate(), estimate_batch(), localize_flat()
 relalt_fuzzer(fuzz_camera)     # project(), unproject() with distortion
-# Later rooms, one line each when they land (harness fuzz/<name>.cpp + seeds fuzz/corpus/<name>/):
-#   relalt_fuzzer(fuzz_telemetry)   # telemetry buffer: insert/query, interpolation, CSV parsing
-#   relalt_fuzzer(fuzz_tracker)     # tracker update on synthetic images of fuzzed size/content
+relalt_fuzzer(fuzz_telemetry)  # TelemetryBuffer: push/at/at_frame/clear/set_options against a shadow copy
+relalt_fuzzer(fuzz_tracker)    # Tracker init/update on synthetic frames of fuzzed size, type and content
 
 # The list scripts/fuzz.sh runs.
 get_property(_fuzzers GLOBAL PROPERTY RELALT_FUZZERS)

@@ -48,7 +48,12 @@ Status TelemetryBuffer::push(const TelemetrySample& s) noexcept {
   if (!(std::isfinite(s.t) && s.q_vb.coeffs().allFinite() && std::isfinite(s.azimuth) &&
         std::isfinite(s.elevation) && s.p_ned.allFinite() && !std::isinf(s.altitude)))
     return Status::non_finite_input;
-  const double n = s.q_vb.norm();
+  Eigen::Vector4d q = s.q_vb.coeffs();
+  double n = q.norm();
+  if (!std::isfinite(n)) {  // |q|² overflowed (a coefficient beyond ~1e154): scale it down first
+    q /= q.cwiseAbs().maxCoeff();
+    n = q.norm();
+  }
   if (!(n > 1e-12)) return Status::bad_rotation;
   if (size_ && !(s.t > newest_time())) return Status::bad_time;
   const std::size_t cap = buf_.size();
@@ -61,7 +66,7 @@ Status TelemetryBuffer::push(const TelemetrySample& s) noexcept {
     head_ = (head_ + 1) % cap;
   }
   buf_[slot] = s;
-  buf_[slot].q_vb.coeffs() /= n;
+  buf_[slot].q_vb.coeffs() = q / n;
   return Status::ok;
 }
 
@@ -70,6 +75,13 @@ namespace {
 double wrap_pi(double a) noexcept {
   a = std::remainder(a, 2.0 * M_PI);  // [−π, π]
   return a <= -M_PI ? a + 2.0 * M_PI : a;
+}
+
+/// a + s·(b − a) for s in [0, 1]; when b − a overflows (a and b of opposite signs beyond
+/// DBL_MAX/2) the weighted sum (1 − s)·a + s·b instead, which cannot. NaN if either is NaN.
+double lerp(double a, double b, double s) noexcept {
+  const double d = b - a;
+  return std::isfinite(d) ? a + s * d : (1.0 - s) * a + s * b;
 }
 
 }  // namespace
@@ -104,17 +116,19 @@ TelemetryState TelemetryBuffer::at(double t) const noexcept {
   }
   const TelemetrySample& a = sample(lo - 1);  // lo >= 1 since t > oldest
   const double span = b.t - a.t;
-  if (span > opt_.max_gap) {
+  if (span > opt_.max_gap || !std::isfinite(span)) {  // (an infinite span with max_gap = inf or NaN)
     r.status = Status::telemetry_gap;
     return r;
   }
   const double s = (t - a.t) / span;
   r.status = Status::ok;
   r.q_vb = a.q_vb.slerp(s, b.q_vb);
-  r.azimuth = a.azimuth + s * wrap_pi(b.azimuth - a.azimuth);
-  r.elevation = a.elevation + s * (b.elevation - a.elevation);
-  r.p_ned = a.p_ned + s * (b.p_ned - a.p_ned);
-  r.altitude = a.altitude + s * (b.altitude - a.altitude);  // NaN if either is NaN
+  double daz = b.azimuth - a.azimuth;
+  if (!std::isfinite(daz)) daz = wrap_pi(b.azimuth) - wrap_pi(a.azimuth);  // overflowed: wrap each first
+  r.azimuth = a.azimuth + s * wrap_pi(daz);
+  r.elevation = lerp(a.elevation, b.elevation, s);
+  for (int k = 0; k < 3; ++k) r.p_ned[k] = lerp(a.p_ned[k], b.p_ned[k], s);
+  r.altitude = lerp(a.altitude, b.altitude, s);  // NaN if either is NaN
   return r;
 }
 

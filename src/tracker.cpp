@@ -595,6 +595,8 @@ const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
   if (!(fin(o.lk_epsilon) && o.lk_epsilon > 0.0 && o.lk_epsilon <= 1.0)) return "lk_epsilon must be in (0, 1]";
   if (!(fin(o.min_eigen) && o.min_eigen > 0.0)) return "min_eigen must be > 0";
   if (!(fin(o.fb_threshold) && o.fb_threshold > 0.0)) return "fb_threshold must be > 0";
+  // (Unbounded, a non-converging alignment ran affine_iterations times: seconds per frame at 2^16.)
+  if (!(o.affine_iterations >= 1 && o.affine_iterations <= 100)) return "affine_iterations must be in [1, 100]";
   if (!(o.template_size >= 7 && o.template_size <= 101 && odd(o.template_size)))
     return "template_size must be odd, in [7, 101]";
   if (!(fin(o.min_quality) && o.min_quality >= -1.0 && o.min_quality < 1.0))
@@ -687,9 +689,13 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
         continue;
       }
       const cv::Point2f integer = corners[0];
-      cv::cornerSubPix(grey, corners, cv::Size(o.subpix_half_window, o.subpix_half_window),
-                       cv::Size(-1, -1),
-                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 0.001));
+      // cornerSubPix needs a crop of at least 2·subpix_half_window + 5 pixels a side (it throws
+      // otherwise); a crop cut that short by a small frame keeps the integer corner.
+      const int subpix_min = 2 * o.subpix_half_window + 5;
+      if (grey.cols >= subpix_min && grey.rows >= subpix_min)
+        cv::cornerSubPix(grey, corners, cv::Size(o.subpix_half_window, o.subpix_half_window),
+                         cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 0.001));
       // cornerSubPix may wander off a weak corner: keep the integer one then.
       cv::Point2f q = corners[0];
       if (!(std::abs(q.x - integer.x) <= o.subpix_half_window && std::abs(q.y - integer.y) <= o.subpix_half_window))

@@ -12,9 +12,10 @@
 //   bracketing samples k, k+1 with t_k <= t <= t_k+1, s = (t − t_k)/(t_k+1 − t_k):
 //     attitude  q = slerp(q_k, q_k+1, s) (shortest arc)  — exact for a constant body rate
 //     azimuth   az_k + s·wrap(az_k+1 − az_k)  (wrap into (−π, π]: crossing ±π takes the short way)
-//     elevation, position, altitude: linear (altitude NaN if either sample lacks it)
+//     elevation, position, altitude: linear (altitude NaN if either sample lacks it), without
+//     overflow for samples near ±DBL_MAX: a status ok result is always finite
 //   t outside [oldest, newest] or the buffer empty → Status::stale_telemetry;
-//   t_k+1 − t_k > max_gap                          → Status::telemetry_gap;
+//   t_k+1 − t_k > max_gap (or infinite)            → Status::telemetry_gap;
 //   a sample not later than the newest (non-increasing time stamps) → push() returns
 //   Status::bad_time and the buffer is unchanged.
 // Fixed-capacity ring buffer: allocation only in the constructor; a push into a full buffer

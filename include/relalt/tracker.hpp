@@ -11,7 +11,9 @@
 //
 // init(): each seed is refined to the strongest Shi–Tomasi corner within seed_radius
 // (cv::goodFeaturesToTrack with a disc mask, then cv::cornerSubPix, as in the paper) — the corner
-// itself must lie within the radius — and must pass the minimum-eigenvalue test below.
+// itself must lie within the radius — and must pass the minimum-eigenvalue test below. (In a crop
+// smaller than cornerSubPix needs, 2·subpix_half_window + 5 px a side — a frame that small, or a
+// seed at its edge with a small seed_radius — the integer corner is kept.)
 //
 // What happens per frame, per point (cost independent of the frame size)
 //   1. Predict: last position + last frame-to-frame motion (constant velocity). A lost point
@@ -130,7 +132,7 @@ struct TrackerOptions {
   double fb_threshold = 0.5;  ///< px: forward–backward error above this → lost
   bool predict = true;        ///< constant-velocity prediction (off: the last position)
   bool affine_refine = true;  ///< refine LK's result by affine alignment to a key window
-  int affine_iterations = 10;     ///< iteration cap of that alignment
+  int affine_iterations = 10;     ///< iteration cap of that alignment, in [1, 100]
   double rekey_deformation = 0.1; ///< new key window when the key's affine deformation exceeds this
 
   // --- appearance and re-acquisition ---

@@ -750,7 +750,7 @@ TEST(TrackerErrors, BadInputIsAStatusNotACrash) {
 TEST(TrackerErrors, BadOptionsAreReported) {
   EXPECT_EQ(Tracker::validate(TrackerOptions{}), TrackStatus::ok);
   EXPECT_STREQ(Tracker::describe_options(TrackerOptions{}), "");
-  std::vector<TrackerOptions> bad(10);
+  std::vector<TrackerOptions> bad(12);
   bad[0].window = 20;
   bad[1].window = 3;
   bad[2].max_level = -1;
@@ -762,6 +762,8 @@ TEST(TrackerErrors, BadOptionsAreReported) {
   bad[8].seed_radius = -1;
   bad[9].template_size = 61;  // more than the ROI keeps around the LK search at max_level 0:
   bad[9].max_level = 0;       // (21/2 + 2)·2⁰ = 12 < 61/2 + 1
+  bad[10].affine_iterations = 0;
+  bad[11].affine_iterations = 1 << 16;  // unbounded, this took seconds per frame (fuzz_tracker)
   const cv::Mat img(100, 100, CV_8UC1, cv::Scalar(0));
   for (size_t i = 0; i < bad.size(); ++i) {
     EXPECT_EQ(Tracker::validate(bad[i]), TrackStatus::bad_options) << i;
