@@ -116,7 +116,9 @@ TelemetryState TelemetryBuffer::at(double t) const noexcept {
   }
   const TelemetrySample& a = sample(lo - 1);  // lo >= 1 since t > oldest
   const double span = b.t - a.t;
-  if (span > opt_.max_gap || !std::isfinite(span)) {  // (an infinite span with max_gap = inf or NaN)
+  // Fails closed: a NaN max_gap (options not valid()) allows no gap at all; an infinite span is
+  // a gap even when max_gap is inf.
+  if (!(span <= opt_.max_gap) || !std::isfinite(span)) {
     r.status = Status::telemetry_gap;
     return r;
   }

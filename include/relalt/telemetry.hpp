@@ -15,7 +15,7 @@
 //     elevation, position, altitude: linear (altitude NaN if either sample lacks it), without
 //     overflow for samples near ±DBL_MAX: a status ok result is always finite
 //   t outside [oldest, newest] or the buffer empty → Status::stale_telemetry;
-//   t_k+1 − t_k > max_gap (or infinite)            → Status::telemetry_gap;
+//   t_k+1 − t_k > max_gap (or infinite, or max_gap NaN) → Status::telemetry_gap;
 //   a sample not later than the newest (non-increasing time stamps) → push() returns
 //   Status::bad_time and the buffer is unchanged.
 // Fixed-capacity ring buffer: allocation only in the constructor; a push into a full buffer

@@ -166,3 +166,18 @@ TEST(Telemetry, OptionsValidity) {
   o.latency = -0.01;  // a clock that runs behind: allowed
   EXPECT_TRUE(o.valid());
 }
+
+TEST(Telemetry, InvalidMaxGapFailsClosed) {
+  // Options that are not valid() (a NaN max_gap) never let the buffer interpolate across a gap;
+  // a sample's own time still answers with that sample. An infinite max_gap allows any finite gap.
+  TelemetryOptions nan_gap;
+  nan_gap.max_gap = std::numeric_limits<double>::quiet_NaN();
+  ASSERT_FALSE(nan_gap.valid());
+  const TelemetryBuffer a = constant_rate(0.5, 0.0, 0.0, 0.1, 5, nan_gap);
+  EXPECT_EQ(a.at(0.15).status, Status::telemetry_gap);
+  EXPECT_EQ(a.at(0.2).status, Status::ok);
+  TelemetryOptions inf_gap;
+  inf_gap.max_gap = std::numeric_limits<double>::infinity();
+  const TelemetryBuffer b = constant_rate(0.5, 0.0, 0.0, 10.0, 3, inf_gap);
+  EXPECT_EQ(b.at(15.0).status, Status::ok);
+}
