@@ -25,8 +25,8 @@ Intrinsics make_intrinsics(py::handle fx, py::handle fy, py::handle cx, py::hand
   K.fy = finite_scalar(fy, "fy");
   K.cx = finite_scalar(cx, "cx");
   K.cy = finite_scalar(cy, "cy");
-  if (!(K.fx > 0)) throw py::value_error("fx must be > 0, got " + std::to_string(K.fx));
-  if (!(K.fy > 0)) throw py::value_error("fy must be > 0, got " + std::to_string(K.fy));
+  if (!(K.fx > 0)) throw py::value_error("fx must be > 0, got " + num(K.fx));
+  if (!(K.fy > 0)) throw py::value_error("fy must be > 0, got " + num(K.fy));
   const DArray d = as_array(dist, "distortion");
   if (!(d.ndim() == 1 && (d.size() == 4 || d.size() == 5)) && !(d.ndim() == 2 && d.size() == 5))
     throw py::value_error("distortion must hold 4 or 5 OpenCV coefficients (k1, k2, p1, p2[, k3]), got shape " +
@@ -220,7 +220,7 @@ void bind_estimator(py::module_& m) {
     check_finite(b, "bearings");
     const Mat3 C = rotation(C_cv, "C_cv");
     const double l = finite_scalar(length, "length");
-    if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
+    if (!(l > 0)) throw py::value_error("length must be > 0, got " + num(l));
     const Vec3 n = vec3(plane_normal, "plane_normal_ned");
     if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const double* d = b.data();
@@ -305,7 +305,7 @@ void bind_estimator(py::module_& m) {
     const Vec2 uv = vec2(pixel, "pixel");
     const Mat3 C = rotation(C_cv, "C_cv");
     const double h = finite_scalar(altitude, "altitude");
-    if (!(h > 0)) throw py::value_error("altitude must be > 0, got " + std::to_string(h));
+    if (!(h > 0)) throw py::value_error("altitude must be > 0, got " + num(h));
     const Vec3 n = vec3(plane_normal, "plane_normal_ned");
     if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");
     const Fix f = localize_flat(uv, K, C, h, vec3(camera_ned, "camera_ned"), n);

@@ -192,7 +192,7 @@ void bind_uncertainty(py::module_& m) {
     const Intrinsics& K = intrinsics_arg(a[1], "intrinsics");
     const Mat3 C = rotation(a[2], "C_cv");
     const double l = finite_scalar(a[3], "length");
-    if (!(l > 0)) throw py::value_error("length must be > 0, got " + std::to_string(l));
+    if (!(l > 0)) throw py::value_error("length must be > 0, got " + num(l));
     const Vec3 p_c = a[4] ? vec3(a[4], "camera_ned") : Vec3::Zero();
     const Vec3 n = a[5] ? vec3(a[5], "plane_normal_ned") : Vec3::UnitZ();
     if (!nonzero(n)) throw py::value_error("plane_normal_ned must be non-zero");

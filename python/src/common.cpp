@@ -1,6 +1,7 @@
 #include "common.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -69,6 +70,12 @@ void shape_error(const DArray& a, const char* name, const char* expected) {
   throw py::value_error(std::string(name) + " must have shape " + expected + ", got " + shape_str(a));
 }
 
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 bool nonzero(const Vec3& v) { return (v.array() != 0.0).any(); }
 
 void parse_arguments(const char* fn, const char* const* names, std::size_t n, std::size_t max_positional,
@@ -121,7 +128,7 @@ double finite_scalar(py::handle obj, const char* name) {
     if (overflow) throw py::value_error(std::string(name) + " must be finite, got a number beyond the float64 range");
     throw py::type_error(std::string(name) + " must be a real number");
   }
-  if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(v));
+  if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite, got " + num(v));
   return v;
 }
 

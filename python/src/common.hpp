@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 
 #include <initializer_list>
+#include <string>
 
 #include "relalt/camera.hpp"
 #include "relalt/frames.hpp"
@@ -36,6 +37,9 @@ void parse_arguments(const char* fn, const char* const* names, std::size_t n, st
 
 /// obj as a relalt.Intrinsics; TypeError naming `name` otherwise.
 const Intrinsics& intrinsics_arg(py::handle obj, const char* name);
+
+/// A number for an error message: %g (6 significant digits: "0", "-2", "1e-317", "inf").
+std::string num(double v);
 
 /// Not the zero vector (a tiny one is fine: only the direction of a plane normal matters).
 bool nonzero(const Vec3& v);

@@ -577,3 +577,11 @@ def test_estimate_positional_and_keyword_calls_agree():
     # The defaults are (0, 0, 0) and (0, 0, 1), given or not.
     assert_same(relalt.estimate(PX, K, C, 1.5), relalt.estimate(PX, K, C, 1.5, (0, 0, 0), (0, 0, 1)))
     assert np.isnan(relalt.estimate(PX, K, C, 1.5).altitude_sigma)
+
+
+def test_messages_print_the_number_given():
+    # "%g", not std::to_string's fixed six decimals ("-2.000000", "0.000000" for 1e-317).
+    with pytest.raises(ValueError, match=r"length must be > 0, got -2$"):
+        relalt.estimate(PX, K, C, -2.0)
+    with pytest.raises(ValueError, match=r"fx must be > 0, got -1e-317$"):
+        relalt.Intrinsics(-1e-317, 800, 320, 240)
