@@ -597,6 +597,8 @@ const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
   if (!(fin(o.fb_threshold) && o.fb_threshold > 0.0)) return "fb_threshold must be > 0";
   // (Unbounded, a non-converging alignment ran affine_iterations times: seconds per frame at 2^16.)
   if (!(o.affine_iterations >= 1 && o.affine_iterations <= 100)) return "affine_iterations must be in [1, 100]";
+  // NaN never re-keyed and a negative value re-keyed every frame.
+  if (!(fin(o.rekey_deformation) && o.rekey_deformation > 0.0)) return "rekey_deformation must be > 0";
   if (!(o.template_size >= 7 && o.template_size <= 101 && odd(o.template_size)))
     return "template_size must be odd, in [7, 101]";
   if (!(fin(o.min_quality) && o.min_quality >= -1.0 && o.min_quality < 1.0))

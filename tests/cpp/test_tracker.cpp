@@ -750,7 +750,7 @@ TEST(TrackerErrors, BadInputIsAStatusNotACrash) {
 TEST(TrackerErrors, BadOptionsAreReported) {
   EXPECT_EQ(Tracker::validate(TrackerOptions{}), TrackStatus::ok);
   EXPECT_STREQ(Tracker::describe_options(TrackerOptions{}), "");
-  std::vector<TrackerOptions> bad(12);
+  std::vector<TrackerOptions> bad(14);
   bad[0].window = 20;
   bad[1].window = 3;
   bad[2].max_level = -1;
@@ -764,6 +764,8 @@ TEST(TrackerErrors, BadOptionsAreReported) {
   bad[9].max_level = 0;       // (21/2 + 2)·2⁰ = 12 < 61/2 + 1
   bad[10].affine_iterations = 0;
   bad[11].affine_iterations = 1 << 16;  // unbounded, this took seconds per frame (fuzz_tracker)
+  bad[12].rekey_deformation = NAN;
+  bad[13].rekey_deformation = -0.1;
   const cv::Mat img(100, 100, CV_8UC1, cv::Scalar(0));
   for (size_t i = 0; i < bad.size(); ++i) {
     EXPECT_EQ(Tracker::validate(bad[i]), TrackStatus::bad_options) << i;
