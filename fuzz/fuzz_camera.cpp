@@ -32,9 +32,7 @@ struct Case {
 
 void dump() {
   const Case& c = g_case;
-  std::fprintf(stderr, "K: fx=%.17g fy=%.17g cx=%.17g cy=%.17g dist=(%.17g, %.17g, %.17g, %.17g, %.17g)\n",
-               c.K.fx, c.K.fy, c.K.cx, c.K.cy, c.K.distortion[0], c.K.distortion[1], c.K.distortion[2],
-               c.K.distortion[3], c.K.distortion[4]);
+  ::relalt::fuzz::print_intrinsics(c.K);
   std::fprintf(stderr, "uv=(%.17g, %.17g) X=(%.17g, %.17g, %.17g)\n", c.uv.x(), c.uv.y(), c.X.x(), c.X.y(), c.X.z());
 }
 }  // namespace

@@ -97,9 +97,7 @@ struct Case {
 
 void dump() {
   const Case& c = g_case;
-  std::fprintf(stderr, "K: fx=%.17g fy=%.17g cx=%.17g cy=%.17g dist=(%.17g, %.17g, %.17g, %.17g, %.17g)\n",
-               c.K.fx, c.K.fy, c.K.cx, c.K.cy, c.K.distortion[0], c.K.distortion[1], c.K.distortion[2],
-               c.K.distortion[3], c.K.distortion[4]);
+  ::relalt::fuzz::print_intrinsics(c.K);
   std::fprintf(stderr, "C_cv:");
   for (int k = 0; k < 9; ++k) std::fprintf(stderr, " %.17g", c.C_cv(k / 3, k % 3));
   std::fprintf(stderr, "\nuv1=(%.17g, %.17g) uv2=(%.17g, %.17g) length=%.17g\n", c.uv1.x(), c.uv1.y(), c.uv2.x(),

@@ -20,6 +20,8 @@
 #include <cstring>
 #include <limits>
 
+#include "relalt/camera.hpp"
+
 namespace relalt::fuzz {
 
 inline constexpr double kSpecial[] = {
@@ -105,6 +107,13 @@ inline bool same(double a, double b) {
 
 /// Set by a harness: prints the decoded inputs of the current run when a property fails.
 inline void (*g_dump)() = nullptr;
+
+/// One line "K: fx=… dist=(…)" on stderr, for the harnesses' dump().
+inline void print_intrinsics(const Intrinsics& K) {
+  std::fprintf(stderr, "K: fx=%.17g fy=%.17g cx=%.17g cy=%.17g dist=(%.17g, %.17g, %.17g, %.17g, %.17g)\n",
+               K.fx, K.fy, K.cx, K.cy, K.distortion[0], K.distortion[1], K.distortion[2],
+               K.distortion[3], K.distortion[4]);
+}
 
 }  // namespace relalt::fuzz
 
