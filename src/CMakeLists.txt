@@ -5,6 +5,7 @@ add_library(relalt STATIC
   telemetry.cpp
   sim.cpp
   tracker.cpp
+  tracker_seed.cpp
   pipeline.cpp
 )
 add_library(relalt::relalt ALIAS relalt)

@@ -9,6 +9,8 @@
 #include <cstring>
 #include <vector>
 
+#include "tracker_seed.hpp"
+
 namespace relalt {
 
 namespace {
@@ -19,6 +21,11 @@ constexpr double kLkEigenFloor = 1e-5;  // passed to OpenCV's LK (see Impl::lk)
 // and is off by 1–2 px after an exposure change, which the gain-invariant alignment is not;
 // beyond this the alignment is taken to have found another optimum.
 constexpr double kMaxAlignMove = 3.0;
+// Consecutive key-alignment failures after which the key is replaced (see Impl::track).
+constexpr int kRekeyAfterFailures = 3;
+// A frame whose look (see Look) differs from its key's by more than this factor in some
+// direction is not aligned to the key; one sharper by more than this gives a new key.
+constexpr double kBlurMismatch = 1.25;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -129,6 +136,48 @@ double ncc_at(const cv::Mat& buffer, const cv::Point& buffer_origin, const cv::S
   return (c * sts - st * ss) / std::sqrt(vt * vs);
 }
 
+/// How sharp a window² patch looks, direction by direction: its structure tensor over its grey
+/// variance (so an exposure change — gain, offset — leaves it unchanged), at integer pixel
+/// (ix, iy) of a pyramid level 0 (image and Scharr derivatives). Motion blur along u lowers the
+/// energy along u, uᵀ·T·u; defocus lowers it in every direction.
+struct Look {
+  double xx = 0, xy = 0, yy = 0;  // normalized tensor; all 0: not measured
+  double along(double ux, double uy) const { return xx * ux * ux + 2 * xy * ux * uy + yy * uy * uy; }
+};
+
+Look look(const cv::Mat& I, const cv::Mat& D, int ix, int iy, int window) {
+  Look l;
+  const int hw = window / 2;
+  if (ix - hw < 0 || iy - hw < 0 || ix + hw >= I.cols || iy + hw >= I.rows) return l;
+  double s = 0, ss = 0;
+  for (int y = iy - hw; y <= iy + hw; ++y) {
+    const uchar* r = I.ptr<uchar>(y);
+    const short* d = D.ptr<short>(y);
+    for (int x = ix - hw; x <= ix + hw; ++x) {
+      const double gx = d[2 * x], gy = d[2 * x + 1];
+      l.xx += gx * gx, l.xy += gx * gy, l.yy += gy * gy;
+      s += r[x];
+      ss += static_cast<double>(r[x]) * r[x];
+    }
+  }
+  const double n = static_cast<double>(window) * window, var = ss / n - (s / n) * (s / n);
+  const double k = var > 1e-9 ? 1.0 / (32.0 * 32.0 * n * var) : 0.0;
+  l.xx *= k, l.xy *= k, l.yy *= k;
+  return l;
+}
+
+/// Smallest and largest ratio of `a`'s energy to `b`'s over eight directions (0 and ∞ when
+/// either is unmeasured).
+void look_ratios(const Look& a, const Look& b, double* lo, double* hi) {
+  *lo = std::numeric_limits<double>::infinity(), *hi = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double t = k * M_PI / 8, ux = std::cos(t), uy = std::sin(t);
+    const double ea = a.along(ux, uy), eb = b.along(ux, uy);
+    const double r = eb > 0 ? ea / eb : (ea > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+    *lo = std::min(*lo, r), *hi = std::max(*hi, r);
+  }
+}
+
 /// Key window for the affine alignment (see Tracker::Impl::align_key).
 struct Key {
   bool valid = false;
@@ -136,6 +185,7 @@ struct Key {
   std::vector<float> SD;  // 6 steepest-descent values per pixel
   cv::Matx66d Hinv;
   cv::Matx22d M = cv::Matx22d::eye();  // deformation key → current frame
+  Look look;              // of the frame it was cut from
 };
 
 struct PointTrack {
@@ -152,6 +202,8 @@ struct PointTrack {
   cv::Point2d templ_pt;         // the point inside the template (template pixel coordinates)
   cv::Mat search_grey, match;   // re-acquisition scratch
   Key key;
+  detail::Blob blob;            // refine = blob: the blob re-centred on every frame
+  int align_failures = 0;       // consecutive frames whose key alignment failed
   TrackedPoint out;             // last reported
 };
 
@@ -172,6 +224,9 @@ struct Tracker::Impl {
   std::vector<uchar> lk_status{1};
   std::vector<float> lk_err{1};
   std::vector<float> sample;  // align_key scratch: window² samples
+  detail::BlobScratch blob_scratch;
+  // Fixed per track from init(): refine offset, trackability and isotropy of each point.
+  std::array<TrackedPoint, 2> seed_info;
 
   cv::TermCriteria criteria() const {
     return cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.lk_iterations,
@@ -270,6 +325,7 @@ struct Tracker::Impl {
       for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
     if (cv::invert(H, key.Hinv, cv::DECOMP_CHOLESKY) == 0.0) return false;
     key.M = cv::Matx22d::eye();
+    key.look = look(I0, D0, static_cast<int>(std::lround(ax)), static_cast<int>(std::lround(ay)), opt.window);
     key.valid = true;
     return true;
   }
@@ -374,7 +430,9 @@ struct Tracker::Impl {
       cx += dc[0];
       cy += dc[1];
       M = M * Ai;
-      if (dc[0] * dc[0] + dc[1] * dc[1] < 1e-6) {
+      // Converged at a hundredth of a pixel: on a blurred, noisy or JPEG'd frame Gauss–Newton
+      // settles to that and then dithers; a tighter test declares such frames failures.
+      if (dc[0] * dc[0] + dc[1] * dc[1] < 1e-4) {
         converged = true;
         break;
       }
@@ -455,6 +513,10 @@ struct Tracker::Impl {
   }
 
   void publish(PointTrack& p) {
+    const TrackedPoint& si = seed_info[static_cast<size_t>(&p - pts.data())];
+    p.out.refine_offset = si.refine_offset;
+    p.out.trackability = si.trackability;
+    p.out.isotropy = si.isotropy;
     p.out.state = p.state;
     p.out.cause = p.state == PointState::lost ? p.cause : LossCause::none;
     p.out.position = p.pos;
@@ -492,8 +554,23 @@ struct Tracker::Impl {
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
     if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
-    bool aligned = false;
-    if (opt.affine_refine) aligned = align_key(p, cur, x, &x);
+    // The key alignment only where this frame is as sharp as the key's, direction by direction.
+    // Aligning a patch to a key blurred differently is biased — the window's content is not
+    // symmetric about the point, and the alignment trades position for a better fit of the blur
+    // (0.2 px for a 9 px smear) — while LK from the previous frame, blurred much like this one,
+    // is not. So a frame whose look differs from the key's by more than kBlurMismatch in some
+    // direction keeps LK's position, and the key is only re-anchored on frames that match it.
+    bool aligned = false, mismatch = true, sharper = false;
+    if (opt.affine_refine && p.key.valid) {
+      const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
+                            static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
+      double lo = 0, hi = 0;
+      look_ratios(now, p.key.look, &lo, &hi);
+      mismatch = !(lo >= 1.0 / kBlurMismatch && hi <= kBlurMismatch);
+      sharper = lo >= 1.0 / kBlurMismatch && hi > kBlurMismatch;  // sharper somewhere, blurrier nowhere
+      if (!mismatch) aligned = align_key(p, cur, x, &x);
+    }
+    recentre_blob(p, cur, &x);
     // After the refinement, which may move the point by up to a pixel.
     if (!inside(x, frame_size)) return lose(p, LossCause::left_frame, pred);
     const double q = quality(p, cur, x);
@@ -508,7 +585,18 @@ struct Tracker::Impl {
     p.frames_lost = 0;
     p.prev = 1 - p.prev;
     if (q >= opt.template_update_quality && fb <= opt.template_update_fb) store_template(p, cur, x);
-    if (opt.affine_refine && (!aligned || deformation(p.key) > opt.rekey_deformation)) make_key(p, cur, x);
+    // A new key: where this frame's alignment converged and the key's appearance has changed by
+    // more than rekey_deformation; where this frame is sharper than the key (a click on a
+    // blurred first frame gets a sharp key as soon as one comes); or after kRekeyAfterFailures
+    // matching frames in a row that failed to align (the key no longer looks like the point).
+    // A single failure keeps the key: re-keying there would bake that frame's error into all
+    // later ones.
+    if (!mismatch) p.align_failures = aligned ? 0 : p.align_failures + 1;
+    if (opt.affine_refine && ((aligned && deformation(p.key) > opt.rekey_deformation) || sharper ||
+                              p.align_failures >= kRekeyAfterFailures || !p.key.valid)) {
+      make_key(p, cur, x);
+      p.align_failures = 0;
+    }
   }
 
   /// Re-acquisition attempt for a lost point whose prediction is p.pos.
@@ -532,6 +620,7 @@ struct Tracker::Impl {
       else
         make_key(p, cur, x);
     }
+    recentre_blob(p, cur, &x);
     const double eig = self_eigen(cur, x);
     if (!(eig >= opt.min_eigen)) return;
     p.out.quality = peak;
@@ -547,6 +636,18 @@ struct Tracker::Impl {
     p.cause = LossCause::none;
     p.frames_lost = 0;
     p.prev = 1 - p.prev;
+  }
+
+  /// refine = blob: move *x (full frame) to the blob's weighted centre measured in roi, when
+  /// that is within the blob's radius (at least 1.5 px) of it; otherwise leave it — a blob
+  /// centre that far from the aligned patch is a neighbour or clutter, not this blob.
+  void recentre_blob(const PointTrack& p, const Roi& roi, cv::Point2d* x) {
+    if (opt.refine != Refine::blob || p.blob.polarity == 0) return;
+    cv::Point2d c;
+    const cv::Point2d guess(x->x - roi.origin.x, x->y - roi.origin.y);
+    if (!detail::blob_centre(roi.core, guess, p.blob, opt.blob_min_contrast, &blob_scratch, &c)) return;
+    c += cv::Point2d(roi.origin.x, roi.origin.y);
+    if (cv::norm(c - *x) <= std::max(1.5, p.blob.radius) && inside(c, frame_size)) *x = c;
   }
 
   /// Prediction for a point that was already lost before this frame.
@@ -580,12 +681,24 @@ Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
   auto odd = [](int v) { return v % 2 == 1; };
   auto fin = [](double v) { return std::isfinite(v); };
+  if (!(o.refine == Refine::none || o.refine == Refine::corner || o.refine == Refine::blob))
+    return "refine must be none, corner or blob";
   if (!(fin(o.seed_radius) && o.seed_radius >= 0.0 && o.seed_radius <= 200.0))
     return "seed_radius must be in [0, 200] px";
   if (!(fin(o.corner_quality) && o.corner_quality > 0.0 && o.corner_quality < 1.0))
     return "corner_quality must be in (0, 1)";
   if (!(o.corner_block_size >= 2 && o.corner_block_size <= 31)) return "corner_block_size must be in [2, 31]";
   if (!(o.subpix_half_window >= 1 && o.subpix_half_window <= 30)) return "subpix_half_window must be in [1, 30]";
+  if (!(fin(o.corner_ambiguity) && o.corner_ambiguity > 0.0 && o.corner_ambiguity <= 1.0))
+    return "corner_ambiguity must be in (0, 1]";
+  if (!(fin(o.blob_max_radius) && o.blob_max_radius >= 1.0 && o.blob_max_radius <= 50.0))
+    return "blob_max_radius must be in [1, 50] px";
+  if (!(fin(o.blob_min_contrast) && o.blob_min_contrast > 0.0 && o.blob_min_contrast <= 255.0))
+    return "blob_min_contrast must be in (0, 255]";
+  if (!(fin(o.min_isotropy) && o.min_isotropy >= 0.0 && o.min_isotropy <= 1.0))
+    return "min_isotropy must be in [0, 1]";
+  if (!(fin(o.suggest_radius) && o.suggest_radius >= 0.0 && o.suggest_radius <= 100.0))
+    return "suggest_radius must be in [0, 100] px";
   if (!(fin(o.min_separation) && o.min_separation >= 0.0)) return "min_separation must be >= 0";
   if (!(o.window >= 5 && o.window <= 63 && odd(o.window))) return "window must be odd, in [5, 63]";
   if (!(o.max_level >= 0 && o.max_level <= 5)) return "max_level must be in [0, 5]";
@@ -615,6 +728,9 @@ const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
   // The template must fit in the ROI margin left around the LK search.
   if (o.template_size / 2 + 1 > (o.window / 2 + 2) * (1 << o.max_level))
     return "template_size must be <= (window/2 + 2)·2^max_level·2 − 3";
+  // The blob's window must fit in the ROI margin left around the LK search, like the template.
+  if (o.refine == Refine::blob && detail::blob_window_radius(o.blob_max_radius) + 1 > (o.window / 2 + 2) * (1 << o.max_level))
+    return "blob_max_radius too large for the ROI: need 1.5·blob_max_radius + 7 <= (window/2 + 2)·2^max_level";
   return "";
 }
 
@@ -629,6 +745,7 @@ int Tracker::roi_size() const noexcept { return impl_->S; }
 void Tracker::reset() noexcept {
   impl_->initialized = false;
   impl_->last = TrackResult{};
+  impl_->seed_info = {};
   for (PointTrack& p : impl_->pts) {
     p.state = PointState::lost;
     p.cause = LossCause::not_initialized;
@@ -665,68 +782,71 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
     m.allocate();
     const TrackerOptions& o = m.opt;
     cv::Point2d refined[2];
-    bool good[2] = {false, false};
-    cv::Mat grey, mask;
-    std::vector<cv::Point2f> corners;
+    bool good[2] = {true, true};
+    TrackStatus failure = TrackStatus::ok;  // the first seed's failure
+    auto refuse = [&](int i, LossCause cause, TrackStatus st) {
+      good[i] = false;
+      res.points[i].cause = cause;
+      if (failure == TrackStatus::ok) failure = st;
+    };
+    // 1. What each seed becomes: itself, or an explicitly requested refinement.
     for (int i = 0; i < 2; ++i) {
-      // Crop: the seed disc plus the margins goodFeaturesToTrack and cornerSubPix read.
-      const int margin = o.corner_block_size / 2 + o.subpix_half_window + 2;
-      const int rad = static_cast<int>(std::ceil(o.seed_radius));
-      const cv::Point c(static_cast<int>(std::lround(seeds[i].x)), static_cast<int>(std::lround(seeds[i].y)));
-      const cv::Rect r = cv::Rect(c.x - rad - margin, c.y - rad - margin, 2 * (rad + margin) + 1,
-                                  2 * (rad + margin) + 1) &
-                         cv::Rect(0, 0, frame.cols, frame.rows);
-      grey.create(r.size(), CV_8U);
-      to_grey(frame, r, grey);
-      mask = cv::Mat::zeros(r.size(), CV_8U);
-      const cv::Point2d sc(seeds[i].x - r.x, seeds[i].y - r.y);
-      for (int y = 0; y < mask.rows; ++y)
-        for (int x = 0; x < mask.cols; ++x)
-          if ((x - sc.x) * (x - sc.x) + (y - sc.y) * (y - sc.y) <= o.seed_radius * o.seed_radius)
-            mask.at<uchar>(y, x) = 255;
-      corners.clear();
-      cv::goodFeaturesToTrack(grey, corners, 1, o.corner_quality, 1.0, mask, o.corner_block_size, false);
-      if (corners.empty()) {
-        res.points[i].cause = LossCause::no_corner;
+      PointTrack& p = m.pts[static_cast<size_t>(i)];
+      p.blob = detail::Blob{};
+      p.align_failures = 0;
+      refined[i] = seeds[i];
+      LossCause cause = LossCause::none;
+      if (o.refine == Refine::corner) {
+        cause = detail::refine_corner(frame, seeds[i], o, &refined[i]);
+        if (cause != LossCause::none) refuse(i, cause, TrackStatus::no_corner_near_seed);
+      } else if (o.refine == Refine::blob) {
+        cause = detail::refine_blob(frame, seeds[i], o, &refined[i], &p.blob, &m.blob_scratch);
+        if (cause != LossCause::none) refuse(i, cause, TrackStatus::no_blob_at_seed);
+      }
+      if (cause != LossCause::none) continue;
+      if (!inside(refined[i], frame.size())) {
+        refuse(i, o.refine == Refine::blob ? LossCause::no_blob : LossCause::no_corner,
+               o.refine == Refine::blob ? TrackStatus::no_blob_at_seed : TrackStatus::no_corner_near_seed);
         continue;
       }
-      const cv::Point2f integer = corners[0];
-      // cornerSubPix needs a crop of at least 2·subpix_half_window + 5 pixels a side (it throws
-      // otherwise); a crop cut that short by a small frame keeps the integer corner.
-      const int subpix_min = 2 * o.subpix_half_window + 5;
-      if (grey.cols >= subpix_min && grey.rows >= subpix_min)
-        cv::cornerSubPix(grey, corners, cv::Size(o.subpix_half_window, o.subpix_half_window),
-                         cv::Size(-1, -1),
-                         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 0.001));
-      // cornerSubPix may wander off a weak corner: keep the integer one then.
-      cv::Point2f q = corners[0];
-      if (!(std::abs(q.x - integer.x) <= o.subpix_half_window && std::abs(q.y - integer.y) <= o.subpix_half_window))
-        q = integer;
-      refined[i] = cv::Point2d(static_cast<double>(q.x) + r.x, static_cast<double>(q.y) + r.y);
       res.points[i].position = refined[i];
-      // The corner itself must lie within the radius (1 px of slack for the sub-pixel step):
-      // the rim of the disc may hold the tail of a corner's response from outside it.
-      good[i] = inside(refined[i], frame.size()) && cv::norm(refined[i] - seeds[i]) <= o.seed_radius + 1.0;
-      if (!good[i]) res.points[i].cause = LossCause::no_corner;
+      res.points[i].refine_offset = refined[i] - seeds[i];
     }
     if (good[0] && good[1] && cv::norm(refined[0] - refined[1]) < o.min_separation) {
       res.status = TrackStatus::seeds_coincide;
+      reset();
       return res;
     }
-    for (int i = 0; i < 2 && good[0] && good[1]; ++i) {
+    // 2. Each point's patch must be trackable: not flat, not a straight edge. A refused point
+    //    stays where it was given; the result suggests the most trackable spot nearby.
+    for (int i = 0; i < 2; ++i) {
+      if (!good[i]) continue;
       PointTrack& p = m.pts[static_cast<size_t>(i)];
       p.prev = 0;
       m.build(frame, refined[i], p.roi[0]);
       const double eig = m.self_eigen(p.roi[0], refined[i]);
-      res.points[i].min_eigen = eig;
-      if (!(eig >= o.min_eigen)) {
-        good[i] = false;
-        res.points[i].cause = LossCause::low_texture;
+      TrackedPoint& out = res.points[i];
+      out.min_eigen = eig;
+      detail::Tensor ten;
+      const cv::Point2d local(refined[i].x - p.roi[0].origin.x, refined[i].y - p.roi[0].origin.y);
+      if (detail::structure_tensor(p.roi[0].pyramid[1], local, o.window, &ten)) {
+        out.trackability = ten.lmin;
+        out.isotropy = ten.isotropy();
+      }
+      // Flat: no gradient in any direction; an edge: gradient in one direction only (the
+      // smallest eigenvalue too small, or too small against the largest).
+      const bool flat = !(ten.lmax >= o.min_eigen);
+      const bool edge = !flat && !(eig >= o.min_eigen && out.isotropy >= o.min_isotropy);
+      if (flat || edge) {
+        refuse(i, flat ? LossCause::low_texture : LossCause::edge, TrackStatus::untrackable_seed);
+        const cv::Point2d q = detail::most_trackable(p.roi[0].pyramid[1], local, o.suggest_radius, o.window,
+                                                     o.min_eigen, o.min_isotropy);
+        if (finite(q)) out.suggestion = q + cv::Point2d(p.roi[0].origin.x, p.roi[0].origin.y);
         continue;
       }
       if (o.affine_refine) m.make_key(p, p.roi[0], refined[i]);
       if (!m.store_template(p, p.roi[0], refined[i])) {
-        // A corner too close to the edge for a full template: take what the buffer holds.
+        // A point too close to the edge for a full template: take what the buffer holds.
         const int h = o.template_size / 2;
         const cv::Point bo = p.roi[0].origin;
         const cv::Point cc(static_cast<int>(std::lround(refined[i].x)) - bo.x,
@@ -738,10 +858,11 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
     if (!(good[0] && good[1])) {
       for (int i = 0; i < 2; ++i)
         if (good[i]) res.points[i].cause = LossCause::not_initialized;
-      res.status = TrackStatus::no_corner_near_seed;
+      res.status = failure;
       reset();
       return res;
     }
+    m.seed_info = res.points;
     for (int i = 0; i < 2; ++i) {
       PointTrack& p = m.pts[static_cast<size_t>(i)];
       p.pos = refined[i];
@@ -814,6 +935,8 @@ const char* to_string(TrackStatus s) noexcept {
     case TrackStatus::no_corner_near_seed: return "no_corner_near_seed";
     case TrackStatus::seeds_coincide: return "seeds_coincide";
     case TrackStatus::internal_error: return "internal_error";
+    case TrackStatus::untrackable_seed: return "untrackable_seed";
+    case TrackStatus::no_blob_at_seed: return "no_blob_at_seed";
   }
   return "unknown";
 }
@@ -839,6 +962,18 @@ const char* to_string(LossCause s) noexcept {
     case LossCause::fb_error: return "fb_error";
     case LossCause::low_quality: return "low_quality";
     case LossCause::not_found: return "not_found";
+    case LossCause::edge: return "edge";
+    case LossCause::ambiguous_corner: return "ambiguous_corner";
+    case LossCause::no_blob: return "no_blob";
+  }
+  return "unknown";
+}
+
+const char* to_string(Refine s) noexcept {
+  switch (s) {
+    case Refine::none: return "none";
+    case Refine::corner: return "corner";
+    case Refine::blob: return "blob";
   }
   return "unknown";
 }
@@ -852,9 +987,13 @@ const char* describe(TrackStatus s) noexcept {
     case TrackStatus::bad_frame_type: return "frames must be 8-bit grey (CV_8UC1) or BGR (CV_8UC3)";
     case TrackStatus::frame_size_changed: return "the frame size differs from the one given to init(); call init() again";
     case TrackStatus::bad_seed: return "a seed point is not finite or lies outside the frame";
-    case TrackStatus::no_corner_near_seed: return "no trackable corner near a seed point: pick a textured point or raise seed_radius";
-    case TrackStatus::seeds_coincide: return "both seed points refine to the same corner";
+    case TrackStatus::no_corner_near_seed:
+      return "refine=corner: no unambiguous corner within seed_radius of a seed point (or two of similar strength)";
+    case TrackStatus::seeds_coincide: return "the two points are closer than min_separation";
     case TrackStatus::internal_error: return "an OpenCV call failed (e.g. out of memory); the tracker was reset";
+    case TrackStatus::untrackable_seed:
+      return "a seed point's patch is flat or a straight edge and cannot be tracked: pick a textured spot (see the suggestion)";
+    case TrackStatus::no_blob_at_seed: return "refine=blob: no closed bright or dark blob under a seed point";
   }
   return "unknown status";
 }

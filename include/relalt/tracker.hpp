@@ -9,11 +9,26 @@
 //   points are read (and, for BGR, converted to grey).
 //   This room uses nothing of the estimator: it knows pixels, not cameras.
 //
-// init(): each seed is refined to the strongest Shi–Tomasi corner within seed_radius
-// (cv::goodFeaturesToTrack with a disc mask, then cv::cornerSubPix, as in the paper) — the corner
-// itself must lie within the radius — and must pass the minimum-eigenvalue test below. (In a crop
-// smaller than cornerSubPix needs, 2·subpix_half_window + 5 px a side — a frame that small, or a
-// seed at its edge with a small seed_radius — the integer corner is kept.)
+// init(): a seed is a PHYSICAL point — the end of a bar, a dot, a lamp, a marking — and the target's
+// length is the distance between those points: moving a seed by δ px biases h by ≈ δ/ℓ_px
+// (DESIGN §2). So the seed is tracked exactly where it was given, unless refinement is asked for
+// (TrackerOptions::refine), which is bounded and reported (TrackedPoint::refine_offset):
+//   none    (default) the seed is the point, to sub-pixel: the patch centred on it is tracked.
+//   corner  the paper's Shi–Tomasi refinement (cv::goodFeaturesToTrack in a disc of seed_radius,
+//           default 2 px, then cv::cornerSubPix), only when the corner is unambiguous: no second
+//           corner of at least corner_ambiguity × its strength within seed_radius +
+//           subpix_half_window (the reach of cornerSubPix's window).
+//   blob    the intensity-weighted centre of the bright or dark blob under the seed (a dot, a
+//           light, a circular marker) of radius ≤ blob_max_radius; tracked as a blob centre: each
+//           frame the tracked position is re-centred on the blob's weighted centre (background
+//           subtracted, iterated), which stays on the blob's centre under scale change, blur and
+//           exposure change, where a patch's best correlation may not.
+// Then the point's patch (the LK window) must be trackable: the smallest eigenvalue of its
+// structure tensor at least min_eigen (not flat), and the ratio of the smallest to the largest
+// at least min_isotropy (not a straight edge: the aperture problem, where the point could slide
+// along the edge). A point that fails is refused (status untrackable_seed, cause low_texture or
+// edge) and never moved: TrackedPoint::suggestion gives the most trackable spot within
+// suggest_radius of it, for the user to choose.
 //
 // What happens per frame, per point (cost independent of the frame size)
 //   1. Predict: last position + last frame-to-frame motion (constant velocity). A lost point
@@ -85,9 +100,18 @@ enum class TrackStatus : std::uint8_t {
   bad_frame_type,       ///< not CV_8UC1 or CV_8UC3
   frame_size_changed,   ///< frame size differs from the size given to init()
   bad_seed,             ///< a seed is non-finite or outside the frame
-  no_corner_near_seed,  ///< no trackable Shi–Tomasi corner within seed_radius of a seed
-  seeds_coincide,       ///< both seeds refine to the same corner
+  no_corner_near_seed,  ///< refine = corner: no unambiguous corner within seed_radius (no_corner / ambiguous_corner)
+  seeds_coincide,       ///< both points (after refinement) closer than min_separation
   internal_error,       ///< an OpenCV call threw (e.g. out of memory); the tracker is reset
+  untrackable_seed,     ///< a seed's patch is flat or a straight edge (cause low_texture / edge)
+  no_blob_at_seed,      ///< refine = blob: no closed bright or dark blob under a seed
+};
+
+/// What init() does to a seed before tracking it (see the header comment).
+enum class Refine : std::uint8_t {
+  none = 0,  ///< the seed is the point
+  corner,    ///< an unambiguous Shi–Tomasi corner within seed_radius
+  blob,      ///< the weighted centre of the blob under the seed, re-centred every frame
 };
 
 /// Per-point state.
@@ -101,7 +125,7 @@ enum class PointState : std::uint8_t {
 enum class LossCause : std::uint8_t {
   none = 0,
   not_initialized,  ///< init() did not succeed
-  no_corner,        ///< init(): no trackable corner near this seed
+  no_corner,        ///< init(), refine = corner: no corner within seed_radius of this seed
   low_texture,      ///< minimum eigenvalue of the LK window below min_eigen
   lk_failed,        ///< LK reported failure (window left its pyramid, or no convergence)
   left_frame,       ///< the tracked position is outside the frame
@@ -109,15 +133,24 @@ enum class LossCause : std::uint8_t {
   fb_error,         ///< forward–backward error above fb_threshold
   low_quality,      ///< NCC with the template below min_quality
   not_found,        ///< still lost: the re-acquisition search found no match ≥ threshold
+  edge,             ///< init(): the seed's patch is a straight edge (aperture problem)
+  ambiguous_corner, ///< init(), refine = corner: two corners of similar strength near the seed
+  no_blob,          ///< init(), refine = blob: no closed blob of enough contrast under the seed
 };
 
 struct TrackerOptions {
-  // --- init(): seed refinement (goodFeaturesToTrack + cornerSubPix, as in the paper) ---
-  double seed_radius = 10.0;     ///< px: strongest Shi–Tomasi corner within this radius of a seed
-  double corner_quality = 0.01;  ///< goodFeaturesToTrack qualityLevel (relative to the strongest)
-  int corner_block_size = 3;     ///< goodFeaturesToTrack blockSize
-  int subpix_half_window = 5;    ///< cornerSubPix winSize (half side; the window is 2·this+1)
-  double min_separation = 2.0;   ///< px: refined points closer than this → seeds_coincide
+  // --- init(): what a seed becomes (see the header comment) ---
+  Refine refine = Refine::none;  ///< none: the seed is the point; corner; blob
+  double seed_radius = 2.0;      ///< px, corner: the corner must lie within this radius of the seed
+  double corner_quality = 0.01;  ///< corner: goodFeaturesToTrack qualityLevel (relative to the strongest)
+  int corner_block_size = 3;     ///< corner: goodFeaturesToTrack blockSize
+  int subpix_half_window = 5;    ///< corner: cornerSubPix winSize (half side; the window is 2·this+1)
+  double corner_ambiguity = 0.5; ///< corner: a second corner this strong (relative) nearby → ambiguous
+  double blob_max_radius = 12.0; ///< px, blob: largest blob radius (the blob must close within it)
+  double blob_min_contrast = 12.0; ///< grey levels, blob: blob peak vs its surround
+  double min_isotropy = 0.05;    ///< smallest/largest structure-tensor eigenvalue below this → edge
+  double suggest_radius = 10.0;  ///< px: where a refused seed's suggestion is looked for
+  double min_separation = 2.0;   ///< px: points closer than this → seeds_coincide
 
   // --- update(): Lucas–Kanade on ROIs ---
   int window = 21;            ///< LK window side (odd)
@@ -161,6 +194,19 @@ struct TrackedPoint {
   /// LK's minimum eigenvalue (min_eigen's units) at the previous position; NaN if not measured.
   double min_eigen = std::numeric_limits<double>::quiet_NaN();
   int frames_lost = 0;  ///< consecutive frames lost, 0 when tracking or reacquired
+  /// px: what init()'s refinement moved the seed by (point − seed); (0, 0) with refine = none.
+  /// The same in every frame of a track; NaN when init() did not get that far.
+  cv::Point2d refine_offset{std::numeric_limits<double>::quiet_NaN(),
+                            std::numeric_limits<double>::quiet_NaN()};
+  /// Trackability of the point's patch at init(): the smallest eigenvalue of the structure
+  /// tensor of the LK window (min_eigen's units) ...
+  double trackability = std::numeric_limits<double>::quiet_NaN();
+  /// ... and its ratio to the largest, in [0, 1] (≈ 0 on a straight edge, 1 on a dot).
+  double isotropy = std::numeric_limits<double>::quiet_NaN();
+  /// init() refused this seed (untrackable_seed): the most trackable spot within suggest_radius,
+  /// for the user to consider; NaN otherwise. Never used by the tracker itself.
+  cv::Point2d suggestion{std::numeric_limits<double>::quiet_NaN(),
+                         std::numeric_limits<double>::quiet_NaN()};
 };
 
 struct TrackResult {
@@ -190,9 +236,10 @@ class Tracker {
   /// Name and constraint of the first invalid field ("" when the options are valid).
   static const char* describe_options(const TrackerOptions& options) noexcept;
 
-  /// Refines both seeds to the strongest Shi–Tomasi corner within seed_radius (sub-pixel) and
-  /// starts tracking them. On failure the tracker is left uninitialized and the result says
-  /// which seed failed (state lost, cause no_corner / low_texture).
+  /// Starts tracking the two seeds: as given (refine = none) or refined (corner, blob), after
+  /// checking that each patch is trackable. On failure the tracker is left uninitialized and the
+  /// result says which seed failed and why (state lost; cause low_texture / edge / no_corner /
+  /// ambiguous_corner / no_blob; suggestion for an untrackable seed).
   TrackResult init(const cv::Mat& frame, const cv::Point2d& p1, const cv::Point2d& p2) noexcept;
 
   /// Tracks both points into `frame`. On an error status nothing changes and the points are
@@ -215,6 +262,7 @@ class Tracker {
 const char* to_string(TrackStatus s) noexcept;
 const char* to_string(PointState s) noexcept;
 const char* to_string(LossCause s) noexcept;
+const char* to_string(Refine s) noexcept;
 /// One sentence a user can act on.
 const char* describe(TrackStatus s) noexcept;
 

@@ -10,6 +10,7 @@
 
 #include "common.hpp"
 #include "image.hpp"
+#include "track_error.hpp"
 #include "relalt/pipeline.hpp"
 
 namespace relalt::bind {
@@ -80,6 +81,15 @@ void bind_pipeline(py::module_& m) {
       }, "(2, 2) [[u1, v1], [u2, v2]] px")
       .def_property_readonly("states", [](const R& r) { return py::make_tuple(r.points[0].state, r.points[1].state); },
                              "(PointState, PointState)")
+      .def_property_readonly("refine_offsets", [](const R& r) {
+        Eigen::Matrix2d P;
+        for (int i = 0; i < 2; ++i) P.row(i) << r.points[static_cast<std::size_t>(i)].refine_offset.x,
+                                                r.points[static_cast<std::size_t>(i)].refine_offset.y;
+        return mat(P);
+      }, "(2, 2) px: what the tracker's refinement moved each seed by at start (zeros with refine='none')")
+      .def_property_readonly("trackability", [](const R& r) {
+        return py::make_tuple(r.points[0].trackability, r.points[1].trackability);
+      }, "(float, float): smallest structure-tensor eigenvalue of each point's patch at start")
       .def_readonly("telemetry_status", &R::telemetry_status)
       .def_readonly("telemetry", &R::telemetry, "TelemetryState at the capture time")
       .def_property_readonly("C_cv", [](const R& r) { return mat(r.C_cv); }, "NED → camera (3, 3)")
@@ -243,22 +253,17 @@ void bind_pipeline(py::module_& m) {
           r = self.p->start(tt, frame, cv::Point2d(p.at(0, 0), p.at(0, 1)), cv::Point2d(p.at(1, 0), p.at(1, 1)));
         }
         if (r.status == PipelineStatus::track_failed) {
-          py::object cls = py::module_::import("relalt._errors").attr("TrackerError");
           TrackResult tr;
           tr.status = r.track_status;
           tr.points = r.points;
-          const std::string msg = std::string("start: the tracker could not start on points: ") +
-                                  (r.track_status == TrackStatus::no_corner_near_seed ? "no trackable corner near a seed"
-                                                                                        : "status " + std::to_string(int(r.track_status)));
-          py::object exc = cls(py::cast(r.track_status), msg, py::cast(tr));
-          PyErr_SetObject(cls.ptr(), exc.ptr());
-          throw py::error_already_set();
+          const cv::Point2d s0(p.at(0, 0), p.at(0, 1)), s1(p.at(1, 0), p.at(1, 1));
+          raise_track(tr, "start: the tracker could not start: " + init_failure(tr, s0, s1, self.p->tracker().options()));
         }
         if (r.status == PipelineStatus::bad_input) throw py::value_error("start: t must be finite");
         return r;
       }, py::arg("t"), py::arg("image"), py::arg("points"),
       "Seed the tracker at points (2, 2) [[u1, v1], [u2, v2]] in image and process it. Raises "
-      "relalt.TrackerError when a seed has no trackable corner.")
+      "relalt.TrackerError (naming the point and the reason) when a point cannot be tracked.")
       .def("process", [](PyPipeline& self, py::handle t, py::handle image) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);

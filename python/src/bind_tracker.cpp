@@ -13,6 +13,7 @@
 
 #include "common.hpp"
 #include "image.hpp"
+#include "track_error.hpp"
 #include "relalt/tracker.hpp"
 
 namespace relalt::bind {
@@ -40,26 +41,44 @@ int take_int(py::handle v, const char* name) {
 
 double take_double(py::handle v, const char* name) { return finite_scalar(v, name); }
 
+/// refine= takes "none" / "corner" / "blob" or a relalt.Refine.
+Refine take_refine(py::handle v, const char* name) {
+  if (py::isinstance<py::str>(v)) {
+    const std::string x = v.cast<std::string>();
+    for (Refine r : {Refine::none, Refine::corner, Refine::blob})
+      if (x == to_string(r)) return r;
+    throw py::value_error(std::string(name) + " must be 'none', 'corner' or 'blob', got '" + x + "'");
+  }
+  if (py::isinstance(v, py::module_::import("relalt._core").attr("Refine"))) return v.cast<Refine>();
+  throw py::type_error(std::string(name) + " must be 'none', 'corner', 'blob' or a relalt.Refine");
+}
+
 struct Field {
   const char* name;
-  enum Kind { real, integer, boolean } kind;
+  enum Kind { real, integer, boolean, refine } kind;
   double TrackerOptions::*d = nullptr;
   int TrackerOptions::*i = nullptr;
   bool TrackerOptions::*b = nullptr;
   const char* doc;
 };
 
-constexpr std::size_t kFields = 23;
+constexpr std::size_t kFields = 29;
 
 /// Every TrackerOptions field, in declaration order: the Python keywords and attributes.
 const std::array<Field, kFields>& fields() {
   using O = TrackerOptions;
   static const std::array<Field, kFields> f = {{
-      {"seed_radius", Field::real, &O::seed_radius, nullptr, nullptr, "px: strongest Shi–Tomasi corner within this radius of a seed"},
+      {"refine", Field::refine, nullptr, nullptr, nullptr, "what init() does to a seed: 'none' (the seed is the point), 'corner', 'blob'"},
+      {"seed_radius", Field::real, &O::seed_radius, nullptr, nullptr, "px, refine='corner': the corner must lie within this radius of the seed"},
       {"corner_quality", Field::real, &O::corner_quality, nullptr, nullptr, "goodFeaturesToTrack qualityLevel"},
       {"corner_block_size", Field::integer, nullptr, &O::corner_block_size, nullptr, "goodFeaturesToTrack blockSize"},
       {"subpix_half_window", Field::integer, nullptr, &O::subpix_half_window, nullptr, "cornerSubPix half window"},
-      {"min_separation", Field::real, &O::min_separation, nullptr, nullptr, "px: refined seeds closer than this coincide"},
+      {"corner_ambiguity", Field::real, &O::corner_ambiguity, nullptr, nullptr, "refine='corner': a second corner this strong (relative) nearby is ambiguous"},
+      {"blob_max_radius", Field::real, &O::blob_max_radius, nullptr, nullptr, "px, refine='blob': largest blob radius"},
+      {"blob_min_contrast", Field::real, &O::blob_min_contrast, nullptr, nullptr, "grey levels, refine='blob': blob vs its surround"},
+      {"min_isotropy", Field::real, &O::min_isotropy, nullptr, nullptr, "smallest/largest structure-tensor eigenvalue below this: a straight edge"},
+      {"suggest_radius", Field::real, &O::suggest_radius, nullptr, nullptr, "px: where a refused seed's suggestion is looked for"},
+      {"min_separation", Field::real, &O::min_separation, nullptr, nullptr, "px: points closer than this coincide"},
       {"window", Field::integer, nullptr, &O::window, nullptr, "LK window side (odd)"},
       {"max_level", Field::integer, nullptr, &O::max_level, nullptr, "pyramid levels above full resolution"},
       {"max_motion", Field::real, &O::max_motion, nullptr, nullptr, "px: largest distance of the true position from the prediction"},
@@ -94,6 +113,7 @@ TrackerOptions options_from(const py::kwargs& kw, const char* who) {
         case Field::real: o.*(f.d) = take_double(item.second, f.name); break;
         case Field::integer: o.*(f.i) = take_int(item.second, f.name); break;
         case Field::boolean: o.*(f.b) = take_bool(item.second, f.name); break;
+        case Field::refine: o.refine = take_refine(item.second, f.name); break;
       }
     }
     if (!known) throw py::type_error(std::string(who) + "() got an unexpected keyword argument '" + key + "'");
@@ -108,6 +128,7 @@ py::object field_value(const TrackerOptions& o, const Field& f) {
     case Field::real: return py::float_(o.*(f.d));
     case Field::integer: return py::int_(o.*(f.i));
     case Field::boolean: return py::bool_(o.*(f.b));
+    case Field::refine: return py::str(to_string(o.refine));
   }
   return py::none();
 }
@@ -122,21 +143,91 @@ py::array_t<double> per_point(const TrackResult& r, F f) {
   return a;
 }
 
-/// Raises relalt.TrackerError (a ValueError with .status and .result) for a failed init().
-[[noreturn]] void raise_track(const TrackResult& r, const std::string& msg) {
-  py::object cls = py::module_::import("relalt._errors").attr("TrackerError");
-  py::object exc = cls(py::cast(r.status), msg, py::cast(r));
-  PyErr_SetObject(cls.ptr(), exc.ptr());
-  throw py::error_already_set();
-}
-
 std::string point_str(int i, const cv::Point2d& p) {
   std::ostringstream os;
   os << "point " << i << " (u=" << p.x << ", v=" << p.y << ")";
   return os.str();
 }
 
+std::string num(double x) {
+  std::ostringstream os;
+  os.precision(3);
+  os << x;
+  return os.str();
+}
+
+template <typename F>
+py::array_t<double> per_point_xy(const TrackResult& r, F f) {
+  py::array_t<double> a({py::ssize_t(2), py::ssize_t(2)});
+  auto v = a.mutable_unchecked<2>();
+  for (int i = 0; i < 2; ++i) {
+    const cv::Point2d q = f(r.points[static_cast<std::size_t>(i)]);
+    v(i, 0) = q.x;
+    v(i, 1) = q.y;
+  }
+  return a;
+}
+
+/// Why init() refused point i, in words a user can act on.
+std::string refusal(const TrackResult& r, int i, const cv::Point2d& seed, const TrackerOptions& o) {
+  const TrackedPoint& p = r.points[static_cast<std::size_t>(i)];
+  std::string m = point_str(i, seed);
+  switch (p.cause) {
+    case LossCause::low_texture:
+      m += " cannot be tracked: its patch is flat (smallest structure-tensor eigenvalue " + num(p.min_eigen) +
+           " < min_eigen=" + num(o.min_eigen) + ")";
+      break;
+    case LossCause::edge:
+      m += " cannot be tracked: its patch is a straight edge, along which the point could slide (aperture "
+           "problem: eigenvalue ratio " + num(p.isotropy) + " < min_isotropy=" + num(o.min_isotropy) + ")";
+      break;
+    case LossCause::no_corner:
+      return m + ": refine='corner' found no corner within seed_radius=" + num(o.seed_radius) + " px";
+    case LossCause::ambiguous_corner:
+      return m + ": refine='corner' found two corners of similar strength near it and will not choose "
+                 "(refine='none' tracks the point as given)";
+    case LossCause::no_blob:
+      return m + ": refine='blob' found no closed bright or dark blob under it (contrast >= " +
+             num(o.blob_min_contrast) + ", radius <= " + num(o.blob_max_radius) + " px)";
+    default: return m + ": " + to_string(p.cause);
+  }
+  if (std::isfinite(p.suggestion.x))
+    m += "; the most trackable spot within " + num(o.suggest_radius) + " px is (u=" + num(p.suggestion.x) +
+         ", v=" + num(p.suggestion.y) + "), " + num(cv::norm(p.suggestion - seed)) +
+         " px away, if that is the physical point you mean";
+  else
+    m += "; nothing trackable within " + num(o.suggest_radius) + " px";
+  return m;
+}
+
 }  // namespace
+
+std::string init_failure(const TrackResult& r, const cv::Point2d& seed0, const cv::Point2d& seed1,
+                         const TrackerOptions& o) {
+  switch (r.status) {
+    case TrackStatus::untrackable_seed:
+    case TrackStatus::no_corner_near_seed:
+    case TrackStatus::no_blob_at_seed: {
+      std::string why;
+      for (int i = 0; i < 2; ++i) {
+        const LossCause c = r.points[static_cast<std::size_t>(i)].cause;
+        if (c != LossCause::not_initialized && c != LossCause::none)
+          why += (why.empty() ? "" : "; and ") + refusal(r, i, i ? seed1 : seed0, o);
+      }
+      return why + " (TrackerError.result has the details)";
+    }
+    case TrackStatus::seeds_coincide:
+      return "the two points are closer than min_separation=" + num(o.min_separation) + " px";
+    default: return describe(r.status);
+  }
+}
+
+void raise_track(const TrackResult& r, const std::string& msg) {
+  py::object cls = py::module_::import("relalt._errors").attr("TrackerError");
+  py::object exc = cls(py::cast(r.status), msg, py::cast(r));
+  PyErr_SetObject(cls.ptr(), exc.ptr());
+  throw py::error_already_set();
+}
 
 void bind_tracker(py::module_& m) {
   py::native_enum<TrackStatus>(m, "TrackStatus", "enum.IntEnum",
@@ -151,6 +242,8 @@ void bind_tracker(py::module_& m) {
       .value("no_corner_near_seed", TrackStatus::no_corner_near_seed)
       .value("seeds_coincide", TrackStatus::seeds_coincide)
       .value("internal_error", TrackStatus::internal_error)
+      .value("untrackable_seed", TrackStatus::untrackable_seed)
+      .value("no_blob_at_seed", TrackStatus::no_blob_at_seed)
       .finalize();
   py::native_enum<PointState>(m, "PointState", "enum.IntEnum", "Per-point tracker state.")
       .value("tracking", PointState::tracking)
@@ -168,6 +261,15 @@ void bind_tracker(py::module_& m) {
       .value("fb_error", LossCause::fb_error)
       .value("low_quality", LossCause::low_quality)
       .value("not_found", LossCause::not_found)
+      .value("edge", LossCause::edge)
+      .value("ambiguous_corner", LossCause::ambiguous_corner)
+      .value("no_blob", LossCause::no_blob)
+      .finalize();
+  py::native_enum<Refine>(m, "Refine", "enum.IntEnum",
+                          "What Tracker.init does to a seed: none (the seed is the point), corner, blob.")
+      .value("none", Refine::none)
+      .value("corner", Refine::corner)
+      .value("blob", Refine::blob)
       .finalize();
 
   py::class_<TrackResult>(m, "TrackResult",
@@ -198,6 +300,18 @@ void bind_tracker(py::module_& m) {
       .def_property_readonly("min_eigen", [](const TrackResult& r) {
         return per_point(r, [](const TrackedPoint& p) { return p.min_eigen; });
       }, "(2,) float64: LK's minimum eigenvalue (OpenCV's minEigThreshold units), NaN when not measured")
+      .def_property_readonly("refine_offsets", [](const TrackResult& r) {
+        return per_point_xy(r, [](const TrackedPoint& p) { return p.refine_offset; });
+      }, "(2, 2) float64 px: what init()'s refinement moved each seed by (zeros with refine='none')")
+      .def_property_readonly("trackability", [](const TrackResult& r) {
+        return per_point(r, [](const TrackedPoint& p) { return p.trackability; });
+      }, "(2,) float64: smallest structure-tensor eigenvalue of each point's patch at init (min_eigen's units)")
+      .def_property_readonly("isotropy", [](const TrackResult& r) {
+        return per_point(r, [](const TrackedPoint& p) { return p.isotropy; });
+      }, "(2,) float64: smallest/largest structure-tensor eigenvalue at init (≈ 0 on a straight edge)")
+      .def_property_readonly("suggestions", [](const TrackResult& r) {
+        return per_point_xy(r, [](const TrackedPoint& p) { return p.suggestion; });
+      }, "(2, 2) float64: for a seed init() refused as untrackable, the most trackable spot nearby; NaN otherwise")
       .def_property_readonly("frames_lost", [](const TrackResult& r) {
         return py::make_tuple(r.points[0].frames_lost, r.points[1].frames_lost);
       }, "(int, int): consecutive frames lost")
@@ -239,7 +353,7 @@ void bind_tracker(py::module_& m) {
   }, "the options as keyword arguments: Tracker(**options._asdict())");
 
   py::class_<Tracker>(m, "Tracker",
-                      "Two-point tracker: Shi–Tomasi seeds, pyramidal Lucas–Kanade on regions around the "
+                      "Two-point tracker: the given points (or, on request, refined to a corner or blob centre), pyramidal Lucas–Kanade on regions around the "
                       "points (cost independent of the frame size), forward–backward check, appearance "
                       "check, NCC re-acquisition.\n\n"
                       "Tracker(**options): keyword options as in TrackerOptions (TrackerOptions() shows the "
@@ -265,23 +379,15 @@ void bind_tracker(py::module_& m) {
           py::gil_scoped_release nogil;
           r = t.init(frame, a, b);
         }
-        if (r.status == TrackStatus::no_corner_near_seed) {
-          std::string which;
-          for (int i = 0; i < 2; ++i)
-            if (r.points[static_cast<std::size_t>(i)].cause == LossCause::no_corner ||
-                r.points[static_cast<std::size_t>(i)].cause == LossCause::low_texture)
-              which += (which.empty() ? "" : " and ") + point_str(i, i ? b : a);
-          raise_track(r, "init: no trackable corner within seed_radius=" + std::to_string(t.options().seed_radius) +
-                             " px of " + which + " (TrackerError.result has the details)");
-        }
-        if (r.status == TrackStatus::seeds_coincide)
-          raise_track(r, "init: both points refine to the same corner");
-        if (r.status != TrackStatus::ok) raise_track(r, std::string("init: ") + describe(r.status));
+        if (r.status != TrackStatus::ok) raise_track(r, "init: " + init_failure(r, a, b, t.options()));
+
         return r;
       }, py::arg("image"), py::arg("points"),
-      "Start tracking: refine both points (2, 2) [[u1, v1], [u2, v2]] to the strongest Shi–Tomasi "
-      "corner within seed_radius (sub-pixel). Raises TypeError/ValueError for bad arguments and "
-      "relalt.TrackerError (a ValueError with .status and .result) when a point has no trackable corner.")
+      "Start tracking the points (2, 2) [[u1, v1], [u2, v2]]: as given (refine='none', the default) or "
+      "refined ('corner', 'blob'; the offset is in .refine_offsets). Raises TypeError/ValueError for bad "
+      "arguments and relalt.TrackerError (a ValueError with .status and .result) when a point's patch cannot "
+      "be tracked (flat, or a straight edge: the message suggests a trackable spot nearby) or the requested "
+      "refinement finds nothing unambiguous. A point is never moved without being asked.")
       .def("update", [](Tracker& t, py::handle image) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);

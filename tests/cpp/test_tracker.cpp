@@ -22,80 +22,12 @@
 
 #include "eigen_gtest.hpp"
 #include "relalt/tracker.hpp"
+#include "tracker_scenes.hpp"
 
 using namespace relalt;
+using namespace relalt::test::scenes;
 
 namespace {
-
-const std::string kData = RELALT_OPENCV_DATA_DIR;
-
-cv::Mat load(const std::string& name) {
-  cv::Mat m = cv::imread(kData + "/" + name, cv::IMREAD_COLOR);
-  EXPECT_FALSE(m.empty()) << "install Debian's opencv-doc: " << kData << "/" << name;
-  return m;
-}
-
-cv::Point2d apply(const cv::Matx33d& H, const cv::Point2d& p) {
-  const cv::Vec3d v = H * cv::Vec3d(p.x, p.y, 1.0);
-  return {v[0] / v[2], v[1] / v[2]};
-}
-
-cv::Mat render(const cv::Mat& photo, const cv::Matx33d& H, const cv::Size& size) {
-  cv::Mat out;
-  cv::warpPerspective(photo, out, cv::Mat(H), size, cv::INTER_LINEAR, cv::BORDER_REFLECT_101);
-  return out;
-}
-
-/// A smooth camera path: sinusoidal translation of peak speed `speed` px/frame, rotation,
-/// scale and a perspective term, about the frame centre, plus a fixed offset.
-struct Path {
-  double speed = 12.5;   // px/frame, peak, of the translation
-  double rot = 0.05;     // rad, amplitude
-  double scale = 0.05;   // relative, amplitude
-  double persp = 2e-5;   // 1/px, amplitude
-  cv::Point2d offset{0, 0};
-};
-
-cv::Matx33d pose(const Path& p, int k, const cv::Size& frame, const cv::Size& photo) {
-  const double w = 0.19;  // rad/frame: a period of 33 frames, so the motion reverses
-  const double A = p.speed / w;
-  const double tx = A * std::sin(w * k) + p.offset.x, ty = 0.6 * A * std::sin(0.7 * w * k + 1.0) + p.offset.y;
-  const double th = p.rot * std::sin(0.1 * k), s = 1.0 + p.scale * std::sin(0.13 * k);
-  const double px = p.persp * std::sin(0.11 * k);
-  const cv::Matx33d Tc(1, 0, frame.width / 2.0 + tx, 0, 1, frame.height / 2.0 + ty, 0, 0, 1);
-  const cv::Matx33d R(s * std::cos(th), -s * std::sin(th), 0, s * std::sin(th), s * std::cos(th), 0, 0, 0, 1);
-  const cv::Matx33d P(1, 0, 0, 0, 1, 0, px, 0, 1);
-  const cv::Matx33d Tp(1, 0, -photo.width / 2.0, 0, 1, -photo.height / 2.0, 0, 0, 1);
-  return Tc * R * P * Tp;
-}
-
-/// Pure translation by t_k (photo centred in the frame at t = 0).
-cv::Matx33d translation(const cv::Point2d& t, const cv::Size& frame, const cv::Size& photo) {
-  return cv::Matx33d(1, 0, frame.width / 2.0 - photo.width / 2.0 + t.x,
-                     0, 1, frame.height / 2.0 - photo.height / 2.0 + t.y, 0, 0, 1);
-}
-
-struct Sequence {
-  std::vector<cv::Mat> frames;
-  std::vector<cv::Matx33d> H;
-};
-
-template <typename PoseFn>
-Sequence make_sequence(const cv::Mat& photo, const cv::Size& size, int n, PoseFn fn) {
-  Sequence s;
-  for (int k = 0; k < n; ++k) {
-    s.H.push_back(fn(k));
-    s.frames.push_back(render(photo, s.H.back(), size));
-  }
-  return s;
-}
-
-cv::Mat grey(const cv::Mat& m) {
-  if (m.channels() == 1) return m;
-  cv::Mat g;
-  cv::cvtColor(m, g, cv::COLOR_BGR2GRAY);
-  return g;
-}
 
 /// Pairs of seeds: strong corners of `frame` inside `area` and `sep` apart, in seeded random
 /// order, each offset by up to 3 px (init() must find a corner again).
@@ -527,11 +459,14 @@ TEST(Tracker, NeverTracksOnConstantColour) {
   std::mt19937_64 rng(5);
   const auto seeds = seed_pairs(s.frames[0], 1, margins(size, 90, 70), rng, 150.0)[0];
 
-  // (a) init on a constant frame: no corner.
+  // (a) init on a constant frame: nothing to track, the seed stays where it was given.
   const cv::Mat flat(size, CV_8UC3, cv::Scalar(128, 128, 128));
   Tracker t;
   TrackResult r = t.init(flat, seeds[0], seeds[1]);
-  EXPECT_EQ(r.status, TrackStatus::no_corner_near_seed);
+  EXPECT_EQ(r.status, TrackStatus::untrackable_seed);
+  EXPECT_EQ(r.points[0].cause, LossCause::low_texture);
+  EXPECT_EQ(r.points[0].position, seeds[0]);
+  EXPECT_TRUE(std::isnan(r.points[0].suggestion.x));
   EXPECT_FALSE(t.initialized());
   for (const auto& p : r.points) EXPECT_EQ(p.state, PointState::lost);
 
@@ -618,10 +553,11 @@ TEST(Tracker, FadingToFlatIsLowTextureNotTracking) {
 
 // --- init ---------------------------------------------------------------------------------------
 
-// init() works on a crop around each seed; the oracle runs the paper's recipe on the whole
-// frame with a disc mask: goodFeaturesToTrack (1 corner, quality 0.01, blockSize 3) within the
-// seed radius, then cornerSubPix (11×11). They must agree to 1e-3 px, for seeds up to 7 px
-// from strong corners, grey and BGR.
+// refine = corner works on a crop around each seed; the oracle runs the paper's recipe on the
+// whole frame with a disc mask: goodFeaturesToTrack (1 corner, quality 0.01, blockSize 3) within
+// the seed radius, then cornerSubPix (11×11). They must agree to 1e-3 px, for seeds up to 7 px
+// from strong corners, grey and BGR (seed_radius 10 as the paper, and the ambiguity test off:
+// corner_ambiguity 1 refuses only an exact tie; TrackerSeed tests it).
 TEST(TrackerInit, RefinesSeedsToTheStrongestCornerWithinTheRadius) {
   const cv::Mat photo = load("building.jpg");
   ASSERT_FALSE(photo.empty());
@@ -648,10 +584,15 @@ TEST(TrackerInit, RefinesSeedsToTheStrongestCornerWithinTheRadius) {
     const cv::Point2d s0 = cv::Point2d(c[i]) + off(), s1 = cv::Point2d(c[i + 1]) + off();
     const cv::Point2d e0 = oracle(s0), e1 = oracle(s1);
     if (!(cv::norm(e0 - s0) <= 10.0 && cv::norm(e1 - s1) <= 10.0)) continue;  // sub-pixel step left the disc
-    Tracker t;
+    TrackerOptions o;
+    o.refine = Refine::corner;
+    o.seed_radius = 10;
+    o.corner_ambiguity = 1.0;
+    Tracker t(o);
     const TrackResult r = t.init(i % 4 ? photo : g, s0, s1);
     ASSERT_EQ(r.status, TrackStatus::ok);
     EXPECT_LE(cv::norm(r.points[0].position - e0), 1e-3) << i;
+    EXPECT_LE(cv::norm(r.points[0].refine_offset - (e0 - s0)), 1e-3) << i;
     EXPECT_LE(cv::norm(r.points[1].position - e1), 1e-3) << i;
     EXPECT_EQ(r.points[0].state, PointState::tracking);
     ++checked;
@@ -674,7 +615,10 @@ TEST(TrackerInit, RespectsTheSeedRadius) {
   const cv::Point2d st(101, 81), tl(99.5, 79.5), br(219.5, 169.5);
   ASSERT_NE(std::find(c.begin(), c.end(), cv::Point2f(101, 81)), c.end());
   const double d = 8 / std::sqrt(2.0);
-  Tracker t;
+  TrackerOptions o;
+  o.refine = Refine::corner;
+  o.seed_radius = 10;
+  Tracker t(o);
   TrackResult r = t.init(img, st + cv::Point2d(-d, -d), br + cv::Point2d(3, 4));
   ASSERT_EQ(r.status, TrackStatus::ok);
   EXPECT_LE(cv::norm(r.points[0].position - tl), 0.25);
@@ -684,7 +628,6 @@ TEST(TrackerInit, RespectsTheSeedRadius) {
   EXPECT_EQ(r.points[0].cause, LossCause::no_corner);
   EXPECT_EQ(r.points[1].cause, LossCause::not_initialized);
   EXPECT_FALSE(t.initialized());
-  TrackerOptions o;
   o.seed_radius = 15;
   Tracker wide(o);
   r = wide.init(img, st + cv::Point2d(-13, 0), br);
@@ -750,7 +693,7 @@ TEST(TrackerErrors, BadInputIsAStatusNotACrash) {
 TEST(TrackerErrors, BadOptionsAreReported) {
   EXPECT_EQ(Tracker::validate(TrackerOptions{}), TrackStatus::ok);
   EXPECT_STREQ(Tracker::describe_options(TrackerOptions{}), "");
-  std::vector<TrackerOptions> bad(14);
+  std::vector<TrackerOptions> bad(22);
   bad[0].window = 20;
   bad[1].window = 3;
   bad[2].max_level = -1;
@@ -766,6 +709,16 @@ TEST(TrackerErrors, BadOptionsAreReported) {
   bad[11].affine_iterations = 1 << 16;  // unbounded, this took seconds per frame (fuzz_tracker)
   bad[12].rekey_deformation = NAN;
   bad[13].rekey_deformation = -0.1;
+  bad[14].refine = static_cast<Refine>(7);
+  bad[15].corner_ambiguity = 0;
+  bad[16].blob_max_radius = NAN;
+  bad[17].blob_min_contrast = -1;
+  bad[18].min_isotropy = 1.5;
+  bad[19].suggest_radius = -1;
+  bad[20].refine = Refine::blob;  // a blob window larger than the ROI keeps around the LK search
+  bad[20].blob_max_radius = 40;
+  bad[21].refine = Refine::blob;
+  bad[21].max_level = 0;  // (21/2 + 2)·2⁰ = 12 < 1.5·12 + 7
   const cv::Mat img(100, 100, CV_8UC1, cv::Scalar(0));
   for (size_t i = 0; i < bad.size(); ++i) {
     EXPECT_EQ(Tracker::validate(bad[i]), TrackStatus::bad_options) << i;
