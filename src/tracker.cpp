@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <cstdlib>
 #include <vector>
 
 #include "tracker_seed.hpp"
@@ -23,8 +24,8 @@ constexpr double kLkEigenFloor = 1e-5;  // passed to OpenCV's LK (see Impl::lk)
 constexpr double kMaxAlignMove = 3.0;
 // Consecutive key-alignment failures after which the key is replaced (see Impl::track).
 constexpr int kRekeyAfterFailures = 3;
-// A frame whose look (see Look) differs from its key's by more than this factor in some
-// direction is not aligned to the key; one sharper by more than this gives a new key.
+// A frame that aligned to its key and is sharper than the key's by this factor in some
+// direction (and blurrier in none; see Look) gives a new key.
 constexpr double kBlurMismatch = 1.25;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
@@ -430,9 +431,7 @@ struct Tracker::Impl {
       cx += dc[0];
       cy += dc[1];
       M = M * Ai;
-      // Converged at a hundredth of a pixel: on a blurred, noisy or JPEG'd frame Gauss–Newton
-      // settles to that and then dithers; a tighter test declares such frames failures.
-      if (dc[0] * dc[0] + dc[1] * dc[1] < 1e-4) {
+      if (dc[0] * dc[0] + dc[1] * dc[1] < (std::getenv("RELALT_LOOSE") ? 1e-4 : 1e-6)) {
         converged = true;
         break;
       }
@@ -554,21 +553,22 @@ struct Tracker::Impl {
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
     if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
-    // The key alignment only where this frame is as sharp as the key's, direction by direction.
-    // Aligning a patch to a key blurred differently is biased — the window's content is not
-    // symmetric about the point, and the alignment trades position for a better fit of the blur
-    // (0.2 px for a 9 px smear) — while LK from the previous frame, blurred much like this one,
-    // is not. So a frame whose look differs from the key's by more than kBlurMismatch in some
-    // direction keeps LK's position, and the key is only re-anchored on frames that match it.
-    bool aligned = false, mismatch = true, sharper = false;
+    // Motion blur: aligning a patch to a key blurred differently is biased — the window's
+    // content is not symmetric about the point, and the affine terms trade position for a better
+    // fit of the blur (~0.2 px for a 9 px smear; LK from the previous frame, blurred much like
+    // this one, is less so, but drifts under noise, JPEG and exposure changes, which the key does
+    // not). So the key is made as sharp as the footage allows: a frame that aligned to it and is
+    // sharper (kBlurMismatch, in some direction, and blurrier in none; see Look) gives a new key.
+    bool aligned = false, sharper = false;
     if (opt.affine_refine && p.key.valid) {
-      const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
-                            static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
-      double lo = 0, hi = 0;
-      look_ratios(now, p.key.look, &lo, &hi);
-      mismatch = !(lo >= 1.0 / kBlurMismatch && hi <= kBlurMismatch);
-      sharper = lo >= 1.0 / kBlurMismatch && hi > kBlurMismatch;  // sharper somewhere, blurrier nowhere
-      if (!mismatch) aligned = align_key(p, cur, x, &x);
+      aligned = align_key(p, cur, x, &x);
+      if (aligned) {
+        const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
+                              static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
+        double lo = 0, hi = 0;
+        look_ratios(now, p.key.look, &lo, &hi);
+        sharper = lo >= 1.0 / kBlurMismatch && hi > kBlurMismatch && !std::getenv("RELALT_NOSHARP");
+      }
     }
     recentre_blob(p, cur, &x);
     // After the refinement, which may move the point by up to a pixel.
@@ -588,12 +588,12 @@ struct Tracker::Impl {
     // A new key: where this frame's alignment converged and the key's appearance has changed by
     // more than rekey_deformation; where this frame is sharper than the key (a click on a
     // blurred first frame gets a sharp key as soon as one comes); or after kRekeyAfterFailures
-    // matching frames in a row that failed to align (the key no longer looks like the point).
+    // frames in a row that failed to align (the key no longer looks like the point).
     // A single failure keeps the key: re-keying there would bake that frame's error into all
     // later ones.
-    if (!mismatch) p.align_failures = aligned ? 0 : p.align_failures + 1;
+    p.align_failures = aligned ? 0 : p.align_failures + 1;
     if (opt.affine_refine && ((aligned && deformation(p.key) > opt.rekey_deformation) || sharper ||
-                              p.align_failures >= kRekeyAfterFailures || !p.key.valid)) {
+                              p.align_failures >= (std::getenv("RELALT_OLDKEY") ? 1 : kRekeyAfterFailures) || !p.key.valid)) {
       make_key(p, cur, x);
       p.align_failures = 0;
     }

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <cstdio>
 
 namespace relalt::detail {
 
@@ -194,27 +193,32 @@ LossCause refine_blob(const cv::Mat& frame, const cv::Point2d& seed, const Track
   const cv::Mat grey = grey_crop(frame, r);
   const cv::Point2d sc(seed.x - r.x, seed.y - r.y);
   const cv::Point si(static_cast<int>(std::lround(sc.x)), static_cast<int>(std::lround(sc.y)));
-  // Background: the median of the circle of blob_max_radius about the seed.
-  std::vector<float> ring;
+  // The seed's grey level (3×3), then the blob's surround: of the rings of radius 2 …
+  // blob_max_radius about the seed, the one whose median differs most from it — a dot on a box,
+  // a lamp on a car: the blob is against its immediate surround, not against what lies beyond.
   const double rmax = o.blob_max_radius;
-  for (int y = 0; y < grey.rows; ++y)
-    for (int x = 0; x < grey.cols; ++x) {
-      const double d = std::hypot(x - sc.x, y - sc.y);
-      if (d > rmax && d <= rmax + 1.5) ring.push_back(grey.at<uchar>(y, x));
-    }
-  if (ring.empty()) return LossCause::no_blob;
-  std::nth_element(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(ring.size() / 2), ring.end());
-  const double bg = ring[ring.size() / 2];
-  // Polarity and peak from the seed's 3×3 neighbourhood: the seed must be on the blob.
   double at = 0;
   for (int y = -1; y <= 1; ++y)
     for (int x = -1; x <= 1; ++x) at += grey.at<uchar>(si.y + y, si.x + x);
   at /= 9.0;
+  std::vector<float> ring;
+  double bg = at, contrast = 0;
+  for (int k = 2; k <= static_cast<int>(o.blob_max_radius); ++k) {
+    ring.clear();
+    for (int y = -k - 1; y <= k + 1; ++y)
+      for (int x = -k - 1; x <= k + 1; ++x) {
+        const double d = std::hypot(si.x + x - sc.x, si.y + y - sc.y);
+        if (d > k - 0.5 && d <= k + 0.5) ring.push_back(grey.at<uchar>(si.y + y, si.x + x));
+      }
+    std::nth_element(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(ring.size() / 2), ring.end());
+    const double m = ring[ring.size() / 2];
+    if (std::abs(m - at) > contrast) contrast = std::abs(m - at), bg = m;
+  }
   const int s = at >= bg ? 1 : -1;
   double peak = 0;
   for (int y = -2; y <= 2; ++y)
     for (int x = -2; x <= 2; ++x) peak = std::max(peak, s * (grey.at<uchar>(si.y + y, si.x + x) - bg));
-  if (!(peak >= o.blob_min_contrast)) { std::fprintf(stderr,"DBG peak %g bg %g\n",peak,bg); return LossCause::no_blob; }
+  if (!(peak >= o.blob_min_contrast)) return LossCause::no_blob;
   // The blob: pixels above half the peak contrast connected to the seed's brightest neighbour;
   // it must close inside the disc of blob_max_radius.
   cv::Mat bin(grey.size(), CV_8U);
@@ -234,7 +238,7 @@ LossCause refine_blob(const cv::Mat& frame, const cv::Point2d& seed, const Track
   const int area = cv::floodFill(bin, start, cv::Scalar(2), &box, cv::Scalar(0), cv::Scalar(0), 4);
   for (int y = box.y; y < box.y + box.height; ++y)
     for (int x = box.x; x < box.x + box.width; ++x)
-      if (bin.at<uchar>(y, x) == 2 && std::hypot(x - sc.x, y - sc.y) > rmax - 1.0) { std::fprintf(stderr,"DBG open\n"); return LossCause::no_blob;}
+      if (bin.at<uchar>(y, x) == 2 && std::hypot(x - sc.x, y - sc.y) > rmax - 1.0) return LossCause::no_blob;
   if (area < 3) return LossCause::no_blob;
   double mx = 0, my = 0;
   for (int y = box.y; y < box.y + box.height; ++y)
@@ -246,7 +250,7 @@ LossCause refine_blob(const cv::Mat& frame, const cv::Point2d& seed, const Track
                         static_cast<size_t>(2 * blob_window_radius(o.blob_max_radius) + 1));
   // The centre is what the per-frame re-centring measures, so that init and tracking agree.
   cv::Point2d c(mx / area, my / area);
-  if (!blob_centre(grey, c, *blob, o.blob_min_contrast, scratch, &c)) { std::fprintf(stderr,"DBG centre r=%g\n", blob->radius); return LossCause::no_blob;}
+  if (!blob_centre(grey, c, *blob, o.blob_min_contrast, scratch, &c)) return LossCause::no_blob;
   *centre = cv::Point2d(c.x + r.x, c.y + r.y);
   return LossCause::none;
 }

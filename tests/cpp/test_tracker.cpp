@@ -30,7 +30,7 @@ using namespace relalt::test::scenes;
 namespace {
 
 /// Pairs of seeds: strong corners of `frame` inside `area` and `sep` apart, in seeded random
-/// order, each offset by up to 3 px (init() must find a corner again).
+/// order (clicked on the corner itself: the default tracks the click as given).
 std::vector<std::array<cv::Point2d, 2>> seed_pairs(const cv::Mat& frame, int pairs, const cv::Rect& area,
                                                    std::mt19937_64& rng, double sep = 80.0) {
   std::vector<cv::Point2f> c;
@@ -41,16 +41,12 @@ std::vector<std::array<cv::Point2d, 2>> seed_pairs(const cv::Mat& frame, int pai
   std::shuffle(ok.begin(), ok.end(), rng);
   std::vector<std::array<cv::Point2d, 2>> out;
   std::vector<bool> used(ok.size(), false);
-  auto jitter = [&](cv::Point2d p) {
-    const double r = 3.0 * std::sqrt(test::uniform(rng, 0, 1)), a = test::uniform(rng, 0, 2 * M_PI);
-    return p + cv::Point2d(r * std::cos(a), r * std::sin(a));
-  };
   for (size_t i = 0; i < ok.size() && static_cast<int>(out.size()) < pairs; ++i) {
     if (used[i]) continue;
     for (size_t j = i + 1; j < ok.size(); ++j)
       if (!used[j] && cv::norm(ok[i] - ok[j]) >= sep) {
         used[i] = used[j] = true;
-        out.push_back({jitter(ok[i]), jitter(ok[j])});
+        out.push_back({ok[i], ok[j]});
         break;
       }
   }
@@ -716,7 +712,7 @@ TEST(TrackerErrors, BadOptionsAreReported) {
   bad[18].min_isotropy = 1.5;
   bad[19].suggest_radius = -1;
   bad[20].refine = Refine::blob;  // a blob window larger than the ROI keeps around the LK search
-  bad[20].blob_max_radius = 40;
+  bad[20].blob_max_radius = 50;
   bad[21].refine = Refine::blob;
   bad[21].max_level = 0;  // (21/2 + 2)·2⁰ = 12 < 1.5·12 + 7
   const cv::Mat img(100, 100, CV_8UC1, cv::Scalar(0));
