@@ -401,3 +401,106 @@ def cube_pair(seq: CubeSequence, pair: Tuple[int, int], rounded: bool, out: str,
         "LK": figures(estimate_h(lk, K, seq.C_cv, length), seq.h, lk, ref),
         "floor": figures(estimate_h(ref, K, seq.C_cv, length), seq.h),
     }
+
+
+# ---- 2. ViSP mbt/cube frame 0: published intrinsics and pose --------------------------------------
+
+MBT_DIR = "mbt"
+MBT_EDGE = 0.084  # m, the cube's edge (mbt/cube.cao)
+#: Visible faces in frame 0 as (a point, the normal, an in-plane x direction) in cube coordinates.
+MBT_FACES = {"top z=84mm": ((0, 0, MBT_EDGE), (0, 0, 1), (1, 0, 0)),
+             "side y=0": ((0, 0, 0), (0, 1, 0), (1, 0, 0)),
+             "side x=0": ((0, 0, 0), (1, 0, 0), (0, 1, 0))}
+#: 84 mm edges between corners that are silhouette corners in frame 0 (well defined in the image).
+MBT_PAIRS = {"top 5-6": ("top z=84mm", (5, 6)), "top 6-7": ("top z=84mm", (6, 7)),
+             "side y=0 1-5": ("side y=0", (1, 5)), "side x=0 3-7": ("side x=0", (3, 7))}
+
+
+def _numbers(text: str) -> List[float]:
+    out = []
+    for line in text.splitlines():
+        for tok in line.split("#")[0].split():
+            try:
+                out.append(float(tok))
+            except ValueError:
+                pass  # "V1" and the like
+    return out
+
+
+def read_visp_pose(path: str) -> Tuple[np.ndarray, np.ndarray]:
+    """A ViSP pose vector file: t [m] then θu [rad] of cMo (object → camera) → (R_co, t_co)."""
+    v = _numbers(open(path).read())
+    if len(v) < 6:
+        raise ValueError(f"{path}: a pose needs 6 numbers, got {len(v)}")
+    R, _ = cv2.Rodrigues(np.array(v[3:6]))
+    return R, np.array(v[:3])
+
+
+def read_visp_camera(path: str) -> np.ndarray:
+    """px, py, u0, v0 of a ViSP tracker XML (perspective model without distortion) → K."""
+    import xml.etree.ElementTree as ET
+    cam = ET.parse(path).getroot().find("camera")
+    if cam is None:
+        raise ValueError(f"{path}: no <camera>")
+    g = {k: float(cam.findtext(k)) for k in ("px", "py", "u0", "v0")}
+    return np.array([[g["px"], 0, g["u0"]], [0, g["py"], g["v0"]], [0, 0, 1]])
+
+
+def read_cao_points(path: str) -> np.ndarray:
+    """The 3D points block of a ViSP .cao model (after the 'V1' header): n, then n x, y, z rows."""
+    v = _numbers(open(path).read())
+    n = int(v[0])
+    return np.array(v[1:1 + 3 * n]).reshape(n, 3)
+
+
+@dataclass
+class MbtFrame:
+    image: np.ndarray
+    K: np.ndarray
+    R_co: np.ndarray
+    t_co: np.ndarray
+    corners: np.ndarray           # (8, 3) cube corners [m]
+    projected: np.ndarray         # (8, 2) cv2.projectPoints with the published pose
+    image_corners: np.ndarray     # (8, 2) cv2.cornerSubPix started at the projections
+
+
+def mbt_frame0() -> MbtFrame:
+    d = data_path(VISP, MBT_DIR, VISP_PACKAGE)
+    img = read_grey(data_path(d, "cube/image0000.pgm", VISP_PACKAGE))
+    K = read_visp_camera(os.path.join(d, "cube.xml"))
+    R, t = read_visp_pose(os.path.join(d, "cube.0.pos"))
+    X = read_cao_points(os.path.join(d, "cube.cao"))
+    uv, _ = cv2.projectPoints(X, cv2.Rodrigues(R)[0], t, K, None)
+    uv = uv.reshape(-1, 2)
+    # An 11x11 window: smaller ones stall on the soft silhouette corners (corner 6 does not move).
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
+    img_c = cv2.cornerSubPix(img, uv.astype(np.float32).reshape(-1, 1, 2).copy(), (5, 5), (-1, -1), crit)
+    return MbtFrame(img, K, R, t, X, uv, img_c.reshape(-1, 2).astype(float))
+
+
+def h_sensitivity(pixels: np.ndarray, K: "relalt.Intrinsics", C_cv: np.ndarray, length: float,
+                  step: float = 0.01) -> np.ndarray:
+    """|∂h/∂(u, v)| per point (2,) by central differences of relalt.estimate [m/px]."""
+    J = np.zeros((2, 2))
+    for i, j in itertools.product(range(2), range(2)):
+        dp = np.zeros((2, 2))
+        dp[i, j] = step
+        J[i, j] = (relalt.estimate(pixels + dp, K, C_cv, length).altitude
+                   - relalt.estimate(pixels - dp, K, C_cv, length).altitude) / (2 * step)
+    return np.linalg.norm(J, axis=1)
+
+
+def mbt_pair(fr: MbtFrame, name: str) -> Dict[str, float]:
+    """One 84 mm edge: the reference h (the published pose's camera distance to the face plane),
+    relalt.estimate from the projected corners and from the image corners, how far the image
+    corners are from the projections (δ [px]) and the first-order bound Σ |∂h/∂uv_i|·δ_i / h."""
+    face, pair = MBT_PAIRS[name]
+    C_cv, _, h_ref = plane_frame(fr.R_co, fr.t_co, *MBT_FACES[face])
+    K = intrinsics(fr.K)
+    proj, img = fr.projected[list(pair)], fr.image_corners[list(pair)]
+    delta = np.linalg.norm(img - proj, axis=1)
+    h_proj = relalt.estimate(proj, K, C_cv, MBT_EDGE).altitude
+    h_img = relalt.estimate(img, K, C_cv, MBT_EDGE).altitude
+    return {"h_ref": h_ref, "err_projected": abs(h_proj - h_ref) / h_ref, "err_image": abs(h_img - h_ref) / h_ref,
+            "delta_max": float(delta.max()), "length_px": float(np.linalg.norm(proj[0] - proj[1])),
+            "bound": float(h_sensitivity(proj, K, C_cv, MBT_EDGE) @ delta / h_ref)}
