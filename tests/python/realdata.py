@@ -504,3 +504,181 @@ def mbt_pair(fr: MbtFrame, name: str) -> Dict[str, float]:
     return {"h_ref": h_ref, "err_projected": abs(h_proj - h_ref) / h_ref, "err_image": abs(h_img - h_ref) / h_ref,
             "delta_max": float(delta.max()), "length_px": float(np.linalg.norm(proj[0] - proj[1])),
             "bound": float(h_sensitivity(proj, K, C_cv, MBT_EDGE) @ delta / h_ref)}
+
+
+# ---- 3. the paper's experiment, rendered with cv2 only --------------------------------------------
+
+PAPER_SIZE = (640, 480)                                  # (width, height)
+PAPER_FX = (PAPER_SIZE[0] / 2) / math.tan(math.radians(30))  # a 60° HFOV webcam
+PAPER_K = np.array([[PAPER_FX, 0, (PAPER_SIZE[0] - 1) / 2], [0, PAPER_FX, (PAPER_SIZE[1] - 1) / 2], [0, 0, 1]])
+PAPER_FPS = 10.0
+PAPER_FRAMES = 150
+PAPER_LENGTH = 0.125                                     # m
+PAPER_EXPOSURE = 0.030                                   # s
+PAPER_SUBFRAMES = 10                                     # renders averaged over the exposure
+PAPER_ATTITUDE_NOISE = math.radians(0.2)                 # telemetry σ per Euler angle
+PAPER_PIXEL_NOISE = 2.0                                  # grey levels
+PAPER_JPEG_QUALITY = 70
+TEXEL = 0.001                                            # m: the floor texture's resolution
+FLOOR_SIZE = (3200, 2400)                                # texels (east, south): 3.2 m x 2.4 m
+#: The target: two 40 mm dark squares on a white A4 sheet; the points are their outer north
+#: corners, (north, east) [m] on the floor (down = 0), 125 mm apart.
+PAPER_POINTS_NED = np.array([[0.02, -0.0625, 0.0], [0.02, 0.0625, 0.0]])
+PAPER_SQUARES = [((-0.02, 0.02), (-0.0625, -0.0225)), ((-0.02, 0.02), (0.0225, 0.0625))]  # (north, east) ranges
+PAPER_SHEET = ((-0.105, 0.105), (-0.1485, 0.1485))
+
+
+def body_from_ned(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """C_bv, 3-2-1 (paper Eq. 13), written out here so the render does not depend on relalt."""
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    Rx = np.array([[1, 0, 0], [0, cr, sr], [0, -sr, cr]])
+    Ry = np.array([[cp, 0, -sp], [0, 1, 0], [sp, 0, cp]])
+    Rz = np.array([[cy, sy, 0], [-sy, cy, 0], [0, 0, 1]])
+    return Rx @ Ry @ Rz
+
+
+# Texel (x, y) ↔ floor: east = E0 + TEXEL·x, north = N0 − TEXEL·y (texel centres, as OpenCV's pixels).
+_E0 = -(FLOOR_SIZE[0] - 1) / 2 * TEXEL
+_N0 = (FLOOR_SIZE[1] - 1) / 2 * TEXEL
+
+
+def _paint(tex: np.ndarray, north: Tuple[float, float], east: Tuple[float, float], value: float) -> None:
+    """A rectangle with exact area coverage at its edges (its corners land where they are meant to)."""
+    xa, xb = (east[0] - _E0) / TEXEL, (east[1] - _E0) / TEXEL
+    ya, yb = (_N0 - north[1]) / TEXEL, (_N0 - north[0]) / TEXEL
+    xs = np.arange(int(math.floor(xa)), int(math.ceil(xb)) + 1)
+    ys = np.arange(int(math.floor(ya)), int(math.ceil(yb)) + 1)
+    cx = np.clip(np.minimum(xs + 0.5, xb) - np.maximum(xs - 0.5, xa), 0, 1)
+    cy = np.clip(np.minimum(ys + 0.5, yb) - np.maximum(ys - 0.5, ya), 0, 1)
+    cov = np.outer(cy, cx)
+    win = tex[ys[0]:ys[-1] + 1, xs[0]:xs[-1] + 1]
+    win[...] = win * (1 - cov) + value * cov
+
+
+def floor_texture() -> np.ndarray:
+    """aero1.jpg (a real aerial photo), mirror-tiled 2x2 and scaled to 3.2 m x 2.4 m (2.5 mm per
+    photo pixel), grey 40..170; the A4 sheet (180) and the squares (35) on it; blurred σ = 1 mm
+    (optics, so the warp does not alias the target's edges)."""
+    a = read_grey(data_path(OPENCV_DATA, "aero1.jpg", OPENCV_DOC_PACKAGE)).astype(np.float32)
+    a = np.block([[a, a[:, ::-1]], [a[::-1], a[::-1, ::-1]]])
+    tex = 40 + 130 / 255 * cv2.resize(a, FLOOR_SIZE, interpolation=cv2.INTER_CUBIC)
+    _paint(tex, *PAPER_SHEET, 180)
+    for n, e in PAPER_SQUARES:
+        _paint(tex, n, e, 35)
+    tex = cv2.GaussianBlur(tex, (0, 0), 1.0)
+    return np.clip(np.round(tex), 0, 255).astype(np.uint8)
+
+
+def floor_homography(C_cv: np.ndarray, camera_ned: np.ndarray) -> np.ndarray:
+    """Texel → pixel for the floor (down = 0): K C_cv (X − p_c) with X = (N0 − s y, E0 + s x, 0)."""
+    p = camera_ned
+    G = np.array([[0, -TEXEL, _N0 - p[0]], [TEXEL, 0, _E0 - p[1]], [0, 0, -p[2]]])
+    return PAPER_K @ C_cv @ G
+
+
+@dataclass
+class PaperMotion:
+    """A hand-held camera: height 1.0–1.6 m, ±6 cm sway with a 1 cm tremor, roll/pitch ±3.4°,
+    yaw drifting 20° over the run; smooth sines with seeded phases."""
+    phases: np.ndarray
+    duration: float
+
+    def at(self, t: float) -> Tuple[np.ndarray, np.ndarray]:
+        """(roll, pitch, yaw) [rad] and the camera position NED [m] at time t."""
+        ph, w = self.phases, 2 * math.pi
+        deg = math.radians
+        euler = np.array([
+            deg(3.0) * math.sin(w * 0.23 * t + ph[0]) + deg(0.4) * math.sin(w * 1.7 * t + ph[1]),
+            deg(3.0) * math.sin(w * 0.17 * t + ph[2]) + deg(0.4) * math.sin(w * 2.1 * t + ph[3]),
+            deg(30.0) + deg(20.0) * t / self.duration + deg(2.0) * math.sin(w * 0.3 * t + ph[4]),
+        ])
+        height = 1.3 + 0.3 * math.sin(w * t / self.duration + ph[5]) + 0.01 * math.sin(w * 1.3 * t + ph[6])
+        north = 0.06 * math.sin(w * 0.11 * t + ph[7]) + 0.01 * math.sin(w * 1.3 * t + ph[8])
+        east = 0.05 * math.sin(w * 0.07 * t + ph[9]) + 0.01 * math.sin(w * 1.1 * t + ph[10])
+        return euler, np.array([north, east, -height])
+
+
+def camera_from_euler(euler: np.ndarray) -> np.ndarray:
+    return C_CB_NADIR @ body_from_ned(*euler)
+
+
+@dataclass
+class PaperRender:
+    folder: str                 # JPEG frames (relalt run --video)
+    telemetry: str
+    intrinsics_yaml: str
+    images: List[np.ndarray]    # the frames as decoded from the JPEG files
+    h: np.ndarray               # (N,) camera height above the floor at mid-exposure [m]
+    pixels: np.ndarray          # (N, 2, 2) exact projections of the two points at mid-exposure
+    euler: np.ndarray           # (N, 3) true mid-exposure attitude
+    C_cv: np.ndarray            # (N, 3, 3) true
+    C_cv_telemetry: np.ndarray  # (N, 3, 3) what the telemetry says (0.2° noise per angle)
+    camera_ned: np.ndarray      # (N, 3)
+    fps: float = PAPER_FPS
+    length: float = PAPER_LENGTH
+
+
+def paper_render(workdir: str, frames: int = PAPER_FRAMES, seed: int = 7) -> PaperRender:
+    """Renders the frames into workdir/frames/*.jpg and writes telemetry.csv and camera.yml."""
+    rng = np.random.default_rng(seed)
+    motion = PaperMotion(rng.uniform(0, 2 * math.pi, 11), frames / PAPER_FPS)
+    tex = floor_texture()
+    folder = os.path.join(workdir, "frames")
+    os.makedirs(folder, exist_ok=True)
+    n_t = frames / PAPER_FPS
+    gain_ph, off_ph = rng.uniform(0, 2 * math.pi, 2)
+    images, hs, pix, eul, Cs, Ctel, cams = [], [], [], [], [], [], []
+    for k in range(frames):
+        t = k / PAPER_FPS
+        acc = np.zeros(PAPER_SIZE[::-1], np.float64)
+        for i in range(PAPER_SUBFRAMES):  # motion blur: the exposure centred on t
+            ts = t + PAPER_EXPOSURE * ((i + 0.5) / PAPER_SUBFRAMES - 0.5)
+            e, p = motion.at(ts)
+            acc += cv2.warpPerspective(tex, floor_homography(camera_from_euler(e), p), PAPER_SIZE,
+                                       flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        gain = 1.0 + 0.3 * math.sin(2 * math.pi * t / (0.6 * n_t) + gain_ph)
+        offset = 6.0 * math.sin(2 * math.pi * t / (0.4 * n_t) + off_ph)
+        img = gain * acc / PAPER_SUBFRAMES + offset + rng.normal(0, PAPER_PIXEL_NOISE, acc.shape)
+        ok, jpg = cv2.imencode(".jpg", np.clip(np.round(img), 0, 255).astype(np.uint8),
+                               [cv2.IMWRITE_JPEG_QUALITY, PAPER_JPEG_QUALITY])
+        path = os.path.join(folder, f"{k:05d}.jpg")
+        with open(path, "wb") as f:
+            f.write(jpg.tobytes())
+        images.append(read_grey(path))
+        e, p = motion.at(t)
+        C = camera_from_euler(e)
+        e_tel = e + rng.normal(0, PAPER_ATTITUDE_NOISE, 3)
+        hs.append(-p[2])
+        pix.append(project(PAPER_K, C, p, PAPER_POINTS_NED))
+        eul.append(e)
+        Cs.append(C)
+        Ctel.append(camera_from_euler(e_tel))
+        cams.append(p)
+    tel = os.path.join(workdir, "telemetry.csv")
+    yml = os.path.join(workdir, "camera.yml")
+    times = np.arange(frames) / PAPER_FPS
+    euler_tel = np.array([_euler_from_C_bv(C_CB_NADIR.T @ C) for C in Ctel])
+    write_telemetry_euler(tel, times, euler_tel, np.array(cams))
+    write_intrinsics(yml, PAPER_K, np.zeros(5), PAPER_SIZE)
+    return PaperRender(folder, tel, yml, images, np.array(hs), np.array(pix), np.array(eul), np.array(Cs),
+                       np.array(Ctel), np.array(cams))
+
+
+def _euler_from_C_bv(C_bv: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) of a 3-2-1 C_bv (the inverse of body_from_ned away from pitch ±90°)."""
+    return np.array([math.atan2(C_bv[1, 2], C_bv[2, 2]), -math.asin(np.clip(C_bv[0, 2], -1, 1)),
+                     math.atan2(C_bv[0, 1], C_bv[0, 0])])
+
+
+def paper_figures(r: PaperRender, out: str, extra: Sequence[str] = ()) -> Dict[str, Figures]:
+    """relalt run (default options), the LK baseline and the floor (the exact projections with
+    the telemetry's attitude: what attitude noise alone costs)."""
+    K = intrinsics(PAPER_K)
+    run = relalt_run(r.folder, r.telemetry, r.intrinsics_yaml, r.length, r.pixels[0], r.fps, out, extra)
+    lk = lk_track(r.images, r.pixels[0])
+    return {
+        "relalt": figures(run["altitude"], r.h, run["points"], r.pixels),
+        "LK": figures(estimate_h(lk, K, r.C_cv_telemetry, r.length), r.h, lk, r.pixels),
+        "floor": figures(estimate_h(r.pixels, K, r.C_cv_telemetry, r.length), r.h),
+    }
