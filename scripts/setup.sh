@@ -5,7 +5,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 APT_PACKAGES=(build-essential cmake ninja-build pkg-config libeigen3-dev libopencv-dev libgtest-dev
-              libbenchmark-dev opencv-doc clang libclang-rt-14-dev python3-venv python3-dev)
+              libbenchmark-dev opencv-doc visp-images-data clang libclang-rt-14-dev python3-venv python3-dev)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

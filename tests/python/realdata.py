@@ -166,6 +166,18 @@ def estimate_h(pixels: np.ndarray, K: "relalt.Intrinsics", C_cv: np.ndarray, len
     return h
 
 
+def h_sensitivity(pixels: np.ndarray, K: "relalt.Intrinsics", C_cv: np.ndarray, length: float,
+                  step: float = 0.01) -> np.ndarray:
+    """|∂h/∂(u, v)| per point (2,) by central differences of relalt.estimate [m/px]."""
+    J = np.zeros((2, 2))
+    for i, j in itertools.product(range(2), range(2)):
+        dp = np.zeros((2, 2))
+        dp[i, j] = step
+        J[i, j] = (relalt.estimate(pixels + dp, K, C_cv, length).altitude
+                   - relalt.estimate(pixels - dp, K, C_cv, length).altitude) / (2 * step)
+    return np.linalg.norm(J, axis=1)
+
+
 def lk_track(images: Sequence[np.ndarray], points: np.ndarray) -> np.ndarray:
     """The plain baseline: full-frame cv2.calcOpticalFlowPyrLK (winSize 21, maxLevel 3) frame to
     frame from the clicks; (N, 2, 2), NaN from the frame a point is lost on."""
@@ -386,10 +398,31 @@ def cube_sequence(workdir: str) -> CubeSequence:
                         np.array(C_cv), np.array(cam), np.array(hs))
 
 
+#: What a tracker that follows the clicked dot may add to the click's own offset [px]: plain LK
+#: on these frames stays within 0.96 px (max) and 0.25 px (median) of the detected centres.
+TRACK_ALLOWANCE_MAX = 1.0
+TRACK_ALLOWANCE_MEDIAN = 0.5
+
+
+def cube_bound(seq: CubeSequence, pair: Tuple[int, int], clicks: np.ndarray) -> Figures:
+    """The absolute bound on |Δh|/h (max, median over frames): per frame the floor's error plus,
+    to first order, what moving each point by (its click offset + the tracking allowance) can
+    cost, Σ |∂h/∂uv_i|·δ_i / h."""
+    ref = seq.centres[:, list(pair)]
+    length = seq.pair_length(pair)
+    K = intrinsics(seq.K, seq.dist)
+    offset = np.linalg.norm(clicks - ref[0], axis=1)
+    floor_err = np.abs(estimate_h(ref, K, seq.C_cv, length) - seq.h) / seq.h
+    sens = np.array([h_sensitivity(r, K, C, length) / h for r, C, h in zip(ref, seq.C_cv, seq.h)])
+    n = len(seq.h)
+    return Figures(n, n, float(np.max(floor_err + sens @ (offset + TRACK_ALLOWANCE_MAX))),
+                   float(np.median(floor_err + sens @ (offset + TRACK_ALLOWANCE_MEDIAN))))
+
+
 def cube_pair(seq: CubeSequence, pair: Tuple[int, int], rounded: bool, out: str,
               extra: Sequence[str] = ()) -> Dict[str, Figures]:
-    """relalt run, the LK baseline and the floor for one pair of dots clicked in frame 0 (at the
-    detected sub-pixel centres, or rounded to the nearest pixel)."""
+    """relalt run, the LK baseline, the floor and the bound (cube_bound) for one pair of dots
+    clicked in frame 0 (at the detected sub-pixel centres, or rounded to the nearest pixel)."""
     ref = seq.centres[:, list(pair)]
     clicks = np.round(ref[0]) if rounded else ref[0]
     length = seq.pair_length(pair)
@@ -400,6 +433,7 @@ def cube_pair(seq: CubeSequence, pair: Tuple[int, int], rounded: bool, out: str,
         "relalt": figures(run["altitude"], seq.h, run["points"], ref),
         "LK": figures(estimate_h(lk, K, seq.C_cv, length), seq.h, lk, ref),
         "floor": figures(estimate_h(ref, K, seq.C_cv, length), seq.h),
+        "bound": cube_bound(seq, pair, clicks),
     }
 
 
@@ -476,18 +510,6 @@ def mbt_frame0() -> MbtFrame:
     crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 50, 1e-4)
     img_c = cv2.cornerSubPix(img, uv.astype(np.float32).reshape(-1, 1, 2).copy(), (5, 5), (-1, -1), crit)
     return MbtFrame(img, K, R, t, X, uv, img_c.reshape(-1, 2).astype(float))
-
-
-def h_sensitivity(pixels: np.ndarray, K: "relalt.Intrinsics", C_cv: np.ndarray, length: float,
-                  step: float = 0.01) -> np.ndarray:
-    """|∂h/∂(u, v)| per point (2,) by central differences of relalt.estimate [m/px]."""
-    J = np.zeros((2, 2))
-    for i, j in itertools.product(range(2), range(2)):
-        dp = np.zeros((2, 2))
-        dp[i, j] = step
-        J[i, j] = (relalt.estimate(pixels + dp, K, C_cv, length).altitude
-                   - relalt.estimate(pixels - dp, K, C_cv, length).altitude) / (2 * step)
-    return np.linalg.norm(J, axis=1)
 
 
 def mbt_pair(fr: MbtFrame, name: str) -> Dict[str, float]:
@@ -612,6 +634,7 @@ class PaperRender:
     h: np.ndarray               # (N,) camera height above the floor at mid-exposure [m]
     pixels: np.ndarray          # (N, 2, 2) exact projections of the two points at mid-exposure
     euler: np.ndarray           # (N, 3) true mid-exposure attitude
+    euler_telemetry: np.ndarray  # (N, 3) written to the telemetry: + 0.2° noise per angle
     C_cv: np.ndarray            # (N, 3, 3) true
     C_cv_telemetry: np.ndarray  # (N, 3, 3) what the telemetry says (0.2° noise per angle)
     camera_ned: np.ndarray      # (N, 3)
@@ -626,9 +649,9 @@ def paper_render(workdir: str, frames: int = PAPER_FRAMES, seed: int = 7) -> Pap
     tex = floor_texture()
     folder = os.path.join(workdir, "frames")
     os.makedirs(folder, exist_ok=True)
-    n_t = frames / PAPER_FPS
+    n_t = motion.duration
     gain_ph, off_ph = rng.uniform(0, 2 * math.pi, 2)
-    images, hs, pix, eul, Cs, Ctel, cams = [], [], [], [], [], [], []
+    images, hs, pix, eul, eul_tel, Cs, Ctel, cams = [], [], [], [], [], [], [], []
     for k in range(frames):
         t = k / PAPER_FPS
         acc = np.zeros(PAPER_SIZE[::-1], np.float64)
@@ -652,23 +675,17 @@ def paper_render(workdir: str, frames: int = PAPER_FRAMES, seed: int = 7) -> Pap
         hs.append(-p[2])
         pix.append(project(PAPER_K, C, p, PAPER_POINTS_NED))
         eul.append(e)
+        eul_tel.append(e_tel)
         Cs.append(C)
         Ctel.append(camera_from_euler(e_tel))
         cams.append(p)
     tel = os.path.join(workdir, "telemetry.csv")
     yml = os.path.join(workdir, "camera.yml")
     times = np.arange(frames) / PAPER_FPS
-    euler_tel = np.array([_euler_from_C_bv(C_CB_NADIR.T @ C) for C in Ctel])
-    write_telemetry_euler(tel, times, euler_tel, np.array(cams))
+    write_telemetry_euler(tel, times, np.array(eul_tel), np.array(cams))
     write_intrinsics(yml, PAPER_K, np.zeros(5), PAPER_SIZE)
-    return PaperRender(folder, tel, yml, images, np.array(hs), np.array(pix), np.array(eul), np.array(Cs),
-                       np.array(Ctel), np.array(cams))
-
-
-def _euler_from_C_bv(C_bv: np.ndarray) -> np.ndarray:
-    """(roll, pitch, yaw) of a 3-2-1 C_bv (the inverse of body_from_ned away from pitch ±90°)."""
-    return np.array([math.atan2(C_bv[1, 2], C_bv[2, 2]), -math.asin(np.clip(C_bv[0, 2], -1, 1)),
-                     math.atan2(C_bv[0, 1], C_bv[0, 0])])
+    return PaperRender(folder, tel, yml, images, np.array(hs), np.array(pix), np.array(eul), np.array(eul_tel),
+                       np.array(Cs), np.array(Ctel), np.array(cams))
 
 
 def paper_figures(r: PaperRender, out: str, extra: Sequence[str] = ()) -> Dict[str, Figures]:
