@@ -201,7 +201,10 @@ def relalt_run(video: str, telemetry: str, intrinsics_yaml: str, length: float, 
             "--fps", repr(float(fps)), "--out", out, "--no-plots", *extra]
     stdout, stderr = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        rc = cli.main(argv)
+        try:
+            rc = cli.main(argv)
+        except SystemExit as e:  # argparse: an option this relalt does not know
+            rc = e.code
     if rc != 0:
         raise RuntimeError(f"relalt {' '.join(argv)}: exit {rc}: {stderr.getvalue().strip()}")
     with open(os.path.join(out, "frames.csv"), newline="") as f:
@@ -450,8 +453,11 @@ MBT_PAIRS = {"top 5-6": ("top z=84mm", (5, 6)), "top 6-7": ("top z=84mm", (6, 7)
              "side y=0 1-5": ("side y=0", (1, 5)), "side x=0 3-7": ("side x=0", (3, 7))}
 
 
-def _numbers(text: str) -> List[float]:
+def _numbers(path: str) -> List[float]:
+    """Every number in a ViSP text file, comments (#) dropped."""
     out = []
+    with open(path) as f:
+        text = f.read()
     for line in text.splitlines():
         for tok in line.split("#")[0].split():
             try:
@@ -463,7 +469,7 @@ def _numbers(text: str) -> List[float]:
 
 def read_visp_pose(path: str) -> Tuple[np.ndarray, np.ndarray]:
     """A ViSP pose vector file: t [m] then θu [rad] of cMo (object → camera) → (R_co, t_co)."""
-    v = _numbers(open(path).read())
+    v = _numbers(path)
     if len(v) < 6:
         raise ValueError(f"{path}: a pose needs 6 numbers, got {len(v)}")
     R, _ = cv2.Rodrigues(np.array(v[3:6]))
@@ -482,7 +488,7 @@ def read_visp_camera(path: str) -> np.ndarray:
 
 def read_cao_points(path: str) -> np.ndarray:
     """The 3D points block of a ViSP .cao model (after the 'V1' header): n, then n x, y, z rows."""
-    v = _numbers(open(path).read())
+    v = _numbers(path)
     n = int(v[0])
     return np.array(v[1:1 + 3 * n]).reshape(n, 3)
 
@@ -537,7 +543,7 @@ PAPER_FPS = 10.0
 PAPER_FRAMES = 150
 PAPER_LENGTH = 0.125                                     # m
 PAPER_EXPOSURE = 0.030                                   # s
-PAPER_SUBFRAMES = 10                                     # renders averaged over the exposure
+PAPER_SUBFRAMES = 8                                      # renders averaged over the exposure
 PAPER_ATTITUDE_NOISE = math.radians(0.2)                 # telemetry σ per Euler angle
 PAPER_PIXEL_NOISE = 2.0                                  # grey levels
 PAPER_JPEG_QUALITY = 70
