@@ -60,7 +60,7 @@ def cube(work: str, extra: Sequence[str]) -> None:
     print(HEADER)
     for name, pair in rd.CUBE_PAIRS.items():
         for rounded in (False, True):
-            out = os.path.join(work, "cube", f"run-{name.replace(' ', '-')}-{'rounded' if rounded else 'subpixel'}")
+            out = os.path.join(work, "cube", f"run-{name}-{'rounded' if rounded else 'subpixel'}")
             figs = rd.cube_pair(s, pair, rounded, out, extra)
             print("\n".join(_rows("cube", name, "rounded" if rounded else "subpixel", figs)))
     print(f"  ({time.perf_counter() - t0:.1f} s; bound = floor + first-order cost of the click offset + "

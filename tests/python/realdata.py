@@ -206,7 +206,8 @@ def relalt_run(video: str, telemetry: str, intrinsics_yaml: str, length: float, 
         except SystemExit as e:  # argparse: an option this relalt does not know
             rc = e.code
     if rc != 0:
-        raise RuntimeError(f"relalt {' '.join(argv)}: exit {rc}: {stderr.getvalue().strip()}")
+        last = (stderr.getvalue().strip().splitlines() or [""])[-1]
+        raise RuntimeError(f"relalt {' '.join(argv)}: exit {rc}: {last}")
     with open(os.path.join(out, "frames.csv"), newline="") as f:
         rows = list(csv.DictReader(f))
 
@@ -227,7 +228,7 @@ CUBE_FPS = 25.0  # not published; the telemetry is sampled at the frame times, s
 #: x along +u and y along +v, so the grid's z = x × y points away from the camera: "down".
 GRID = np.array([(i, j) for j in range(4) for i in range(4) if i in (0, 3) or j in (0, 3)], float)
 #: Click pairs (indices into GRID): neighbours, the two ends of a side, a diagonal.
-CUBE_PAIRS = {"adjacent": (0, 1), "side ends": (0, 3), "diagonal": (0, 11)}
+CUBE_PAIRS = {"adjacent": (0, 1), "side-ends": (0, 3), "diagonal": (0, 11)}
 
 
 def bright_blobs(img: np.ndarray) -> np.ndarray:
