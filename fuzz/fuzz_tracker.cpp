@@ -12,12 +12,14 @@
 //   * statuses follow the inputs: bad options → bad_options (init and update), then an empty
 //     frame → empty_frame, a type other than CV_8UC1/CV_8UC3 → bad_frame_type, a non-finite or
 //     outside seed → bad_seed, update() before a successful init → not_initialized, a frame of
-//     another size than init's → frame_size_changed; otherwise init gives ok, no_corner_near_seed
-//     or seeds_coincide and update ok; never internal_error (nothing here runs out of memory);
+//     another size than init's → frame_size_changed; otherwise init gives ok, no_corner_near_seed,
+//     seeds_coincide, untrackable_seed or no_blob_at_seed and update ok; never internal_error
+//     (nothing here runs out of memory); a refused point's suggestion lies within suggest_radius;
 //   * an input error leaves the tracker as it was: initialized() unchanged and, from update(),
 //     the points of the last good result bit for bit; a failed init (no corner, coinciding seeds)
 //     leaves it uninitialized;
-//   * init ok ⇒ both points tracking, inside the frame, within seed_radius + 1 of their seeds,
+//   * init ok ⇒ both points tracking, inside the frame, exactly at their seeds (refine none),
+//     within seed_radius + 0.5 (corner) or blob_max_radius (blob), refine_offset = point − seed,
 //     at least min_separation apart, with min_eigen >= the option;
 //   * update ok ⇒ per point: tracking ⇒ position finite and inside the frame, cause none,
 //     frames_lost 0, fb_error <= fb_threshold, min_eigen >= the option, quality not below
@@ -89,6 +91,13 @@ TrackerOptions read_options(Input& in) {
   o.search_radius = in.scalar(0, 40, o.search_radius);
   o.reacquire_threshold = in.scalar(0, 1, o.reacquire_threshold);
   o.coast_damping = in.scalar(0, 1, o.coast_damping);
+  // Issue #10's options (read last, so the older seeds keep their meaning).
+  o.refine = static_cast<Refine>(static_cast<std::uint8_t>(int_option(in, 0, 2, 0)));
+  o.corner_ambiguity = in.scalar(0, 1, o.corner_ambiguity);
+  o.blob_max_radius = in.scalar(0, 20, o.blob_max_radius);
+  o.blob_min_contrast = in.scalar(0, 60, o.blob_min_contrast);
+  o.min_isotropy = in.scalar(0, 0.5, o.min_isotropy);
+  o.suggest_radius = in.scalar(0, 20, o.suggest_radius);
   // Valid but slow: keep the ROI (and the search) small enough for a few ms per input.
   if (Tracker::validate(o) == TrackStatus::ok) {
     o.search_radius = std::min(o.search_radius, 48.0);
@@ -297,6 +306,11 @@ void check_init(const TrackResult& r, const TrackerOptions& o, const cv::Mat& fr
   if (r.status != TrackStatus::ok) {
     for (const TrackedPoint& p : r.points) {
       FUZZ_CHECK(p.state != PointState::tracking && p.state != PointState::reacquired);
+      // A refused point's suggestion is near it (and only a refused point has one).
+      if (finite(p.suggestion)) {
+        FUZZ_CHECK(r.status == TrackStatus::untrackable_seed);
+        FUZZ_CHECK(cv::norm(p.suggestion - p.position) <= o.suggest_radius + 1.0);
+      }
     }
     return;
   }
@@ -304,7 +318,14 @@ void check_init(const TrackResult& r, const TrackerOptions& o, const cv::Mat& fr
     const TrackedPoint& p = r.points[i];
     FUZZ_CHECK(p.state == PointState::tracking && p.cause == LossCause::none && p.frames_lost == 0);
     FUZZ_CHECK(finite(p.position) && inside(p.position, frame.size()));
-    FUZZ_CHECK(cv::norm(p.position - seeds[i]) <= o.seed_radius + 1.0 + 1e-9);
+    // The point is the seed itself unless refinement was asked for, and then within its bound.
+    switch (o.refine) {
+      case Refine::none: FUZZ_CHECK(p.position == seeds[i]); break;
+      case Refine::corner: FUZZ_CHECK(cv::norm(p.position - seeds[i]) <= o.seed_radius + 0.5 + 1e-9); break;
+      case Refine::blob: FUZZ_CHECK(cv::norm(p.position - seeds[i]) <= o.blob_max_radius + 1e-9); break;
+    }
+    FUZZ_CHECK(p.refine_offset == p.position - seeds[i]);
+    FUZZ_CHECK(p.trackability >= 0 && p.isotropy >= 0 && p.isotropy <= 1 + 1e-12);
     FUZZ_CHECK(p.min_eigen >= o.min_eigen);
   }
   FUZZ_CHECK(cv::norm(r.points[0].position - r.points[1].position) >= o.min_separation);
@@ -339,7 +360,8 @@ void check_update(const TrackResult& r, const TrackResult& before, const Tracker
         FUZZ_CHECK(finite(p.position));
         FUZZ_CHECK(p.frames_lost >= 1);
         FUZZ_CHECK(p.cause != LossCause::none && p.cause != LossCause::not_initialized &&
-                   p.cause != LossCause::no_corner);
+                   p.cause != LossCause::no_corner && p.cause != LossCause::edge &&
+                   p.cause != LossCause::ambiguous_corner && p.cause != LossCause::no_blob);
         FUZZ_CHECK(std::strcmp(to_string(p.cause), "unknown") != 0);
         break;
       default:
@@ -409,7 +431,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       FUZZ_CHECK(tracker.initialized() == was);  // left as it was
     } else {
       FUZZ_CHECK(r.status == TrackStatus::ok || r.status == TrackStatus::no_corner_near_seed ||
-                 r.status == TrackStatus::seeds_coincide);
+                 r.status == TrackStatus::seeds_coincide || r.status == TrackStatus::untrackable_seed ||
+                 r.status == TrackStatus::no_blob_at_seed);
       initialized = r.status == TrackStatus::ok;
       FUZZ_CHECK(tracker.initialized() == initialized);
       last = initialized ? r : TrackResult{};

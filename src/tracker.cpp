@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <cstdlib>
 #include <vector>
 
 #include "tracker_seed.hpp"
@@ -24,8 +23,8 @@ constexpr double kLkEigenFloor = 1e-5;  // passed to OpenCV's LK (see Impl::lk)
 constexpr double kMaxAlignMove = 3.0;
 // Consecutive key-alignment failures after which the key is replaced (see Impl::track).
 constexpr int kRekeyAfterFailures = 3;
-// A frame that aligned to its key and is sharper than the key's by this factor in some
-// direction (and blurrier in none; see Look) gives a new key.
+// A frame whose energy (see Look) is below its key's / this factor in some direction counts as
+// blurrier than the key (Impl::track: its alignment failures keep the key).
 constexpr double kBlurMismatch = 1.25;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
@@ -167,16 +166,15 @@ Look look(const cv::Mat& I, const cv::Mat& D, int ix, int iy, int window) {
   return l;
 }
 
-/// Smallest and largest ratio of `a`'s energy to `b`'s over eight directions (0 and ∞ when
-/// either is unmeasured).
-void look_ratios(const Look& a, const Look& b, double* lo, double* hi) {
-  *lo = std::numeric_limits<double>::infinity(), *hi = 0;
+/// `a` is blurrier than `b`: its energy is below b's / factor in one of eight directions (false
+/// when either is unmeasured).
+bool blurrier_than(const Look& a, const Look& b, double factor) {
   for (int k = 0; k < 8; ++k) {
     const double t = k * M_PI / 8, ux = std::cos(t), uy = std::sin(t);
     const double ea = a.along(ux, uy), eb = b.along(ux, uy);
-    const double r = eb > 0 ? ea / eb : (ea > 0 ? std::numeric_limits<double>::infinity() : 0.0);
-    *lo = std::min(*lo, r), *hi = std::max(*hi, r);
+    if (eb > 0 && ea * factor < eb) return true;
   }
+  return false;
 }
 
 /// Key window for the affine alignment (see Tracker::Impl::align_key).
@@ -337,8 +335,12 @@ struct Tracker::Impl {
   /// to the rotation that accumulates frame after frame; aligning the key window with an
   /// affine model removes it, and aligning to a key (not the previous frame) keeps the
   /// alignment noise from adding up. Gain and offset are compensated (exposure changes).
-  /// Returns false (leaving *x) when it does not converge within kMaxAlignMove of b.
-  bool align_key(PointTrack& p, const Roi& roi, const cv::Point2d& b, cv::Point2d* x) {
+  /// Returns false (leaving *x) when it does not converge within kMaxAlignMove of b. *settled
+  /// (if given) says, for a false return, that it stopped at the iteration cap with a last step
+  /// under a hundredth of a pixel: on a blurred, noisy or JPEG'd frame Gauss–Newton settles to
+  /// that and dithers; *x is then set to where it settled, but the key keeps its deformation.
+  bool align_key(PointTrack& p, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr) {
+    if (settled) *settled = false;
     Key& key = p.key;
     if (!key.valid) return false;
     const int hw = opt.window / 2;
@@ -348,6 +350,7 @@ struct Tracker::Impl {
     double cx = b.x - roi.origin.x, cy = b.y - roi.origin.y;
     const double c0x = cx, c0y = cy;
     bool converged = false;
+    double last_step2 = std::numeric_limits<double>::infinity();
     const float* T = key.T.data();
     const float* SD = key.SD.data();
     // The frame in core coordinates: samples outside it are the replicated edge, not the scene.
@@ -431,13 +434,20 @@ struct Tracker::Impl {
       cx += dc[0];
       cy += dc[1];
       M = M * Ai;
-      if (dc[0] * dc[0] + dc[1] * dc[1] < (std::getenv("RELALT_LOOSE") ? 1e-4 : 1e-6)) {
+      last_step2 = dc[0] * dc[0] + dc[1] * dc[1];
+      if (last_step2 < 1e-6) {
         converged = true;
         break;
       }
     }
-    if (!converged || !(std::isfinite(cx) && std::isfinite(cy)) || std::hypot(cx - c0x, cy - c0y) > kMaxAlignMove)
+    if (!(std::isfinite(cx) && std::isfinite(cy)) || std::hypot(cx - c0x, cy - c0y) > kMaxAlignMove) return false;
+    if (!converged) {
+      if (settled && last_step2 < 1e-4) {
+        *settled = true;
+        *x = cv::Point2d(cx + roi.origin.x, cy + roi.origin.y);
+      }
       return false;
+    }
     key.M = M;
     *x = cv::Point2d(cx + roi.origin.x, cy + roi.origin.y);
     return true;
@@ -553,22 +563,14 @@ struct Tracker::Impl {
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
     if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
-    // Motion blur: aligning a patch to a key blurred differently is biased — the window's
-    // content is not symmetric about the point, and the affine terms trade position for a better
-    // fit of the blur (~0.2 px for a 9 px smear; LK from the previous frame, blurred much like
-    // this one, is less so, but drifts under noise, JPEG and exposure changes, which the key does
-    // not). So the key is made as sharp as the footage allows: a frame that aligned to it and is
-    // sharper (kBlurMismatch, in some direction, and blurrier in none; see Look) gives a new key.
-    bool aligned = false, sharper = false;
+    // The key alignment (affine, gain- and bias-invariant). Whether this frame is blurrier than
+    // the key's (by kBlurMismatch in some direction; see Look) decides what a failure means below.
+    bool aligned = false, settled = false, blurrier = false;
     if (opt.affine_refine && p.key.valid) {
-      aligned = align_key(p, cur, x, &x);
-      if (aligned) {
-        const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
-                              static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
-        double lo = 0, hi = 0;
-        look_ratios(now, p.key.look, &lo, &hi);
-        sharper = lo >= 1.0 / kBlurMismatch && hi > kBlurMismatch && !std::getenv("RELALT_NOSHARP");
-      }
+      aligned = align_key(p, cur, x, &x, &settled);
+      const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
+                            static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
+      blurrier = blurrier_than(now, p.key.look, kBlurMismatch);
     }
     recentre_blob(p, cur, &x);
     // After the refinement, which may move the point by up to a pixel.
@@ -585,15 +587,17 @@ struct Tracker::Impl {
     p.frames_lost = 0;
     p.prev = 1 - p.prev;
     if (q >= opt.template_update_quality && fb <= opt.template_update_fb) store_template(p, cur, x);
-    // A new key: where this frame's alignment converged and the key's appearance has changed by
-    // more than rekey_deformation; where this frame is sharper than the key (a click on a
-    // blurred first frame gets a sharp key as soon as one comes); or after kRekeyAfterFailures
-    // frames in a row that failed to align (the key no longer looks like the point).
-    // A single failure keeps the key: re-keying there would bake that frame's error into all
-    // later ones.
-    p.align_failures = aligned ? 0 : p.align_failures + 1;
-    if (opt.affine_refine && ((aligned && deformation(p.key) > opt.rekey_deformation) || sharper ||
-                              p.align_failures >= (std::getenv("RELALT_OLDKEY") ? 1 : kRekeyAfterFailures) || !p.key.valid)) {
+    // A new key where this frame's alignment converged and the key's appearance has changed by
+    // more than rekey_deformation, or where the alignment failed on a frame as sharp as the key
+    // (the point's appearance changed). Every new key carries that frame's error into all later
+    // frames, so there are as few as possible: a settled alignment (see align_key) gives the
+    // position and is no reason to re-key, and a failure on a blurrier frame — motion blur, the
+    // commonest cause — keeps the key (re-keying there would bake the blur and LK's error in),
+    // unless kRekeyAfterFailures come in a row.
+    if (!settled) p.align_failures = aligned ? 0 : p.align_failures + 1;
+    if (opt.affine_refine && ((aligned && deformation(p.key) > opt.rekey_deformation) ||
+                              (!aligned && !settled && !blurrier) || p.align_failures >= kRekeyAfterFailures ||
+                              !p.key.valid)) {
       make_key(p, cur, x);
       p.align_failures = 0;
     }

@@ -54,8 +54,17 @@
 //      (a bias ∝ the rotation that would accumulate frame after frame); the affine model removes
 //      it, and aligning to a key rather than to the previous frame keeps the alignment noise
 //      from adding up. The window is matched to the key in mean and standard deviation (an
-//      exposure change does not bias it) and samples outside the frame are masked out. A new
-//      key is taken when the deformation exceeds rekey_deformation or the alignment fails.
+//      exposure change does not bias it) and samples outside the frame are masked out.
+//      Every new key carries its frame's error into all later frames, so keys are replaced
+//      rarely: when the deformation exceeds rekey_deformation (after a converged alignment), or
+//      when the alignment fails on a frame as sharp as the key. On a noisy or JPEG'd frame the
+//      alignment may settle at the iteration cap (last step < 0.01 px): its position is used, the
+//      key kept. A failure on a frame blurrier than the key (motion blur: its structure tensor
+//      weaker in some direction) keeps the key and LK's position, up to 3 such frames in a row.
+//      What remains on motion blur is the bias of aligning a window to a key blurred otherwise
+//      (~0.2 px for a 9 px smear: the window's content is not symmetric about the point);
+//      refine = blob has none on a dot (a smear's weighted centre is its mid-exposure centre).
+//   5b. refine = blob: the position is re-centred on the blob's weighted centre (see init()).
 //   6. The refined position must lie inside the frame [0, W−1]×[0, H−1] (OpenCV's LK may report
 //      status 1 for points outside the image), and the normalized cross-correlation (NCC) of its
 //      neighbourhood with the
@@ -166,7 +175,7 @@ struct TrackerOptions {
   bool predict = true;        ///< constant-velocity prediction (off: the last position)
   bool affine_refine = true;  ///< refine LK's result by affine alignment to a key window
   int affine_iterations = 10;     ///< iteration cap of that alignment, in [1, 100]
-  double rekey_deformation = 0.1; ///< new key window when the key's affine deformation exceeds this
+  double rekey_deformation = 0.3; ///< new key window when the key's affine deformation exceeds this
 
   // --- appearance and re-acquisition ---
   int template_size = 25;                ///< side (odd) of the grey template around each point

@@ -262,6 +262,13 @@ class TrackStatus(enum.IntEnum):
     no_corner_near_seed = 7
     seeds_coincide = 8
     internal_error = 9
+    untrackable_seed = 10
+    no_blob_at_seed = 11
+
+class Refine(enum.IntEnum):
+    none = 0
+    corner = 1
+    blob = 2
 
 class PointState(enum.IntEnum):
     tracking = 0
@@ -279,10 +286,15 @@ class LossCause(enum.IntEnum):
     fb_error = 7
     low_quality = 8
     not_found = 9
+    edge = 10
+    ambiguous_corner = 11
+    no_blob = 12
 
 class TrackerOptions:
-    def __init__(self, *, seed_radius: float = 10.0, corner_quality: float = 0.01,
-                 corner_block_size: int = 3, subpix_half_window: int = 5, min_separation: float = 2.0,
+    def __init__(self, *, refine: Union[str, Refine] = "none", seed_radius: float = 2.0,
+                 corner_quality: float = 0.01, corner_block_size: int = 3, subpix_half_window: int = 5,
+                 corner_ambiguity: float = 0.5, blob_max_radius: float = 12.0, blob_min_contrast: float = 12.0,
+                 min_isotropy: float = 0.05, suggest_radius: float = 10.0, min_separation: float = 2.0,
                  window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
                  lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
                  predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
@@ -291,6 +303,8 @@ class TrackerOptions:
                  search_radius: float = 32.0, reacquire_threshold: float = 0.85,
                  coast_damping: float = 0.8) -> None: ...
     @property
+    def refine(self) -> str: ...
+    @property
     def seed_radius(self) -> float: ...
     @property
     def corner_quality(self) -> float: ...
@@ -298,6 +312,16 @@ class TrackerOptions:
     def corner_block_size(self) -> int: ...
     @property
     def subpix_half_window(self) -> int: ...
+    @property
+    def corner_ambiguity(self) -> float: ...
+    @property
+    def blob_max_radius(self) -> float: ...
+    @property
+    def blob_min_contrast(self) -> float: ...
+    @property
+    def min_isotropy(self) -> float: ...
+    @property
+    def suggest_radius(self) -> float: ...
     @property
     def min_separation(self) -> float: ...
     @property
@@ -336,7 +360,7 @@ class TrackerOptions:
     def reacquire_threshold(self) -> float: ...
     @property
     def coast_damping(self) -> float: ...
-    def _asdict(self) -> dict[str, Union[float, int, bool]]: ...
+    def _asdict(self) -> dict[str, Union[float, int, bool, str]]: ...
 
 class TrackResult:
     @property
@@ -354,13 +378,23 @@ class TrackResult:
     @property
     def min_eigen(self) -> F64: ...
     @property
+    def refine_offsets(self) -> F64: ...
+    @property
+    def trackability(self) -> F64: ...
+    @property
+    def isotropy(self) -> F64: ...
+    @property
+    def suggestions(self) -> F64: ...
+    @property
     def frames_lost(self) -> Tuple[int, int]: ...
     @property
     def both_measured(self) -> bool: ...
 
 class Tracker:
-    def __init__(self, *, seed_radius: float = 10.0, corner_quality: float = 0.01,
-                 corner_block_size: int = 3, subpix_half_window: int = 5, min_separation: float = 2.0,
+    def __init__(self, *, refine: Union[str, Refine] = "none", seed_radius: float = 2.0,
+                 corner_quality: float = 0.01, corner_block_size: int = 3, subpix_half_window: int = 5,
+                 corner_ambiguity: float = 0.5, blob_max_radius: float = 12.0, blob_min_contrast: float = 12.0,
+                 min_isotropy: float = 0.05, suggest_radius: float = 10.0, min_separation: float = 2.0,
                  window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
                  lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
                  predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
@@ -407,6 +441,10 @@ class PipelineResult:
     def points(self) -> F64: ...
     @property
     def states(self) -> Tuple[PointState, PointState]: ...
+    @property
+    def refine_offsets(self) -> F64: ...
+    @property
+    def trackability(self) -> Tuple[float, float]: ...
     @property
     def telemetry_status(self) -> Status: ...
     @property

@@ -87,15 +87,18 @@ def _progress(total: Optional[int], desc: str) -> Any:
 
 
 def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: np.ndarray,
-               total: Optional[int], desc: str) -> Dict[str, np.ndarray]:
+               total: Optional[int], desc: str, start: Optional[Dict[str, Any]] = None) -> Dict[str, np.ndarray]:
     """Feeds (stamp, image) pairs through the pipeline (the first starts the tracker at seeds);
-    returns the per-frame columns (COLUMNS) as arrays."""
+    returns the per-frame columns (COLUMNS) as arrays. `start`, if given, receives the first
+    frame's refine offsets and trackability."""
     rows: List[List[float]] = []
     bar = _progress(total, desc)
     prev: Optional[Tuple[float, np.ndarray]] = None
     try:
         for k, (t, img) in enumerate(frames):
             r = pipe.start(t, img, seeds) if k == 0 else pipe.process(t, img)
+            if k == 0 and start is not None:
+                start.update(refine_offsets=r.refine_offsets, trackability=r.trackability, points=r.points)
             c = r.centroid_ned
             raw_v = (math.nan, math.nan)
             if r.has_estimate:
@@ -497,7 +500,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                        f"telemetry ({tel['t'][0]:.3f}..{tel['t'][-1]:.3f} s): check --t0, --fps, --latency")
     lever_b = _floats(args.lever_body, 3, "--lever-body")
     lever_g = _floats(args.lever_gimbal, 3, "--lever-gimbal")
-    pipe = _core.Pipeline(K, args.length, latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
+    pipe = _core.Pipeline(K, args.length, tracker=_core.TrackerOptions(refine=args.refine),
+                          latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
                           pixel_sigma=args.pixel_sigma, attitude_sigma=args.attitude_sigma * DEG,
                           gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
                           altitude_sigma=args.altitude_sigma, accel_psd=args.accel_psd,
@@ -530,8 +534,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             k += 1
 
     t0 = time.perf_counter()
+    start: Dict[str, Any] = {}
     try:
-        cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video))
+        cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video), start)
     except _core_tracker_error() as e:
         raise CliError(f"cannot start tracking at --points {args.points}: {e}") from None
     seconds = time.perf_counter() - t0
@@ -551,6 +556,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     alt = cols["altitude"][est]
     print(f"relalt run: {len(cols['frame'])} frames in {seconds:.1f} s, {int(est.sum())} with an estimate "
           f"({', '.join(f'{k}: {v}' for k, v in sorted(statuses.items()))})")
+    for i in range(2):
+        d = start["refine_offsets"][i]
+        print(f"  point {i + 1}: given ({pts[i, 0]:.2f}, {pts[i, 1]:.2f}), tracked from ({start['points'][i, 0]:.2f}, "
+              f"{start['points'][i, 1]:.2f}) (refine={args.refine}, moved {math.hypot(d[0], d[1]):.2f} px), "
+              f"trackability {start['trackability'][i]:.3g}")
     if alt.size:
         print(f"  altitude h: median {np.median(alt):.3f} m, range {alt.min():.3f}..{alt.max():.3f} m, "
               f"median sigma {np.nanmedian(cols['altitude_sigma'][est]):.3f} m")
@@ -587,6 +597,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--intrinsics", required=True, help="OpenCV calibration YAML (camera_matrix, distortion_coefficients)")
     r.add_argument("--length", required=True, type=float, help="target length [m]")
     r.add_argument("--points", required=True, help="u1,v1,u2,v2: the two target points in the first frame [px]")
+    r.add_argument("--refine", choices=("none", "corner", "blob"), default="none",
+                   help="what the tracker does to --points: none (default: track them as given), corner (snap to a "
+                        "Shi-Tomasi corner within 2 px, if unambiguous), blob (the centre of the dot or light under each)")
     r.add_argument("--latency", type=float, default=0.0, help="camera latency: frame time − capture time [s]")
     r.add_argument("--fps", type=float, default=None, help="frame rate (needed for a folder of images)")
     r.add_argument("--t0", type=float, default=0.0, help="time stamp of the first frame on the telemetry clock [s]")

@@ -149,13 +149,6 @@ std::string point_str(int i, const cv::Point2d& p) {
   return os.str();
 }
 
-std::string num(double x) {
-  std::ostringstream os;
-  os.precision(3);
-  os << x;
-  return os.str();
-}
-
 template <typename F>
 py::array_t<double> per_point_xy(const TrackResult& r, F f) {
   py::array_t<double> a({py::ssize_t(2), py::ssize_t(2)});

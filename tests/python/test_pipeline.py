@@ -97,6 +97,7 @@ def test_tracks_simulated_moving_target():
 def test_start_raises_tracker_error_on_textureless_frame():
     sc = relalt.sim.scenario("paper-stationary", frames=2, seed=1)
     p = _pipe_for(sc)
-    with pytest.raises(relalt.TrackerError):
+    with pytest.raises(relalt.TrackerError, match=r"start: the tracker could not start: point 0 \(u=100, v=100\) "
+                       r"cannot be tracked: its patch is flat .* and point 1"):
         p.start(0.0, np.full((480, 640), 128, np.uint8), [[100, 100], [200, 200]])
     assert not p.started

@@ -60,7 +60,7 @@ def seeds(frame, rng):
     rng.shuffle(c)
     for j in range(1, len(c)):
         if np.linalg.norm(c[j] - c[0]) >= 120:
-            return np.array([c[0], c[j]], dtype=np.float64) + rng.uniform(-2, 2, (2, 2))
+            return np.array([c[0], c[j]], dtype=np.float64)  # clicked on the corners
     pytest.fail("not enough corners")
 
 
@@ -74,7 +74,9 @@ def test_tracks_a_warped_real_photo_within_a_tenth_of_a_pixel(sequence, rng, col
     r = t.init(frames[0], p0)
     assert r.status == relalt.TrackStatus.ok and t.initialized
     assert r.states == (relalt.PointState.tracking, relalt.PointState.tracking)
-    assert np.all(np.linalg.norm(r.points - p0, axis=1) <= 10 + 1)  # within seed_radius (+ sub-pixel step)
+    assert np.array_equal(r.points, p0)  # the default tracks the points as given
+    assert np.array_equal(r.refine_offsets, np.zeros((2, 2)))
+    assert np.all(r.trackability > 1e-3) and np.all((r.isotropy > 0.05) & (r.isotropy <= 1))
     X = apply(np.linalg.inv(Hs[0]), r.points)
     errors, fastest, last = [], 0.0, r.points
     for H, f in zip(Hs[1:], frames[1:]):
@@ -153,20 +155,75 @@ def test_lost_when_covered_then_reacquired(sequence, rng):
     assert r.states[0] == relalt.PointState.tracking
 
 
-def test_no_corner_raises_tracker_error_naming_the_point(photo):
+def test_untrackable_point_raises_naming_it_and_is_not_moved(photo):
     frame = render(photo, homography(0, photo.shape))
     flat = np.full_like(frame, 128)
     frame[100:300, 100:300] = 128  # a flat square in a textured frame
     t = relalt.Tracker()
-    with pytest.raises(relalt.TrackerError, match=r"point 0 \(u=200, v=200\)") as e:
+    with pytest.raises(relalt.TrackerError, match=r"point 0 \(u=200, v=200\) cannot be tracked: its patch is flat") as e:
         t.init(frame, [[200, 200], [450, 300]])
     assert isinstance(e.value, ValueError)
-    assert e.value.status == relalt.TrackStatus.no_corner_near_seed
-    assert e.value.result.causes[0] == relalt.LossCause.no_corner
+    assert e.value.status == relalt.TrackStatus.untrackable_seed
+    assert e.value.result.causes[0] == relalt.LossCause.low_texture
     assert e.value.result.states == (relalt.PointState.lost, relalt.PointState.lost)
+    assert np.array_equal(e.value.result.points[0], [200, 200])
     assert not t.initialized
     with pytest.raises(relalt.TrackerError, match="point 0 .* and point 1"):
         t.init(flat, [[200, 200], [450, 300]])
+
+
+def test_straight_edge_is_refused_with_a_suggestion():
+    img = np.full((240, 320), 40, np.uint8)
+    img[:130, 100:] = 210
+    img = cv2.GaussianBlur(img, (5, 5), 1.0)
+    t = relalt.Tracker()
+    with pytest.raises(relalt.TrackerError, match=r"point 0 \(u=99.5, v=113\) cannot be tracked: its patch is a "
+                       r"straight edge.*aperture.*the most trackable spot within 10 px is \(u=") as e:
+        t.init(img, [[99.5, 113.0], [99.5, 129.5]])
+    assert e.value.result.causes[0] == relalt.LossCause.edge
+    s = e.value.result.suggestions[0]
+    assert np.all(np.isfinite(s)) and np.linalg.norm(s - [99.5, 113.0]) <= 10
+    assert np.all(np.isnan(e.value.result.suggestions[1]))
+    assert relalt.Tracker().init(img, [s, [99.5, 129.5]]).status == relalt.TrackStatus.ok
+
+
+@pytest.mark.parametrize("refine", ["corner", relalt.Refine.corner])
+def test_corner_refinement_is_explicit_and_reported(refine):
+    img = np.full((240, 320), 30, np.uint8)
+    img[80:170, 100:220] = 220
+    img = cv2.GaussianBlur(img, (5, 5), 1.0)
+    seeds = np.array([[100.5, 78.6], [218.5, 170.7]])  # ~1 px from the corners (99.5, 79.5), (219.5, 169.5)
+    r = relalt.Tracker(refine=refine).init(img, seeds)
+    assert np.abs(r.points - [[99.5, 79.5], [219.5, 169.5]]).max() <= 0.25
+    assert np.allclose(r.refine_offsets, r.points - seeds, atol=0, rtol=0)
+    assert relalt.Tracker(refine=refine).options.refine == "corner"
+    with pytest.raises(relalt.TrackerError, match=r"refine='corner' found no corner within seed_radius=2 px"):
+        relalt.Tracker(refine="corner").init(img, [[104.0, 84.0], [219.5, 169.5]])
+
+
+def test_blob_refinement_finds_the_dot_centre():
+    img = np.full((200, 300), 60, np.uint8)
+    yy, xx = np.mgrid[0:200, 0:300]
+    for cx, cy in ((80.3, 90.6), (210.7, 120.2)):  # supersampled discs of radius 5
+        sub = np.zeros_like(img, dtype=float)
+        for dy in np.linspace(-0.4375, 0.4375, 8):
+            for dx in np.linspace(-0.4375, 0.4375, 8):
+                sub += ((xx + dx - cx) ** 2 + (yy + dy - cy) ** 2 <= 25) / 64
+        img = np.clip(img + sub * 170, 0, 255).astype(np.uint8)
+    r = relalt.Tracker(refine="blob").init(img, [[82.0, 89.0], [209.0, 122.0]])
+    assert np.abs(r.points - [[80.3, 90.6], [210.7, 120.2]]).max() <= 0.03
+    assert np.allclose(r.refine_offsets, r.points - [[82.0, 89.0], [209.0, 122.0]])
+    with pytest.raises(relalt.TrackerError, match=r"refine='blob' found no closed bright or dark blob"):
+        relalt.Tracker(refine="blob").init(img, [[150.0, 30.0], [209.0, 122.0]])
+
+
+@pytest.mark.parametrize("bad, exc, match", [
+    ("sharp", ValueError, r"refine must be 'none', 'corner' or 'blob', got 'sharp'"),
+    (2, TypeError, r"refine must be 'none', 'corner', 'blob' or a relalt.Refine"),
+])
+def test_bad_refine_raises_naming_it(bad, exc, match):
+    with pytest.raises(exc, match=match):
+        relalt.Tracker(refine=bad)
 
 
 def test_update_errors(sequence, rng):
@@ -239,7 +296,7 @@ def test_options():
     t = relalt.Tracker()
     assert t.options == defaults
     assert defaults.window == 21 and defaults.max_level == 2 and defaults.fb_threshold == 0.5
-    assert defaults.seed_radius == 10.0 and defaults.predict is True
+    assert defaults.refine == "none" and defaults.seed_radius == 2.0 and defaults.predict is True
     t = relalt.Tracker(window=15, max_level=3, fb_threshold=1.0, search_radius=40, predict=False)
     o = t.options
     assert (o.window, o.max_level, o.fb_threshold, o.search_radius, o.predict) == (15, 3, 1.0, 40.0, False)
