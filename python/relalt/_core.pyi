@@ -290,15 +290,17 @@ class LossCause(enum.IntEnum):
     ambiguous_corner = 11
     no_blob = 12
 
+_RefineArg = Union[str, Refine]  # "none" | "corner" | "blob", or the enum
+
 class TrackerOptions:
-    def __init__(self, *, refine: Union[str, Refine] = "none", seed_radius: float = 2.0,
+    def __init__(self, *, refine: _RefineArg = "none", seed_radius: float = 2.0,
                  corner_quality: float = 0.01, corner_block_size: int = 3, subpix_half_window: int = 5,
                  corner_ambiguity: float = 0.5, blob_max_radius: float = 12.0, blob_min_contrast: float = 12.0,
                  min_isotropy: float = 0.05, suggest_radius: float = 10.0, min_separation: float = 2.0,
                  window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
                  lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
                  predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
-                 rekey_deformation: float = 0.1, template_size: int = 25, min_quality: float = 0.6,
+                 rekey_deformation: float = 0.3, template_size: int = 25, min_quality: float = 0.6,
                  template_update_quality: float = 0.85, template_update_fb: float = 0.25,
                  search_radius: float = 32.0, reacquire_threshold: float = 0.85,
                  coast_damping: float = 0.8) -> None: ...
@@ -391,14 +393,14 @@ class TrackResult:
     def both_measured(self) -> bool: ...
 
 class Tracker:
-    def __init__(self, *, refine: Union[str, Refine] = "none", seed_radius: float = 2.0,
+    def __init__(self, *, refine: _RefineArg = "none", seed_radius: float = 2.0,
                  corner_quality: float = 0.01, corner_block_size: int = 3, subpix_half_window: int = 5,
                  corner_ambiguity: float = 0.5, blob_max_radius: float = 12.0, blob_min_contrast: float = 12.0,
                  min_isotropy: float = 0.05, suggest_radius: float = 10.0, min_separation: float = 2.0,
                  window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
                  lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
                  predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
-                 rekey_deformation: float = 0.1, template_size: int = 25, min_quality: float = 0.6,
+                 rekey_deformation: float = 0.3, template_size: int = 25, min_quality: float = 0.6,
                  template_update_quality: float = 0.85, template_update_fb: float = 0.25,
                  search_radius: float = 32.0, reacquire_threshold: float = 0.85,
                  coast_damping: float = 0.8) -> None: ...

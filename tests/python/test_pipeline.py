@@ -85,7 +85,8 @@ def test_tracks_simulated_moving_target():
     assert _feed(p, s) > 0
     errs = []
     for k, f in enumerate(s):
-        r = p.start(f.stamp, f.image, np.round(f.truth.pixels)) if k == 0 else p.process(f.stamp, f.image)
+        # The clicks: the target points, to sub-pixel (the tracker follows them as given).
+        r = p.start(f.stamp, f.image, f.truth.pixels) if k == 0 else p.process(f.stamp, f.image)
         assert r.status == relalt.PipelineStatus.ok, (k, r)
         assert r.states == (relalt.PointState.tracking, relalt.PointState.tracking) or k == 0
         assert abs(r.capture_time - f.truth.time) < 1e-9

@@ -91,16 +91,37 @@ def test_cube_floor(cube):
         assert f.max < 5e-3 and f.median < 1e-3
 
 
-@pytest.mark.parametrize("rounded", [False, True], ids=["subpixel-click", "rounded-click"])
+@pytest.mark.parametrize("rounded, refine", [(False, "none"), (False, "blob"), (True, "blob")],
+                         ids=["subpixel-click", "subpixel-click-blob", "rounded-click-blob"])
 @pytest.mark.parametrize("name", list(rd.CUBE_PAIRS))
-def test_cube_relalt_run(cube, tmp_path, name, rounded):
-    f = rd.cube_pair(cube, rd.CUBE_PAIRS[name], rounded, str(tmp_path))
+def test_cube_relalt_run(cube, tmp_path, name, rounded, refine):
+    """relalt is as good as plain LK from the same clicks or better (max and median), every frame
+    estimated: with the default (the clicks tracked as given) when the clicks are the dots'
+    centres, and with --refine blob (the dot's weighted centre: what a click on a dot should use)
+    from those clicks or from clicks rounded to the nearest pixel — where blob beats LK by 4-10×
+    (measured: within 0.05 px of the dots' centres)."""
+    f = rd.cube_pair(cube, rd.CUBE_PAIRS[name], rounded, str(tmp_path), ["--refine", refine])
     r, lk, bound = f["relalt"], f["LK"], f["bound"]
     assert lk.estimated == 80  # the baseline itself tracks every frame
     assert r.estimated == r.frames == 80
     assert r.max <= LK_SLACK * lk.max, f"relalt {r} vs LK {lk}"
     assert r.median <= LK_SLACK * lk.median, f"relalt {r} vs LK {lk}"
     assert r.max <= bound.max and r.median <= bound.median, f"relalt {r} vs bound {bound}"
+    if refine == "blob":
+        assert r.track_max <= 0.15, f"blob centres {r}"
+
+
+def test_cube_rounded_click_is_tracked_where_it_was_given(cube, tmp_path):
+    """A click rounded to the nearest pixel, default options: the tracker follows that pixel, not
+    the dot's centre — h is then off by what the click's offset costs (within the bound) and the
+    tracked point stays within its offset (+ 0.5 px) of the centre: never moved to an edge."""
+    pair = rd.CUBE_PAIRS["diagonal"]
+    f = rd.cube_pair(cube, pair, True, str(tmp_path))
+    r, bound = f["relalt"], f["bound"]
+    assert r.estimated == r.frames == 80
+    assert r.max <= bound.max and r.median <= bound.median, f"relalt {r} vs bound {bound}"
+    ref0 = cube.centres[0, list(pair)]
+    assert r.track_max <= float(np.linalg.norm(np.round(ref0) - ref0, axis=1).max()) + 0.5, r
 
 
 # ---- 2. ViSP mbt/cube frame 0 --------------------------------------------------------------------
