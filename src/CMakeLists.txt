@@ -34,3 +34,12 @@ endif()
 # The sim's per-pixel ground mapping is written branch-free to vectorize; GCC only if-converts
 # its float compares without trapping math (FP exceptions are never enabled here).
 set_source_files_properties(sim.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")
+
+# The overlay room (pictures of what was tracked: overlay.hpp) writes PNGs and videos, so it needs
+# OpenCV's imgcodecs and videoio; the flight library above does not, so it is its own target.
+find_package(OpenCV REQUIRED COMPONENTS ${RELALT_OVERLAY_OPENCV_COMPONENTS})
+add_library(relalt_overlay STATIC overlay.cpp)
+add_library(relalt::overlay ALIAS relalt_overlay)
+target_link_libraries(relalt_overlay PUBLIC relalt opencv_imgproc opencv_imgcodecs opencv_videoio
+                      PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
+set_target_properties(relalt_overlay PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME overlay)
