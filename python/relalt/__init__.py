@@ -8,7 +8,7 @@ down (+pi/2 = nadir); OpenCV camera axes (x right, y down, z optical axis) and p
 
 from __future__ import annotations
 
-from . import sim
+from . import plots, sim
 from ._errors import GeometryError, TrackerError
 from ._core import (
     BatchEstimate,
@@ -18,6 +18,7 @@ from ._core import (
     FrameSource,
     Intrinsics,
     LossCause,
+    OverlayWriter,
     Pipeline,
     PipelineResult,
     PipelineStatus,
@@ -39,6 +40,7 @@ from ._core import (
     camera_from_ned,
     camera_position,
     describe,
+    draw_frame,
     estimate,
     estimate_batch,
     estimate_from_bearings,
@@ -48,7 +50,10 @@ from ._core import (
     paper_altitude,
     read_intrinsics,
     quaternion_from_euler,
+    status_text,
     velocity_from_fixes,
+    write_image,
+    zoom_crop,
 )
 
 __all__ = [
@@ -60,6 +65,7 @@ __all__ = [
     "GeometryError",
     "Intrinsics",
     "LossCause",
+    "OverlayWriter",
     "Pipeline",
     "PipelineResult",
     "PipelineStatus",
@@ -82,6 +88,7 @@ __all__ = [
     "camera_from_ned",
     "camera_position",
     "describe",
+    "draw_frame",
     "estimate",
     "estimate_batch",
     "estimate_from_bearings",
@@ -89,8 +96,12 @@ __all__ = [
     "ground_elevation",
     "localize_flat",
     "paper_altitude",
+    "plots",
     "read_intrinsics",
     "quaternion_from_euler",
     "sim",
+    "status_text",
     "velocity_from_fixes",
+    "write_image",
+    "zoom_crop",
 ]

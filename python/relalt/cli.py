@@ -6,6 +6,9 @@ summary table. With no arguments: the paper's two experiments into ./relalt-demo
 
 ``relalt run``   replays a real video (or a folder of images) with a telemetry CSV, the camera's
 OpenCV calibration YAML and the target's length, and writes the same CSV and plots.
+
+Both also write contact.png (where the points were: relalt.plots.contact_sheet) and, with
+--overlay, overlay.mp4 (every frame annotated: relalt.plots), made during the main pass.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequ
 import numpy as np
 
 from . import _core
+from . import plots as _plots
 from . import sim as _sim
 
 DEFAULT_OUT = "relalt-demo"
@@ -86,16 +90,22 @@ def _progress(total: Optional[int], desc: str) -> Any:
                 disable=not sys.stderr.isatty())
 
 
+Observer = Callable[[int, np.ndarray, Any], None]
+
+
 def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: np.ndarray,
-               total: Optional[int], desc: str) -> Dict[str, np.ndarray]:
+               total: Optional[int], desc: str, observe: Optional[Observer] = None) -> Dict[str, np.ndarray]:
     """Feeds (stamp, image) pairs through the pipeline (the first starts the tracker at seeds);
-    returns the per-frame columns (COLUMNS) as arrays."""
+    returns the per-frame columns (COLUMNS) as arrays. observe(k, image, result), if given, sees
+    every frame after the pipeline (it only reads: the numbers do not depend on it)."""
     rows: List[List[float]] = []
     bar = _progress(total, desc)
     prev: Optional[Tuple[float, np.ndarray]] = None
     try:
         for k, (t, img) in enumerate(frames):
             r = pipe.start(t, img, seeds) if k == 0 else pipe.process(t, img)
+            if observe is not None:
+                observe(k, img, r)
             c = r.centroid_ned
             raw_v = (math.nan, math.nan)
             if r.has_estimate:
@@ -143,6 +153,56 @@ def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> N
             w.writerow(row)
 
 
+class RunPictures:
+    """contact.png and overlay.* of one run, both made during the main pass (no second decode
+    pass: the run's progress bar covers them). The contact sheet's frames are kept as they go by
+    (plots.FrameKeeper); the overlay is written frame by frame. Problems are one line each on
+    stderr, and the rest is still written."""
+
+    def __init__(self, out: str, fps: float, clicks: np.ndarray, total: Optional[int], contact: bool,
+                 overlay: bool, codecs: Optional[Sequence[str]] = None):
+        self.out, self.fps, self.clicks, self.codecs = out, fps, np.asarray(clicks, dtype=float), codecs
+        self.keeper = _plots.FrameKeeper(total) if contact else None
+        self.overlay = overlay
+        self.writer: Any = None
+        self.files: List[str] = []
+
+    def observe(self, k: int, img: np.ndarray, r: Any) -> None:
+        if self.keeper is not None:
+            self.keeper.offer(k, img)
+        if not self.overlay:
+            return
+        if self.writer is None:
+            if k != 0:
+                return
+            try:
+                self.writer = _plots.open_overlay(os.path.join(self.out, "overlay"), self.fps,
+                                                  (img.shape[1], img.shape[0]), self.codecs)
+            except ValueError as e:
+                _warn(f"no overlay: {e}")
+                self.overlay = False
+                return
+        self.writer.write(_plots.draw_result(img, r, self.clicks if k == 0 else None))
+
+    def finish(self, cols: Dict[str, np.ndarray]) -> List[str]:
+        """Closes the overlay, writes contact.png; returns the files written."""
+        if self.writer is not None:
+            self.writer.close()
+            msg = _plots.fallback_message(self.writer, self.codecs)
+            if msg:
+                _warn(msg)
+            self.files.append(self.writer.path + (os.sep if self.writer.output == "png_folder" else ""))
+        if self.keeper is not None and self.keeper.frames:
+            path = os.path.join(self.out, "contact.png")
+            _plots.contact_sheet(self.keeper.frames, cols, path, clicks=self.clicks)
+            self.files.append(path)
+        return self.files
+
+
+def _warn(msg: str) -> None:
+    print(f"relalt: {msg}", file=sys.stderr)
+
+
 # ---- demo ---------------------------------------------------------------------------------------
 
 def _sim_frames(s: Any) -> Iterator[Tuple[float, np.ndarray]]:
@@ -151,9 +211,12 @@ def _sim_frames(s: Any) -> Iterator[Tuple[float, np.ndarray]]:
 
 
 def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
-             options: Optional[Dict[str, Any]] = None) -> Tuple[Any, Dict[str, np.ndarray]]:
+             options: Optional[Dict[str, Any]] = None,
+             pictures: Optional[Callable[[Any, np.ndarray, int], RunPictures]] = None
+             ) -> Tuple[Any, Dict[str, np.ndarray], Optional[RunPictures]]:
     """Runs scenario `name` (relalt.sim preset, `frames` or its full length) through a Pipeline.
-    Returns (scenario, columns with truth)."""
+    pictures(scenario, seeds, frame count), if given, makes the RunPictures that sees the pass.
+    Returns (scenario, columns with truth, the RunPictures or None)."""
     sc = _sim.scenario(name, frames=None if frames is None else int(frames), seed=seed)
     s = _sim.Simulator(sc)
     opts = pipeline_options(sc)
@@ -166,7 +229,8 @@ def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
                              tel.uav_ned, tel.camera_altitude)
     truth0 = s.truth(0)
     seeds = np.round(np.asarray(truth0.pixels))  # a user's click: the nearest pixel
-    cols = run_frames(pipe, _sim_frames(s), seeds, len(s), name)
+    pics = pictures(sc, seeds, len(s)) if pictures is not None else None
+    cols = run_frames(pipe, _sim_frames(s), seeds, len(s), name, None if pics is None else pics.observe)
     tt = s.truths()
     cols["true_altitude"] = np.asarray(tt.altitude)
     cen = np.asarray(tt.centroid_ned)
@@ -176,7 +240,7 @@ def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
     cols["true_ground_elevation"] = np.asarray(tt.ground_elevation)
     px = np.asarray(tt.pixels).reshape(-1, 4)
     cols["true_u1"], cols["true_v1"], cols["true_u2"], cols["true_v2"] = px.T
-    return sc, cols
+    return sc, cols, pics
 
 
 @dataclass
@@ -357,15 +421,23 @@ def write_plots(out: str, cols: Dict[str, np.ndarray], title: str, truth: bool) 
 
 
 def demo_scenario(name: str, out: str, frames: Optional[int] = None, seed: int = 1,
-                  plots: bool = True) -> Summary:
-    t0 = time.perf_counter()
-    sc, cols = simulate(name, frames, seed)
-    seconds = time.perf_counter() - t0
+                  plots: bool = True, overlay: bool = False) -> Summary:
+    """One scenario into out/name/: frames.csv, summary.txt; with `plots` the PNG plots and
+    contact.png; with `overlay` overlay.mp4 (or .avi, or PNGs)."""
     d = os.path.join(out, name)
     os.makedirs(d, exist_ok=True)
+
+    def pictures(sc: Any, seeds: np.ndarray, n: int) -> RunPictures:
+        return RunPictures(d, sc.timing.fps, seeds, n, contact=plots, overlay=overlay)
+
+    t0 = time.perf_counter()
+    sc, cols, pics = simulate(name, frames, seed, pictures=pictures if (plots or overlay) else None)
+    seconds = time.perf_counter() - t0
     write_csv(os.path.join(d, "frames.csv"), cols, COLUMNS + TRUTH_COLUMNS)
     if plots:
         write_plots(d, cols, name, truth=True)
+    if pics is not None:
+        pics.finish(cols)
     s = summarize(name, cols, sc.timing.fps, seconds)
     with open(os.path.join(d, "summary.txt"), "w") as f:
         f.write(format_summary(s) + "\n")
@@ -379,9 +451,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     ok = True
     for name in names:
-        s = demo_scenario(name, args.out, args.frames, args.seed, plots=not args.no_plots)
+        s = demo_scenario(name, args.out, args.frames, args.seed, plots=not args.no_plots, overlay=args.overlay)
         print(format_summary(s))
-        print(f"  -> {os.path.join(args.out, name)}/ (frames.csv, *.png, summary.txt)")
+        extra = ", overlay" if args.overlay else ""
+        print(f"  -> {os.path.join(args.out, name)}/ (frames.csv, *.png, contact.png{extra}, summary.txt)"
+              if not args.no_plots else f"  -> {os.path.join(args.out, name)}/ (frames.csv{extra}, summary.txt)")
         ok &= s.passed
     print(f"relalt demo: {len(names)} scenario(s) in {time.perf_counter() - t0:.1f} s; "
           f"targets {'all met' if ok else 'NOT all met'}")
@@ -529,9 +603,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             yield args.t0 + k / fps, img
             k += 1
 
+    os.makedirs(args.out, exist_ok=True)
+    pics = RunPictures(args.out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay)
     t0 = time.perf_counter()
     try:
-        cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video))
+        cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video), pics.observe)
     except _core_tracker_error() as e:
         raise CliError(f"cannot start tracking at --points {args.points}: {e}") from None
     seconds = time.perf_counter() - t0
@@ -540,10 +616,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         bad = np.isfinite(cols["capture_time"]) & (cols["status"] == int(_core.PipelineStatus.no_telemetry))
         if bad.all():
             raise CliError("no frame has telemetry at its capture time: check --t0, --fps, --latency")
-    os.makedirs(args.out, exist_ok=True)
     write_csv(os.path.join(args.out, "frames.csv"), cols, COLUMNS)
-    if not args.no_plots:
-        write_plots(args.out, cols, os.path.basename(os.path.normpath(args.video)), truth=False)
+    written = ["frames.csv"]
+    if not args.no_plots and write_plots(args.out, cols, os.path.basename(os.path.normpath(args.video)), truth=False):
+        written.append("*.png")
+    written += [os.path.relpath(f, args.out) for f in pics.finish(cols)]
     statuses = {}
     for s in cols["status"].astype(int):
         nm = _core.PipelineStatus(s).name
@@ -557,7 +634,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         g = cols["ground_elevation"][np.isfinite(cols["ground_elevation"])]
         if g.size:
             print(f"  ground elevation (filtered, last): {g[-1]:.3f} m")
-    print(f"  -> {args.out}/ (frames.csv, *.png)")
+    print(f"  -> {args.out}/ ({', '.join(written)})")
     return 0
 
 
@@ -579,7 +656,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})")
     d.add_argument("--frames", type=int, default=None, help="frames per scenario (default: the preset's)")
     d.add_argument("--seed", type=int, default=1, help="simulation seed (default 1)")
-    d.add_argument("--no-plots", action="store_true", help="CSV and summary only")
+    d.add_argument("--no-plots", action="store_true", help="CSV and summary only (no plots, no contact sheet)")
+    d.add_argument("--overlay", action="store_true",
+                   help="also write overlay.mp4: every frame with the points, their states, h and the status")
     r = sub.add_parser("run", help="replay a real video with a telemetry CSV",
                        epilog=TELEMETRY_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("--video", required=True, help="video file (anything OpenCV reads) or a folder of images")
@@ -599,7 +678,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m]")
     r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m]")
     r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³]")
-    r.add_argument("--no-plots", action="store_true", help="CSV only")
+    r.add_argument("--no-plots", action="store_true", help="CSV only (no plots, no contact sheet)")
+    r.add_argument("--overlay", action="store_true",
+                   help="also write overlay.mp4 (MJPG .avi or PNG frames if that encoder is missing): every "
+                        "frame with the points, their states, h +/- sigma and the status, at the input's frame rate")
     return p
 
 

@@ -12,6 +12,7 @@ void bind_sim(pybind11::module_& m);
 void bind_tracker(pybind11::module_& m);
 void bind_pipeline(pybind11::module_& m);
 void bind_io(pybind11::module_& m);
+void bind_overlay(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -25,4 +26,5 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_tracker(m);
   relalt::bind::bind_pipeline(m);
   relalt::bind::bind_io(m);
+  relalt::bind::bind_overlay(m);
 }

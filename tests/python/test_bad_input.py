@@ -585,3 +585,127 @@ def test_messages_print_the_number_given():
         relalt.estimate(PX, K, C, -2.0)
     with pytest.raises(ValueError, match=r"fx must be > 0, got -1e-317$"):
         relalt.Intrinsics(-1e-317, 800, 320, 240)
+
+
+# ---- overlay: draw_frame, zoom_crop, contact_sheet, OverlayWriter, write_image -----------------
+
+IMG = np.full((48, 64), 90, np.uint8)
+PTS = np.array([[10.0, 12.0], [40.0, 30.0]])
+OVERLAY: Dict[str, Tuple[Callable[..., Any], Dict[str, Any]]] = {
+    "draw_frame": (relalt.draw_frame, dict(image=IMG, points=PTS, states=(0, 1), altitude=3.0, altitude_sigma=0.1,
+                                           status="ok", frame=0, time=0.0, clicks=PTS + 2)),
+    "zoom_crop": (relalt.zoom_crop, dict(image=IMG, centre=(10.0, 12.0), radius=4, zoom=3)),
+    "contact_sheet": (relalt._core.contact_sheet, dict(images=[IMG, IMG], frames=[0, 5], points=np.stack([PTS, PTS]),
+                                                       states=[[0, 0], [2, 1]], altitude=[3.0, np.nan],
+                                                       altitude_sigma=[0.1, np.nan], status=["ok", "point_lost"],
+                                                       clicks=PTS, times=[0.0, 0.2], notes=["a note"], columns=2,
+                                                       crop_radius=5, zoom=2, max_header_width=640)),
+    "write_image": (relalt.write_image, dict(path="/nonexistent-dir/x.png", image=IMG)),
+}
+
+
+def overlay_call(fn: str, **over: Any) -> Any:
+    f, kw = OVERLAY[fn]
+    return f(**{**kw, **over})
+
+
+def test_overlay_calls_work_with_their_defaults(tmp_path):
+    assert overlay_call("draw_frame").shape == (48, 64, 3)
+    assert overlay_call("zoom_crop").shape == (27, 27, 3)
+    sheet, layout = overlay_call("contact_sheet")
+    assert sheet.dtype == np.uint8 and sheet.ndim == 3 and len(layout["crops"]) == 2
+    overlay_call("write_image", path=str(tmp_path / "x.png"))
+    assert (tmp_path / "x.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("fn, name, bad, exc, match", [
+    ("draw_frame", "image", IMG.astype(np.float32), TypeError, "image must have dtype uint8"),
+    ("draw_frame", "image", np.zeros((4, 4, 4), np.uint8), ValueError, "image must have shape"),
+    ("draw_frame", "image", None, TypeError, "image must be a numpy uint8 array"),
+    ("draw_frame", "points", np.zeros(4), ValueError, r"points must have shape \(2, 2\)"),
+    ("draw_frame", "points", "ab", TypeError, "points"),
+    ("draw_frame", "points", PTS * np.inf, ValueError, "points must be finite or NaN"),
+    ("draw_frame", "states", (0, 3), ValueError, "states must hold PointState values"),
+    ("draw_frame", "states", (0, 0.5), ValueError, "states must hold PointState values"),
+    ("draw_frame", "states", (0, 1, 2), ValueError, r"states must have shape \(2,\)"),
+    ("draw_frame", "altitude", "3", TypeError, "altitude"),
+    ("draw_frame", "altitude", [3.0], TypeError, "altitude must be a number"),
+    ("draw_frame", "altitude", np.inf, ValueError, "altitude must be finite or NaN"),
+    ("draw_frame", "altitude_sigma", None, TypeError, "altitude_sigma"),
+    ("draw_frame", "status", 5, TypeError, "status must be a str"),
+    ("draw_frame", "frame", 1.5, TypeError, "frame must be an integer"),
+    ("draw_frame", "frame", -2, ValueError, r"frame must be in \[-1,"),
+    ("draw_frame", "frame", True, TypeError, "frame must be an integer"),
+    ("draw_frame", "time", "t", TypeError, "time"),
+    ("draw_frame", "clicks", np.zeros(3), ValueError, r"clicks must have shape \(2, 2\)"),
+    ("draw_frame", "clicks", PTS * np.nan, ValueError, "clicks"),
+    ("draw_frame", "has_estimate", 1, TypeError, "has_estimate must be True, False or None"),
+    ("zoom_crop", "image", IMG[:, ::2], ValueError, "ascontiguousarray"),
+    ("zoom_crop", "centre", (1.0, 2.0, 3.0), ValueError, r"centre must have shape \(2,\)"),
+    ("zoom_crop", "centre", (np.inf, 2.0), ValueError, "centre must be finite or NaN"),
+    ("zoom_crop", "radius", 0, ValueError, r"radius must be in \[1, 512\], got 0"),
+    ("zoom_crop", "radius", 10 ** 30, ValueError, "radius must be in"),
+    ("zoom_crop", "zoom", 2.0, TypeError, "zoom must be an integer, got float"),
+    ("zoom_crop", "zoom", 33, ValueError, r"zoom must be in \[1, 32\]"),
+    ("contact_sheet", "images", IMG, TypeError, "images must be a list or tuple"),
+    ("contact_sheet", "images", [], ValueError, "images must not be empty"),
+    ("contact_sheet", "images", [IMG, IMG.astype(float)], TypeError, r"images\[1\] must have dtype uint8"),
+    ("contact_sheet", "images", [IMG, np.zeros((0, 5), np.uint8)], ValueError, r"images\[1\] is empty"),
+    ("contact_sheet", "frames", [0], ValueError, r"frames must have shape \(2,\)"),
+    ("contact_sheet", "frames", [0, 1.5], ValueError, "frames must hold frame numbers"),
+    ("contact_sheet", "points", np.stack([PTS]), ValueError, r"points must have shape \(2, 2, 2\)"),
+    ("contact_sheet", "states", [[0, 0], [0, 7]], ValueError, "states must hold PointState values"),
+    ("contact_sheet", "altitude", [3.0], ValueError, r"altitude must have shape \(2,\)"),
+    ("contact_sheet", "altitude_sigma", [0.1, np.inf], ValueError, "altitude_sigma must be finite or NaN"),
+    ("contact_sheet", "status", ["ok"], ValueError, "status must have one string per image"),
+    ("contact_sheet", "status", "ok", TypeError, "status must be a list or tuple of str"),
+    ("contact_sheet", "status", ["ok", 3], TypeError, "status must hold only str"),
+    ("contact_sheet", "clicks", [1, 2], ValueError, r"clicks must have shape \(2, 2\)"),
+    ("contact_sheet", "times", [0.0], ValueError, r"times must have shape \(2,\)"),
+    ("contact_sheet", "notes", "note", TypeError, "notes must be a list or tuple of str"),
+    ("contact_sheet", "columns", 0, ValueError, r"columns must be in \[1, 64\]"),
+    ("contact_sheet", "crop_radius", 201, ValueError, r"crop_radius must be in \[1, 200\]"),
+    ("contact_sheet", "zoom", None, TypeError, "zoom must be an integer"),
+    ("contact_sheet", "max_header_width", 10, ValueError, r"max_header_width must be in \[64, 16384\]"),
+    ("write_image", "path", 5, TypeError, "path must be a str"),
+    ("write_image", "path", "/nonexistent-dir/x.png", ValueError, "cannot write /nonexistent-dir/x.png"),
+    ("write_image", "path", "x.unknown-extension", ValueError, "cannot write x.unknown-extension"),
+    ("write_image", "image", [[1, 2]], TypeError, "image must be a numpy uint8 array"),
+])
+def test_overlay_bad_arguments_raise_naming_the_argument(fn, name, bad, exc, match):
+    with pytest.raises(exc, match=match):
+        overlay_call(fn, **{name: bad})
+    assert overlay_call("draw_frame").shape == (48, 64, 3)  # still works
+
+
+@pytest.mark.parametrize("kwargs, exc, match", [
+    (dict(fps=0.0), ValueError, "fps must be > 0, got 0"),
+    (dict(fps=np.nan), ValueError, "fps"),
+    (dict(fps="25"), TypeError, "fps"),
+    (dict(size=(64,)), ValueError, r"size must have shape \(2,\)"),
+    (dict(size=(64.5, 48)), ValueError, r"size must be \(width, height\)"),
+    (dict(size=(0, 48)), ValueError, r"size must be \(width, height\)"),
+    (dict(codecs=("mp4",)), ValueError, "codecs: 'mp4' is not a FourCC"),
+    (dict(codecs="mp4v"), TypeError, "codecs must be a list or tuple of str"),
+    (dict(stem=3), TypeError, "stem must be a str"),
+    (dict(stem=""), ValueError, "stem must not be empty"),
+    (dict(codecs=(), png_fallback=False), ValueError, "cannot write the overlay at .*: no codec opened"),
+])
+def test_overlay_writer_bad_arguments(tmp_path, kwargs, exc, match):
+    kw = dict(stem=str(tmp_path / "ov"), fps=25.0, size=(64, 48))
+    kw.update(kwargs)
+    with pytest.raises(exc, match=match):
+        relalt.OverlayWriter(**kw)
+
+
+def test_overlay_writer_write_errors(tmp_path):
+    w = relalt.OverlayWriter(str(tmp_path / "ov"), 25.0, (64, 48))
+    w.write(IMG)
+    with pytest.raises(ValueError, match="image: the overlay's frames are 32x48, not the size given"):
+        w.write(np.zeros((48, 32), np.uint8))
+    with pytest.raises(TypeError, match="image must have dtype uint8"):
+        w.write(IMG.astype(np.int16))
+    w.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        w.write(IMG)
+    assert w.frames == 1
