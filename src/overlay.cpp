@@ -124,7 +124,7 @@ struct Style {
     Style st;
     const double m = std::min(s.width, s.height);
     st.radius = std::max(6.0, std::round(m / 60.0));
-    st.thickness = m >= 400 ? 2 : 1;
+    st.thickness = m >= 900 ? 3 : 2;  // thinner rings do not survive a video codec's chroma subsampling
     st.font = std::clamp(m / 800.0, 0.4, 1.2);
     st.font_thickness = st.font >= 0.8 ? 2 : 1;
     st.line_h = text_height(st) + static_cast<int>(std::lround(8 * st.font));
@@ -211,7 +211,8 @@ std::string offset_text(const FrameAnnotation& a, std::size_t i) {
 
 /// The marks (segment, clicks, circles, centre pixels), positions mapped by `map`.
 template <class Map>
-void draw_marks(cv::Mat& img, const FrameAnnotation& a, const Map& map, double radius, int thickness) {
+void draw_marks(cv::Mat& img, const FrameAnnotation& a, const Map& map, double radius, int thickness,
+                bool segment = true) {
   std::array<cv::Point2d, 2> p, c;
   std::array<bool, 2> has_p{}, has_c{};
   for (std::size_t i = 0; i < 2; ++i) {
@@ -222,7 +223,7 @@ void draw_marks(cv::Mat& img, const FrameAnnotation& a, const Map& map, double r
     has_p[i] = has_p[i] && drawable(p[i]);
     has_c[i] = has_c[i] && drawable(c[i]);
   }
-  if (has_p[0] && has_p[1]) {
+  if (segment && has_p[0] && has_p[1]) {
     const cv::Point2d d = p[1] - p[0];
     const double n = std::hypot(d.x, d.y);
     if (n > 2 * radius + 2) {  // from circle to circle, leaving the points themselves visible
@@ -366,7 +367,7 @@ std::array<cv::Rect, 2> draw_panel(cv::Mat& sheet, cv::Point at, const cv::Mat& 
     zoom_crop(frame, a.points[j], o.crop_radius, o.zoom, crop);
     const cv::Point2d centre = a.points[j];
     const auto map = [&](const cv::Point2d& q) { return crop_position(q, centre, o.crop_radius, o.zoom); };
-    if (drawable(centre)) draw_marks(crop, a, map, ring, 1);
+    if (drawable(centre)) draw_marks(crop, a, map, ring, 1, /*segment=*/false);  // crops show pixels, not the pair
     else put(crop, "no position", {4, side / 2}, overlay_colour::lost, st);
     put(crop, std::string(1, char('1' + j)), {3, st.line_h - 4}, state_colour(a.states[j]), st);
     const cv::Point tl(at.x + pad + static_cast<int>(j) * (side + 2 * border + gap), at.y + pad);
