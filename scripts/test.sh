@@ -19,6 +19,7 @@ echo "[test] consumer project against the installed package (find_package(relalt
 cmake -S "$ROOT/examples/consumer" -B "$BUILD/consumer" -G Ninja -DCMAKE_PREFIX_PATH="$BUILD/install" >/dev/null
 cmake --build "$BUILD/consumer" >/dev/null
 "$BUILD/consumer/relalt_consumer"
+"$BUILD/consumer/relalt_consumer_overlay"
 
 if [ -x "$BUILD/bench/relalt_bench" ]; then
   echo "[test] benchmark smoke run"
