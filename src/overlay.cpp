@@ -142,9 +142,12 @@ int text_width(const std::string& s, const Style& st) {
   return cv::getTextSize(s, kFont, st.font, st.font_thickness, &base).width;
 }
 
-/// Text with a dark outline, legible on any background. `org` is the baseline's left end.
-void put(cv::Mat& img, const std::string& s, cv::Point org, const cv::Scalar& c, const Style& st) {
-  cv::putText(img, s, org, kFont, st.font, cv::Scalar(0, 0, 0), st.font_thickness + 2, cv::LINE_AA);
+/// Text, with a dark outline (legible on any background) unless it is on a dark box already: the
+/// outline's thick anti-aliased strokes are most of a frame's drawing time. `org` is the
+/// baseline's left end.
+void put(cv::Mat& img, const std::string& s, cv::Point org, const cv::Scalar& c, const Style& st,
+         bool outline = true) {
+  if (outline) cv::putText(img, s, org, kFont, st.font, cv::Scalar(0, 0, 0), st.font_thickness + 2, cv::LINE_8);
   cv::putText(img, s, org, kFont, st.font, c, st.font_thickness, cv::LINE_AA);
 }
 
@@ -161,9 +164,9 @@ int line_width(const Line& l, const Style& st) {
   return w;
 }
 
-void put_line(cv::Mat& img, const Line& l, cv::Point org, const Style& st) {
+void put_line(cv::Mat& img, const Line& l, cv::Point org, const Style& st, bool outline = false) {
   for (const Piece& p : l) {
-    put(img, p.text, org, p.colour, st);
+    put(img, p.text, org, p.colour, st, outline);
     org.x += text_width(p.text, st);
   }
 }
@@ -385,7 +388,7 @@ std::array<cv::Rect, 2> draw_panel(cv::Mat& sheet, cv::Point at, const cv::Mat& 
   }
   put_line(sheet, states_line(a), {at.x + pad, y}, st);
   y += st.line_h;
-  put(sheet, altitude_text(a), {at.x + pad, y}, kText, st);
+  put(sheet, altitude_text(a), {at.x + pad, y}, kText, st, false);
   return where;
 }
 

@@ -25,7 +25,8 @@
 //
 // Errors are an OverlayStatus, never an exception (OpenCV exceptions are caught: internal_error).
 // These calls allocate (they make pictures); they are not for the per-frame hot path of a flight
-// program, but drawing one frame is a few hundred microseconds.
+// program: drawing one frame took 2.2 ms at 640×480 and 14 ms at 1920×1080 (through Python, on
+// a shared 2-core VM), most of it the anti-aliased text.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -182,7 +182,11 @@ class RunPictures:
                 _warn(f"no overlay: {e}")
                 self.overlay = False
                 return
-        self.writer.write(_plots.draw_result(img, r, self.clicks if k == 0 else None))
+        try:
+            self.writer.write(_plots.draw_result(img, r, self.clicks if k == 0 else None))
+        except ValueError as e:  # e.g. a folder whose images change size: keep what was written
+            _warn(f"the overlay stops at frame {k}: {e}")
+            self.overlay = False
 
     def finish(self, cols: Dict[str, np.ndarray]) -> List[str]:
         """Closes the overlay, writes contact.png; returns the files written."""

@@ -233,6 +233,25 @@ def test_run_without_matplotlib_or_encoder_writes_what_it_can(cube, tmp_path, ca
         assert tuple(last[int(round(v)), int(round(u))]) == STATE_COLOUR[int(table[f"state{j}"][k])]
 
 
+def test_overlay_stops_cleanly_when_the_frames_change_size(cube, tmp_path, capsys):
+    d = tmp_path / "frames"
+    d.mkdir()
+    for k in range(6):
+        cv2.imwrite(str(d / f"{k:03d}.png"), cv2.imread(os.path.join(CUBE, f"image.{k:04d}.pgm"), cv2.IMREAD_GRAYSCALE))
+    cv2.imwrite(str(d / "006.png"), cv2.resize(cube["first"], (192, 144)))
+    c = cube["clicks"]
+    rc = cli.main(["run", "--video", str(d), "--telemetry", str(cube["dir"] / "telemetry.csv"),
+                   "--intrinsics", str(cube["dir"] / "camera.yml"), "--length", "0.05",
+                   "--points", ",".join(f"{x:g}" for x in c.ravel()), "--fps", "25", "--out", str(tmp_path / "o"),
+                   "--overlay", "--no-plots"])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    assert "the overlay stops at frame 6" in err and err.count("\n") == 1
+    assert len(_rows(tmp_path / "o" / "frames.csv")) == 7
+    frames, _ = _video_frames(tmp_path / "o" / "overlay.mp4")
+    assert len(frames) == 6  # what was written before is kept
+
+
 # ---- relalt.plots from Python ---------------------------------------------------------------------
 
 def test_plots_overlay_and_sheet_from_a_table(cube, tmp_path):
