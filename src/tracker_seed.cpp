@@ -87,26 +87,27 @@ cv::Point2d most_trackable(const cv::Mat& deriv, const cv::Point2d& p, double ra
 
 LossCause refine_corner(const cv::Mat& frame, const cv::Point2d& seed, const TrackerOptions& o,
                         cv::Point2d* out) {
-  // The crop: the ambiguity disc plus the margins goodFeaturesToTrack and cornerSubPix read.
-  const double reach = o.seed_radius + 2.0 + o.subpix_half_window;
-  const int margin = o.corner_block_size / 2 + o.subpix_half_window + 2;
+  // The crop: the search disc plus the margins goodFeaturesToTrack and cornerSubPix read.
+  const double reach = o.seed_radius + 2.0;
+  const int margin = o.corner_block_size / 2 + 2 * o.subpix_half_window + 2;
   const cv::Rect r = around(seed, static_cast<int>(std::ceil(reach)) + margin, frame.size());
   const cv::Mat grey = grey_crop(frame, r);
   const cv::Point2d sc(seed.x - r.x, seed.y - r.y);
   std::vector<cv::Point2f> corners;
   // The Shi–Tomasi maximum of a corner lies up to ~1.5 px inside it (blockSize 3, a blurred
   // corner), so it is looked for 2 px beyond the radius; the refined corner must be within it.
-  cv::goodFeaturesToTrack(grey, corners, 1, o.corner_quality, 1.0, disc_mask(grey.size(), sc, o.seed_radius + 2.0),
+  cv::goodFeaturesToTrack(grey, corners, 1, o.corner_quality, 1.0, disc_mask(grey.size(), sc, reach),
                           o.corner_block_size, false);
   if (corners.empty()) return LossCause::no_corner;
   const cv::Point2f integer = corners[0];
-  // Ambiguity: the corners within cornerSubPix's reach, the strongest and the next one (after
-  // goodFeaturesToTrack's 3×3 non-maximum suppression and 2 px spacing).
+  // Ambiguity: the corners in the search disc, the strongest and the next one (after
+  // goodFeaturesToTrack's 3×3 non-maximum suppression and 2 px spacing): two corners the click
+  // could have meant.
   std::vector<cv::Point2f> near;
   cv::goodFeaturesToTrack(grey, near, 2, o.corner_ambiguity, 2.0, disc_mask(grey.size(), sc, reach),
                           o.corner_block_size, false);
-  if (near.size() > 1) return LossCause::ambiguous_corner;
-  if (!near.empty() && cv::norm(near[0] - integer) > 1.5) return LossCause::ambiguous_corner;
+  // (Maxima under 3 px apart are one corner's response: a checker's saddle gives two.)
+  if (near.size() > 1 && cv::norm(near[1] - near[0]) >= 3.0) return LossCause::ambiguous_corner;
   // cornerSubPix needs a crop of at least 2·subpix_half_window + 5 pixels a side (it throws
   // otherwise); a crop cut that short by a small frame keeps the integer corner.
   const int subpix_min = 2 * o.subpix_half_window + 5;

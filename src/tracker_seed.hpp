@@ -30,8 +30,8 @@ cv::Point2d most_trackable(const cv::Mat& deriv, const cv::Point2d& p, double ra
                            double min_eigen, double min_isotropy);
 
 /// refine = corner: the strongest Shi–Tomasi corner within seed_radius of `seed` (full-frame
-/// pixels of `frame`), sub-pixel, if no other corner of corner_ambiguity × its strength lies
-/// within seed_radius + subpix_half_window. none, or no_corner / ambiguous_corner.
+/// pixels of `frame`), sub-pixel, if no other corner of corner_ambiguity × its strength lies in
+/// the search disc (seed_radius + 2 px). none, or no_corner / ambiguous_corner.
 LossCause refine_corner(const cv::Mat& frame, const cv::Point2d& seed, const TrackerOptions& o,
                         cv::Point2d* out);
 

@@ -16,8 +16,8 @@
 //   none    (default) the seed is the point, to sub-pixel: the patch centred on it is tracked.
 //   corner  the paper's Shi–Tomasi refinement (cv::goodFeaturesToTrack in a disc of seed_radius,
 //           default 2 px, then cv::cornerSubPix), only when the corner is unambiguous: no second
-//           corner of at least corner_ambiguity × its strength within seed_radius +
-//           subpix_half_window (the reach of cornerSubPix's window).
+//           corner of at least corner_ambiguity × its strength in the search disc (seed_radius
+//           + 2 px: a Shi–Tomasi maximum lies up to ~1.5 px inside its corner).
 //   blob    the intensity-weighted centre of the bright or dark blob under the seed (a dot, a
 //           light, a circular marker) of radius ≤ blob_max_radius; tracked as a blob centre: each
 //           frame the tracked position is re-centred on the blob's weighted centre (background

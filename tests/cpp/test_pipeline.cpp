@@ -82,10 +82,15 @@ TEST(Pipeline, ProcessPointsIsExactWithExactTelemetry) {
   }
 }
 
+// Clicks 2.2 px off the target's checker saddles, with corner refinement asked for (the paper's
+// recipe; the default would track the clicks as given).
 TEST(Pipeline, TracksThePaperStationaryTarget) {
   const sim::Scenario sc = sim::scenario("paper-stationary", 40, 1);
   const sim::Simulator s(sc);
-  Pipeline p(sc.camera.intrinsics, sc.target.length, options_for(sc));
+  PipelineOptions opt = options_for(sc);
+  opt.tracker.refine = Refine::corner;
+  opt.tracker.seed_radius = 3.0;
+  Pipeline p(sc.camera.intrinsics, sc.target.length, opt);
   int ok = 0;
   for (int k = 0; k < s.size(); ++k) {
     const sim::Frame f = s.render(k);
@@ -94,7 +99,8 @@ TEST(Pipeline, TracksThePaperStationaryTarget) {
         k == 0 ? p.start(f.stamp, f.image, cv::Point2d(f.truth.pixels(0, 0) + 2, f.truth.pixels(0, 1) - 1),
                          cv::Point2d(f.truth.pixels(1, 0) - 1, f.truth.pixels(1, 1) + 2))
                : p.process(f.stamp, f.image);
-    ASSERT_NE(r.status, PipelineStatus::track_failed);
+    ASSERT_NE(r.status, PipelineStatus::track_failed)
+        << to_string(r.track_status) << " " << to_string(r.points[0].cause) << " " << to_string(r.points[1].cause);
     if (r.status != PipelineStatus::ok) continue;
     ++ok;
     EXPECT_LT(std::abs(r.altitude - f.truth.altitude) / f.truth.altitude, 0.02) << k;

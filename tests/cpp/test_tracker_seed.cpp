@@ -327,12 +327,13 @@ TEST(TrackerSeed, TrackabilityIsInMinEigenUnits) {
 // --- refine = corner ------------------------------------------------------------------------------
 
 // Within seed_radius (2 px): the corner, as cv::cornerSubPix finds it on the whole image, with
-// the offset reported. Beyond it: no_corner. Next to another corner of similar strength (a small
-// square: four corners 6 px apart): ambiguous_corner, and the seed is not moved.
+// the offset reported. Beyond it: no_corner. Next to another corner of similar strength (the end
+// of a 6 px bar: two corners 6 px apart, the seed between them): ambiguous_corner, and the seed is
+// not moved.
 TEST(TrackerSeed, CornerRefinementIsBoundedAndUnambiguous) {
   cv::Mat img(240, 320, CV_8UC1, cv::Scalar(30));
   cv::rectangle(img, cv::Rect(100, 80, 120, 90), cv::Scalar(220), cv::FILLED);
-  cv::rectangle(img, cv::Rect(250, 200, 6, 6), cv::Scalar(220), cv::FILLED);
+  cv::rectangle(img, cv::Rect(250, 200, 40, 6), cv::Scalar(220), cv::FILLED);
   cv::GaussianBlur(img, img, cv::Size(5, 5), 1.0);
   std::vector<cv::Point2f> c = {cv::Point2f(101, 81), cv::Point2f(218, 168)};
   cv::cornerSubPix(img, c, cv::Size(5, 5), cv::Size(-1, -1),
@@ -352,7 +353,7 @@ TEST(TrackerSeed, CornerRefinementIsBoundedAndUnambiguous) {
   EXPECT_EQ(r.status, TrackStatus::no_corner_near_seed);
   EXPECT_EQ(r.points[0].cause, LossCause::no_corner);
 
-  const cv::Point2d small(250.5, 200.5);  // the small square's top-left corner
+  const cv::Point2d small(249.5, 202.5);  // the middle of the bar's end
   r = t.init(img, s0, small);
   EXPECT_EQ(r.status, TrackStatus::no_corner_near_seed);
   EXPECT_EQ(r.points[1].cause, LossCause::ambiguous_corner);
