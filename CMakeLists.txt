@@ -26,7 +26,7 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-set(RELALT_OPENCV_COMPONENTS core imgproc video)
+set(RELALT_OPENCV_COMPONENTS core imgproc imgcodecs video)
 find_package(OpenCV REQUIRED COMPONENTS ${RELALT_OPENCV_COMPONENTS})
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/relalt/version.hpp @ONLY)

@@ -3,12 +3,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace relalt::sim {
@@ -163,6 +166,41 @@ void fill_wrapped(cv::Mat& tile, const std::vector<cv::Point2d>& poly, int gray)
     }
 }
 
+/// Paints a road running north (a band of texel columns, wrapped east) on the N × M `tile`;
+/// `base` (same size, 8-bit) gives the asphalt its faint texture.
+void paint_road(cv::Mat& tile, const cv::Mat& base, double texel, const RoadSpec& r) {
+  // col = east / texel (mod N); rows run south.
+  const int n = tile.cols, rows = tile.rows;
+  const double period = n * texel;
+  double e0 = std::fmod(r.east, period);
+  if (e0 < 0) e0 += period;
+  const double c0 = e0 / texel, hw = 0.5 * r.width / texel, lw = r.line_width / texel;
+  const double dash = r.dash / texel;
+  for (int shiftk = -1; shiftk <= 1; ++shiftk) {
+    const double c = c0 + shiftk * n;
+    const int j0 = std::max(0, int(std::floor(c - hw - 1))), j1 = std::min(n - 1, int(std::ceil(c + hw + 1)));
+    for (int j = j0; j <= j1; ++j) {
+      const double road = coverage(j, c - hw, c + hw);
+      const double edge = coverage(j, c - hw + 0.3 * lw, c - hw + 1.3 * lw) +
+                          coverage(j, c + hw - 1.3 * lw, c + hw - 0.3 * lw);
+      const double centre = coverage(j, c - 0.5 * lw, c + 0.5 * lw);
+      if (road <= 0) continue;
+      for (int i = 0; i < rows; ++i) {
+        std::uint8_t& px = tile.at<std::uint8_t>(i, j);
+        const double asphalt = 80.0 + 0.12 * (double(base.at<std::uint8_t>(i, j)) - 128.0);
+        double v = asphalt;
+        if (edge > 0) v = v + edge * (215.0 - v);
+        if (centre > 0) {
+          const double ph = std::fmod(double(i), 2.0 * dash);
+          const double on = coverage(ph, 0.0, dash) + coverage(ph, 2.0 * dash, 3.0 * dash);
+          v = v + centre * std::min(on, 1.0) * (215.0 - v);
+        }
+        px = cv::saturate_cast<std::uint8_t>(double(px) + road * (v - double(px)));
+      }
+    }
+  }
+}
+
 cv::Mat procedural_ground(const GroundSpec& g, double texel, std::uint64_t seed) {
   const int n = g.tile;
   const cv::Mat noise = value_noise(n, seed);
@@ -200,38 +238,7 @@ cv::Mat procedural_ground(const GroundSpec& g, double texel, std::uint64_t seed)
   cv::Mat tile;
   cv::addWeighted(shapes, 0.65, base, 0.35, 0.0, tile);
 
-  if (g.road.enabled) {
-    // The road runs north: a band of columns. col = east / texel (mod n); rows run south.
-    const RoadSpec& r = g.road;
-    const double period = n * texel;
-    double e0 = std::fmod(r.east, period);
-    if (e0 < 0) e0 += period;
-    const double c0 = e0 / texel, hw = 0.5 * r.width / texel, lw = r.line_width / texel;
-    const double dash = r.dash / texel;
-    for (int shiftk = -1; shiftk <= 1; ++shiftk) {
-      const double c = c0 + shiftk * n;
-      const int j0 = std::max(0, int(std::floor(c - hw - 1))), j1 = std::min(n - 1, int(std::ceil(c + hw + 1)));
-      for (int j = j0; j <= j1; ++j) {
-        const double road = coverage(j, c - hw, c + hw);
-        const double edge = coverage(j, c - hw + 0.3 * lw, c - hw + 1.3 * lw) +
-                            coverage(j, c + hw - 1.3 * lw, c + hw - 0.3 * lw);
-        const double centre = coverage(j, c - 0.5 * lw, c + 0.5 * lw);
-        if (road <= 0) continue;
-        for (int i = 0; i < n; ++i) {
-          std::uint8_t& px = tile.at<std::uint8_t>(i, j);
-          const double asphalt = 80.0 + 0.12 * (double(base.at<std::uint8_t>(i, j)) - 128.0);
-          double v = asphalt;
-          if (edge > 0) v = v + edge * (215.0 - v);
-          if (centre > 0) {
-            const double ph = std::fmod(double(i), 2.0 * dash);
-            const double on = coverage(ph, 0.0, dash) + coverage(ph, 2.0 * dash, 3.0 * dash);
-            v = v + centre * std::min(on, 1.0) * (215.0 - v);
-          }
-          px = cv::saturate_cast<std::uint8_t>(double(px) + road * (v - double(px)));
-        }
-      }
-    }
-  }
+  if (g.road.enabled) paint_road(tile, base, texel, g.road);
   return tile;
 }
 
@@ -264,6 +271,52 @@ void ground_row(const float* __restrict r, float x0, float dx, float y0, int* __
     xs[u] = ok ? X : -512;
     ys[u] = ok ? Y : -512;
   }
+}
+
+/// The path of `file` in the ground-photograph search path (sim.hpp, scenario()), or "" with
+/// the directories searched in *searched.
+std::string find_photo(const std::string& file, std::string* searched) {
+  std::vector<std::string> dirs;
+  if (const char* d = std::getenv("RELALT_SIM_DATA")) {
+    dirs.emplace_back(d);  // only there: a test (or a user) can point it at an empty folder
+  } else {
+    if (const char* o = std::getenv("OPENCV_SAMPLES_DATA_PATH")) dirs.emplace_back(o);
+    dirs.emplace_back("/usr/share/doc/opencv-doc/examples/data");
+    dirs.emplace_back("/usr/share/opencv4/samples/data");
+  }
+  searched->clear();
+  for (const std::string& d : dirs) {
+    const std::string path = d + "/" + file;
+    if (std::ifstream(path).good()) return path;
+    *searched += (searched->empty() ? "" : ", ") + d;
+  }
+  return "";
+}
+
+/// The uav preset's ground: the aerial photograph aero1.jpg as an orthophoto, or a note why not.
+void use_ground_photo(Scenario& s) {
+  // aero1.jpg is an oblique view from ~1 km (its own scale is ~1 m/px, far too coarse for a
+  // camera that resolves 3 cm at 50 m: the frame would span ~60 of its pixels). Laid at
+  // 0.1 m/px it is a real-world texture ~3 footprints per texel (the ground a little soft),
+  // covering 64 m × 48 m per copy, so a frame holds about one mirrored period and no repeats.
+  constexpr double kGsd = 0.1;
+  std::string searched;
+  const std::string path = find_photo("aero1.jpg", &searched);
+  cv::Mat img;
+  if (!path.empty()) img = cv::imread(path, cv::IMREAD_COLOR);
+  if (img.empty()) {
+    s.note = path.empty() ? "ground: procedural (aero1.jpg not found in " + searched +
+                                "; install Debian's opencv-doc for the aerial photograph)"
+                          : "ground: procedural (" + path + " could not be read)";
+    return;
+  }
+  s.ground.image = img;
+  s.ground.image_gsd = kGsd;
+  s.ground.image_mirror = true;
+  std::ostringstream os;
+  os << "ground: aerial photograph " << path << " (" << img.cols << "x" << img.rows << ") at " << kGsd
+     << " m/px, mirror-tiled";
+  s.note = os.str();
 }
 
 }  // namespace
@@ -325,13 +378,17 @@ Scenario scenario(const std::string& name, int frames, std::uint64_t seed) {
     s.camera.intrinsics = Intrinsics{f, f, 959.5, 539.5, {}};
     s.ground.elevation = 37.0;        // the ground is 37 m above the datum ...
     s.ground.origin_altitude = 37.0;  // ... and the NED origin (home) is on it
-    s.ground.tile = 8192;
+    s.ground.tile = 8192;  // the procedural fallback
     s.ground.road = RoadSpec{true, 0.0, 7.0, 0.15, 3.0};
+    use_ground_photo(s);
+    // A silver car; its bumper ends are the points. marker/margin serve style = checker or dots
+    // (a 4.5 m plate with 0.25 m markers, plate_gray 60 suits those).
+    s.target.style = TargetStyle::car;
     s.target.length = 4.5;
     s.target.width = 1.8;
     s.target.marker = 0.25;
     s.target.margin = 0.25;
-    s.target.plate_gray = 60;
+    s.target.plate_gray = 205;
     s.target.motion = TargetMotion::line;
     s.target.center_ne = Vec2(0.0, 1.75);  // right-hand lane, driving north
     s.target.heading = 0.0;
@@ -359,6 +416,11 @@ Scenario scenario(const std::string& name, int frames, std::uint64_t seed) {
     s.noise.altitude = 0.3;
     s.noise.image = 1.5;
     s.noise.blur = 0.6;
+    s.noise.exposure = 0.001;     // 1/1000 s, a daylight shutter
+    s.noise.gain_drift = 0.08;    // auto-exposure hunting as the scene changes
+    s.noise.offset_drift = 4.0;
+    s.noise.drift_hz = 0.1;
+    s.noise.jpeg_quality = 90;    // a compressed stream
     s.timing.fps = 30.0;
     s.timing.camera_latency = 0.08;
     s.timing.telemetry_rate = 50.0;
@@ -388,19 +450,25 @@ void validate(const Scenario& s) {
   } else {
     if (g.image.depth() != CV_8U || (g.image.channels() != 1 && g.image.channels() != 3))
       bad("ground.image must be 8-bit with 1 or 3 channels");
-    if (g.image.cols < 16 || g.image.rows < 16) bad("ground.image must be at least 16 × 16");
+    if (g.image.cols < 16 || g.image.rows < 16 || g.image.cols > 8192 || g.image.rows > 8192)
+      bad("ground.image must be 16 to 8192 pixels a side");
     if (!(g.image_gsd > 0.0) || !std::isfinite(g.image_gsd)) bad("ground.image_gsd must be > 0");
   }
   if (g.road.enabled && !(g.road.width > 0 && g.road.line_width > 0 && g.road.dash > 0 &&
                           std::isfinite(g.road.east)))
     bad("ground.road: width, line_width, dash must be > 0 and east finite");
   const TargetSpec& t = s.target;
+  if (t.style != TargetStyle::checker && t.style != TargetStyle::dots && t.style != TargetStyle::car)
+    bad("target.style must be checker, dots or car");
   if (!(t.length > 0.0) || !std::isfinite(t.length)) bad("target.length must be > 0");
   if (!(t.marker > 0.0) || !std::isfinite(t.marker)) bad("target.marker must be > 0");
   if (!(t.marker < 0.5 * t.length)) bad("target.marker must be < target.length / 2");
   if (!(t.width > 0.0) || !std::isfinite(t.width)) bad("target.width must be > 0");
   if (!(t.margin >= 0.0) || !std::isfinite(t.margin)) bad("target.margin must be >= 0");
   if (t.plate_gray < 0 || t.plate_gray > 255) bad("target.plate_gray must be in [0, 255]");
+  if (t.dot_gray < 0 || t.dot_gray > 255) bad("target.dot_gray must be in [0, 255]");
+  if (t.style == TargetStyle::dots && t.dot_gray == t.plate_gray)
+    bad("target.dot_gray must differ from target.plate_gray (the dots would be invisible)");
   if (!std::isfinite(t.height)) bad("target.height must be finite");
   if (!t.center_ne.allFinite() || !std::isfinite(t.heading) || !std::isfinite(t.speed))
     bad("target.center_ne, heading and speed must be finite");
@@ -423,6 +491,15 @@ void validate(const Scenario& s) {
   if (!finite(n.attitude_bias) || !finite(n.position_bias) || !std::isfinite(n.altitude_bias))
     bad("noise biases must be finite");
   const TimingSpec& m = s.timing;
+  // The exposure fits in a frame interval (checked with fps below, which must be valid first).
+  if (!(n.exposure >= 0.0) || !std::isfinite(n.exposure)) bad("noise.exposure must be >= 0 [s]");
+  if (m.fps > 0.0 && std::isfinite(m.fps) && !(n.exposure <= 1.0 / m.fps))
+    bad("noise.exposure must be <= 1 / timing.fps (one frame interval)");
+  if (n.exposure_samples < 0 || n.exposure_samples > 64) bad("noise.exposure_samples must be in [0, 64] (0: automatic)");
+  if (!(n.gain_drift >= 0.0 && n.gain_drift < 1.0)) bad("noise.gain_drift must be in [0, 1)");
+  if (!(n.offset_drift >= 0.0 && n.offset_drift <= 255.0)) bad("noise.offset_drift must be in [0, 255] gray levels");
+  if (!(n.drift_hz > 0.0) || !std::isfinite(n.drift_hz)) bad("noise.drift_hz must be > 0");
+  if (n.jpeg_quality < 0 || n.jpeg_quality > 100) bad("noise.jpeg_quality must be in [0, 100] (0: no JPEG)");
   if (m.frames < 1 || m.frames > 10000000) bad("timing.frames must be >= 1");
   if (!(m.fps > 0.0) || !std::isfinite(m.fps)) bad("timing.fps must be > 0");
   if (!(m.frame_jitter >= 0.0) || !std::isfinite(m.frame_jitter)) bad("timing.frame_jitter must be >= 0");
@@ -454,13 +531,15 @@ struct Simulator::Impl {
   Scenario s;
   // Motion generators.
   Smooth tgt_r, tgt_s, wander[3], yaw_n, roll_n, pitch_n, jit_az, jit_el;
+  Smooth gain_n, offset_n;  // exposure drift
   // Camera.
   Mat3 Kmat;
   cv::Mat rays;  // CV_32FC2 undistorted normalized (x, y) per pixel; NaN where undistortion fails
   // Ground texture.
-  cv::Mat ground_pad;  // the tile with a wrapped border of kPad texels
+  cv::Mat ground_pad;  // the tile with a wrapped border of `pad` texels
   cv::Mat ground;      // view of the tile inside ground_pad
   double texel = 0.0;
+  int pad = kPad;      // wider for a (small) image tile, so that warpPerspective's fast path fits
   // Target texture (premultiplied gray and alpha), its texel, and the saddle coordinates.
   // Target textures at several resolutions (a mip ladder, ×1.25 per step); a frame uses the
   // finest whose texel is at least the pixel footprint, so bilinear sampling anti-aliases.
@@ -580,6 +659,8 @@ struct Simulator::Impl {
     tr.centroid_ned = c;
     tr.velocity_ned = Vec3(ts.v.x(), ts.v.y(), 0.0);
     tr.target_heading = wrap_pi(ts.heading);
+    tr.gain = 1.0 + s.noise.gain_drift * gain_n.value(t);
+    tr.offset = s.noise.offset_drift * offset_n.value(t);
     tr.visible = true;
     for (int i = 0; i < 2; ++i) {
       Vec2 uv;
@@ -713,47 +794,120 @@ struct Simulator::Impl {
       cv::Mat gray;
       if (g.image.channels() == 3) cv::cvtColor(g.image, gray, cv::COLOR_BGR2GRAY);
       else gray = g.image.clone();
+      if (g.image_mirror) {
+        cv::Mat lr, ud, both, top, bottom;
+        cv::flip(gray, lr, 1);
+        cv::flip(gray, ud, 0);
+        cv::flip(gray, both, -1);
+        cv::hconcat(gray, lr, top);
+        cv::hconcat(ud, both, bottom);
+        cv::vconcat(top, bottom, gray);
+      }
       texel = g.image_gsd;
       while (texel * 2.0 <= footprint && gray.cols >= 32 && gray.rows >= 32 && gray.cols % 2 == 0 &&
              gray.rows % 2 == 0) {
         gray = downsample_periodic(gray);
         texel *= 2.0;
       }
+      if (g.road.enabled) paint_road(gray, gray.clone(), texel, g.road);
       ground = gray;
+      // Half a tile of wrapped border (at most 1024 texels): a view smaller than the tile then
+      // always fits the padded texture, and renders with one warpPerspective.
+      pad = std::clamp(std::min(ground.cols, ground.rows) / 2, kPad, 1024);
     }
-    cv::copyMakeBorder(ground, ground_pad, kPad, kPad, kPad, kPad, cv::BORDER_WRAP);
-    ground = ground_pad(cv::Rect(kPad, kPad, ground.cols, ground.rows));
+    cv::copyMakeBorder(ground, ground_pad, pad, pad, pad, pad, cv::BORDER_WRAP);
+    ground = ground_pad(cv::Rect(pad, pad, ground.cols, ground.rows));
   }
 
   TargetLevel make_target_level(int nL) const {
     const TargetSpec& T = s.target;
     TargetLevel L;
     L.texel = T.length / nL;
+    if (T.style == TargetStyle::car) return make_car_level(nL, L);
     const int m = std::max(2, int(std::lround(T.marker / L.texel)));
     const int mg = std::max(1, int(std::lround(T.margin / L.texel)));
     int w = std::max(2 * m + 2 * mg, int(std::lround(T.width / L.texel)));
     w += w % 2;
     const int border = 1;  // transparent frame: bilinear sampling fades the plate's edge
     const int cols = nL + 2 * m + 2 * mg + 2 * border, rows = w + 2 * border;
-    // Saddles on texel corners (texel centres are integers, so corners are at half-integers).
+    // Points on texel corners (texel centres are integers, so corners are at half-integers).
     const double c_rear = border + mg + m - 0.5, c_front = c_rear + nL, r_mid = border + w / 2 - 0.5;
     L.col_mid = 0.5 * (c_rear + c_front);
     L.row_mid = r_mid;
     L.gray = cv::Mat::zeros(rows, cols, CV_8U);
     L.alpha = cv::Mat::zeros(rows, cols, CV_8U);
+    // Dots: texel coverage of the disc from kSub × kSub samples placed symmetrically about the
+    // centre (a texel corner), so the coverage, hence the intensity centroid, is symmetric.
+    constexpr int kSub = 8;
+    const double rd = 0.5 * T.marker / L.texel;
     for (int i = border; i < rows - border; ++i)
       for (int j = border; j < cols - border; ++j) {
-        int v = T.plate_gray;
+        double v = T.plate_gray;
         for (int k = 0; k < 2; ++k) {
           const double cs = k == 0 ? c_front : c_rear;
-          if (std::abs(j - cs) < m && std::abs(i - r_mid) < m) {
-            const bool sx = j > cs, sy = i > r_mid;
-            const bool white = (sx == sy) == (k == 0);
-            v = white ? 235 : 20;
+          if (T.style == TargetStyle::checker) {
+            if (std::abs(j - cs) < m && std::abs(i - r_mid) < m) {
+              const bool sx = j > cs, sy = i > r_mid;
+              const bool white = (sx == sy) == (k == 0);
+              v = white ? 235 : 20;
+            }
+          } else if (std::abs(j - cs) < rd + 1 && std::abs(i - r_mid) < rd + 1) {
+            int in = 0;
+            for (int a = 0; a < kSub; ++a)
+              for (int b = 0; b < kSub; ++b) {
+                const double x = j - cs + (a + 0.5) / kSub - 0.5, y = i - r_mid + (b + 0.5) / kSub - 0.5;
+                in += x * x + y * y < rd * rd;
+              }
+            v += (T.dot_gray - T.plate_gray) * double(in) / (kSub * kSub);
           }
         }
-        L.gray.at<std::uint8_t>(i, j) = std::uint8_t(v);
+        L.gray.at<std::uint8_t>(i, j) = cv::saturate_cast<std::uint8_t>(v);
         L.alpha.at<std::uint8_t>(i, j) = 255;
+      }
+    return L;
+  }
+
+  /// Car in plan view (x forward, y right, metres from the centre): body |x/a|^8 + |y/b|^2 <= 1
+  /// (a = length/2, b = width/2: straight-ish sides, bumpers curved in plan with a radius of
+  /// 4·b²/a at their ends, rounded corners), so its outline crosses the axis exactly at the two
+  /// points (±a, 0). Windscreen and rear window dark; the windscreen is the larger.
+  TargetLevel make_car_level(int nL, TargetLevel L) const {
+    const TargetSpec& T = s.target;
+    const double a = 0.5 * T.length, b = 0.5 * T.width, tx = L.texel;
+    const int border = 1;
+    int w = int(std::ceil(T.width / tx));
+    w += w % 2;
+    const int cols = nL + 2 * border, rows = w + 2 * border;
+    L.col_mid = border - 0.5 + 0.5 * nL;  // the bumpers at texel corners: cols border − ½ and border − ½ + nL
+    L.row_mid = border + w / 2 - 0.5;
+    L.gray = cv::Mat::zeros(rows, cols, CV_8U);
+    L.alpha = cv::Mat::zeros(rows, cols, CV_8U);
+    const double body = T.plate_gray, glass = std::min(45.0, 0.25 * body);
+    // A window: |y| below a half-width shrinking from wf (front edge) to wr (rear edge), between
+    // x0 > x1 (fractions of a, front to rear).
+    auto window = [&](double x, double y, double x0, double x1, double w0, double w1) {
+      if (!(x <= x0 * a && x >= x1 * a)) return false;
+      const double f = (x0 * a - x) / ((x0 - x1) * a);
+      return std::abs(y) <= b * (w0 + f * (w1 - w0));
+    };
+    constexpr int kSub = 6;
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) {
+        double cov = 0.0, sum = 0.0;
+        for (int p = 0; p < kSub; ++p)
+          for (int q = 0; q < kSub; ++q) {
+            const double x = (j - L.col_mid + (p + 0.5) / kSub - 0.5) * tx;
+            const double y = (i - L.row_mid + (q + 0.5) / kSub - 0.5) * tx;
+            const double xa = x / a, yb = y / b;
+            if (xa * xa * xa * xa * xa * xa * xa * xa + yb * yb > 1.0) continue;
+            cov += 1.0;
+            // Windscreen from 0.45a to 0.15a behind the front, rear window from −0.45a to −0.62a.
+            const bool dark = window(x, y, 0.45, 0.15, 0.80, 0.72) || window(x, y, -0.45, -0.62, 0.72, 0.78);
+            sum += dark ? glass : body;
+          }
+        // Premultiplied: gray = coverage × colour, alpha = coverage.
+        L.gray.at<std::uint8_t>(i, j) = cv::saturate_cast<std::uint8_t>(sum / (kSub * kSub));
+        L.alpha.at<std::uint8_t>(i, j) = cv::saturate_cast<std::uint8_t>(255.0 * cov / (kSub * kSub));
       }
     return L;
   }
@@ -831,13 +985,13 @@ struct Simulator::Impl {
       bool fits = true;
       for (const Vec2& c : cs) {
         const double x = c.x() - col0, y = c.y() - row0;
-        if (!(x > 1 - kPad && x < N + kPad - 2 && y > 1 - kPad && y < M + kPad - 2)) fits = false;
+        if (!(x > 1 - pad && x < N + pad - 2 && y > 1 - pad && y < M + pad - 2)) fits = false;
       }
       if (fits) {
         Mat3 Kc;
         Kc << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
         Mat3 T;  // padded-texture coordinates → tile coordinates shifted by (col0, row0)
-        T << 1, 0, col0 - kPad, 0, 1, row0 - kPad, 0, 0, 1;
+        T << 1, 0, col0 - pad, 0, 1, row0 - pad, 0, 0, 1;
         const Mat3 Hm = Kc * tr.C_cv * A * T;  // padded texture → pixel
         cv::Mat Hcv(3, 3, CV_64F);
         for (int i = 0; i < 3; ++i)
@@ -868,10 +1022,10 @@ struct Simulator::Impl {
       const int* ys = Ys.data();
       if (K.has_distortion())
         ground_row<false>(rays.ptr<float>(v), 0.f, 0.f, 0.f, Xs.data(), Ys.data(), W, g, d, float(kZmin * kZmin),
-                          float(kPad), float(N), float(M));
+                          float(pad), float(N), float(M));
       else
         ground_row<true>(nullptr, float(-K.cx / K.fx), float(1.0 / K.fx), float((v - K.cy) / K.fy), Xs.data(),
-                         Ys.data(), W, g, d, float(kZmin * kZmin), float(kPad), float(N), float(M));
+                         Ys.data(), W, g, d, float(kZmin * kZmin), float(pad), float(N), float(M));
       short* o1 = m1.ptr<short>(v);
       std::uint16_t* o2 = m2.ptr<std::uint16_t>(v);
       for (int u = 0; u < W; ++u) {
@@ -950,8 +1104,60 @@ struct Simulator::Impl {
     render_target(tr, out);
   }
 
-  void add_effects(int k, cv::Mat& out) const {
+  /// Sub-render times of an exposure centred on t (sim.hpp, model: motion blur).
+  std::vector<double> exposure_times(double t) const {
+    const double E = s.noise.exposure;
+    if (!(E > 0)) return {t};
+    const int n = s.noise.exposure_samples > 0 ? s.noise.exposure_samples : auto_exposure_samples(t, E);
+    std::vector<double> ts(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) ts[std::size_t(i)] = t + E * ((i + 0.5) / n - 0.5);
+    return ts;
+  }
+
+  /// The fewest sub-renders (1–16) that keep successive ones ≤ 0.5 px apart: the largest image
+  /// motion over the exposure of the target points and of the ground seen at the image corners
+  /// (one — the mid-exposure pose — when everything moves less than half a pixel).
+  int auto_exposure_samples(double t, double E) const {
+    const Truth a = truth_at(t - 0.5 * E), b = truth_at(t + 0.5 * E), m = truth_at(t);
+    double d = 0.0;
+    for (int i = 0; i < 2; ++i)
+      if (a.pixels.row(i).allFinite() && b.pixels.row(i).allFinite())
+        d = std::max(d, (a.pixels.row(i) - b.pixels.row(i)).norm());
+    const Intrinsics& K = s.camera.intrinsics;
+    const double W = s.camera.width - 1.0, H = s.camera.height - 1.0;
+    for (const Vec2& uv : {Vec2(0, 0), Vec2(W, 0), Vec2(0, H), Vec2(W, H)}) {
+      Vec2 xy;
+      if (undistort(K, uv, &xy) != Status::ok) continue;
+      const Vec3 r = m.C_cv.transpose() * Vec3(xy.x(), xy.y(), 1.0);
+      if (!(r.normalized().z() > kZmin)) continue;  // sky: nothing to smear
+      const Vec3 X = m.camera_ned + r * ((s.plane_down() - m.camera_ned.z()) / r.z());
+      Vec2 pa, pb;
+      if (project(K, a.C_cv * (X - a.camera_ned), &pa) == Status::ok &&
+          project(K, b.C_cv * (X - b.camera_ned), &pb) == Status::ok)
+        d = std::max(d, (pa - pb).norm());
+    }
+    return std::clamp(int(std::ceil(d / 0.5)), 1, 16);
+  }
+
+  /// The frame at capture time t: the mean of the exposure's sub-renders (float accumulation).
+  void render_exposure(double t, cv::Mat& out) const {
+    const std::vector<double> ts = exposure_times(t);
+    if (ts.size() == 1) {
+      render_clean(truth_at(ts[0]), out);
+      return;
+    }
+    cv::Mat acc = cv::Mat::zeros(out.size(), CV_32F), sub(out.size(), CV_8U);
+    for (double ti : ts) {
+      render_clean(truth_at(ti), sub);
+      cv::accumulate(sub, acc);
+    }
+    acc.convertTo(out, CV_8U, 1.0 / double(ts.size()));
+  }
+
+  /// Optical blur, exposure drift, pixel noise, JPEG (sim.hpp, model: image degradations).
+  void add_effects(int k, const Truth& tr, cv::Mat& out) const {
     if (s.noise.blur > 0) cv::GaussianBlur(out, out, cv::Size(0, 0), s.noise.blur, s.noise.blur, cv::BORDER_REFLECT);
+    if (tr.gain != 1.0 || tr.offset != 0.0) out.convertTo(out, CV_8U, tr.gain, tr.offset);
     if (s.noise.image > 0) {
       // A fixed table of Gaussian samples (1/16 gray level) read from a per-frame random offset:
       // one vectorizable add per pixel instead of a random draw per pixel.
@@ -967,6 +1173,11 @@ struct Simulator::Impl {
         }
       }
       (void)n;
+    }
+    if (s.noise.jpeg_quality > 0) {
+      std::vector<std::uint8_t> buf;
+      cv::imencode(".jpg", out, buf, {cv::IMWRITE_JPEG_QUALITY, s.noise.jpeg_quality});
+      cv::imdecode(buf, cv::IMREAD_GRAYSCALE, &out);
     }
   }
 };
@@ -986,6 +1197,8 @@ Simulator::Simulator(Scenario s) : impl_(std::make_unique<Impl>()) {
   I.pitch_n = Smooth(seed, 8, R.attitude_hz);
   I.jit_az = Smooth(seed, 9, R.attitude_hz);
   I.jit_el = Smooth(seed, 10, R.attitude_hz);
+  I.gain_n = Smooth(seed, 11, I.s.noise.drift_hz);
+  I.offset_n = Smooth(seed, 12, I.s.noise.drift_hz);
   for (int k = 0; k < I.s.timing.frames; ++k) {
     const Truth tr = I.truth_at(I.capture_time(k));
     if (!(tr.altitude > 0.0)) {
@@ -1032,8 +1245,14 @@ void Simulator::render_truth(const Truth& truth, cv::Mat& out) const {
 void Simulator::render_image(int k, cv::Mat& out) const {
   if (k < 0 || k >= size()) throw std::out_of_range("frame index " + std::to_string(k) + " outside [0, " + std::to_string(size()) + ")");
   out.create(impl_->s.camera.height, impl_->s.camera.width, CV_8U);
-  impl_->render_clean(truth(k), out);
-  impl_->add_effects(k, out);
+  const Truth tr = truth(k);
+  impl_->render_exposure(tr.time, out);
+  impl_->add_effects(k, tr, out);
+}
+
+std::vector<double> Simulator::exposure_times(int k) const {
+  if (k < 0 || k >= size()) throw std::out_of_range("frame index " + std::to_string(k) + " outside [0, " + std::to_string(size()) + ")");
+  return impl_->exposure_times(capture_time(k));
 }
 
 Frame Simulator::render(int k) const {

@@ -19,25 +19,53 @@
 //
 // Model.
 //   * Ground: a periodic texture tile (procedural multi-octave value noise plus sharp-edged
-//     shapes, rich in corners; or a user image with its ground sample distance) laid on the
-//     plane; texel (col, row) ↔ (north, east) = (−row·texel, col·texel), wrapped.
-//   * Target: a flat plate on a plane parallel to the ground at `target.height` above it: a dark
-//     rectangle with a 2×2 checker marker at each end. The checker saddle points ARE the two
-//     target points, exactly `target.length` apart along the target's heading. Point 0 is the
-//     front (centre + l/2 · forward), point 1 the rear; the rear checker is the inverse of the
-//     front one, so the two can be told apart.
+//     shapes, rich in corners; or a user image with its ground sample distance, wrapped or
+//     mirror-tiled) laid on the plane; texel (col, row) ↔ (north, east) = (−row·texel,
+//     col·texel), wrapped. The road (RoadSpec) is painted on either. The `uav` preset uses a
+//     real aerial photograph when one is installed (see scenario()); Scenario::note says which.
+//   * Target: a flat plate on a plane parallel to the ground at `target.height` above it, with
+//     the two target points exactly `target.length` apart along the target's heading; point 0
+//     is the front (centre + l/2 · forward), point 1 the rear. TargetStyle says what marks them:
+//       checker  a dark rectangle with a 2×2 checker marker at each end; the checker saddles
+//                ARE the points (corners). The rear checker is the inverse of the front one.
+//       dots     a plate with a disc of diameter `marker` (gray `dot_gray`, bright lamps by
+//                default; darker than the plate for dark markers) centred exactly on each point:
+//                NOT corners; the disc's intensity-weighted centroid is the point (up to the
+//                perspective bias of a projected disc, ~f·(r/Z)²·tan(tilt) px: < 0.01 px in the
+//                presets).
+//       car      a car in plan view, `length` bumper to bumper and `width` wide, body gray
+//                `plate_gray`, dark windscreen and rear window (the front one larger), ends
+//                rounded in plan (superellipse): the points are the front and rear bumper ends
+//                on the centre line — the body's extreme points along its axis, where its
+//                outline crosses the axis. Not corners: along the axis they are an edge, across
+//                it only the bumper's curvature fixes them (sliding across moves l by ~δ²/2ℓ).
+//     Target textures are coverage-anti-aliased (supersampled) with the points on texel
+//     corners, so each point is exactly where its mark says.
 //   * Rendering: each image pixel's undistorted ray is intersected with the ground plane: a
 //     homography of the texture. cv::warpPerspective when there is no distortion and the view
-//     fits in one tile; otherwise a per-pixel map (the undistortion map is precomputed once;
-//     coordinates wrapped into the tile) fed to cv::remap in its fixed-point format. The
+//     fits in the padded tile; otherwise a per-pixel map (the undistortion map is precomputed
+//     once; coordinates wrapped into the tile) fed to cv::remap in its fixed-point format. The
 //     target is composited on top with its own homography inside its bounding box, from a
 //     ladder of target textures (×1.25 resolution steps) so that its texel is never finer
-//     than a pixel: bilinear sampling then anti-aliases its edges and the checker saddles
-//     stay exact (cv::cornerSubPix finds them within ~0.1 px). Then optical blur (Gaussian)
-//     and additive Gaussian pixel noise. Rays within ~1° of the horizon or above show a
-//     uniform sky (gray 200). Images are 8-bit gray (CV_8UC1).
+//     than a pixel: bilinear sampling then anti-aliases its edges and the points stay exact
+//     (cv::cornerSubPix finds the saddles within ~0.1 px). Rays within ~1° of the horizon or
+//     above show a uniform sky (gray 200). Images are 8-bit gray (CV_8UC1).
+//   * Image degradations (NoiseSpec), in the order a camera applies them, each rounded to 8 bit:
+//       1. motion blur: with an exposure time E, the mean of N sub-renders at the true poses at
+//          t_k + E·((i + ½)/N − ½), i = 0..N−1 (accumulated in float); the frame's truth is the
+//          MID-EXPOSURE pose (t_k). N = exposure_samples, or automatic: the fewest that keep
+//          successive sub-frames ≤ 0.5 px apart at the target points and image corners, in
+//          [1, 16] (1: all motion within the exposure < 0.5 px). exposure_times(k) lists the t_i.
+//       2. optical blur (Gaussian σ = blur px);
+//       3. exposure drift: I' = g·I + o with g = 1 + gain_drift·n₁(t) ∈ [1 − a, 1 + a] and
+//          o = offset_drift·n₂(t) ∈ [−b, b] gray levels, n₁, n₂ smooth bounded random functions
+//          of the capture time (frequencies ≤ drift_hz); Truth::gain/offset give their values;
+//       4. additive Gaussian pixel noise (σ = image gray levels);
+//       5. JPEG: cv::imdecode(cv::imencode(".jpg", I, quality)) when jpeg_quality is 1–100.
+//     render_truth() renders one pose without any of them.
 //     Cost (one thread, measured by the RenderCost test): ~2–4 ms per 640×480 frame and
-//     ~20–25 ms per 1920×1080 frame; construction 0.3 s (4096² tile) to 2 s (8192² tile).
+//     ~20–25 ms per 1920×1080 frame per sub-render; construction 0.3 s (4096² tile) to 2 s
+//     (8192² tile), ~50 ms with a photograph.
 //   * Time: frame k is captured at t_k = k / fps (+ optional jitter, kept monotonic). Its
 //     reported time stamp is t_k + camera_latency: the frame arrives late and is stamped on
 //     arrival, so a consumer must look telemetry up at stamp − latency.
@@ -106,22 +134,34 @@ struct GroundSpec {
   RoadSpec road{};
   /// Optional user texture (8-bit, 1 or 3 channels; converted to gray) replacing the procedural
   /// one, `image_gsd` metres per pixel, wrapped periodically. Its north-west corner is at
-  /// (north, east) = (0, 0) and image rows run south, columns east.
+  /// (north, east) = (0, 0) and image rows run south, columns east: pixel (col, row) is at
+  /// (−row·image_gsd, col·image_gsd). (The renderer halves its resolution, keeping that
+  /// convention, while its texel is at most half the nominal pixel footprint.)
   cv::Mat image;
   double image_gsd = 0.0;
+  /// Tile the image by mirroring (period 2W × 2H: the image, flipped left-right to its east,
+  /// flipped up-down to its south, both to the south-east) instead of wrapping it: a photograph
+  /// that is not periodic then has no seams (its edges are not lines with corners).
+  bool image_mirror = false;
 };
 
 enum class TargetMotion : std::uint8_t { stationary = 0, circle = 1, line = 2 };
 
+/// What marks the two target points (see the model above): checker saddles (corners), discs
+/// centred on them (not corners), or a car's bumper ends (not corners).
+enum class TargetStyle : std::uint8_t { checker = 0, dots = 1, car = 2 };
+
 struct TargetSpec {
+  TargetStyle style = TargetStyle::checker;
   double length = 0.125;   ///< distance between the two target points [m]
-  double width = 0.08;     ///< plate width [m]
-  double marker = 0.02;    ///< checker square size [m] (each marker is 2 × 2 squares)
-  double margin = 0.02;    ///< plate beyond the markers [m]
+  double width = 0.08;     ///< plate (car) width [m]
+  double marker = 0.02;    ///< checker: square size [m] (each marker is 2 × 2 squares); dots: disc diameter [m]; car: unused
+  double margin = 0.02;    ///< checker, dots: plate beyond the markers [m]; car: unused
   // With margin >= marker and width >= 4 · marker the plate is point-symmetric about each saddle
   // within a radius of 2 · marker. A corner refiner is unbiased when its window stays inside one
   // square (cv::cornerSubPix winSize <= marker in pixels − 1): the outer square edges pull it.
-  int plate_gray = 55;     ///< plate brightness (0–255)
+  int plate_gray = 55;     ///< plate (checker, dots) or car body brightness (0–255)
+  int dot_gray = 235;      ///< dots: disc brightness (0–255), != plate_gray
   double height = 0.0;     ///< plate above the ground [m] (a plane parallel to it)
   TargetMotion motion = TargetMotion::stationary;
   Vec2 center_ne = Vec2::Zero();  ///< stationary position / circle centre / line start (north, east) [m]
@@ -163,9 +203,15 @@ struct NoiseSpec {
   Vec3 position_bias = Vec3::Zero(); ///< [m]
   double altitude = 0.0;             ///< σ of the camera's absolute altitude [m]
   double altitude_bias = 0.0;        ///< [m]
-  // Image:
-  double image = 0.0;                ///< σ of additive pixel noise [gray levels]
+  // Image (applied in this order; see the model above):
+  double exposure = 0.0;             ///< exposure time [s], <= 1/fps: motion blur (0: an instant)
+  int exposure_samples = 0;          ///< sub-renders averaged over the exposure, 1–64; 0: automatic (≤ 0.5 px apart, 1–16)
   double blur = 0.0;                 ///< σ of the Gaussian optical blur [px] (0: none)
+  double gain_drift = 0.0;           ///< a: exposure gain 1 + a·n₁(t) ∈ [1 − a, 1 + a], a in [0, 1)
+  double offset_drift = 0.0;         ///< b: exposure offset b·n₂(t) ∈ [−b, b] [gray levels]
+  double drift_hz = 0.05;            ///< highest frequency of the gain and offset drift [Hz]
+  double image = 0.0;                ///< σ of additive pixel noise [gray levels]
+  int jpeg_quality = 0;              ///< JPEG round trip at this quality, 1–100 (0: none)
 };
 
 struct TimingSpec {
@@ -181,6 +227,9 @@ struct TimingSpec {
 struct Scenario {
   std::string name = "custom";
   std::uint64_t seed = 0;
+  /// One line on what a preset chose from what is installed (the ground photograph or the
+  /// procedural fallback); informational, not read by the simulator.
+  std::string note;
   CameraSpec camera{};
   GroundSpec ground{};
   TargetSpec target{};
@@ -205,9 +254,20 @@ std::vector<std::string> scenario_names();
 ///   paper-moving      the same camera following the target moved by hand in a rough circle of
 ///                     0.3 m radius at ~4 cm/s, 450 frames.
 ///   uav               1920×1080, 60° HFOV, 50 m above the ground, the ground at 37 m above the
-///                     datum (the NED origin on the ground), a 4.5 m car driving north along a
-///                     road at ~10 m/s; a tracking gimbal at 60–90° elevation; 30 fps, 600
-///                     frames; GNSS/baro/AHRS-like telemetry at 50 Hz; 80 ms camera latency.
+///                     datum (the NED origin on the ground), a 4.5 m × 1.8 m car (style car: the
+///                     points are its bumper ends) driving north along a road at ~10 m/s; a
+///                     tracking gimbal at 60–90° elevation; 30 fps, 600 frames; GNSS/baro/
+///                     AHRS-like telemetry at 50 Hz; 80 ms camera latency; a 1 ms exposure,
+///                     ±8 % gain and ±4 gray levels of exposure drift, JPEG quality 90.
+///                     Ground: the real aerial photograph aero1.jpg (opencv-doc; a 640×480
+///                     oblique city view) as an orthophoto at 0.1 m/px, mirror-tiled (period
+///                     128 m × 96 m), with the road painted on it; where it is not installed, the
+///                     procedural ground (8192² tile), and `note` says so. The photograph is
+///                     searched in $RELALT_SIM_DATA when that is set (only there), else in
+///                     $OPENCV_SAMPLES_DATA_PATH, /usr/share/doc/opencv-doc/examples/data and
+///                     /usr/share/opencv4/samples/data.
+///   The paper presets keep the procedural floor (no floor photograph is installed with the
+///   allowed data) and the checker target, with no motion blur, drift or JPEG.
 Scenario scenario(const std::string& name, int frames = -1, std::uint64_t seed = 0);
 
 /// std::invalid_argument naming the first bad field (e.g. "target.length must be > 0").
@@ -244,6 +304,7 @@ struct Truth {
   RowMat23 points_ned = RowMat23::Zero();  ///< target points (front, rear), NED [m]
   Vec3 centroid_ned = Vec3::Zero(); ///< their midpoint [m]
   Vec3 velocity_ned = Vec3::Zero(); ///< d(centroid)/dt [m/s] (exact derivative)
+  double gain = 1.0, offset = 0.0;  ///< exposure drift at this time: rendered gray g·I + o (NoiseSpec)
   double target_heading = 0.0;      ///< heading of the front point from the centroid [rad]
   RowMat22 pixels = RowMat22::Zero();  ///< exact pixels of the two points (relalt::project, with distortion)
   std::array<bool, 2> in_image{{false, false}};  ///< point projects in front of the camera, inside the image
@@ -294,8 +355,11 @@ class Simulator {
   Frame render(int k) const;
   /// Render only the image of frame k into `out` (reused when already the right size/type).
   void render_image(int k, cv::Mat& out) const;
-  /// Render the noiseless, unblurred image at an arbitrary truth (tests, custom poses).
+  /// Render the image at an arbitrary truth's pose alone: no motion blur, optical blur, drift,
+  /// noise or JPEG (tests, custom poses).
   void render_truth(const Truth& truth, cv::Mat& out) const;
+  /// The sub-render times of frame k's exposure (one, t_k, without motion blur).
+  std::vector<double> exposure_times(int k) const;
 
   /// The ground texture (texel row/col as in GroundSpec) and its resolution [m/texel].
   const cv::Mat& ground_texture() const noexcept;

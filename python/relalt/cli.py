@@ -165,7 +165,9 @@ def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
     pipe.add_telemetry_table(tel.stamp, tel.q_vb, tel.gimbal_azimuth, tel.gimbal_elevation,
                              tel.uav_ned, tel.camera_altitude)
     truth0 = s.truth(0)
-    seeds = np.round(np.asarray(truth0.pixels))  # a user's click: the nearest pixel
+    # A careful user's sub-pixel click on the two physical points: the exact truth, so that the
+    # demo measures tracking and estimation, not where a refinement would move a rounded click.
+    seeds = np.asarray(truth0.pixels, dtype=float)
     cols = run_frames(pipe, _sim_frames(s), seeds, len(s), name)
     tt = s.truths()
     cols["true_altitude"] = np.asarray(tt.altitude)

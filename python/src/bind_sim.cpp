@@ -28,6 +28,13 @@ struct Names<TargetMotion> {
   }
 };
 template <>
+struct Names<TargetStyle> {
+  static constexpr const char* field = "style";
+  static std::vector<std::pair<TargetStyle, const char*>> all() {
+    return {{TargetStyle::checker, "checker"}, {TargetStyle::dots, "dots"}, {TargetStyle::car, "car"}};
+  }
+};
+template <>
 struct Names<GimbalMode> {
   static constexpr const char* field = "gimbal";
   static std::vector<std::pair<GimbalMode, const char*>> all() {
@@ -228,18 +235,24 @@ void bind_sim(py::module_& m) {
       .def_property(
           "image", [](const GroundSpec& g) -> py::object { return g.image.empty() ? py::none() : py::object(mat_owned(g.image.clone())); },
           [](GroundSpec& g, py::handle a) { g.image = image_from(a, "ground.image"); },
-          "optional user texture (uint8 (H, W) or (H, W, 3) BGR), or None for the procedural one")
-      .def_readwrite("image_gsd", &GroundSpec::image_gsd, "user texture's ground sample distance [m/px]");
+          "optional user texture (uint8 (H, W) or (H, W, 3) BGR), or None for the procedural one; pixel "
+          "(col, row) at (north, east) = (-row, col) * image_gsd")
+      .def_readwrite("image_gsd", &GroundSpec::image_gsd, "user texture's ground sample distance [m/px]")
+      .def_readwrite("image_mirror", &GroundSpec::image_mirror,
+                     "tile the image by mirroring (period 2W x 2H, no seams) instead of wrapping it");
 
   py::class_<TargetSpec> tgt(sm, "TargetSpec",
-                             "A flat plate with a 2x2 checker marker at each end; the checker saddles are the two "
-                             "target points, `length` apart. Point 0 is the front.");
+                             "A flat target whose two points are `length` apart; point 0 is the front. style: "
+                             "'checker' (a plate with a 2x2 checker at each end: the saddles are the points), "
+                             "'dots' (a disc centred on each point) or 'car' (a car in plan view: the points are "
+                             "its bumper ends on the centre line).");
   tgt.def(py::init<>())
       .def_readwrite("length", &TargetSpec::length, "distance between the two points [m]")
-      .def_readwrite("width", &TargetSpec::width, "[m]")
-      .def_readwrite("marker", &TargetSpec::marker, "checker square size [m]")
+      .def_readwrite("width", &TargetSpec::width, "plate or car width [m]")
+      .def_readwrite("marker", &TargetSpec::marker, "checker square size / dot diameter [m]")
       .def_readwrite("margin", &TargetSpec::margin, "plate beyond the markers [m]")
-      .def_readwrite("plate_gray", &TargetSpec::plate_gray, "0-255")
+      .def_readwrite("plate_gray", &TargetSpec::plate_gray, "plate or car body brightness, 0-255")
+      .def_readwrite("dot_gray", &TargetSpec::dot_gray, "dots: disc brightness, 0-255")
       .def_readwrite("height", &TargetSpec::height, "plate above the ground [m]")
       .def_readwrite("center_ne", &TargetSpec::center_ne, "position / circle centre / line start (north, east) [m]")
       .def_readwrite("heading", &TargetSpec::heading, "[rad]")
@@ -248,6 +261,7 @@ void bind_sim(py::module_& m) {
       .def_readwrite("roughness", &TargetSpec::roughness, "relative variation of radius and speed")
       .def_readwrite("roughness_hz", &TargetSpec::roughness_hz, "[Hz]");
   enum_property(tgt, "motion", &TargetSpec::motion, "'stationary', 'circle' or 'line'");
+  enum_property(tgt, "style", &TargetSpec::style, "'checker', 'dots' or 'car'");
 
   py::class_<TrajectorySpec> trj(sm, "TrajectorySpec",
                                  "UAV position = offset_ned + follow * target (north, east) + wander(t); smooth "
@@ -281,8 +295,15 @@ void bind_sim(py::module_& m) {
       .def_readwrite("position_bias", &NoiseSpec::position_bias, "[m]")
       .def_readwrite("altitude", &NoiseSpec::altitude, "sigma of the absolute altitude [m]")
       .def_readwrite("altitude_bias", &NoiseSpec::altitude_bias, "[m]")
+      .def_readwrite("exposure", &NoiseSpec::exposure, "exposure time [s] (motion blur; 0: an instant)")
+      .def_readwrite("exposure_samples", &NoiseSpec::exposure_samples,
+                     "sub-renders averaged over the exposure, 1-64; 0: automatic")
+      .def_readwrite("blur", &NoiseSpec::blur, "Gaussian blur sigma [px]")
+      .def_readwrite("gain_drift", &NoiseSpec::gain_drift, "a: exposure gain in [1 - a, 1 + a]")
+      .def_readwrite("offset_drift", &NoiseSpec::offset_drift, "b: exposure offset in [-b, b] [gray levels]")
+      .def_readwrite("drift_hz", &NoiseSpec::drift_hz, "highest drift frequency [Hz]")
       .def_readwrite("image", &NoiseSpec::image, "pixel noise sigma [gray levels]")
-      .def_readwrite("blur", &NoiseSpec::blur, "Gaussian blur sigma [px]");
+      .def_readwrite("jpeg_quality", &NoiseSpec::jpeg_quality, "JPEG round trip quality 1-100; 0: none");
 
   py::class_<TimingSpec>(sm, "TimingSpec", "Frame count and rate, jitter, camera latency, telemetry rate.")
       .def(py::init<>())
@@ -301,6 +322,7 @@ void bind_sim(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("name", &Scenario::name)
       .def_readwrite("seed", &Scenario::seed)
+      .def_readwrite("note", &Scenario::note, "one line on what a preset chose from what is installed")
       .def_readwrite("camera", &Scenario::camera)
       .def_readwrite("ground", &Scenario::ground)
       .def_readwrite("target", &Scenario::target)
@@ -389,6 +411,8 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("centroid_ned", [](const Truth& t) { return Vec3(t.centroid_ned); }, "[m]")
       .def_property_readonly("velocity_ned", [](const Truth& t) { return Vec3(t.velocity_ned); }, "[m/s]")
       .def_readonly("target_heading", &Truth::target_heading, "[rad]")
+      .def_readonly("gain", &Truth::gain, "exposure drift: the rendered gray is gain * I + offset")
+      .def_readonly("offset", &Truth::offset, "exposure drift offset [gray levels]")
       .def_property_readonly("pixels", [](const Truth& t) { return RowMat22(t.pixels); },
                              "(2, 2) exact pixels (u, v) of the two points (NaN behind the camera)")
       .def_property_readonly("in_image", [](const Truth& t) { return py::make_tuple(t.in_image[0], t.in_image[1]); })
@@ -527,7 +551,10 @@ void bind_sim(py::module_& m) {
           s.render_truth(t, img);
         }
         return mat_owned(img);
-      }, py::arg("truth"), "noise-free image at an arbitrary Truth")
+      }, py::arg("truth"), "the image at an arbitrary Truth's pose alone: no motion blur, optical blur, drift, "
+         "noise or JPEG")
+      .def("exposure_times", [](const Simulator& s, py::ssize_t k) { return s.exposure_times(frame_index(s, k)); },
+           py::arg("k"), "sub-render times of frame k's exposure [s] (one, its capture time, without motion blur)")
       .def("__iter__", [](py::object self) {
         return FrameIterator{self, 0, self.cast<const Simulator&>().size(), 1};
       })
