@@ -870,7 +870,9 @@ struct Simulator::Impl {
   /// Car in plan view (x forward, y right, metres from the centre): body |x/a|^8 + |y/b|^2 <= 1
   /// (a = length/2, b = width/2: straight-ish sides, bumpers curved in plan with a radius of
   /// 4·b²/a at their ends, rounded corners), so its outline crosses the axis exactly at the two
-  /// points (±a, 0). Windscreen and rear window dark; the windscreen is the larger.
+  /// points (±a, 0). Windscreen and rear window dark, the windscreen the larger; a dark badge on
+  /// the centre line near each end (a maker's badge on the bonnet and boot lid): a bumper alone
+  /// fixes its end point only along the axis, the badge gives a tracker's window a 2-D feature.
   TargetLevel make_car_level(int nL, TargetLevel L) const {
     const TargetSpec& T = s.target;
     const double a = 0.5 * T.length, b = 0.5 * T.width, tx = L.texel;
@@ -902,7 +904,9 @@ struct Simulator::Impl {
             if (xa * xa * xa * xa * xa * xa * xa * xa + yb * yb > 1.0) continue;
             cov += 1.0;
             // Windscreen from 0.45a to 0.15a behind the front, rear window from −0.45a to −0.62a.
-            const bool dark = window(x, y, 0.45, 0.15, 0.80, 0.72) || window(x, y, -0.45, -0.62, 0.72, 0.78);
+            const bool dark = window(x, y, 0.45, 0.15, 0.80, 0.72) || window(x, y, -0.45, -0.62, 0.72, 0.78) ||
+                              std::hypot(x - (a - 0.035 * T.length), y) < 0.0135 * T.length ||
+                              std::hypot(x + (a - 0.03 * T.length), y) < 0.0135 * T.length;
             sum += dark ? glass : body;
           }
         // Premultiplied: gray = coverage × colour, alpha = coverage.
