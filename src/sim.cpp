@@ -1071,34 +1071,42 @@ struct Simulator::Impl {
     u1 = std::min(u1, W - 1); v1 = std::min(v1, H - 1);
     if (u1 < u0 || v1 < v0) return;
     const Mat3 G = CB.inverse();
-    const cv::Rect roi(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
-    cv::Mat map(roi.height, roi.width, CV_32FC2);
-    for (int v = 0; v < roi.height; ++v) {
-      const auto* r = rays.ptr<cv::Vec2f>(v + v0) + u0;
-      auto* o = map.ptr<cv::Vec2f>(v);
-      for (int u = 0; u < roi.width; ++u) {
-        const double x = r[u][0], y = r[u][1];
-        const double cz = G(2, 0) * x + G(2, 1) * y + G(2, 2);
-        if (!(cz > 0)) {
-          o[u] = cv::Vec2f(-10.f, -10.f);
-          continue;
-        }
-        o[u] = cv::Vec2f(float((G(0, 0) * x + G(0, 1) * y + G(0, 2)) / cz),
-                         float((G(1, 0) * x + G(1, 1) * y + G(1, 2)) / cz));
-      }
-    }
-    cv::Mat tg, ta;
-    cv::remap(lv.gray, tg, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::remap(lv.alpha, ta, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::Mat dst = out(roi);
-    for (int v = 0; v < roi.height; ++v) {
-      auto* d = dst.ptr<std::uint8_t>(v);
-      const auto* g = tg.ptr<std::uint8_t>(v);
-      const auto* a = ta.ptr<std::uint8_t>(v);
-      for (int u = 0; u < roi.width; ++u) {
-        if (a[u] == 0) continue;
-        // lv.gray is opaque inside the plate and 0 outside, i.e. already premultiplied.
-        d[u] = cv::saturate_cast<std::uint8_t>(d[u] + g[u] - d[u] * (a[u] / 255.0));
+    // Each pixel is the mean of kSs × kSs samples over its area (a sensor integrates over the
+    // pixel; point samples of the texel grid alias, moving a mark's intensity centroid by up to
+    // ~0.04 px), each a bilinear texture sample in double precision (cv::remap rounds positions
+    // to 1/32 texel). Sub-pixel rays: the pixel's ray plus central differences of the ray map.
+    constexpr int kSs = 3;
+    const int tw = lv.gray.cols, th = lv.gray.rows;
+    auto ray = [&](int v, int u) { return rays.at<cv::Vec2f>(std::clamp(v, 0, H - 1), std::clamp(u, 0, W - 1)); };
+    for (int v = v0; v <= v1; ++v) {
+      auto* d = out.ptr<std::uint8_t>(v);
+      for (int u = u0; u <= u1; ++u) {
+        const cv::Vec2f r = ray(v, u);
+        const cv::Vec2f du = 0.5f * (ray(v, u + 1) - ray(v, u - 1)), dv = 0.5f * (ray(v + 1, u) - ray(v - 1, u));
+        double g = 0.0, a = 0.0;
+        for (int sy = 0; sy < kSs; ++sy)
+          for (int sx = 0; sx < kSs; ++sx) {
+            const double ox = (sx + 0.5) / kSs - 0.5, oy = (sy + 0.5) / kSs - 0.5;
+            const double x = r[0] + ox * du[0] + oy * dv[0], y = r[1] + ox * du[1] + oy * dv[1];
+            const double cz = G(2, 0) * x + G(2, 1) * y + G(2, 2);
+            if (!(cz > 0)) continue;  // behind the camera, or no ray (NaN)
+            const double tx = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / cz, ty = (G(1, 0) * x + G(1, 1) * y + G(1, 2)) / cz;
+            if (!(tx > -1.0 && ty > -1.0 && tx < tw && ty < th)) continue;
+            const int j = int(std::floor(tx)), i = int(std::floor(ty));
+            const double ax = tx - j, ay = ty - i;
+            for (int di = 0; di < 2; ++di)
+              for (int dj = 0; dj < 2; ++dj) {
+                const int ii = i + di, jj = j + dj;
+                if (ii < 0 || jj < 0 || ii >= th || jj >= tw) continue;  // transparent beyond the texture
+                const double w = (di ? ay : 1.0 - ay) * (dj ? ax : 1.0 - ax);
+                g += w * lv.gray.at<std::uint8_t>(ii, jj);
+                a += w * lv.alpha.at<std::uint8_t>(ii, jj);
+              }
+          }
+        g /= kSs * kSs;
+        a /= kSs * kSs;
+        // lv.gray is premultiplied by alpha: over-compositing is d·(1 − α) + g.
+        if (a > 0.0) d[u] = cv::saturate_cast<std::uint8_t>(d[u] * (1.0 - a / 255.0) + g);
       }
     }
   }

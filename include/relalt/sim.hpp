@@ -47,9 +47,11 @@
 //     once; coordinates wrapped into the tile) fed to cv::remap in its fixed-point format. The
 //     target is composited on top with its own homography inside its bounding box, from a
 //     ladder of target textures (×1.25 resolution steps) so that its texel is never finer
-//     than a pixel: bilinear sampling then anti-aliases its edges and the points stay exact
-//     (cv::cornerSubPix finds the saddles within ~0.1 px). Rays within ~1° of the horizon or
-//     above show a uniform sky (gray 200). Images are 8-bit gray (CV_8UC1).
+//     than a pixel; each target pixel is the mean of 3 × 3 bilinear samples over the pixel's
+//     area (a sensor's integration; point samples of the texel grid alias), so the points stay
+//     exact: a dot's intensity centroid within 0.006 px, a bumper end's edge within 0.05 px,
+//     the checker saddles within ~0.1 px by cv::cornerSubPix (tests). Rays within ~1° of the
+//     horizon or above show a uniform sky (gray 200). Images are 8-bit gray (CV_8UC1).
 //   * Image degradations (NoiseSpec), in the order a camera applies them, each rounded to 8 bit:
 //       1. motion blur: with an exposure time E, the mean of N sub-renders at the true poses at
 //          t_k + E·((i + ½)/N − ½), i = 0..N−1 (accumulated in float); the frame's truth is the

@@ -1,11 +1,11 @@
 // The estimator against an independent oracle: known 3-D points projected with cv::projectPoints
 // at >= 10^4 seeded random poses (DESIGN §2; issue "Core estimator", item 7).
-#include <opencv2/calib3d.hpp>
-
+#include "cv_oracle.hpp"
 #include "eigen_gtest.hpp"
 #include "relalt/relalt.hpp"
 
 using namespace relalt;
+using relalt::test::cv_project;
 using relalt::test::deg;
 using relalt::test::log_uniform;
 using relalt::test::uniform;
@@ -21,21 +21,6 @@ struct Scene {
   Vec3 P, Q;    // true target points, NED
   Vec2 uv1, uv2;  // their pixels from cv::projectPoints
 };
-
-Vec2 cv_project(const Intrinsics& K, const Mat3& C_cv, const Vec3& p_c, const Vec3& X_ned) {
-  cv::Matx33d R;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) R(i, j) = C_cv(i, j);
-  cv::Vec3d rvec;
-  cv::Rodrigues(R, rvec);
-  const Vec3 t = -C_cv * p_c;
-  std::vector<cv::Point3d> obj{{X_ned.x(), X_ned.y(), X_ned.z()}};
-  std::vector<cv::Point2d> img;
-  const cv::Matx33d A(K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
-  const std::vector<double> dist(K.distortion.begin(), K.distortion.end());
-  cv::projectPoints(obj, rvec, cv::Vec3d(t.x(), t.y(), t.z()), A, dist, img);
-  return {img[0].x, img[0].y};
-}
 
 // A point beyond the fold of the radial model (where r·ρ(r) stops increasing) projects to a pixel
 // whose inverse is a different ray: such poses are not observable with this lens. Checked by

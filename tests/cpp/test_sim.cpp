@@ -137,6 +137,8 @@ TEST(Sim, RenderedCornersWithDistortion) {
 
 TEST(Sim, RenderedCornersUav) {
   sim::Scenario sc = sim::scenario("uav", 6, 2);
+  sc.target.style = sim::TargetStyle::checker;  // the preset's car has no corners at its points
+  sc.target.plate_gray = 60;
   sc.ground.tile = 4096;  // faster to build; the corners do not care
   int n = 0;
   const sim::Simulator s(sc);
