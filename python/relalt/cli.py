@@ -200,6 +200,7 @@ class Summary:
     estimated: int
     seconds: float
     metrics: List[Metric] = field(default_factory=list)
+    note: str = ""  # the scenario's note (what it found installed), one line
 
     def get(self, name: str) -> Metric:
         for m in self.metrics:
@@ -266,6 +267,8 @@ def summarize(name: str, cols: Dict[str, np.ndarray], fps: float, seconds: float
 
 def format_summary(s: Summary) -> str:
     lines = [f"{s.scenario}: {s.frames} frames, {s.estimated} with an estimate, {s.seconds:.1f} s"]
+    if s.note:
+        lines.append(f"  {s.note}")
     w = max(len(m.name) for m in s.metrics) + 2
     for m in s.metrics:
         verdict = ""
@@ -369,6 +372,7 @@ def demo_scenario(name: str, out: str, frames: Optional[int] = None, seed: int =
     if plots:
         write_plots(d, cols, name, truth=True)
     s = summarize(name, cols, sc.timing.fps, seconds)
+    s.note = sc.note
     with open(os.path.join(d, "summary.txt"), "w") as f:
         f.write(format_summary(s) + "\n")
     return s

@@ -1,9 +1,16 @@
 """relalt.sim — a flight simulator with exact ground truth (the C++ ``relalt::sim`` room).
 
-It renders what a UAV camera would see — a textured ground plane at real scale, a target of
-known length (a plate with a 2x2 checker marker at each end whose saddle points are the two
-target points), stationary or moving — along a camera trajectory, and outputs per frame the
-image, its time stamp, the telemetry that arrived with it and the exact truth.
+It renders what a UAV camera would see — a textured ground plane at real scale (procedural, or
+a photograph: the ``uav`` preset lays the real aerial photo aero1.jpg from opencv-doc when it is
+installed, ``Scenario.note`` says which), a target of known length, stationary or moving —
+along a camera trajectory, and outputs per frame the image, its time stamp, the telemetry that
+arrived with it and the exact truth. ``TargetSpec.style`` says what marks the two target points:
+``'checker'`` (the saddles of a 2x2 checker at each end of a plate: corners), ``'dots'`` (a disc
+centred on each point) or ``'car'`` (a car in plan view: its bumper ends on the centre line; the
+``uav`` preset). ``NoiseSpec`` degrades the image as a camera does: motion blur over
+``exposure`` (the mean of sub-renders; the truth is the mid-exposure pose), optical blur,
+exposure drift (gain in [1 - gain_drift, 1 + gain_drift], offset in +-offset_drift: see
+``Truth.gain``/``offset``), pixel noise and a JPEG round trip (``jpeg_quality``).
 
 Conventions (as all of relalt): metres, radians, seconds; NED local frame (the NED origin is at
 ``ground.origin_altitude`` above the datum; the ground plane is ``z = origin_altitude -

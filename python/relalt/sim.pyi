@@ -38,14 +38,17 @@ class GroundSpec:
     road: RoadSpec
     image: Optional[U8]
     image_gsd: float
+    image_mirror: bool
     def __init__(self) -> None: ...
 
 class TargetSpec:
+    style: Literal["checker", "dots", "car"]
     length: float
     width: float
     marker: float
     margin: float
     plate_gray: int
+    dot_gray: int
     height: float
     motion: Literal["stationary", "circle", "line"]
     center_ne: F64
@@ -85,8 +88,14 @@ class NoiseSpec:
     position_bias: F64
     altitude: float
     altitude_bias: float
-    image: float
+    exposure: float
+    exposure_samples: int
     blur: float
+    gain_drift: float
+    offset_drift: float
+    drift_hz: float
+    image: float
+    jpeg_quality: int
     def __init__(self) -> None: ...
 
 class TimingSpec:
@@ -102,6 +111,7 @@ class TimingSpec:
 class Scenario:
     name: str
     seed: int
+    note: str
     camera: CameraSpec
     ground: GroundSpec
     target: TargetSpec
@@ -174,6 +184,10 @@ class Truth:
     def velocity_ned(self) -> F64: ...
     @property
     def target_heading(self) -> float: ...
+    @property
+    def gain(self) -> float: ...
+    @property
+    def offset(self) -> float: ...
     @property
     def pixels(self) -> F64: ...
     @property
@@ -249,6 +263,7 @@ class Simulator:
     def __getitem__(self, k: int) -> Frame: ...
     def image(self, k: int) -> U8: ...
     def render_truth(self, truth: Truth) -> U8: ...
+    def exposure_times(self, k: int) -> List[float]: ...
     def __iter__(self) -> FrameIterator: ...
     def frames(self, start: int = 0, stop: Optional[int] = None, step: int = 1) -> FrameIterator: ...
     @property

@@ -36,6 +36,7 @@ def test_demo_paper_moving(tmp_path):
 
 def test_demo_uav(tmp_path):
     s = _demo("uav", tmp_path, 90)
+    assert "aero1.jpg" in s.note and s.note in cli.format_summary(s)  # the real ground photo
     assert s.estimated >= s.frames - 1
     assert s.get("altitude error max").value <= 2.0
     assert s.get("ground elevation error max (after 1 s)").value <= 1.0
@@ -87,8 +88,8 @@ def flight(tmp_path_factory):
                         repr(float(tel.gimbal_azimuth[i])), repr(float(tel.gimbal_elevation[i])),
                         *map(repr, map(float, tel.camera_ned[i])), repr(float(tel.camera_altitude[i]))])
     _write_yaml(d / "camera.yml", sc.camera.intrinsics)
-    px = np.round(s.truth(0).pixels)
-    return dict(dir=d, sc=sc, sim=s, points=",".join(f"{x:g}" for x in px.ravel()))
+    px = s.truth(0).pixels  # a careful user's sub-pixel click on the two points
+    return dict(dir=d, sc=sc, sim=s, points=",".join(repr(float(x)) for x in px.ravel()))
 
 
 def _run_args(fl, **over):

@@ -98,7 +98,8 @@ def test_rendered_corners_are_where_the_truth_says(name, distortion):
 
 def test_uav_corners():
     sc = sim.scenario("uav", frames=4, seed=3)
-    sc.ground.tile = 2048
+    sc.target.style = "checker"  # the preset's car has no corners at its points
+    sc.target.plate_gray = 60
     s = sim.Simulator(sc)
     for f in s:
         assert f.image.shape == (1080, 1920)
@@ -286,7 +287,8 @@ def test_markers_are_trackable_through_the_flight(name):
     """LK + cornerSubPix (the paper's tracker) from the true first points stays on the saddles."""
     sc = sim.scenario(name, frames=40, seed=2)
     if name == "uav":
-        sc.ground.tile = 2048
+        sc.target.style = "checker"  # corners: what this tracker refines to
+        sc.target.plate_gray = 60
     s = sim.Simulator(sc)
     prev, pts, worst = None, None, 0.0
     crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 1e-3)
