@@ -67,11 +67,16 @@ void enum_property(py::class_<C>& cls, const char* name, E C::*member, const cha
       [member](C& c, const std::string& s) { c.*member = enum_value<E>(s); }, doc);
 }
 
-/// A zero-copy numpy view of a cv::Mat (CV_8UC1) kept alive by `owner`.
+/// A zero-copy numpy view of an 8-bit cv::Mat kept alive by `owner`: (H, W), or (H, W, C) for
+/// C > 1 channels (a BGR ground image).
 py::array mat_view(const cv::Mat& m, py::handle owner) {
   if (m.empty()) return py::array_t<std::uint8_t>(std::vector<py::ssize_t>{0, 0});
-  return py::array_t<std::uint8_t>({py::ssize_t(m.rows), py::ssize_t(m.cols)},
-                                   {py::ssize_t(m.step[0]), py::ssize_t(1)}, m.data, owner);
+  const py::ssize_t c = m.channels();
+  if (c == 1)
+    return py::array_t<std::uint8_t>({py::ssize_t(m.rows), py::ssize_t(m.cols)},
+                                     {py::ssize_t(m.step[0]), py::ssize_t(1)}, m.data, owner);
+  return py::array_t<std::uint8_t>({py::ssize_t(m.rows), py::ssize_t(m.cols), c},
+                                   {py::ssize_t(m.step[0]), c, py::ssize_t(1)}, m.data, owner);
 }
 
 /// A zero-copy numpy view of a cv::Mat that owns a reference to the pixels.

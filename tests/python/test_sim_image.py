@@ -71,6 +71,17 @@ def test_uav_ground_is_the_aerial_photograph_and_the_note_says_so():
     assert np.abs(img.astype(int) - wrapped.astype(int))[keep].mean() > 5.0
 
 
+def test_ground_image_round_trips_with_its_channels():
+    g = sim.GroundSpec()
+    bgr = np.random.default_rng(3).integers(0, 256, (20, 30, 3), dtype=np.uint8)
+    g.image = bgr
+    np.testing.assert_array_equal(g.image, bgr)  # a BGR photo reads back as (H, W, 3)
+    g.image = bgr[:, :, 1]
+    np.testing.assert_array_equal(g.image, bgr[:, :, 1])
+    g.image = None
+    assert g.image is None
+
+
 @pytest.mark.parametrize("part, field, value", [
     ("noise", "exposure", -1e-3),
     ("noise", "exposure", 0.5),           # longer than a frame interval (30 fps)
