@@ -155,6 +155,8 @@ def test_telemetry_without_noise_equals_the_truth():
 
 def test_telemetry_noise_is_there_and_only_there():
     sc = light(sim.scenario("uav", frames=20, seed=4))
+    sc.target.style = "checker"  # corners, for cornerSubPix below
+    sc.target.plate_gray = 60
     s = sim.Simulator(sc)
     tel = s.telemetry_table()
     t = [s.truth_at(x) for x in tel.stamp]
