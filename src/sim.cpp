@@ -1074,7 +1074,8 @@ struct Simulator::Impl {
     // Each pixel is the mean of kSs × kSs samples over its area (a sensor integrates over the
     // pixel; point samples of the texel grid alias, moving a mark's intensity centroid by up to
     // ~0.04 px), each a bilinear texture sample in double precision (cv::remap rounds positions
-    // to 1/32 texel). Sub-pixel rays: the pixel's ray plus central differences of the ray map.
+    // to 1/32 texel). Sub-pixel rays: the pixel's ray plus central differences of the ray map,
+    // so a sample's homogeneous texture coordinates are c + ox·cu + oy·cv.
     constexpr int kSs = 3;
     const int tw = lv.gray.cols, th = lv.gray.rows;
     auto ray = [&](int v, int u) { return rays.at<cv::Vec2f>(std::clamp(v, 0, H - 1), std::clamp(u, 0, W - 1)); };
@@ -1083,25 +1084,32 @@ struct Simulator::Impl {
       for (int u = u0; u <= u1; ++u) {
         const cv::Vec2f r = ray(v, u);
         const cv::Vec2f du = 0.5f * (ray(v, u + 1) - ray(v, u - 1)), dv = 0.5f * (ray(v + 1, u) - ray(v - 1, u));
+        const Vec3 c = G * Vec3(r[0], r[1], 1.0), cu = G * Vec3(du[0], du[1], 0.0), cv = G * Vec3(dv[0], dv[1], 0.0);
+        if (!c.allFinite() || !cu.allFinite() || !cv.allFinite()) continue;  // no ray (NaN) here
+        // The bounding box's corners: no sample of a pixel whose centre maps 2 texels beyond the
+        // texture falls on it (samples are within a third of a pixel, about a texel, of the centre).
+        if (c.z() > 0) {
+          const double x = c.x() / c.z(), y = c.y() / c.z();
+          if (x < -2.0 || y < -2.0 || x > tw + 1.0 || y > th + 1.0) continue;
+        }
         double g = 0.0, a = 0.0;
         for (int sy = 0; sy < kSs; ++sy)
           for (int sx = 0; sx < kSs; ++sx) {
             const double ox = (sx + 0.5) / kSs - 0.5, oy = (sy + 0.5) / kSs - 0.5;
-            const double x = r[0] + ox * du[0] + oy * dv[0], y = r[1] + ox * du[1] + oy * dv[1];
-            const double cz = G(2, 0) * x + G(2, 1) * y + G(2, 2);
-            if (!(cz > 0)) continue;  // behind the camera, or no ray (NaN)
-            const double tx = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / cz, ty = (G(1, 0) * x + G(1, 1) * y + G(1, 2)) / cz;
-            if (!(tx > -1.0 && ty > -1.0 && tx < tw && ty < th)) continue;
-            const int j = int(std::floor(tx)), i = int(std::floor(ty));
+            const Vec3 q = c + ox * cu + oy * cv;
+            if (!(q.z() > 0)) continue;  // behind the camera
+            const double iz = 1.0 / q.z(), tx = q.x() * iz, ty = q.y() * iz;
+            // The texture's outer texels are transparent (zero), so samples outside
+            // [0, tw − 1) × [0, th − 1) add nothing and all four taps of the others are inside.
+            if (!(tx >= 0.0 && ty >= 0.0 && tx < tw - 1 && ty < th - 1)) continue;
+            const int j = int(tx), i = int(ty);
             const double ax = tx - j, ay = ty - i;
-            for (int di = 0; di < 2; ++di)
-              for (int dj = 0; dj < 2; ++dj) {
-                const int ii = i + di, jj = j + dj;
-                if (ii < 0 || jj < 0 || ii >= th || jj >= tw) continue;  // transparent beyond the texture
-                const double w = (di ? ay : 1.0 - ay) * (dj ? ax : 1.0 - ax);
-                g += w * lv.gray.at<std::uint8_t>(ii, jj);
-                a += w * lv.alpha.at<std::uint8_t>(ii, jj);
-              }
+            const std::uint8_t* g0 = lv.gray.ptr<std::uint8_t>(i) + j;
+            const std::uint8_t* g1 = lv.gray.ptr<std::uint8_t>(i + 1) + j;
+            const std::uint8_t* a0 = lv.alpha.ptr<std::uint8_t>(i) + j;
+            const std::uint8_t* a1 = lv.alpha.ptr<std::uint8_t>(i + 1) + j;
+            g += (1.0 - ay) * ((1.0 - ax) * g0[0] + ax * g0[1]) + ay * ((1.0 - ax) * g1[0] + ax * g1[1]);
+            a += (1.0 - ay) * ((1.0 - ax) * a0[0] + ax * a0[1]) + ay * ((1.0 - ax) * a1[0] + ax * a1[1]);
           }
         g /= kSs * kSs;
         a /= kSs * kSs;

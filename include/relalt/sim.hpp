@@ -65,9 +65,11 @@
 //       4. additive Gaussian pixel noise (σ = image gray levels);
 //       5. JPEG: cv::imdecode(cv::imencode(".jpg", I, quality)) when jpeg_quality is 1–100.
 //     render_truth() renders one pose without any of them.
-//     Cost (one thread, measured by the RenderCost test): ~2–4 ms per 640×480 frame and
-//     ~20–25 ms per 1920×1080 frame per sub-render; construction 0.3 s (4096² tile) to 2 s
-//     (8192² tile), ~50 ms with a photograph.
+//     Cost (one thread; the RenderCost test prints it): ~2–4 ms per 640×480 frame and
+//     ~20–25 ms per 1920×1080 sub-render on a quiet machine (the first RenderCost figures); the
+//     uav preset's full frame (sub-renders, blur, drift, noise, JPEG: the round trip ~10 ms of
+//     it) measured 70 ms on a 2-core machine shared at load ~3, where a sub-render took ~30 ms.
+//     Construction 0.3 s (4096² tile) to 2 s (8192² tile) procedural, ~0.2 s with the photograph.
 //   * Time: frame k is captured at t_k = k / fps (+ optional jitter, kept monotonic). Its
 //     reported time stamp is t_k + camera_latency: the frame arrives late and is stamped on
 //     arrival, so a consumer must look telemetry up at stamp − latency.
