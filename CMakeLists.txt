@@ -26,7 +26,7 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-set(RELALT_OPENCV_COMPONENTS core imgproc video)
+set(RELALT_OPENCV_COMPONENTS core imgproc imgcodecs video)  # imgcodecs: the sim (JPEG)
 set(RELALT_OVERLAY_OPENCV_COMPONENTS core imgproc imgcodecs videoio)  # relalt::overlay only
 find_package(OpenCV REQUIRED COMPONENTS ${RELALT_OPENCV_COMPONENTS})
 

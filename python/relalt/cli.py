@@ -232,7 +232,9 @@ def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
     pipe.add_telemetry_table(tel.stamp, tel.q_vb, tel.gimbal_azimuth, tel.gimbal_elevation,
                              tel.uav_ned, tel.camera_altitude)
     truth0 = s.truth(0)
-    seeds = np.round(np.asarray(truth0.pixels))  # a user's click: the nearest pixel
+    # A careful user's sub-pixel click on the two physical points: the exact truth, so that the
+    # demo measures tracking and estimation, not where a refinement would move a rounded click.
+    seeds = np.asarray(truth0.pixels, dtype=float)
     pics = pictures(sc, seeds, len(s)) if pictures is not None else None
     cols = run_frames(pipe, _sim_frames(s), seeds, len(s), name, None if pics is None else pics.observe)
     tt = s.truths()
@@ -266,6 +268,7 @@ class Summary:
     estimated: int
     seconds: float
     metrics: List[Metric] = field(default_factory=list)
+    note: str = ""  # the scenario's note (what it found installed), one line
 
     def get(self, name: str) -> Metric:
         for m in self.metrics:
@@ -332,6 +335,8 @@ def summarize(name: str, cols: Dict[str, np.ndarray], fps: float, seconds: float
 
 def format_summary(s: Summary) -> str:
     lines = [f"{s.scenario}: {s.frames} frames, {s.estimated} with an estimate, {s.seconds:.1f} s"]
+    if s.note:
+        lines.append(f"  {s.note}")
     w = max(len(m.name) for m in s.metrics) + 2
     for m in s.metrics:
         verdict = ""
@@ -443,6 +448,7 @@ def demo_scenario(name: str, out: str, frames: Optional[int] = None, seed: int =
     if pics is not None:
         pics.finish(cols)
     s = summarize(name, cols, sc.timing.fps, seconds)
+    s.note = sc.note
     with open(os.path.join(d, "summary.txt"), "w") as f:
         f.write(format_summary(s) + "\n")
     return s
