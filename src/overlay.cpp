@@ -209,7 +209,10 @@ bool has_click(const FrameAnnotation& a, std::size_t i) { return drawable(a.clic
 /// "+7.1,-6.8 (9.8 px)": tracked − click.
 std::string offset_text(const FrameAnnotation& a, std::size_t i) {
   const cv::Point2d d = a.points[i] - a.clicks[i];
-  return fmt("%+.1f,%+.1f (%.1f px)", d.x, d.y, std::hypot(d.x, d.y));
+  // Rounded to the tenth first, and −0 made +0: an offset of −1e-7 (a CSV's 9 digits) and one of
+  // exactly 0 must read the same.
+  auto tenth = [](double v) { return std::round(v * 10.0) / 10.0 + 0.0; };
+  return fmt("%+.1f,%+.1f (%.1f px)", tenth(d.x), tenth(d.y), tenth(std::hypot(d.x, d.y)));
 }
 
 /// The marks (segment, clicks, circles, centre pixels), positions mapped by `map`.

@@ -115,7 +115,7 @@ def test_demo_writes_contact_sheet_and_overlay(tmp_path, name, frames):
     # The CLI's sheet is relalt.plots.contact_sheet's from the same frames and the CSV.
     sim = relalt.sim.Simulator(sc)
     all_frames = [np.array(f.image) for f in sim]
-    clicks = np.round(np.asarray(sim.truth(0).pixels))
+    clicks = np.asarray(sim.truth(0).pixels)  # the demo's clicks: the exact target points
     sheet = plots.contact_sheet(all_frames, table, clicks=clicks)
     assert sheet.frames == plots.contact_indices(frames)
     np.testing.assert_array_equal(sheet_png, sheet.image)
