@@ -16,7 +16,11 @@ target_link_libraries(relalt_bench PRIVATE relalt::relalt relalt_warnings benchm
                       ${OpenCV_LIBS})
 set(RELALT_OPENCV_DATA_DIR "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
     "OpenCV's sample data (Debian package opencv-doc)")
+# Instruction counts of Tracker::update under callgrind (bench/README.md).
+add_executable(relalt_tracker_instructions tracker_instructions.cpp)
+target_link_libraries(relalt_tracker_instructions PRIVATE relalt::relalt relalt_warnings ${OpenCV_LIBS})
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _relalt_bt)
+target_compile_definitions(relalt_tracker_instructions PRIVATE RELALT_OPENCV_DATA_DIR="${RELALT_OPENCV_DATA_DIR}")
 target_compile_definitions(relalt_bench PRIVATE
   RELALT_OPENCV_DATA_DIR="${RELALT_OPENCV_DATA_DIR}"
   RELALT_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
