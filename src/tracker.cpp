@@ -568,9 +568,11 @@ struct Tracker::Impl {
     bool aligned = false, settled = false, blurrier = false;
     if (opt.affine_refine && p.key.valid) {
       aligned = align_key(p, cur, x, &x, &settled);
-      const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
-                            static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
-      blurrier = blurrier_than(now, p.key.look, kBlurMismatch);
+      if (!aligned && !settled) {  // only a failure asks whether the frame is blurrier
+        const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
+                              static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
+        blurrier = blurrier_than(now, p.key.look, kBlurMismatch);
+      }
     }
     recentre_blob(p, cur, &x);
     // After the refinement, which may move the point by up to a pixel.
