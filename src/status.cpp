@@ -22,6 +22,12 @@ const char* to_string(Status s) noexcept {
     case Status::not_initialized: return "not_initialized";
     case Status::stale_telemetry: return "stale_telemetry";
     case Status::telemetry_gap: return "telemetry_gap";
+    case Status::too_few_points: return "too_few_points";
+    case Status::bad_shape: return "bad_shape";
+    case Status::degenerate_shape: return "degenerate_shape";
+    case Status::inconsistent_shape: return "inconsistent_shape";
+    case Status::unknown_dictionary: return "unknown_dictionary";
+    case Status::marker_not_found: return "marker_not_found";
   }
   return "unknown";
 }
@@ -46,6 +52,12 @@ const char* describe(Status s) noexcept {
     case Status::not_initialized: return "the filter has no valid state yet (never updated, reset, or timed out)";
     case Status::stale_telemetry: return "no telemetry brackets the requested time (outside the buffer or buffer empty)";
     case Status::telemetry_gap: return "the requested time falls in a telemetry gap larger than allowed";
+    case Status::too_few_points: return "a known shape needs at least 2 points (at most kMaxShapePoints)";
+    case Status::bad_shape: return "the shape does not match the pixels (count), or a pair is out of range, repeated, (i, i), or a point is in no pair";
+    case Status::degenerate_shape: return "the shape's points coincide or are all collinear";
+    case Status::inconsistent_shape: return "the pixels, attitude and shape disagree beyond the noise model (chi-square gate)";
+    case Status::unknown_dictionary: return "the marker dictionary is not one OpenCV's aruco module knows";
+    case Status::marker_not_found: return "the requested marker is not in the frame";
   }
   return "unknown status";
 }

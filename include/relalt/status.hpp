@@ -28,6 +28,13 @@ enum class Status : std::uint8_t {
   not_initialized,    ///< the filter holds no valid state (never updated, reset, or timed out)
   stale_telemetry,    ///< the query time lies outside the telemetry buffer (or it is empty)
   telemetry_gap,      ///< the query time falls in a gap between samples larger than allowed
+  too_few_points,     ///< a known shape needs at least 2 points (and at most kMaxShapePoints)
+  bad_shape,          ///< a shape's points or pairs are invalid (N differs from the pixels', an index
+                      ///< out of range, a repeated pair, a pair (i, i), a point in no pair)
+  degenerate_shape,   ///< the shape's points coincide or are all collinear
+  inconsistent_shape, ///< the known-shape fit failed its consistency (chi-square) gate
+  unknown_dictionary, ///< a marker dictionary name that OpenCV's aruco does not have
+  marker_not_found,   ///< the requested marker is not in the frame
 };
 
 /// Stable snake_case name of a status, e.g. "ray_above_horizon".

@@ -33,6 +33,12 @@ class Status(enum.IntEnum):
     not_initialized = 15
     stale_telemetry = 16
     telemetry_gap = 17
+    too_few_points = 18
+    bad_shape = 19
+    degenerate_shape = 20
+    inconsistent_shape = 21
+    unknown_dictionary = 22
+    marker_not_found = 23
 
 def describe(status: Status) -> str: ...
 

@@ -69,6 +69,12 @@ void bind_estimator(py::module_& m) {
       .value("not_initialized", Status::not_initialized)
       .value("stale_telemetry", Status::stale_telemetry)
       .value("telemetry_gap", Status::telemetry_gap)
+      .value("too_few_points", Status::too_few_points)
+      .value("bad_shape", Status::bad_shape)
+      .value("degenerate_shape", Status::degenerate_shape)
+      .value("inconsistent_shape", Status::inconsistent_shape)
+      .value("unknown_dictionary", Status::unknown_dictionary)
+      .value("marker_not_found", Status::marker_not_found)
       .finalize();
   m.def("describe", [](Status s) { return std::string(describe(s)); }, py::arg("status"),
         "One-sentence description of a Status.");

@@ -460,11 +460,13 @@ TEST(Uncertainty, MonteCarloDetectsAMissingNoiseSource) {
 
 TEST(Uncertainty, StatusNamesIncludeTheNewOnes) {
   std::set<std::string> names;
-  for (int i = 0; i <= static_cast<int>(Status::telemetry_gap); ++i) {
+  for (int i = 0; i <= static_cast<int>(Status::marker_not_found); ++i) {
     names.insert(to_string(static_cast<Status>(i)));
     EXPECT_STRNE(describe(static_cast<Status>(i)), "unknown status");
   }
-  EXPECT_EQ(names.size(), static_cast<std::size_t>(Status::telemetry_gap) + 1);
+  EXPECT_EQ(names.size(), static_cast<std::size_t>(Status::marker_not_found) + 1);
   EXPECT_STREQ(to_string(Status::bad_covariance), "bad_covariance");
   EXPECT_STREQ(to_string(Status::telemetry_gap), "telemetry_gap");
+  EXPECT_STREQ(to_string(Status::marker_not_found), "marker_not_found");
+  EXPECT_STREQ(to_string(static_cast<Status>(static_cast<int>(Status::marker_not_found) + 1)), "unknown");
 }
