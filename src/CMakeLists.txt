@@ -1,5 +1,6 @@
 add_library(relalt STATIC
   status.cpp
+  shape.cpp
   batch.cpp
   filter.cpp
   telemetry.cpp

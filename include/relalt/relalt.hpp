@@ -14,6 +14,7 @@
 #include "relalt/batch.hpp"
 #include "relalt/paper.hpp"
 #include "relalt/uncertainty.hpp"
+#include "relalt/shape.hpp"
 #include "relalt/filter.hpp"
 #include "relalt/telemetry.hpp"
 #include "relalt/sim.hpp"
