@@ -8,6 +8,8 @@ pybind11_add_module(_core
   src/image.cpp
   src/bind_estimator.cpp
   src/bind_uncertainty.cpp
+  src/noise_args.cpp
+  src/bind_shape.cpp
   src/bind_filter.cpp
   src/bind_telemetry.cpp
   src/bind_sim.cpp

@@ -44,8 +44,8 @@ std::string status_text(const PipelineResult& r) {
     case PipelineStatus::point_lost: {
       std::string s = "point_lost:";
       const char* sep = " ";
-      for (int i = 0; i < 2; ++i) {
-        const TrackedPoint& p = r.points[static_cast<std::size_t>(i)];
+      for (int i = 0; i < r.n_points; ++i) {
+        const TrackedPoint& p = r.shape_points[static_cast<std::size_t>(i)];
         if (p.state != PointState::lost) continue;
         s += sep + std::string("point ") + char('1' + i) + " lost (" + to_string(p.cause) + ")";
         sep = ", ";
@@ -56,6 +56,12 @@ std::string status_text(const PipelineResult& r) {
     case PipelineStatus::estimate_failed: return std::string("estimate_failed: ") + to_string(r.estimate_status);
     case PipelineStatus::rejected: return "rejected: the filter's gate rejected the estimate";
     case PipelineStatus::bad_input: return "bad_input: a bad time stamp or frame";
+    case PipelineStatus::inconsistent: {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "inconsistent: the known distances disagree (chi2 %.1f, %d dof)", r.chi2, r.dof);
+      return buf;
+    }
+    case PipelineStatus::not_detected: return std::string("not_detected: ") + to_string(r.detect_status);
   }
   return to_string(r.status);
 }

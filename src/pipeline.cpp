@@ -17,12 +17,21 @@ const char* to_string(PipelineStatus s) noexcept {
     case PipelineStatus::estimate_failed: return "estimate_failed";
     case PipelineStatus::rejected: return "rejected";
     case PipelineStatus::bad_input: return "bad_input";
+    case PipelineStatus::inconsistent: return "inconsistent";
+    case PipelineStatus::not_detected: return "not_detected";
   }
   return "unknown";
 }
 
 namespace {
 bool finite_nonneg(double x) { return std::isfinite(x) && x >= 0.0; }
+bool shape_finite(const KnownShape& s) {
+  for (int k = 0; k < s.n_pairs && k < kMaxShapePairs; ++k)
+    if (!std::isfinite(s.pairs[static_cast<std::size_t>(k)].length)) return false;
+  for (int i = 0; i < s.n_points && i < kMaxShapePoints; ++i)
+    if (!s.points_2d[static_cast<std::size_t>(i)].allFinite()) return false;
+  return true;
+}
 }  // namespace
 
 const char* PipelineOptions::describe_invalid() const noexcept {
@@ -38,6 +47,9 @@ const char* PipelineOptions::describe_invalid() const noexcept {
     return "noise: at least one of pixel, attitude, gimbal, position sigma must be > 0 (the filter needs a covariance)";
   if (!(lever_body.allFinite() && lever_gimbal.allFinite())) return "lever arms must be finite";
   if (!(plane_normal.allFinite() && plane_normal.norm() > 0.0)) return "plane_normal must be finite and non-zero";
+  if (!finite_nonneg(noise.scale)) return "noise: every sigma must be finite and >= 0";
+  if (!(min_p_value >= 0.0 && min_p_value < 1.0)) return "min_p_value must be in [0, 1)";
+  if (redetect_every < 0) return "redetect_every must be >= 0";
   return "";
 }
 
@@ -57,10 +69,34 @@ Pipeline::Pipeline(const Intrinsics& intrinsics, double length, const PipelineOp
   noise_base_.camera_cov = Mat3::Identity() * (opt_.noise.position * opt_.noise.position);
 }
 
+Pipeline::Pipeline(const Intrinsics& intrinsics, const KnownShape& shape, const PipelineOptions& options)
+    : Pipeline(intrinsics, 1.0, options) {
+  // The shape is checked by the estimator itself, on pixels that any valid shape accepts: the
+  // shape's own points (or a regular polygon) seen from 10 units straight above.
+  const int n = shape.n_points;
+  if (!(n >= 2 && n <= kMaxShapePoints)) throw std::invalid_argument("shape: 2 to 8 points");
+  std::array<Vec2, kMaxShapePoints> uv;
+  const Intrinsics K{100.0, 100.0, 0.0, 0.0, {}};
+  for (int i = 0; i < n; ++i) {
+    const double a = 6.283185307179586 * i / n;
+    uv[static_cast<std::size_t>(i)] = Vec2(std::cos(a), std::sin(a)) * 10.0;
+  }
+  const ShapeEstimate e = estimate_shape(uv.data(), n, K, Mat3::Identity(), shape);
+  if (e.status == Status::bad_shape || e.status == Status::degenerate_shape || e.status == Status::bad_length ||
+      e.status == Status::too_few_points || (e.status == Status::non_finite_input && !shape_finite(shape)))
+    throw std::invalid_argument(std::string("shape: ") + describe(e.status));
+  shape_ = shape;
+  length_ = shape.pairs[0].length;
+  for (auto& t : shape_trackers_) t = Tracker(opt_.tracker);
+}
+
+void Pipeline::set_detector(PointDetector detector) { detector_ = std::move(detector); }
+
 Status Pipeline::add_telemetry(const TelemetrySample& sample) noexcept { return tel_.push(sample); }
 
 void Pipeline::reset() noexcept {
   tracker_.reset();
+  for (auto& t : shape_trackers_) t.reset();
   filter_.reset();
   started_ = false;
 }
@@ -74,6 +110,7 @@ PipelineResult Pipeline::begin(double t) const noexcept {
 }
 
 void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
+  if (!has_shape()) r.shape_points[0] = r.points[0], r.shape_points[1] = r.points[1];
   ++frames_;
   last_t_ = r.time;
   // Telemetry at the capture time.
@@ -96,6 +133,9 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
       noise.attitude_cov = attitude_cov_from_angles(eu.x(), eu.y(), eu.z(), r.telemetry.azimuth,
                                                     r.telemetry.elevation, sig);
     }
+    if (has_shape()) {
+      shape_estimate(r, noise);
+    } else {
     const Vec2 uv1(r.points[0].position.x, r.points[0].position.y);
     const Vec2 uv2(r.points[1].position.x, r.points[1].position.y);
     const EstimateWithCovariance e = estimate_with_uncertainty(uv1, uv2, K_, r.C_cv, length_, noise, r.camera_ned,
@@ -113,6 +153,7 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
         filter_.update_ground(r.capture_time, r.telemetry.altitude, opt_.noise.altitude, e);
       }
     }
+    }
   }
   if (r.filter_update.status == Status::not_initialized && filter_.valid()) {
     // No measurement this frame: propagate (invalidates on timeout).
@@ -123,6 +164,8 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
     r.status = r.track_status == TrackStatus::ok ? PipelineStatus::point_lost : PipelineStatus::track_failed;
   } else if (!have_tel) {
     r.status = PipelineStatus::no_telemetry;
+  } else if (r.estimate_status == Status::inconsistent_shape) {
+    r.status = PipelineStatus::inconsistent;
   } else if (r.estimate_status != Status::ok) {
     r.status = PipelineStatus::estimate_failed;
   } else if (!r.filter_update.accepted) {
@@ -146,6 +189,10 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
 
 PipelineResult Pipeline::start(double t, const cv::Mat& frame, const cv::Point2d& p1,
                                const cv::Point2d& p2) noexcept {
+  if (has_shape()) {  // a two-point known shape: its own start; others need N seeds
+    const Vec2 uv[2] = {Vec2(p1.x, p1.y), Vec2(p2.x, p2.y)};
+    return start(t, frame, uv, 2);
+  }
   PipelineResult r = begin(t);
   if (!std::isfinite(t)) {
     r.status = PipelineStatus::bad_input;
@@ -176,6 +223,25 @@ PipelineResult Pipeline::process(double t, const cv::Mat& frame) noexcept {
     r.status = PipelineStatus::bad_input;
     return r;
   }
+  if (has_shape()) {
+    r.n_points = shape_.n_points;
+    ++since_detect_;
+    const bool tracking = shape_trackers_[0].initialized();
+    const bool due = detector_ && (!tracking || redetect_ ||
+                                   (opt_.redetect_every > 0 && since_detect_ >= opt_.redetect_every));
+    bool measured = due && detect(frame, r);
+    if (!measured && tracking) {
+      measured = track_shape(frame, r);
+      if (r.track_status != TrackStatus::ok && r.track_status != TrackStatus::internal_error) {
+        r.status = PipelineStatus::bad_input;  // a bad frame (empty, wrong type or size)
+        return r;
+      }
+      // A lost point: look for the target in this very frame.
+      if (!measured && detector_ && !due) measured = detect(frame, r);
+    }
+    estimate_stage(r, measured);
+    return r;
+  }
   const TrackResult tr = tracker_.update(frame);
   r.track_status = tr.status;
   r.points = tr.points;
@@ -190,6 +256,10 @@ PipelineResult Pipeline::process(double t, const cv::Mat& frame) noexcept {
 }
 
 PipelineResult Pipeline::process_points(double t, const Vec2& uv1, const Vec2& uv2) noexcept {
+  if (has_shape()) {
+    const Vec2 uv[2] = {uv1, uv2};
+    return process_points(t, uv, 2);
+  }
   PipelineResult r = begin(t);
   if (!(std::isfinite(t) && t >= last_t_ && uv1.allFinite() && uv2.allFinite())) {
     r.status = PipelineStatus::bad_input;
@@ -203,6 +273,195 @@ PipelineResult Pipeline::process_points(double t, const Vec2& uv1, const Vec2& u
     p.cause = LossCause::none;
     p.position = cv::Point2d(uv.x(), uv.y());
   }
+  estimate_stage(r, true);
+  return r;
+}
+
+}  // namespace relalt
+
+namespace relalt {
+
+void Pipeline::shape_estimate(PipelineResult& r, const NoiseModel& noise) noexcept {
+  const int n = shape_.n_points;
+  std::array<Vec2, kMaxShapePoints> uv;
+  for (int i = 0; i < n; ++i) {
+    const cv::Point2d& p = r.shape_points[static_cast<std::size_t>(i)].position;
+    uv[static_cast<std::size_t>(i)] = Vec2(p.x, p.y);
+  }
+  ShapeOptions so;
+  so.estimate = opt_.estimate;
+  so.noise.pixel_cov = ShapeNoise::filled(noise.pixel1_cov);
+  so.noise.attitude_cov = noise.attitude_cov;
+  so.noise.length_sigma = opt_.noise.length;
+  so.noise.scale_sigma = opt_.noise.scale;
+  so.noise.camera_cov = noise.camera_cov;
+  so.min_p_value = opt_.min_p_value;
+  const ShapeEstimate e = estimate_shape(uv.data(), n, K_, r.C_cv, shape_, r.camera_ned, opt_.plane_normal, so);
+  r.estimate_status = e.status;
+  r.chi2 = e.chi2;
+  r.dof = e.dof;
+  r.p_value = e.p_value;
+  if (e.status == Status::inconsistent_shape) redetect_ = true;
+  if (e.status != Status::ok) return;
+  r.altitude = e.altitude;
+  r.altitude_sigma = e.altitude_sigma;
+  r.shape_points_ned = e.points_ned;
+  r.points_ned = e.points_ned.topRows<2>();
+  r.centroid_ned = e.centroid_ned;
+  r.centroid_cov = e.centroid_cov;
+  r.filter_update = filter_.update(r.capture_time, e.centroid_ned, e.centroid_cov);
+  if (std::isfinite(r.telemetry.altitude)) {
+    r.ground_raw = ground_elevation(r.telemetry.altitude, e.altitude);
+    const double s = opt_.noise.altitude;
+    filter_.update_ground(r.capture_time, r.ground_raw, s * s + e.altitude_sigma * e.altitude_sigma);
+  }
+}
+
+namespace {
+
+/// Tracker k follows points 2k and 2k+1 (an odd last point with point 0).
+int partner(int k, int n) { return 2 * k + 1 < n ? 2 * k + 1 : 0; }
+
+void copy_points(PipelineResult& r, int n) {
+  r.n_points = n;
+  r.points[0] = r.shape_points[0];
+  r.points[1] = r.shape_points[1];
+}
+
+}  // namespace
+
+Status Pipeline::init_trackers(const cv::Mat& frame, const Vec2* uv, PipelineResult& r) noexcept {
+  const int n = shape_.n_points;
+  r.track_status = TrackStatus::ok;
+  for (int k = 0; 2 * k < n; ++k) {
+    const Vec2& a = uv[2 * k];
+    const Vec2& b = uv[partner(k, n)];
+    const TrackResult tr = shape_trackers_[static_cast<std::size_t>(k)].init(frame, cv::Point2d(a.x(), a.y()),
+                                                                            cv::Point2d(b.x(), b.y()));
+    r.shape_points[static_cast<std::size_t>(2 * k)] = tr.points[0];
+    if (2 * k + 1 < n) r.shape_points[static_cast<std::size_t>(2 * k + 1)] = tr.points[1];
+    if (tr.status != TrackStatus::ok) {
+      r.track_status = tr.status;
+      for (auto& t : shape_trackers_) t.reset();
+      copy_points(r, n);
+      return Status::not_initialized;
+    }
+  }
+  copy_points(r, n);
+  return Status::ok;
+}
+
+bool Pipeline::track_shape(const cv::Mat& frame, PipelineResult& r) noexcept {
+  const int n = shape_.n_points;
+  bool all = true;
+  r.track_status = TrackStatus::ok;
+  for (int k = 0; 2 * k < n; ++k) {
+    const TrackResult tr = shape_trackers_[static_cast<std::size_t>(k)].update(frame);
+    if (tr.status != TrackStatus::ok) r.track_status = tr.status;
+    r.shape_points[static_cast<std::size_t>(2 * k)] = tr.points[0];
+    if (2 * k + 1 < n) r.shape_points[static_cast<std::size_t>(2 * k + 1)] = tr.points[1];
+    all = all && tr.both_measured();
+  }
+  copy_points(r, n);
+  return all && r.track_status == TrackStatus::ok;
+}
+
+bool Pipeline::detect(const cv::Mat& frame, PipelineResult& r) noexcept {
+  if (!detector_) return false;
+  std::array<Vec2, kMaxShapePoints> uv;
+  Status s = Status::marker_not_found;
+  try {
+    s = detector_(frame, uv.data(), shape_.n_points);
+  } catch (...) {  // a user's detector that throws: not found
+    s = Status::marker_not_found;
+  }
+  r.detect_status = s;
+  since_detect_ = 0;
+  if (s != Status::ok) return false;
+  for (int i = 0; i < shape_.n_points; ++i)
+    if (!uv[static_cast<std::size_t>(i)].allFinite()) {
+      r.detect_status = Status::non_finite_input;
+      return false;
+    }
+  // The trackers start from the detector's points; if they cannot (an untrackable corner), the
+  // points still measure this frame and the next frame detects again.
+  const bool tracked = init_trackers(frame, uv.data(), r) == Status::ok;
+  for (int i = 0; i < shape_.n_points; ++i) {
+    auto& p = r.shape_points[static_cast<std::size_t>(i)];
+    p.position = cv::Point2d(uv[static_cast<std::size_t>(i)].x(), uv[static_cast<std::size_t>(i)].y());
+    if (!tracked) {
+      p.state = PointState::tracking;
+      p.cause = LossCause::none;
+    }
+  }
+  copy_points(r, shape_.n_points);
+  r.track_status = TrackStatus::ok;
+  r.detected = true;
+  redetect_ = !tracked;
+  return true;
+}
+
+PipelineResult Pipeline::start(double t, const cv::Mat& frame, const Vec2* seeds, int n) noexcept {
+  PipelineResult r = begin(t);
+  if (!has_shape() || n != shape_.n_points || seeds == nullptr || !std::isfinite(t)) {
+    r.status = PipelineStatus::bad_input;
+    return r;
+  }
+  for (int i = 0; i < n; ++i)
+    if (!seeds[i].allFinite()) {
+      r.status = PipelineStatus::bad_input;
+      return r;
+    }
+  filter_.reset();
+  started_ = false;
+  last_t_ = -std::numeric_limits<double>::infinity();
+  if (init_trackers(frame, seeds, r) != Status::ok) {
+    r.status = PipelineStatus::track_failed;
+    return r;
+  }
+  started_ = true;
+  since_detect_ = 0;
+  bool all = true;
+  for (int i = 0; i < n; ++i) all = all && r.shape_points[static_cast<std::size_t>(i)].state != PointState::lost;
+  estimate_stage(r, all);
+  return r;
+}
+
+PipelineResult Pipeline::start_detect(double t, const cv::Mat& frame) noexcept {
+  PipelineResult r = begin(t);
+  if (!has_shape() || !detector_ || !std::isfinite(t)) {
+    r.status = PipelineStatus::bad_input;
+    return r;
+  }
+  r.n_points = shape_.n_points;
+  filter_.reset();
+  started_ = false;
+  last_t_ = -std::numeric_limits<double>::infinity();
+  if (!detect(frame, r)) {
+    r.status = r.detect_status == Status::ok ? PipelineStatus::track_failed : PipelineStatus::not_detected;
+    return r;
+  }
+  started_ = true;
+  estimate_stage(r, true);
+  return r;
+}
+
+PipelineResult Pipeline::process_points(double t, const Vec2* uv, int n) noexcept {
+  PipelineResult r = begin(t);
+  bool ok = has_shape() && uv != nullptr && n == shape_.n_points && std::isfinite(t) && t >= last_t_;
+  for (int i = 0; ok && i < n; ++i) ok = uv[i].allFinite();
+  if (!ok) {
+    r.status = PipelineStatus::bad_input;
+    return r;
+  }
+  r.track_status = TrackStatus::ok;
+  for (int i = 0; i < n; ++i) {
+    auto& p = r.shape_points[static_cast<std::size_t>(i)];
+    p.state = PointState::tracking;
+    p.cause = LossCause::none;
+    p.position = cv::Point2d(uv[i].x(), uv[i].y());
+  }
+  copy_points(r, n);
   estimate_stage(r, true);
   return r;
 }

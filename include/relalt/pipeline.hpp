@@ -26,6 +26,15 @@
 // processed (a frame whose capture time is past the newest sample gets
 // PipelineStatus::no_telemetry).
 //
+// Known shapes (shape.hpp): a Pipeline made with a KnownShape follows N = 2..8 points (the
+// tracker runs on pairs of them: points 2k, 2k+1; an odd last point is paired with point 0) and
+// step 4 is estimate_shape(): h by least squares over every known distance, and its chi-square
+// test; a frame whose p-value is below options.min_p_value gets PipelineStatus::inconsistent (no
+// filter update). With a PointDetector (e.g. a marker's corners: markers.hpp marker_detector())
+// the points need no click: start_detect() finds them, and process() finds them again every
+// options.redetect_every frames, when a point is lost and after an inconsistent frame; a found
+// target re-seeds the tracker in that frame (PipelineResult::detected).
+//
 // Errors never throw per frame: PipelineResult::status says what happened, and the detailed
 // statuses of each stage are kept (track_status, telemetry_status, estimate_status,
 // filter_update). Numbers that could not be computed are NaN.
@@ -33,11 +42,13 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 
 #include <opencv2/core.hpp>
 
 #include "relalt/filter.hpp"
+#include "relalt/shape.hpp"
 #include "relalt/telemetry.hpp"
 #include "relalt/tracker.hpp"
 #include "relalt/uncertainty.hpp"
@@ -54,6 +65,8 @@ enum class PipelineStatus : std::uint8_t {
   estimate_failed,    ///< the geometry failed (see estimate_status), e.g. a ray above the horizon
   rejected,           ///< estimate made, but the filter's gate rejected it (see filter_update)
   bad_input,          ///< non-finite time, a time earlier than the previous frame, bad frame
+  inconsistent,       ///< known shape: the chi-square test failed (p_value < min_p_value); not fed to the filter
+  not_detected,       ///< start_detect(): the detector did not find the target (see detect_status)
 };
 
 /// Stable snake_case name, e.g. "point_lost".
@@ -67,6 +80,7 @@ struct PipelineNoise {
   double length = 0.0;      ///< σ of the target length [m]
   double position = 0.0;    ///< σ of each camera position axis [m]
   double altitude = 0.0;    ///< σ of the camera's absolute altitude [m] (ground elevation)
+  double scale = 0.0;       ///< known shape: σ of a scale error common to all its lengths (relative)
 };
 
 struct PipelineOptions {
@@ -80,6 +94,10 @@ struct PipelineOptions {
   Vec3 lever_gimbal = Vec3::Zero();  ///< r_g: camera centre from the pivot, gimbal axes [m]
   Vec3 plane_normal = Vec3::UnitZ();  ///< target plane normal, NED (level ground: down)
   EstimateOptions estimate{};
+  /// Known shape: frames with a chi-square p-value below this are `inconsistent` (0: no gate).
+  double min_p_value = 1e-3;
+  /// With a detector: find the target again every this many frames (0: only when lost or inconsistent).
+  int redetect_every = 30;
 
   /// Empty string when valid, else the first bad field and its constraint.
   const char* describe_invalid() const noexcept;
@@ -123,15 +141,32 @@ struct PipelineResult {
   double ground_elevation = nan;   ///< filtered ground elevation [m, up] (NaN while unknown)
   double ground_sigma = nan;       ///< its σ [m]
 
+  // Known shape (Pipeline made with a KnownShape; n_points = 2 and these unused otherwise)
+  int n_points = 2;
+  std::array<TrackedPoint, kMaxShapePoints> shape_points{};  ///< the N points [px] and states (two-point: = points)
+  ShapePoints shape_points_ned;    ///< (N, 3) target points [m] (empty before an estimate)
+  double chi2 = nan;               ///< consistency of the known distances (shape.hpp)
+  int dof = 0;
+  double p_value = nan;
+  Status detect_status = Status::not_initialized;  ///< the detector's, when it ran in this frame
+  bool detected = false;           ///< the points of this frame come from the detector
+
   /// An estimate was made in this frame (status ok or rejected).
   bool has_estimate() const noexcept { return estimate_status == Status::ok; }
 };
+
+/// Finds a target's n points in a frame (Status::ok and `points` written, or why not), e.g. a
+/// marker's four corners (markers.hpp marker_detector()). May allocate; called only to (re)detect.
+using PointDetector = std::function<Status(const cv::Mat& frame, Vec2* points, int n)>;
 
 class Pipeline {
  public:
   /// Intrinsics of the camera, target length [m] (> 0), options. std::invalid_argument for
   /// invalid intrinsics, length or options (the message names the field).
   Pipeline(const Intrinsics& intrinsics, double length, const PipelineOptions& options = {});
+  /// A target of known shape (2..8 points; shape.hpp). std::invalid_argument as above, and for a
+  /// shape that estimate_shape() would reject (too few or many points, bad pairs, collinear).
+  Pipeline(const Intrinsics& intrinsics, const KnownShape& shape, const PipelineOptions& options = {});
 
   /// Feed one telemetry sample (time stamps strictly increasing). Status::ok or push()'s status.
   Status add_telemetry(const TelemetrySample& sample) noexcept;
@@ -140,11 +175,23 @@ class Pipeline {
   /// On a tracker failure status is track_failed and the pipeline stays not started.
   PipelineResult start(double t, const cv::Mat& frame, const cv::Point2d& p1, const cv::Point2d& p2) noexcept;
 
+  /// Known shape: start at the N seed pixels `seeds` (n = shape's N) in `frame`.
+  PipelineResult start(double t, const cv::Mat& frame, const Vec2* seeds, int n) noexcept;
+
+  /// Known shape: find the points with the detector (set_detector) in `frame`, start there.
+  /// PipelineStatus::not_detected (detect_status says why) leaves the pipeline not started.
+  PipelineResult start_detect(double t, const cv::Mat& frame) noexcept;
+
+  /// The detector of start_detect() and of process()'s re-detection (known shape only).
+  void set_detector(PointDetector detector);
+
   /// Track into the next frame and process it.
   PipelineResult process(double t, const cv::Mat& frame) noexcept;
 
   /// Points from elsewhere (both treated as measured); no tracker involved.
   PipelineResult process_points(double t, const Vec2& uv1, const Vec2& uv2) noexcept;
+  /// Known shape: its N points from elsewhere.
+  PipelineResult process_points(double t, const Vec2* uv, int n) noexcept;
 
   /// Forget the track and the filter (telemetry is kept).
   void reset() noexcept;
@@ -152,7 +199,11 @@ class Pipeline {
   bool started() const noexcept { return started_; }
   const PipelineOptions& options() const noexcept { return opt_; }
   const Intrinsics& intrinsics() const noexcept { return K_; }
+  /// The target length (known shape: its first known distance).
   double length() const noexcept { return length_; }
+  /// Known shape: the shape (n_points == 0 for a two-point Pipeline made with a length).
+  const KnownShape& shape() const noexcept { return shape_; }
+  bool has_shape() const noexcept { return shape_.n_points > 0; }
   const TelemetryBuffer& telemetry() const noexcept { return tel_; }
   const TargetFilter& filter() const noexcept { return filter_; }
   const Tracker& tracker() const noexcept { return tracker_; }
@@ -160,11 +211,20 @@ class Pipeline {
  private:
   PipelineResult begin(double t) const noexcept;
   void estimate_stage(PipelineResult& r, bool measured) noexcept;
+  void shape_estimate(PipelineResult& r, const NoiseModel& noise) noexcept;
+  Status init_trackers(const cv::Mat& frame, const Vec2* uv, PipelineResult& r) noexcept;
+  bool track_shape(const cv::Mat& frame, PipelineResult& r) noexcept;
+  bool detect(const cv::Mat& frame, PipelineResult& r) noexcept;
 
   Intrinsics K_;
   double length_;
   PipelineOptions opt_;
   Tracker tracker_;
+  KnownShape shape_{};
+  std::array<Tracker, (kMaxShapePoints + 1) / 2> shape_trackers_;  ///< known shape: pairs
+  PointDetector detector_;
+  int since_detect_ = 0;
+  bool redetect_ = false;
   TelemetryBuffer tel_;
   TargetFilter filter_;
   NoiseModel noise_base_;

@@ -10,6 +10,7 @@
 
 #include "common.hpp"
 #include "image.hpp"
+#include "shape_arg.hpp"
 #include "track_error.hpp"
 #include "relalt/pipeline.hpp"
 
@@ -47,6 +48,7 @@ py::array_t<double> vec(const Vec3& x) {
 
 struct PyPipeline {
   std::unique_ptr<Pipeline> p;
+  bool has_detector = false;
 };
 
 }  // namespace
@@ -62,6 +64,9 @@ void bind_pipeline(py::module_& m) {
       .value("estimate_failed", PipelineStatus::estimate_failed, "the geometry failed (estimate_status)")
       .value("rejected", PipelineStatus::rejected, "estimate made, rejected by the filter's gate")
       .value("bad_input", PipelineStatus::bad_input, "non-finite or decreasing time, or a bad frame")
+      .value("inconsistent", PipelineStatus::inconsistent,
+             "known shape: the chi-square test of its distances failed (p_value < min_p_value); not filtered")
+      .value("not_detected", PipelineStatus::not_detected, "start_detect(): the target was not found")
       .finalize();
 
   using R = PipelineResult;
@@ -110,6 +115,35 @@ void bind_pipeline(py::module_& m) {
       .def_readonly("ground_elevation", &R::ground_elevation, "filtered ground elevation [m, up]")
       .def_readonly("ground_sigma", &R::ground_sigma)
       .def_property_readonly("has_estimate", &R::has_estimate)
+      .def_readonly("n_points", &R::n_points, "points of the target (2, or the known shape's N)")
+      .def_property_readonly("shape_points", [](const R& r) {
+        const int n = r.n_points;
+        py::array_t<double> a({py::ssize_t(n), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<2>();
+        for (int i = 0; i < n; ++i) {
+          const cv::Point2d& q = r.shape_points[static_cast<std::size_t>(i)].position;
+          v(i, 0) = q.x;
+          v(i, 1) = q.y;
+        }
+        return a;
+      }, "(N, 2) the target's points [px] in this frame (known shape; else the two points)")
+      .def_property_readonly("shape_states", [](const R& r) {
+        py::list l;
+        for (int i = 0; i < r.n_points; ++i) l.append(r.shape_points[static_cast<std::size_t>(i)].state);
+        return py::tuple(l);
+      }, "the N points' PointStates (known shape)")
+      .def_property_readonly("shape_points_ned", [](const R& r) {
+        if (r.shape_points_ned.rows() == 0) {
+          Eigen::MatrixXd nan = Eigen::MatrixXd::Constant(r.n_points, 3, std::numeric_limits<double>::quiet_NaN());
+          return mat(nan);
+        }
+        return mat(r.shape_points_ned);
+      }, "(N, 3) target points [m] (known shape; NaN without an estimate)")
+      .def_readonly("chi2", &R::chi2, "known shape: chi-square of its distances (NaN without an estimate)")
+      .def_readonly("dof", &R::dof)
+      .def_readonly("p_value", &R::p_value)
+      .def_readonly("detect_status", &R::detect_status, "the detector's status when it ran in this frame")
+      .def_readonly("detected", &R::detected, "this frame's points come from the detector")
       .def("__repr__", [](const R& r) {
         std::ostringstream os;
         os << "PipelineResult(frame=" << r.frame << ", time=" << r.time << ", status=" << to_string(r.status)
@@ -129,7 +163,8 @@ void bind_pipeline(py::module_& m) {
                        py::handle altitude_sigma, py::handle accel_psd, py::handle v0, py::handle gate,
                        py::handle max_rejections, py::handle timeout, py::handle ground_psd, py::handle ground_gate,
                        const std::string& mount, py::handle lever_body, py::handle lever_gimbal,
-                       py::handle plane_normal) {
+                       py::handle plane_normal, py::handle shape, py::handle distances, py::handle scale_sigma,
+                       py::handle min_p_value, py::handle redetect_every) {
              PipelineOptions o;
              if (!tracker.is_none()) o.tracker = tracker.cast<TrackerOptions>();
              o.telemetry.latency = finite_scalar(latency, "latency");
@@ -155,14 +190,30 @@ void bind_pipeline(py::module_& m) {
              o.lever_body = vec3(lever_body, "lever_body");
              o.lever_gimbal = vec3(lever_gimbal, "lever_gimbal");
              o.plane_normal = vec3(plane_normal, "plane_normal");
-             const double l = finite_scalar(length, "length");
-             if (!(l > 0)) throw py::value_error("length must be > 0");
+             o.noise.scale = nonneg(scale_sigma, "scale_sigma");
+             o.min_p_value = finite_scalar(min_p_value, "min_p_value");
+             if (!(o.min_p_value >= 0 && o.min_p_value < 1)) throw py::value_error("min_p_value must be in [0, 1)");
+             o.redetect_every = redetect_every.cast<int>();
+             if (o.redetect_every < 0) throw py::value_error("redetect_every must be >= 0");
              if (!K.valid()) throw py::value_error("intrinsics are invalid");
+             const bool known_shape = !shape.is_none() || !distances.is_none();
+             if (known_shape == !length.is_none())
+               throw py::value_error("give length (two points) or shape / distances (a known shape), exactly one");
              const char* bad = o.describe_invalid();
              if (bad[0] != '\0') throw py::value_error(std::string("bad pipeline option: ") + bad);
+             if (known_shape) {
+               const KnownShape ks = shape_arg(shape, distances, -1);
+               try {
+                 return PyPipeline{std::make_unique<Pipeline>(K, ks, o)};
+               } catch (const std::invalid_argument& e) {
+                 throw py::value_error(e.what());
+               }
+             }
+             const double l = finite_scalar(length, "length");
+             if (!(l > 0)) throw py::value_error("length must be > 0");
              return PyPipeline{std::make_unique<Pipeline>(K, l, o)};
            }),
-           py::arg("intrinsics"), py::arg("length"), py::kw_only(), py::arg("tracker") = py::none(),
+           py::arg("intrinsics"), py::arg("length") = py::none(), py::kw_only(), py::arg("tracker") = py::none(),
            py::arg("latency") = 0.0, py::arg("max_gap") = 0.5, py::arg("telemetry_capacity") = 2048,
            py::arg("pixel_sigma") = 0.3, py::arg("attitude_sigma") = 0.0, py::arg("gimbal_sigma") = 0.0,
            py::arg("length_sigma") = 0.0, py::arg("position_sigma") = 0.0, py::arg("altitude_sigma") = 0.0,
@@ -170,7 +221,9 @@ void bind_pipeline(py::module_& m) {
            py::arg("max_rejections") = 5, py::arg("timeout") = 2.0, py::arg("ground_psd") = 0.05,
            py::arg("ground_gate") = 6.635, py::arg("mount") = "opencv",
            py::arg("lever_body") = py::make_tuple(0, 0, 0), py::arg("lever_gimbal") = py::make_tuple(0, 0, 0),
-           py::arg("plane_normal") = py::make_tuple(0, 0, 1))
+           py::arg("plane_normal") = py::make_tuple(0, 0, 1), py::arg("shape") = py::none(),
+           py::arg("distances") = py::none(), py::arg("scale_sigma") = 0.0, py::arg("min_p_value") = 1e-3,
+           py::arg("redetect_every") = 30)
       .def("add_telemetry", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle euler,
                                py::handle az, py::handle el, py::handle position, py::handle altitude) {
         if (quaternion.is_none() == euler.is_none())
@@ -243,27 +296,43 @@ void bind_pipeline(py::module_& m) {
       .def("start", [](PyPipeline& self, py::handle t, py::handle image, py::handle points) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
+        const int n = self.p->has_shape() ? self.p->shape().n_points : 2;
         const DArray p = as_array(points, "points");
-        check_shape(p, "points", {2, 2});
+        check_shape(p, "points", {n, 2});
         check_finite(p, "points");
         const double tt = finite_scalar(t, "t");
+        std::array<Vec2, kMaxShapePoints> uv;
+        for (int i = 0; i < n; ++i) uv[static_cast<std::size_t>(i)] = Vec2(p.at(i, 0), p.at(i, 1));
         PipelineResult r;
         {
           py::gil_scoped_release nogil;
-          r = self.p->start(tt, frame, cv::Point2d(p.at(0, 0), p.at(0, 1)), cv::Point2d(p.at(1, 0), p.at(1, 1)));
+          r = self.p->has_shape() ? self.p->start(tt, frame, uv.data(), n)
+                                  : self.p->start(tt, frame, cv::Point2d(uv[0].x(), uv[0].y()),
+                                                  cv::Point2d(uv[1].x(), uv[1].y()));
         }
         if (r.status == PipelineStatus::track_failed) {
+          // The failing pair of points (known shape: the tracker of points 2k, 2k+1).
+          int k = 0;
+          for (int i = 0; i < n; ++i)
+            if (r.shape_points[static_cast<std::size_t>(i)].state != PointState::tracking) {
+              k = i / 2;
+              break;
+            }
+          const int a = 2 * k, b = 2 * k + 1 < n ? 2 * k + 1 : 0;
           TrackResult tr;
           tr.status = r.track_status;
-          tr.points = r.points;
-          const cv::Point2d s0(p.at(0, 0), p.at(0, 1)), s1(p.at(1, 0), p.at(1, 1));
-          raise_track(tr, "start: the tracker could not start: " + init_failure(tr, s0, s1, self.p->tracker().options()));
+          tr.points = {r.shape_points[static_cast<std::size_t>(a)], r.shape_points[static_cast<std::size_t>(b)]};
+          const cv::Point2d s0(uv[a].x(), uv[a].y()), s1(uv[b].x(), uv[b].y());
+          std::string which = n == 2 ? "" : " (points " + std::to_string(a) + " and " + std::to_string(b) + ")";
+          raise_track(tr, "start: the tracker could not start" + which + ": " +
+                              init_failure(tr, s0, s1, self.p->tracker().options()));
         }
         if (r.status == PipelineStatus::bad_input) throw py::value_error("start: t must be finite");
         return r;
       }, py::arg("t"), py::arg("image"), py::arg("points"),
-      "Seed the tracker at points (2, 2) [[u1, v1], [u2, v2]] in image and process it. Raises "
-      "relalt.TrackerError (naming the point and the reason) when a point cannot be tracked.")
+      "Seed the tracker at points (N, 2) [[u1, v1], [u2, v2], ...] in image (N = 2, or the known shape's N) "
+      "and process it. Raises relalt.TrackerError (naming the point and the reason) when a point cannot "
+      "be tracked.")
       .def("process", [](PyPipeline& self, py::handle t, py::handle image) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
@@ -276,10 +345,30 @@ void bind_pipeline(py::module_& m) {
         return r;
       }, py::arg("t"), py::arg("image"), "Track into the next image (time stamp t [s]) and process it.")
       .def("process_points", [](PyPipeline& self, py::handle t, py::handle points) {
+        const int n = self.p->has_shape() ? self.p->shape().n_points : 2;
         const DArray p = as_array(points, "points");
-        check_shape(p, "points", {2, 2});
-        return self.p->process_points(finite_scalar(t, "t"), Vec2(p.at(0, 0), p.at(0, 1)), Vec2(p.at(1, 0), p.at(1, 1)));
-      }, py::arg("t"), py::arg("points"), "Process points (2, 2) tracked by other means (both measured).")
+        check_shape(p, "points", {n, 2});
+        std::array<Vec2, kMaxShapePoints> uv;
+        for (int i = 0; i < n; ++i) uv[static_cast<std::size_t>(i)] = Vec2(p.at(i, 0), p.at(i, 1));
+        const double tt = finite_scalar(t, "t");
+        return self.p->has_shape() ? self.p->process_points(tt, uv.data(), n) : self.p->process_points(tt, uv[0], uv[1]);
+      }, py::arg("t"), py::arg("points"), "Process points (N, 2) tracked by other means (all measured).")
+      .def("start_detect", [](PyPipeline& self, py::handle t, py::handle image) {
+        if (!self.p->has_shape()) throw py::value_error("start_detect: this Pipeline has no known shape (give shape=)");
+        if (!self.has_detector) throw py::value_error("start_detect: no detector (set_marker() first)");
+        py::array keep;
+        const cv::Mat frame = image_view(image, "image", &keep);
+        const double tt = finite_scalar(t, "t");
+        PipelineResult r;
+        {
+          py::gil_scoped_release nogil;
+          r = self.p->start_detect(tt, frame);
+        }
+        return r;
+      }, py::arg("t"), py::arg("image"),
+      "Find the target with the detector (set_marker) in image and start there. status not_detected "
+      "(detect_status says why) when it is not in this image: try the next one.")
+      .def_property_readonly("n_points", [](const PyPipeline& self) { return self.p->has_shape() ? self.p->shape().n_points : 2; })
       .def("reset", [](PyPipeline& self) { self.p->reset(); }, "Forget the track and the filter (telemetry is kept).")
       .def_property_readonly("started", [](const PyPipeline& self) { return self.p->started(); })
       .def_property_readonly("length", [](const PyPipeline& self) { return self.p->length(); })

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common.hpp"
+#include "noise_args.hpp"
 #include "relalt/uncertainty.hpp"
 
 namespace relalt::bind {
@@ -13,43 +14,6 @@ namespace relalt::bind {
 namespace {
 
 using RowMat23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
-
-template <int N>
-Eigen::Matrix<double, N, N> covariance_arg(const char* name, const double* data) {
-  Eigen::Matrix<double, N, N> C;
-  for (int i = 0; i < N; ++i)
-    for (int j = 0; j < N; ++j) C(i, j) = data[i * N + j];
-  if (!is_covariance(C))
-    throw py::value_error(std::string(name) + " must be a symmetric positive semi-definite covariance");
-  return C;
-}
-
-/// A non-negative finite σ array, ValueError naming `name`.
-void check_sigmas(const DArray& a, const char* name) {
-  check_finite(a, name);
-  for (py::ssize_t i = 0; i < a.size(); ++i)
-    if (a.data()[i] < 0) throw py::value_error(std::string(name) + " must be >= 0");
-}
-
-/// Σ_θ from σ of (roll, pitch, yaw[, azimuth, elevation]) `sigmas` at `angles` [rad]; ValueError
-/// naming `name` or angles.
-Mat3 attitude_cov_arg(py::handle sigmas, const char* name, py::handle angles) {
-  const DArray s = as_array(sigmas, name);
-  if (!(s.ndim() == 1 && (s.shape(0) == 3 || s.shape(0) == 5)))
-    throw py::value_error(std::string(name) + " must have shape (5,) (roll, pitch, yaw, azimuth, elevation) "
-                          "or (3,) (roll, pitch, yaw), got " + shape_str(s));
-  check_sigmas(s, name);
-  const DArray a = as_array(angles, "angles");
-  check_shape(a, "angles", {s.shape(0)});
-  check_finite(a, "angles");
-  Eigen::Matrix<double, 5, 1> sig = Eigen::Matrix<double, 5, 1>::Zero();
-  double ang[5] = {0, 0, 0, 0, 0};
-  for (py::ssize_t i = 0; i < s.shape(0); ++i) {
-    sig(i) = s.data()[i];
-    ang[i] = a.data()[i];
-  }
-  return attitude_cov_from_angles(ang[0], ang[1], ang[2], ang[3], ang[4], sig);
-}
 
 struct NoiseArgs {
   bool any = false;
@@ -93,23 +57,9 @@ NoiseArgs parse_noise(py::handle pixel_sigma, py::handle pixel_cov, py::handle a
       m.pixel2_cov = covariance_arg<2>("pixel_cov[1]", a.data() + 4);
     }
   }
-  if (!attitude_cov.is_none() && !angle_sigmas.is_none())
-    throw py::value_error("give attitude_cov or angle_sigmas, not both");
-  if (!attitude_cov.is_none()) {
-    r.any = true;
-    const DArray a = as_array(attitude_cov, "attitude_cov");
-    check_shape(a, "attitude_cov", {3, 3});
-    check_finite(a, "attitude_cov");
-    m.attitude_cov = covariance_arg<3>("attitude_cov", a.data());
-  }
-  if (!angle_sigmas.is_none()) {
-    r.any = true;
-    if (angles.is_none())
-      throw py::value_error("angle_sigmas needs angles=(roll, pitch, yaw[, azimuth, elevation]) [rad]");
-    m.attitude_cov = attitude_cov_arg(angle_sigmas, "angle_sigmas", angles);
-  } else if (!angles.is_none()) {
-    throw py::value_error("angles is only used with angle_sigmas");
-  }
+  bool att = false;
+  m.attitude_cov = attitude_noise_arg(attitude_cov, angle_sigmas, angles, &att);
+  r.any = r.any || att;
   if (!length_sigma.is_none()) {
     r.any = true;
     m.length_sigma = finite_scalar(length_sigma, "length_sigma");
@@ -117,10 +67,7 @@ NoiseArgs parse_noise(py::handle pixel_sigma, py::handle pixel_cov, py::handle a
   }
   if (!camera_cov.is_none()) {
     r.any = true;
-    const DArray a = as_array(camera_cov, "camera_cov");
-    check_shape(a, "camera_cov", {3, 3});
-    check_finite(a, "camera_cov");
-    m.camera_cov = covariance_arg<3>("camera_cov", a.data());
+    m.camera_cov = cov3_arg(camera_cov, "camera_cov");
   }
   return r;
 }

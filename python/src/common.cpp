@@ -205,7 +205,8 @@ void raise_status(Status s, const char* context, const char* range_args) {
     case Status::behind_camera:
     case Status::ray_above_horizon:
     case Status::coincident_points:
-    case Status::singular: {
+    case Status::singular:
+    case Status::inconsistent_shape: {
       py::object cls = py::module_::import("relalt._errors").attr("GeometryError");
       py::object exc = cls(py::cast(s), msg);
       PyErr_SetObject(cls.ptr(), exc.ptr());
