@@ -4,8 +4,11 @@
 scenario, a per-frame CSV (estimates beside truth), PNG plots like the paper's Figs. 5-9 and a
 summary table. With no arguments: the paper's two experiments into ./relalt-demo.
 
-``relalt run``   replays a real video (or a folder of images) with a telemetry CSV, the camera's
-OpenCV calibration YAML and the target's length, and writes the same CSV and plots.
+``relalt run``   replays a real video (or a folder of images) with a telemetry CSV or a flight log
+(PX4 .ulg, ArduPilot .bin, MAVLink .tlog), the camera's OpenCV calibration YAML and the
+target's length, and writes the same CSV and plots.
+
+``relalt telemetry`` exports a flight log to that telemetry CSV (relalt.cli_telemetry).
 
 Both also write contact.png (where the points were: relalt.plots.contact_sheet) and, with
 --overlay, overlay.mp4 (every frame annotated: relalt.plots), made during the main pass.
@@ -25,6 +28,7 @@ from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequ
 import numpy as np
 
 from . import _core
+from . import cli_telemetry as _logs_cli
 from . import plots as _plots
 from . import sim as _sim
 
@@ -479,11 +483,13 @@ telemetry CSV: a header row, then one row per sample, time stamps increasing. Co
 others ignored): t [s, the video's clock]; attitude as roll, pitch, yaw [rad, 3-2-1] or qw, qx,
 qy, qz (Hamilton, body to NED); north, east, down [m, NED, the camera (or UAV with
 --lever-body/--lever-gimbal)]; optional azimuth, elevation [rad, gimbal, +elevation down;
-default 0 and pi/2: a camera looking straight down]; optional altitude [m, up, absolute: gives
-the ground elevation]."""
+default --mount, 0 and pi/2: a camera looking straight down]; optional altitude [m, up, absolute:
+gives the ground elevation; an empty cell: unknown]."""
 
 
-def read_telemetry_csv(path: str) -> Dict[str, np.ndarray]:
+def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2)) -> Dict[str, np.ndarray]:
+    """The telemetry CSV's columns (TELEMETRY_DOC); `mount` (azimuth, elevation) [rad] where it has no
+    gimbal columns."""
     if not os.path.isfile(path):
         raise CliError(f"telemetry file not found: {path}")
     with open(path, newline="") as f:
@@ -513,6 +519,9 @@ def read_telemetry_csv(path: str) -> Dict[str, np.ndarray]:
         for c in data:
             i = idx[c]
             s = r[i].strip() if i < len(r) else ""
+            if c == "altitude" and not s:
+                data[c].append(math.nan)
+                continue
             try:
                 x = float(s)
             except ValueError:
@@ -533,8 +542,8 @@ def read_telemetry_csv(path: str) -> Dict[str, np.ndarray]:
         if np.any(norm < 1e-9):
             raise CliError(f"{path}: a zero quaternion (line {int(np.argmax(norm < 1e-9)) + 2})")
         out["quaternion"] = q / norm[:, None]
-    out.setdefault("azimuth", np.zeros(n))
-    out.setdefault("elevation", np.full(n, math.pi / 2))
+    out.setdefault("azimuth", np.full(n, float(mount[0])))
+    out.setdefault("elevation", np.full(n, float(mount[1])))
     return out
 
 
@@ -566,19 +575,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not os.path.isfile(args.intrinsics):
         raise CliError(f"intrinsics file not found: {args.intrinsics}")
     K = _core.read_intrinsics(args.intrinsics)
-    tel = read_telemetry_csv(args.telemetry)
+    if not os.path.isfile(args.telemetry):
+        raise CliError(f"telemetry file not found: {args.telemetry}")
+    log = _logs_cli.load(args.telemetry, args, read_telemetry_csv)
+    tel = log.columns()
     src = _core.FrameSource(args.video)
-    fps = args.fps if args.fps else src.fps
-    if not (fps and fps > 0):
-        raise CliError("the frame rate is unknown (a folder of images, or a video without one): pass --fps")
     n = src.count
     latency = args.latency
-    # Frame k is stamped t0 + k / fps; its capture time is that minus the latency.
-    t_first = args.t0 - latency
-    t_last = args.t0 + (max(n, 1) - 1) / fps - latency
-    if n > 0 and (t_last < tel["t"][0] or t_first > tel["t"][-1]):
-        raise CliError(f"the video's frames (capture times {t_first:.3f}..{t_last:.3f} s) do not overlap the "
-                       f"telemetry ({tel['t'][0]:.3f}..{tel['t'][-1]:.3f} s): check --t0, --fps, --latency")
+    # Frame k is stamped times.stamp(k) (t0 + k / fps, or its trigger); its capture time is that minus the latency.
+    times = _logs_cli.frame_times(args, log, n, args.fps if args.fps else src.fps)
+    fps = times.fps
+    _logs_cli.warn_gaps(log)
     lever_b = _floats(args.lever_body, 3, "--lever-body")
     lever_g = _floats(args.lever_gimbal, 3, "--lever-gimbal")
     pipe = _core.Pipeline(K, args.length, tracker=_core.TrackerOptions(refine=args.refine),
@@ -596,7 +603,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             img = src.read()
             if img is None:
                 return
-            yield args.t0 + k / fps, img
+            yield times.stamp(k), img
             k += 1
 
     h, w = None, None
@@ -608,10 +615,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CliError(f"--points {args.points} lie outside the {w}x{h} image")
 
     def all_frames() -> Iterator[Tuple[float, np.ndarray]]:
-        yield args.t0, first
+        yield times.stamp(0), first
         k = 1
         for t, img in frames():
-            yield args.t0 + k / fps, img
+            yield times.stamp(k), img
             k += 1
 
     os.makedirs(args.out, exist_ok=True)
@@ -629,11 +636,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     except _core_tracker_error() as e:
         raise CliError(f"cannot start tracking at --points {args.points}: {e}") from None
     seconds = time.perf_counter() - t0
+    _logs_cli.clear_untimed(cols, times)
     est = np.isfinite(cols["altitude"])
     if not est.any():
         bad = np.isfinite(cols["capture_time"]) & (cols["status"] == int(_core.PipelineStatus.no_telemetry))
         if bad.all():
-            raise CliError("no frame has telemetry at its capture time: check --t0, --fps, --latency")
+            raise CliError("no frame has telemetry at its capture time: check --t0, --fps, --latency"
+                           + (", --first-trigger" if args.frame_times == "trigger" else ""))
     write_csv(os.path.join(args.out, "frames.csv"), cols, COLUMNS)
     written = ["frames.csv"]
     if not args.no_plots and write_plots(args.out, cols, os.path.basename(os.path.normpath(args.video)), truth=False):
@@ -646,6 +655,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     alt = cols["altitude"][est]
     print(f"relalt run: {len(cols['frame'])} frames in {seconds:.1f} s, {int(est.sum())} with an estimate "
           f"({', '.join(f'{k}: {v}' for k, v in sorted(statuses.items()))})")
+    print(f"  telemetry: {_logs_cli.describe(log)}; frame times: {args.frame_times}")
     for i in range(2):
         d = start["refine_offsets"][i]
         print(f"  point {i + 1}: given ({pts[i, 0]:.2f}, {pts[i, 1]:.2f}), tracked from ({start['points'][i, 0]:.2f}, "
@@ -682,19 +692,24 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--no-plots", action="store_true", help="CSV and summary only (no plots, no contact sheet)")
     d.add_argument("--overlay", action="store_true",
                    help="also write overlay.mp4: every frame with the points, their states, h and the status")
-    r = sub.add_parser("run", help="replay a real video with a telemetry CSV",
-                       epilog=TELEMETRY_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
+    r = sub.add_parser("run", help="replay a real video with a telemetry CSV or a flight log",
+                       epilog=TELEMETRY_DOC + "\n\n" + _logs_cli.LOG_DOC,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("--video", required=True, help="video file (anything OpenCV reads) or a folder of images")
-    r.add_argument("--telemetry", required=True, help="telemetry CSV (columns below)")
+    r.add_argument("--telemetry", required=True,
+                   help="telemetry CSV (columns below) or flight log (.ulg, .bin, .tlog)")
     r.add_argument("--intrinsics", required=True, help="OpenCV calibration YAML (camera_matrix, distortion_coefficients)")
     r.add_argument("--length", required=True, type=float, help="target length [m]")
     r.add_argument("--points", required=True, help="u1,v1,u2,v2: the two target points in the first frame [px]")
     r.add_argument("--refine", choices=("none", "corner", "blob"), default="none",
                    help="what the tracker does to --points: none (default: track them as given), corner (snap to a "
                         "Shi-Tomasi corner within 2 px, if unambiguous), blob (the centre of the dot or light under each)")
-    r.add_argument("--latency", type=float, default=0.0, help="camera latency: frame time − capture time [s]")
+    r.add_argument("--latency", type=float, default=0.0,
+                   help="camera latency: frame time − capture time [s] (with --frame-times trigger the frame time is "
+                        "the trigger's: -0.03 for a camera exposing 30 ms after it)")
     r.add_argument("--fps", type=float, default=None, help="frame rate (needed for a folder of images)")
-    r.add_argument("--t0", type=float, default=0.0, help="time stamp of the first frame on the telemetry clock [s]")
+    r.add_argument("--t0", type=float, default=0.0, help="time stamp of the first frame on the telemetry clock [s] "
+                   "(--frame-times fps)")
     r.add_argument("--out", default="relalt-run", help="output folder (default ./relalt-run)")
     r.add_argument("--lever-body", default="0,0,0", help="gimbal pivot from the telemetry position, body axes [m]")
     r.add_argument("--lever-gimbal", default="0,0,0", help="camera from the pivot, gimbal axes [m]")
@@ -708,6 +723,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--overlay", action="store_true",
                    help="also write overlay.mp4 (MJPG .avi or PNG frames if that encoder is missing): every "
                         "frame with the points, their states, h +/- sigma and the status, at the input's frame rate")
+    _logs_cli.add_log_arguments(r, run=True)
+    _logs_cli.add_parser(sub)
     return p
 
 
@@ -721,6 +738,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return cmd_demo(args)
         if args.command == "run":
             return cmd_run(args)
+        if args.command == "telemetry":
+            return _logs_cli.cmd_telemetry(args, read_telemetry_csv)
     except CliError as e:
         print(f"relalt: error: {e}", file=sys.stderr)
         return 2
