@@ -192,9 +192,13 @@ def quat_from_dcm(R: np.ndarray) -> np.ndarray:
 def euler_from_quaternion(q: np.ndarray) -> np.ndarray:
     """(n, 3) roll, pitch, yaw [rad] (3-2-1; pitch in [-π/2, π/2]) of q_vb."""
     C = dcm_from_quat(q)  # C_vb; C_bv = Cᵀ
-    pitch = np.arcsin(np.clip(-C[..., 2, 0], -1.0, 1.0))
+    pitch = np.arctan2(-C[..., 2, 0], np.hypot(C[..., 0, 0], C[..., 1, 0]))  # not asin: exact near ±90°
     roll = np.arctan2(C[..., 2, 1], C[..., 2, 2])
     yaw = np.arctan2(C[..., 1, 0], C[..., 0, 0])
+    # At pitch ±90° only yaw ∓ roll is defined: roll 0, yaw from the body's y axis (horizontal then).
+    lock = np.hypot(C[..., 2, 1], C[..., 2, 2]) < 1e-12
+    roll = np.where(lock, 0.0, roll)
+    yaw = np.where(lock, np.arctan2(-C[..., 0, 1], C[..., 1, 1]), yaw)
     return np.stack([roll, pitch, yaw], axis=-1)
 
 

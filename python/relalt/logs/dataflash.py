@@ -29,11 +29,14 @@ Only the messages of the vehicle that sends the most ATTITUDE are used (a tlog m
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import io
 import math
 import os
+import sys
+import tempfile
 from collections import Counter, defaultdict
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
@@ -49,6 +52,30 @@ TLOG_TYPES = {"ATTITUDE", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "GIMBAL_D
 #: A MAVLink time_usec above this is UNIX time, below it time since boot (MAVLink's own rule:
 #: "the receiving end can infer the format by the magnitude"; 1e15 µs is 31.7 years).
 UNIX_USEC = 1e15
+
+
+@contextlib.contextmanager
+def _captured() -> Iterator[io.StringIO]:
+    """What is printed meanwhile, by Python or by C (pymavlink's Cython indexer prints what it
+    skips straight to the process's stdout/stderr): read it after the block, show none of it."""
+    buf = io.StringIO()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    libc = ctypes.CDLL(None)
+    with tempfile.TemporaryFile() as tmp:
+        saved = [os.dup(1), os.dup(2)]
+        try:
+            os.dup2(tmp.fileno(), 1)
+            os.dup2(tmp.fileno(), 2)
+            with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
+                yield buf
+        finally:
+            libc.fflush(None)
+            for fd, old in zip((1, 2), saved):
+                os.dup2(old, fd)
+                os.close(old)
+            tmp.seek(0)
+            buf.write(tmp.read().decode("utf-8", "replace"))
 
 
 def _columns(msgs: List[Any], names: List[str]) -> Dict[str, np.ndarray]:
@@ -68,10 +95,9 @@ def _dataflash_messages(path: str) -> Dict[str, List[Any]]:
     corrupted. pymavlink prints what it skips instead of raising: its output is read here."""
     DFReader = require("pymavlink.DFReader", "ArduPilot DataFlash logs")
     name = os.path.basename(path)
-    out = io.StringIO()
     msgs: Dict[str, List[Any]] = defaultdict(list)
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        with _captured() as out:
             r = DFReader.DFReader_binary(path)
             while True:
                 m = r.recv_match(type=DATAFLASH_TYPES)
@@ -157,11 +183,10 @@ def _tlog_messages(path: str) -> List[Any]:
     os.environ["MAVLINK20"] = "1"
     if not mavutil.mavlink.__name__.startswith("pymavlink.dialects.v20."):
         mavutil.set_dialect("all")
-    out = io.StringIO()
     msgs: List[Any] = []
     bad = 0
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        with _captured():
             # mavlogfile, not mavlink_connection: that one would *run* a file whose path contains /bin/.
             f = mavutil.mavlogfile(path, robust_parsing=True)
             while True:

@@ -80,7 +80,7 @@ def load(path: str) -> Any:
         except Exception as e:  # pyulog raises its own and struct/index errors on garbage
             raise LogError(f"{name}: not a readable ULog file ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
     if w.short:
-        raise LogError(f"{name}: truncated: the file ends inside a message (after t = "
+        raise LogError(f"{name}: truncated or corrupted: the file ends inside a message (after t = "
                        f"{ulog.last_timestamp / 1e6:.3f} s; a log cut short?)")
     if ulog.file_corruption:
         raise LogError(f"{name}: corrupted: pyulog found damaged messages")
