@@ -49,6 +49,8 @@ def read(path: str, format: Optional[str] = None, gimbal: str = "auto",
     fmt = format_of(path, format)
     if not os.path.isfile(path):
         raise LogError(f"telemetry file not found: {path}")
+    if os.path.getsize(path) == 0:
+        raise LogError(f"{os.path.basename(path)}: an empty file")
     if fmt == "ulog":
         from . import ulog
         return ulog.read(path, gimbal, mount)

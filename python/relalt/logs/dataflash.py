@@ -99,20 +99,25 @@ def _dataflash_messages(path: str) -> Dict[str, List[Any]]:
     try:
         with _captured() as out:
             r = DFReader.DFReader_binary(path)
-            while True:
-                m = r.recv_match(type=DATAFLASH_TYPES)
-                if m is None:
-                    break
-                msgs[m.get_type()].append(m)
+            try:
+                while True:
+                    m = r.recv_match(type=DATAFLASH_TYPES)
+                    if m is None:
+                        break
+                    msgs[m.get_type()].append(m)
+                formats, offsets, size = r.formats, getattr(r, "offsets", []), r.data_len
+            finally:
+                r.close()
     except Exception as e:
         raise LogError(f"{name}: not a readable DataFlash log ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
     said = out.getvalue()
-    if len(r.formats) <= 1:
+    if len(formats) <= 1:
         raise LogError(f"{name}: not a DataFlash log (no FMT message)")
     if any(w in said for w in ("bad header", "Skipped", "unknown msg type", "Failed to parse", "bad msg")):
-        raise LogError(f"{name}: corrupted: {said.strip().splitlines()[0]}")
-    ends = [ofs[-1] + r.formats[t].len for t, ofs in enumerate(getattr(r, "offsets", [])) if ofs and t in r.formats]
-    if ends and max(ends) > r.data_len:
+        raise LogError(f"{name}: corrupted: pymavlink: {said.strip().splitlines()[0]}")
+    # DFReader stops quietly at a message cut by the end of the file.
+    ends = [ofs[-1] + formats[t].len for t, ofs in enumerate(offsets) if ofs and t in formats]
+    if ends and max(ends) > size:
         raise LogError(f"{name}: truncated: the file ends inside a message (a log cut short?)")
     return msgs
 
@@ -189,17 +194,19 @@ def _tlog_messages(path: str) -> List[Any]:
         with _captured():
             # mavlogfile, not mavlink_connection: that one would *run* a file whose path contains /bin/.
             f = mavutil.mavlogfile(path, robust_parsing=True)
-            while True:
-                m = f.recv_msg()
-                if m is None:
-                    break
-                kind = m.get_type()
-                if kind == "BAD_DATA":
-                    bad += 1
-                elif kind in TLOG_TYPES:
-                    msgs.append(m)
-            leftover = f.mav.buf_len()
-            f.close()
+            try:
+                while True:
+                    m = f.recv_msg()
+                    if m is None:
+                        break
+                    kind = m.get_type()
+                    if kind == "BAD_DATA":
+                        bad += 1
+                    elif kind in TLOG_TYPES:
+                        msgs.append(m)
+                leftover = f.mav.buf_len()  # the start of a packet the file ends in
+            finally:
+                f.close()
     except Exception as e:
         raise LogError(f"{name}: not a readable tlog ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
     if bad:
