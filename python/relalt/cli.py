@@ -656,6 +656,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"relalt run: {len(cols['frame'])} frames in {seconds:.1f} s, {int(est.sum())} with an estimate "
           f"({', '.join(f'{k}: {v}' for k, v in sorted(statuses.items()))})")
     print(f"  telemetry: {_logs_cli.describe(log)}; frame times: {args.frame_times}")
+    for note in log.notes:
+        print(f"    {note}")
     for i in range(2):
         d = start["refine_offsets"][i]
         print(f"  point {i + 1}: given ({pts[i, 0]:.2f}, {pts[i, 1]:.2f}), tracked from ({start['points'][i, 0]:.2f}, "
