@@ -71,7 +71,7 @@ def test_pan_tilt_recovers_azimuth_elevation_and_the_body(rng):
     a = _angles(rng, 100)
     q_vb = C.quat_from_euler(*a.T)
     az = rng.uniform(-math.pi, math.pi, 100)
-    el = rng.uniform(0.0, math.pi / 2, 100)
+    el = rng.uniform(-0.3, 2.5, 100)  # up to 53° past nadir, looking back
     el[:10] = math.pi / 2  # straight down: the optical axis' azimuth is undefined, the gimbal's is not
     q_vg = C.quat_mul(q_vb, _q_bg(az, el))
     q2, az2, el2, folded = C.pan_tilt(q_vb, q_vg)

@@ -305,3 +305,20 @@ def test_unknown_extension_and_missing_file(tmp_path):
     assert relalt.logs.format_of("x.TXT", "tlog") == "tlog"
     with pytest.raises(ValueError, match="gimbal"):
         relalt.logs.read(str(tmp_path / "nope.ulg"), gimbal="up")
+
+
+@pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])
+def test_positions_are_ned_not_enu(tmp_path, moving, ext):
+    """x north, y east, z down in every format: an ENU reading (east, north, up) of this flight,
+    whose north and east excursions differ, would be off by centimetres."""
+    f = lw.flight(moving, tick_us=1000 if ext == ".tlog" else 1)
+    data = {".ulg": lambda: lw.ulog_of(lw.as_float32(f)), ".bin": lambda: lw.dataflash_of(f)[0],
+            ".tlog": lambda: lw.tlog_of(lw.as_float32(f))}[ext]()
+    tel = relalt.logs.read(_write(tmp_path, "f" + ext, data))
+    ned = f.position
+    enu = np.stack([ned[:, 1], ned[:, 0], -ned[:, 2]], axis=1)
+    assert np.max(np.abs(tel.position_ned - ned)) < 1e-6
+    assert np.max(np.abs(tel.position_ned - enu)) > 0.05
+    assert np.all(tel.position_ned[:, 2] < 0)  # above the NED origin: down is negative
+    # The altitude is up: it rises as down falls (camera_altitude = origin altitude - down).
+    assert np.max(np.abs(tel.altitude + tel.position_ned[:, 2] - (f.altitude + ned[:, 2]))) < 2e-3

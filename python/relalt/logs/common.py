@@ -215,16 +215,16 @@ def pan_tilt(q_vb: np.ndarray, q_vg: np.ndarray) -> Tuple[np.ndarray, np.ndarray
     """The gimbal's attitude q_vg (gimbal → NED, x along the optical axis) as the telemetry
     carries it: azimuth and elevation relative to the body, and the body attitude.
 
-    The elevation is the optical axis' tilt in the body (exact); the azimuth is that of the
-    gimbal's y axis, which a pan-tilt gimbal keeps in the body's x-y plane — unlike the optical
-    axis' azimuth, it stays defined looking straight down. What a pan-tilt cannot express (a
+    The azimuth is that of the gimbal's y axis, which a pan-tilt gimbal keeps in the body's x-y
+    plane — unlike the optical axis' azimuth, it stays defined looking straight down; the
+    elevation is the optical axis' tilt from that azimuth (past nadir too). What a pan-tilt cannot express (a
     3-axis gimbal's roll relative to the body) is folded into the returned attitude, so that
     C_gb(azimuth, elevation) · C_bv is the gimbal's attitude exactly. Returns (q_vb', azimuth,
     elevation, folded angle [rad]): q_vb' is q_vb unchanged (to rounding) for a pan-tilt gimbal."""
     C_gv = np.swapaxes(dcm_from_quat(q_vg), -1, -2)
     C_gb = C_gv @ dcm_from_quat(q_vb)
-    elevation = np.arctan2(C_gb[..., 0, 2], np.hypot(C_gb[..., 0, 0], C_gb[..., 0, 1]))
     azimuth = np.arctan2(-C_gb[..., 1, 0], C_gb[..., 1, 1])
+    elevation = np.arctan2(C_gb[..., 0, 2], C_gb[..., 0, 0] * np.cos(azimuth) + C_gb[..., 0, 1] * np.sin(azimuth))
     C_pt = gimbal_from_body(azimuth, elevation)
     C_bv = np.swapaxes(C_pt, -1, -2) @ C_gv
     folded = C_gb @ np.swapaxes(C_pt, -1, -2)
