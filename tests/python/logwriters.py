@@ -296,14 +296,15 @@ def dataflash_of(f: Flight, mount: bool = False, triggers: str = "CAM") -> Tuple
     held_euler = np.radians(np.stack([roll * 0.01, pitch * 0.01, yaw * 0.01], axis=1))
     held = Flight(f.t_us, quat_from_euler(*held_euler.T), held_euler, f.azimuth, f.elevation, f32(f.position),
                   f32(f.altitude), f.capture_us)
+    mnt = _gimbal_euler(held) if mount else None
     for i in range(len(f.t_us)):
         ts = int(f.t_us[i])
         w.write("ATT", ts, 0, int(roll[i]), 0, int(pitch[i]), 0, int(yaw[i]), 0, 0, 3)
         w.write("XKF1", ts, 0, int(roll[i]), int(pitch[i]), int(yaw[i]), 0.0, 0.0, 0.0, 0.0,
                 *held.position[i], 0, 0, 0, 0)
         w.write("POS", ts, 473977418, 85455939, held.altitude[i], 0.0, 0.0)
-        if mount:
-            e = _gimbal_euler(held)[i]
+        if mnt is not None:
+            e = mnt[i]
             w.write("MNT", ts, 0, 0.0, e[0], 0.0, e[1], 0.0, e[3], 0.0, e[2])
     for k, c in enumerate(f.capture_us):
         w.write(triggers, int(c), 0, k + 1, 0, 0, 473977418, 85455939, 0, 0, 0, 0.0, 0.0, 0.0)

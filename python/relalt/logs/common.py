@@ -342,17 +342,15 @@ def assemble(path: str, fmt: str, attitude: Optional[Stream], position: Optional
         used.append(f"altitude: {altitude.name} ({len(altitude.t)} samples)")
     if gimbal is not None and len(gimbal.t):
         qg = normalized(gimbal.values)
-        if gimbal_vehicle_frame is not None and np.any(gimbal_vehicle_frame):
+        vf = np.zeros(len(qg), dtype=bool) if gimbal_vehicle_frame is None else np.asarray(gimbal_vehicle_frame, dtype=bool)
+        if vf.any():
             # The vehicle frame turns with the vehicle's heading: the yaw of the attitude then.
             qa, _ = resample_slerp(t, q, gimbal.t, math.inf)
-            yaw = euler_from_quaternion(qa)[:, 2]
-            qe = quat_mul(quat_yaw(yaw), qg)
-            qg = np.where(np.asarray(gimbal_vehicle_frame, dtype=bool)[:, None], qe, qg)
+            qg = np.where(vf[:, None], quat_mul(quat_yaw(euler_from_quaternion(qa)[:, 2]), qg), qg)
         q_vg, ok_g = resample_slerp(gimbal.t, qg, t, max_gap)
         keep &= ok_g
         q, az, el, folded = pan_tilt(q, q_vg)
-        frames = "vehicle frame" if gimbal_vehicle_frame is not None and np.all(gimbal_vehicle_frame) else (
-            "earth frame" if gimbal_vehicle_frame is None or not np.any(gimbal_vehicle_frame) else "vehicle/earth frame")
+        frames = "earth frame" if not vf.any() else "vehicle frame" if vf.all() else "vehicle/earth frame"
         used.append(f"gimbal: {gimbal.name} ({len(gimbal.t)} samples, {frames})")
         worst = float(np.max(folded[keep])) if keep.any() else 0.0
         if worst > 1e-4:
