@@ -16,7 +16,6 @@ import argparse
 import csv
 import math
 import os
-import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
@@ -36,7 +35,8 @@ are the log's own (seconds since the autopilot booted). README: "Telemetry from 
 
 
 def _warn(msg: str) -> None:
-    print(f"relalt: {msg}", file=sys.stderr)
+    from .cli import _warn as warn  # relalt.cli imports this module: by now it is complete
+    warn(msg)
 
 
 def add_log_arguments(p: argparse.ArgumentParser, run: bool) -> None:
@@ -59,13 +59,9 @@ def add_log_arguments(p: argparse.ArgumentParser, run: bool) -> None:
 
 
 def _mount(text: str) -> Tuple[float, float]:
-    try:
-        v = [float(x) for x in text.replace(" ", "").split(",")]
-    except ValueError:
-        v = []
-    if len(v) != 2 or not all(math.isfinite(x) for x in v):
-        raise LogError(f"--mount must be azimuth,elevation in degrees, got {text!r}")
-    return v[0] * DEG, v[1] * DEG
+    from .cli import _floats
+    az, el = _floats(text, 2, "--mount (azimuth,elevation [deg])")
+    return az * DEG, el * DEG
 
 
 def load(path: str, args: argparse.Namespace, read_csv: Callable[..., Dict[str, np.ndarray]]) -> Telemetry:
