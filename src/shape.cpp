@@ -246,7 +246,32 @@ ShapeEstimate estimate_shape(const Vec2* pixels, int n, const Intrinsics& K, con
   MatMM S_l = l * l.transpose() * (noise.scale_sigma * noise.scale_sigma);
   S_l.diagonal().array() += noise.length_sigma * noise.length_sigma;
 
-  // The fit: equal weights first, then twice with W = Σ_e(h)⁺.
+  // A shape given by its points is planar, and so is what the pixels say of it: both sets of
+  // distances obey the plane's Cayley–Menger relations (4 points: 6 distances, 5 degrees of
+  // freedom), so the residuals live in the span U of J_q's pixel columns (rank min(M, 2N − 3));
+  // the rest is second order and is left out of the fit and the test. Explicit distances are
+  // independent measurements: U = I.
+  const bool planar = shape.has_points && m > 2 * n - 3;
+  MatMM U(m, m);
+  int r_u = m;
+  if (planar) {
+    MatMM G(m, m);
+    G.noalias() = J_q.leftCols(2 * n) * J_q.leftCols(2 * n).transpose();
+    Eigen::SelfAdjointEigenSolver<MatMM> es(G);
+    const double top = es.eigenvalues().maxCoeff();
+    r_u = 0;
+    for (Eigen::Index k = m - 1; k >= 0; --k)  // descending
+      if (es.eigenvalues()(k) > 1e-12 * top) U.col(r_u++) = es.eigenvectors().col(k);
+    if (!(top > 0.0) || r_u == 0) {
+      U.setIdentity();
+      r_u = m;
+    }
+  } else {
+    U.setIdentity();
+  }
+  const auto Ur = U.leftCols(r_u);
+
+  // The fit: equal weights first, then twice with W = U (Uᵀ Σ_e(h) U)⁺ Uᵀ.
   const double qq = q.squaredNorm();
   double h = q.dot(l) / qq;
   if (!(std::isnormal(h) && h > 0.0)) return failed(Status::non_finite_input, n, m);
@@ -256,7 +281,11 @@ ShapeEstimate estimate_shape(const Vec2* pixels, int n, const Intrinsics& K, con
   double qWq = qq;
   for (int pass = 0; pass < 2; ++pass) {
     S_e = (h * h) * A + S_l;
-    rank = pseudo_inverse(S_e, &W);
+    MatMM S_u(r_u, r_u), W_u(r_u, r_u);
+    S_u.noalias() = Ur.transpose() * S_e * Ur;
+    rank = pseudo_inverse(S_u, &W_u);
+    if (rank == 0) W_u.setIdentity(r_u, r_u);
+    W.noalias() = Ur * W_u * Ur.transpose();
     Wq.noalias() = W * q;
     const double den = q.dot(Wq);
     const double h_new = Wq.dot(l) / den;

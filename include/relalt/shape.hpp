@@ -17,11 +17,15 @@
 // h = Σ l_k q_k / Σ q_k². Σ_e grows with h², so the fit runs twice (W at the first h, then at the
 // second). Two points, one pair: h = l/q exactly, which is estimate()'s number (taken from it).
 //
-// Consistency: χ² = êᵀ W ê at the fitted h, χ²-distributed with dof = rank(Σ_e) − 1 under the
-// noise model (M − 1 when Σ_e has full rank; N ≥ 7 points with no length noise span only
-// 2N + 3 < M dimensions, and the check then tests those). A wrong length, a wrong correspondence
-// (swapped corners) or a bad attitude make it large; a scale error common to every length cannot
-// be seen (it is a change of h). dof = 0 (two points, or no noise model) means no test.
+// Consistency: χ² = êᵀ W ê at the fitted h, χ²-distributed under the noise model with
+// dof = rank − 1, the rank of Σ_e on the residuals' span U. Explicit distances are independent
+// measurements: U = all M, dof = M − 1 with length noise. A shape given by its points is planar,
+// and so is what the pixels make of it: both obey the plane's Cayley–Menger relations (4 corners:
+// 6 distances, 5 degrees of freedom), so U is the span of the pixels' effect (rank 2N − 3) and
+// dof = 2N − 4 (4 corners: 4; W = U (Uᵀ Σ_e U)⁺ Uᵀ). A wrong length, a wrong correspondence
+// (swapped corners) or a bad attitude make χ² large; a scale error common to every length cannot
+// be seen (it is a change of h). dof = 0 (two points, or no noise model) means no test. The test is
+// first order: points only a few σ apart bias ‖Δ‖ by σ²/(2‖Δ‖) and inflate it.
 // p_value = P(χ²_dof ≥ χ²); ShapeOptions::min_p_value > 0 turns it into a gate.
 //
 // Covariance (first order, like uncertainty.hpp; same small-angle attitude convention δθ in NED):

@@ -96,7 +96,7 @@ TEST(PipelineShape, ProcessPointsOfARectangleIsExactWithExactTelemetry) {
     const PipelineResult r = p.process_points(f.s->stamp(k), uv.data(), 4);
     ASSERT_EQ(r.status, PipelineStatus::ok) << k << " " << to_string(r.estimate_status);
     EXPECT_EQ(r.n_points, 4);
-    EXPECT_EQ(r.dof, 5);
+    EXPECT_EQ(r.dof, 4);  // 2N − 4: a planar rectangle
     EXPECT_GT(r.p_value, 0.5) << k;  // exact pixels, 50 Hz telemetry: far inside the noise
     EXPECT_NEAR(r.altitude, tr.altitude, 2e-3 * tr.altitude) << k;
     const std::array<Vec3, 4> X = rectangle_ned(tr, f.w);
@@ -167,7 +167,7 @@ TEST(PipelineShape, DetectorStartsReDetectsAndRecoversALostTrack) {
       pts[i] = cv_project(sc.camera.intrinsics, t.C_cv, t.camera_ned, t.points_ned.row(i).transpose());
     return Status::ok;
   });
-  std::vector<int> detected_frames;
+  std::vector<int> detected_frames, ok_frames;
   for (frame = 0; frame < s.size(); ++frame) {
     const sim::Frame fr = s.render(frame);
     for (const auto& ts : fr.telemetry) ASSERT_EQ(p.add_telemetry(to_sample(ts)), Status::ok);
@@ -180,23 +180,25 @@ TEST(PipelineShape, DetectorStartsReDetectsAndRecoversALostTrack) {
       ASSERT_EQ(r.status, PipelineStatus::ok) << to_string(r.status);
       EXPECT_TRUE(r.detected);
     }
-    if (r.detected) EXPECT_EQ(r.detect_status, Status::ok);
+    if (r.detected) {
+      EXPECT_EQ(r.detect_status, Status::ok);
+    }
     if (frame == 16) {
       EXPECT_FALSE(r.detected);
       EXPECT_EQ(r.detect_status, Status::marker_not_found);  // lost → the detector was asked at once
       EXPECT_EQ(r.status, PipelineStatus::point_lost);
     }
-    if (r.status == PipelineStatus::ok)
+    if (r.status == PipelineStatus::ok) {
+      ok_frames.push_back(frame);
       EXPECT_NEAR(r.altitude, fr.truth.altitude, 0.02 * fr.truth.altitude) << frame;
+    }
   }
-  // Detections: the start, then every 5 frames while found (5, 10, 15 refused), and again as soon
-  // as the detector finds the target after the loss (18).
-  ASSERT_GE(detected_frames.size(), 4u);
-  EXPECT_EQ(detected_frames[0], 0);
-  EXPECT_EQ(detected_frames[1], 5);
-  EXPECT_EQ(detected_frames[2], 10);
-  EXPECT_NE(std::find(detected_frames.begin(), detected_frames.end(), 18), detected_frames.end());
-  EXPECT_GE(calls, 5);
+  // Detections: the start, then every 5 frames (attempts: 5, 10 found, 15 not found); frame 16 lost
+  // a point, so the detector was asked at once (not found either; the count restarts there), then
+  // 21. The tracker re-acquired the points itself in between (ok_frames).
+  EXPECT_EQ(detected_frames, (std::vector<int>{0, 5, 10, 21}));
+  EXPECT_NE(std::find(ok_frames.begin(), ok_frames.end(), 18), ok_frames.end());
+  EXPECT_EQ(calls, 6);
 }
 
 TEST(PipelineShape, StartDetectWithoutATargetOrADetector) {

@@ -208,7 +208,10 @@ struct MonteCarlo {
 };
 
 /// Noisy pixels, attitude, lengths and camera position drawn from exactly the model of `noise`.
-MonteCarlo monte_carlo(const Scene& s, const KnownShape& shape, const ShapeNoise& noise, int trials, unsigned seed) {
+/// as_points: the shape keeps its points (planar: the test runs on the 2N − 3 planar directions);
+/// else its distances are independent measurements, each with its own noise.
+MonteCarlo monte_carlo(const Scene& s, const KnownShape& shape, const ShapeNoise& noise, int trials, unsigned seed,
+                       bool as_points = false) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
   const int n = static_cast<int>(s.px.size());
@@ -235,7 +238,7 @@ MonteCarlo monte_carlo(const Scene& s, const KnownShape& shape, const ShapeNoise
     for (int k = 0; k < shape.n_pairs; ++k)
       noisy.pairs[static_cast<std::size_t>(k)].length = shape.pairs[static_cast<std::size_t>(k)].length * scale +
                                                         noise.length_sigma * g(rng);
-    noisy.has_points = false;
+    noisy.has_points = as_points;
     const ShapeEstimate e = estimate_shape(px.data(), n, kK, perturbed(s.C_cv, dth), noisy, s.p_c + dpc, s.n_ned, opt);
     EXPECT_EQ(e.status, Status::ok);
     hs.push_back(e.altitude);
@@ -292,18 +295,23 @@ Scene polygon_scene(std::mt19937_64& rng, int n) {
 
 TEST(Shape, CovarianceAndChiSquareMatchMonteCarlo) {
   std::mt19937_64 rng(11);
-  for (int n : {3, 4, 6, 8}) {
-    const Scene s = polygon_scene(rng, n);
-    const KnownShape shape = KnownShape::from_points(s.shape2d.data(), n);
-    const MonteCarlo mc = monte_carlo(s, shape, full_noise(0.7), 4000, 100 + n);
-    std::printf("[shape] N = %d, h = %.1f m: sigma_h MC/predicted %.3f, centroid %.3f %.3f %.3f, "
-                "mean chi2 %.3f (dof %d), P(p < 0.05) %.3f\n", n, s.h, mc.sigma_ratio, mc.centroid_ratio[0],
-                mc.centroid_ratio[1], mc.centroid_ratio[2], mc.mean_chi2, mc.dof, mc.frac_p05);
-    EXPECT_EQ(mc.dof, n * (n - 1) / 2 - 1);
-    EXPECT_NEAR(mc.sigma_ratio, 1.0, 0.1);
-    for (double c : mc.centroid_ratio) EXPECT_NEAR(c, 1.0, 0.1);
-    EXPECT_NEAR(mc.mean_chi2 / mc.dof, 1.0, 0.08);
-    EXPECT_NEAR(mc.frac_p05, 0.05, 0.015);
+  for (const bool as_points : {false, true}) {
+    for (int n : {3, 4, 6, 8}) {
+      const Scene s = polygon_scene(rng, n);
+      const KnownShape shape = KnownShape::from_points(s.shape2d.data(), n);
+      ShapeNoise noise = full_noise(0.7);
+      if (as_points) noise.length_sigma = 0.0;  // a planar shape: only a common scale error
+      const MonteCarlo mc = monte_carlo(s, shape, noise, 4000, 100 + n, as_points);
+      std::printf("[shape] N = %d %s, h = %.1f m: sigma_h MC/predicted %.3f, centroid %.3f %.3f %.3f, "
+                  "mean chi2 %.3f (dof %d), P(p < 0.05) %.3f\n", n, as_points ? "points   " : "distances", s.h,
+                  mc.sigma_ratio, mc.centroid_ratio[0], mc.centroid_ratio[1], mc.centroid_ratio[2], mc.mean_chi2,
+                  mc.dof, mc.frac_p05);
+      EXPECT_EQ(mc.dof, as_points ? 2 * n - 4 : n * (n - 1) / 2 - 1);
+      EXPECT_NEAR(mc.sigma_ratio, 1.0, 0.1);
+      for (double c : mc.centroid_ratio) EXPECT_NEAR(c, 1.0, 0.1);
+      EXPECT_NEAR(mc.mean_chi2 / mc.dof, 1.0, 0.08);
+      EXPECT_NEAR(mc.frac_p05, 0.05, 0.015);
+    }
   }
 }
 

@@ -62,12 +62,14 @@ def test_two_points_are_estimate(rng):
         l = float(np.linalg.norm(shape[0] - shape[1]))
         ref = relalt.estimate(px, K, C, l, p_c, pixel_sigma=0.5, attitude_cov=np.eye(3) * 1e-5)
         e = relalt.estimate_shape(px, K, C, shape, camera_ned=p_c, pixel_sigma=0.5, attitude_cov=np.eye(3) * 1e-5)
-        assert e.altitude == ref.altitude
-        np.testing.assert_array_equal(e.points_ned, ref.points_ned)
+        # From the shape's points l is Eigen's norm (numpy's may differ by an ulp): equal to 1e-15.
+        assert e.altitude == pytest.approx(ref.altitude, rel=1e-15)
+        np.testing.assert_allclose(e.points_ned, ref.points_ned, rtol=1e-15, atol=1e-15 * h)
         np.testing.assert_allclose(e.altitude_sigma, ref.altitude_sigma, rtol=1e-9)
         assert e.dof == 0 and e.p_value == 1.0
         d = relalt.estimate_shape(px, K, C, distances=[(1, 0, l)], camera_ned=p_c)
-        assert d.altitude == ref.altitude
+        assert d.altitude == ref.altitude  # the same l: estimate() itself, bit for bit
+        np.testing.assert_array_equal(d.points_ned, ref.points_ned)
 
 
 def test_distances_and_shape_agree(rng):
@@ -86,7 +88,7 @@ def test_chi_square_flags_swapped_corners_and_the_gate_raises(rng):
     C, p_c, h, shape, X, px = scene(rng, 4, h=40.0)
     noisy = px + rng.normal(scale=0.3, size=px.shape)
     good = relalt.estimate_shape(noisy, K, C, shape, camera_ned=p_c, pixel_sigma=0.3)
-    assert good.dof == 5 and good.p_value > 1e-3
+    assert good.dof == 4 and good.p_value > 1e-3  # 2N - 4: four planar corners
     swapped = noisy[[0, 2, 1, 3]]
     bad = relalt.estimate_shape(swapped, K, C, shape, camera_ned=p_c, pixel_sigma=0.3)
     assert bad.p_value < 1e-9 and bad.chi2 > 50
