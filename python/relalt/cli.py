@@ -78,6 +78,7 @@ COLUMNS = [
     "filtered_north", "filtered_east", "filtered_down",
     "raw_v_north", "raw_v_east", "filtered_v_north", "filtered_v_east", "filtered_v_down",
     "ground_raw", "ground_elevation", "ground_sigma", "camera_north", "camera_east", "camera_down",
+    "chi2", "p_value", "detected",
 ]
 TRUTH_COLUMNS = [
     "true_altitude", "true_north", "true_east", "true_down", "true_v_north", "true_v_east",
@@ -97,9 +98,10 @@ def _progress(total: Optional[int], desc: str) -> Any:
 Observer = Callable[[int, np.ndarray, Any], None]
 
 
-def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: np.ndarray,
+def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: Optional[np.ndarray],
                total: Optional[int], desc: str, observe: Optional[Observer] = None) -> Dict[str, np.ndarray]:
-    """Feeds (stamp, image) pairs through the pipeline (the first starts the tracker at seeds);
+    """Feeds (stamp, image) pairs through the pipeline (the first starts the tracker at seeds;
+    seeds None: the pipeline's detector finds the target, in the first frame that shows it);
     returns the per-frame columns (COLUMNS) as arrays. observe(k, image, result), if given, sees
     every frame after the pipeline (it only reads: the numbers do not depend on it)."""
     rows: List[List[float]] = []
@@ -107,7 +109,10 @@ def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: np.
     prev: Optional[Tuple[float, np.ndarray]] = None
     try:
         for k, (t, img) in enumerate(frames):
-            r = pipe.start(t, img, seeds) if k == 0 else pipe.process(t, img)
+            if seeds is None:
+                r = pipe.process(t, img) if pipe.started else pipe.start_detect(t, img)
+            else:
+                r = pipe.start(t, img, seeds) if k == 0 else pipe.process(t, img)
             if observe is not None:
                 observe(k, img, r)
             c = r.centroid_ned
@@ -128,6 +133,7 @@ def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: np.
                 math.sqrt(cov[1, 1]) if r.has_estimate else math.nan,
                 p[0], p[1], p[2], raw_v[0], raw_v[1], v[0], v[1], v[2],
                 r.ground_raw, r.ground_elevation, r.ground_sigma, cam[0], cam[1], cam[2],
+                r.chi2, r.p_value, int(r.detected),
             ])
             if bar is not None:
                 bar.update(1)
@@ -139,7 +145,7 @@ def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: np.
 
 
 def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> None:
-    ints = {"frame", "status", "state1", "state2"}
+    ints = {"frame", "status", "state1", "state2", "detected"}
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(names)
@@ -165,7 +171,8 @@ class RunPictures:
 
     def __init__(self, out: str, fps: float, clicks: np.ndarray, total: Optional[int], contact: bool,
                  overlay: bool, codecs: Optional[Sequence[str]] = None):
-        self.out, self.fps, self.clicks, self.codecs = out, fps, np.asarray(clicks, dtype=float), codecs
+        self.out, self.fps, self.codecs = out, fps, codecs
+        self.clicks = None if clicks is None else np.asarray(clicks, dtype=float)
         self.keeper = _plots.FrameKeeper(total) if contact else None
         self.overlay = overlay
         self.writer: Any = None
@@ -566,10 +573,34 @@ def _floats(text: str, n: int, what: str) -> List[float]:
     return v
 
 
+def parse_marker(text: str) -> Tuple[str, int, float]:
+    """--marker DICT:ID:SIDE, e.g. apriltag_36h11:3:0.5 (SIDE: the black square's side [m])."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise CliError(f"--marker must be DICT:ID:SIDE (e.g. apriltag_36h11:3:0.5), got {text!r}")
+    name, id_text, side_text = parts
+    if _core.marker_dictionary_size(name) == 0:
+        raise CliError(f"--marker: unknown dictionary {name!r} (known: {', '.join(_core.marker_dictionaries())})")
+    try:
+        marker_id, side = int(id_text), float(side_text)
+    except ValueError:
+        raise CliError(f"--marker: ID must be an integer and SIDE a number [m], got {id_text!r}, {side_text!r}") from None
+    if not 0 <= marker_id < _core.marker_dictionary_size(name):
+        raise CliError(f"--marker: id {marker_id} is not in {name} (0..{_core.marker_dictionary_size(name) - 1})")
+    if not (side > 0 and math.isfinite(side)):
+        raise CliError(f"--marker: SIDE must be > 0 [m], got {side_text!r}")
+    return name, marker_id, side
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    if not (args.length > 0 and math.isfinite(args.length)):
+    marker = parse_marker(args.marker) if args.marker else None
+    if marker is not None and (args.points is not None or args.length is not None):
+        raise CliError("--marker finds the target itself: give it without --points and --length")
+    if marker is None and (args.points is None or args.length is None):
+        raise CliError("give --points and --length (two points of known distance), or --marker DICT:ID:SIDE")
+    if marker is None and not (args.length > 0 and math.isfinite(args.length)):
         raise CliError("--length must be > 0 [m]")
-    pts = np.array(_floats(args.points, 4, "--points"), dtype=float).reshape(2, 2)
+    pts = None if marker else np.array(_floats(args.points, 4, "--points"), dtype=float).reshape(2, 2)
     if not os.path.exists(args.video):
         raise CliError(f"video not found: {args.video}")
     if not os.path.isfile(args.intrinsics):
@@ -588,12 +619,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     _logs_cli.warn_gaps(log)
     lever_b = _floats(args.lever_body, 3, "--lever-body")
     lever_g = _floats(args.lever_gimbal, 3, "--lever-gimbal")
-    pipe = _core.Pipeline(K, args.length, tracker=_core.TrackerOptions(refine=args.refine),
+    target: Dict[str, Any] = {"length": args.length}
+    if marker is not None:
+        s_m = marker[2]
+        # Corners in the detector's order (markers.hpp): top-left, top-right, bottom-right, bottom-left.
+        target = {"shape": [[0, 0], [s_m, 0], [s_m, s_m], [0, s_m]], "redetect_every": args.redetect_every,
+                  "min_p_value": args.min_p_value}
+    pipe = _core.Pipeline(K, tracker=_core.TrackerOptions(refine=args.refine),
                           latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
                           pixel_sigma=args.pixel_sigma, attitude_sigma=args.attitude_sigma * DEG,
                           gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
                           altitude_sigma=args.altitude_sigma, accel_psd=args.accel_psd,
-                          telemetry_capacity=max(2, len(tel["t"])))
+                          telemetry_capacity=max(2, len(tel["t"])), **target)
+    if marker is not None:
+        pipe.set_marker(marker[0], marker[1])
     pipe.add_telemetry_table(tel["t"], tel["quaternion"], tel["azimuth"], tel["elevation"],
                              np.stack([tel["north"], tel["east"], tel["down"]], axis=1), tel.get("altitude"))
 
@@ -611,7 +650,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if first is None:
         raise CliError(f"{args.video}: no frames")
     h, w = first.shape
-    if not (0 <= pts[:, 0].min() and pts[:, 0].max() <= w - 1 and 0 <= pts[:, 1].min() and pts[:, 1].max() <= h - 1):
+    if pts is not None and not (0 <= pts[:, 0].min() and pts[:, 0].max() <= w - 1 and 0 <= pts[:, 1].min() and pts[:, 1].max() <= h - 1):
         raise CliError(f"--points {args.points} lie outside the {w}x{h} image")
 
     def all_frames() -> Iterator[Tuple[float, np.ndarray]]:
@@ -627,8 +666,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     start: Dict[str, Any] = {}
 
     def observe(k: int, img: np.ndarray, r: Any) -> None:
-        if k == 0:  # what the tracker made of --points
+        if k == 0 and pts is not None:  # what the tracker made of --points
             start.update(refine_offsets=r.refine_offsets, trackability=r.trackability, points=r.points)
+        if pts is None and r.detected:
+            start.setdefault("first_detection", k)
+            start["detections"] = start.get("detections", 0) + 1
         pics.observe(k, img, r)
 
     try:
@@ -658,7 +700,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"  telemetry: {_logs_cli.describe(log)}; frame times: {args.frame_times}")
     for note in log.notes:
         print(f"    {note}")
-    for i in range(2):
+    if marker is not None:
+        if "first_detection" not in start:
+            print(f"  marker {marker[0]}:{marker[1]} was not found in any frame")
+        else:
+            p = cols["p_value"][est]
+            print(f"  marker {marker[0]}:{marker[1]} ({marker[2]:g} m): found first in frame {start['first_detection']}, "
+                  f"detected {start['detections']} times; chi2 p-value median "
+                  f"{np.median(p) if p.size else math.nan:.3g} over the frames with an estimate")
+    for i in range(2 if pts is not None else 0):
         d = start["refine_offsets"][i]
         print(f"  point {i + 1}: given ({pts[i, 0]:.2f}, {pts[i, 1]:.2f}), tracked from ({start['points'][i, 0]:.2f}, "
               f"{start['points'][i, 1]:.2f}) (refine={args.refine}, moved {math.hypot(d[0], d[1]):.2f} px), "
@@ -701,8 +751,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--telemetry", required=True,
                    help="telemetry CSV (columns below) or flight log (.ulg, .bin, .tlog)")
     r.add_argument("--intrinsics", required=True, help="OpenCV calibration YAML (camera_matrix, distortion_coefficients)")
-    r.add_argument("--length", required=True, type=float, help="target length [m]")
-    r.add_argument("--points", required=True, help="u1,v1,u2,v2: the two target points in the first frame [px]")
+    r.add_argument("--length", type=float, default=None, help="target length [m] (with --points)")
+    r.add_argument("--points", default=None, help="u1,v1,u2,v2: the two target points in the first frame [px]")
+    r.add_argument("--marker", default=None,
+                   help="DICT:ID:SIDE, e.g. apriltag_36h11:3:0.5: no clicks, the marker's four corners are found "
+                        "(first frame that shows it), tracked, found again every --redetect-every frames and "
+                        "whenever a corner is lost or the distances disagree; SIDE is its black square [m]")
+    r.add_argument("--redetect-every", type=int, default=30, help="--marker: find it again every N frames (0: only when lost)")
+    r.add_argument("--min-p-value", type=float, default=1e-3,
+                   help="--marker: frames whose chi-square p-value is below this are 'inconsistent' (no estimate)")
     r.add_argument("--refine", choices=("none", "corner", "blob"), default="none",
                    help="what the tracker does to --points: none (default: track them as given), corner (snap to a "
                         "Shi-Tomasi corner within 2 px, if unambiguous), blob (the centre of the dot or light under each)")
