@@ -28,6 +28,7 @@ include(CMakePackageConfigHelpers)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 set(RELALT_OPENCV_COMPONENTS core imgproc imgcodecs video)  # imgcodecs: the sim (JPEG)
 set(RELALT_OVERLAY_OPENCV_COMPONENTS core imgproc imgcodecs videoio)  # relalt::overlay only
+set(RELALT_MARKERS_OPENCV_COMPONENTS core imgproc aruco)  # relalt::markers only (contrib)
 find_package(OpenCV REQUIRED COMPONENTS ${RELALT_OPENCV_COMPONENTS})
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/relalt/version.hpp @ONLY)
@@ -69,7 +70,7 @@ if(RELALT_BUILD_PYTHON)
 endif()
 
 # --- install + export (find_package(relalt)) ----------------------------------------------
-install(TARGETS relalt relalt_overlay EXPORT relaltTargets COMPONENT dev
+install(TARGETS relalt relalt_overlay relalt_markers EXPORT relaltTargets COMPONENT dev
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ ${CMAKE_CURRENT_BINARY_DIR}/include/
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)

@@ -44,3 +44,12 @@ add_library(relalt::overlay ALIAS relalt_overlay)
 target_link_libraries(relalt_overlay PUBLIC relalt opencv_imgproc opencv_imgcodecs opencv_videoio
                       PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
 set_target_properties(relalt_overlay PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME overlay)
+
+# The markers room (markers.hpp) detects ArUco/AprilTag markers with OpenCV's contrib module
+# aruco; the flight library stays contrib-free (the sim takes marker cells from its caller).
+find_package(OpenCV REQUIRED COMPONENTS ${RELALT_MARKERS_OPENCV_COMPONENTS})
+add_library(relalt_markers STATIC markers.cpp)
+add_library(relalt::markers ALIAS relalt_markers)
+target_link_libraries(relalt_markers PUBLIC relalt opencv_core opencv_imgproc opencv_aruco
+                      PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
+set_target_properties(relalt_markers PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME markers)

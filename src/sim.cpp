@@ -319,7 +319,26 @@ void use_ground_photo(Scenario& s) {
   s.note = os.str();
 }
 
+/// std::invalid_argument unless `bits` are marker cells (TargetSpec::marker_bits).
+void check_marker_bits(const cv::Mat& bits) {
+  if (bits.empty()) bad("target.marker_bits must be given for style marker (relalt::marker_bitmap())");
+  if (bits.type() != CV_8UC1 || bits.rows != bits.cols || bits.rows < 3 || bits.rows > 64)
+    bad("target.marker_bits must be a square CV_8UC1 bitmap of 3 to 64 cells a side");
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(bits, &lo, &hi);
+  if (hi > 1) bad("target.marker_bits must hold only 0 (black) and 1 (white)");
+}
+
 }  // namespace
+
+void set_marker_target(Scenario& s, const cv::Mat& bits, double side) {
+  check_marker_bits(bits);
+  if (!(side > 0.0) || !std::isfinite(side)) bad("marker side must be > 0 [m]");
+  s.target.style = TargetStyle::marker;
+  s.target.marker_bits = bits.clone();
+  s.target.length = side;
+  s.target.margin = side / bits.rows;  // a quiet zone of one cell
+}
 
 // ---- scenario presets ----------------------------------------------------------------------
 
@@ -458,11 +477,16 @@ void validate(const Scenario& s) {
                           std::isfinite(g.road.east)))
     bad("ground.road: width, line_width, dash must be > 0 and east finite");
   const TargetSpec& t = s.target;
-  if (t.style != TargetStyle::checker && t.style != TargetStyle::dots && t.style != TargetStyle::car)
-    bad("target.style must be checker, dots or car");
+  if (t.style != TargetStyle::checker && t.style != TargetStyle::dots && t.style != TargetStyle::car &&
+      t.style != TargetStyle::marker)
+    bad("target.style must be checker, dots, car or marker");
   if (!(t.length > 0.0) || !std::isfinite(t.length)) bad("target.length must be > 0");
-  if (!(t.marker > 0.0) || !std::isfinite(t.marker)) bad("target.marker must be > 0");
-  if (!(t.marker < 0.5 * t.length)) bad("target.marker must be < target.length / 2");
+  if (t.style == TargetStyle::marker) {
+    check_marker_bits(t.marker_bits);
+  } else {
+    if (!(t.marker > 0.0) || !std::isfinite(t.marker)) bad("target.marker must be > 0");
+    if (!(t.marker < 0.5 * t.length)) bad("target.marker must be < target.length / 2");
+  }
   if (!(t.width > 0.0) || !std::isfinite(t.width)) bad("target.width must be > 0");
   if (!(t.margin >= 0.0) || !std::isfinite(t.margin)) bad("target.margin must be >= 0");
   if (t.plate_gray < 0 || t.plate_gray > 255) bad("target.plate_gray must be in [0, 255]");
@@ -661,6 +685,7 @@ struct Simulator::Impl {
     tr.target_heading = wrap_pi(ts.heading);
     tr.gain = 1.0 + s.noise.gain_drift * gain_n.value(t);
     tr.offset = s.noise.offset_drift * offset_n.value(t);
+    if (s.target.style == TargetStyle::marker) marker_corners(f, tr);
     tr.visible = true;
     for (int i = 0; i < 2; ++i) {
       Vec2 uv;
@@ -675,6 +700,26 @@ struct Simulator::Impl {
       tr.visible = tr.visible && tr.in_image[i];
     }
     return tr;
+  }
+
+  /// Truth::corners_ned / corner_pixels of the marker style: corners 0 and 1 are the points, the
+  /// print lies to the left of the heading f (its top edge runs front to rear).
+  void marker_corners(const Vec3& f, Truth& tr) const {
+    const Vec3 down_print(f.y(), -f.x(), 0.0);  // the print's +y: left of the heading (= −right)
+    const double L = s.target.length;
+    tr.corners_ned.row(0) = tr.points_ned.row(0);
+    tr.corners_ned.row(1) = tr.points_ned.row(1);
+    tr.corners_ned.row(2) = tr.points_ned.row(1) + L * down_print.transpose();
+    tr.corners_ned.row(3) = tr.points_ned.row(0) + L * down_print.transpose();
+    tr.corners_visible = true;
+    for (int i = 0; i < 4; ++i) {
+      Vec2 uv;
+      const Status st = project(s.camera.intrinsics, tr.C_cv * (tr.corners_ned.row(i).transpose() - tr.camera_ned), &uv);
+      const bool in = st == Status::ok && uv.x() >= 0 && uv.y() >= 0 && uv.x() <= s.camera.width - 1 &&
+                      uv.y() <= s.camera.height - 1;
+      if (st == Status::ok) tr.corner_pixels.row(i) = uv.transpose();
+      tr.corners_visible = tr.corners_visible && in;
+    }
   }
 
   double capture_time(int k) const {
@@ -824,6 +869,7 @@ struct Simulator::Impl {
     TargetLevel L;
     L.texel = T.length / nL;
     if (T.style == TargetStyle::car) return make_car_level(nL, L);
+    if (T.style == TargetStyle::marker) return make_marker_level(nL, L);
     const int m = std::max(2, int(std::lround(T.marker / L.texel)));
     const int mg = std::max(1, int(std::lround(T.margin / L.texel)));
     int w = std::max(2 * m + 2 * mg, int(std::lround(T.width / L.texel)));
@@ -916,15 +962,47 @@ struct Simulator::Impl {
     return L;
   }
 
+  /// A marker (TargetSpec::marker_bits) of nL texels a side, nL a multiple of the cells, on a
+  /// white quiet zone: corner 0 (point 0, front) at column c_front, corner 1 (point 1) at c_rear,
+  /// both on row r_top; the print's x runs towards −column, its y towards −row (a 180° turn of
+  /// the texture axes, so not mirrored).
+  TargetLevel make_marker_level(int nL, TargetLevel L) const {
+    const TargetSpec& T = s.target;
+    const cv::Mat& bits = T.marker_bits;
+    const int n = bits.rows, per = nL / n;  // texels per cell
+    const int mg = int(std::lround(T.margin / L.texel));
+    const int border = 1;  // transparent frame: bilinear sampling fades the plate's edge
+    const int side = nL + 2 * mg + 2 * border;
+    const double c_rear = border + mg - 0.5, c_front = c_rear + nL, r_top = border + mg - 0.5 + nL;
+    L.col_mid = 0.5 * (c_rear + c_front);
+    L.row_mid = r_top;
+    L.gray = cv::Mat::zeros(side, side, CV_8U);
+    L.alpha = cv::Mat::zeros(side, side, CV_8U);
+    for (int i = border; i < side - border; ++i)
+      for (int j = border; j < side - border; ++j) {
+        int v = 235;  // paper
+        // Texel centres are integers, cell edges half-integers: a texel lies in one cell.
+        const double x = c_front - j, y = r_top - i;
+        if (x > 0 && x < nL && y > 0 && y < nL) v = bits.at<std::uint8_t>(int(y) / per, int(x) / per) ? 235 : 20;
+        L.gray.at<std::uint8_t>(i, j) = std::uint8_t(v);
+        L.alpha.at<std::uint8_t>(i, j) = 255;
+      }
+    return L;
+  }
+
   void build_target() {
     const double L = s.target.length;
-    // From texels of fp_min / 1.25 up to beyond fp_max · 1.25; at least 8 texels along l.
+    const int cells = s.target.style == TargetStyle::marker ? s.target.marker_bits.rows : 1;
+    // From texels of fp_min / 1.25 up to beyond fp_max · 1.25; at least 8 texels along l (a
+    // marker: a whole number of texels per cell, at least one).
+    const int min_nL = cells > 1 ? cells * std::max(1, 8 / cells) : 8;
     int prev = -1;
     for (double tx = fp_min / 1.25;; tx *= 1.25) {
-      const int nL = std::max(8, int(std::floor(L / tx)));
+      int nL = std::max(8, int(std::floor(L / tx)));
+      if (cells > 1) nL = cells * std::max(1, nL / cells);
       if (nL != prev) tgt_levels.push_back(make_target_level(nL));
       prev = nL;
-      if (tx > fp_max * 1.25 || nL == 8 || tgt_levels.size() > 40) break;
+      if (tx > fp_max * 1.25 || nL == min_nL || tgt_levels.size() > 40) break;
     }
   }
 

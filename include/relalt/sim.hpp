@@ -39,6 +39,16 @@
 //                on the centre line — the body's extreme points along its axis, where its
 //                outline crosses the axis. Not corners: along the axis they are an edge, across
 //                it only the bumper's curvature fixes them (sliding across moves l by ~δ²/2ℓ).
+//       marker   a square fiducial marker (ArUco / AprilTag) of side `length`, its cells given by
+//                the caller (`marker_bits`, e.g. relalt::marker_bitmap() of markers.hpp: the sim
+//                does not link OpenCV's contrib module), black 20 / white 235, on a white (235)
+//                quiet zone `margin` wide: the two points are its corners 0 and 1 (the top edge
+//                of the print: point 0, the front, is the print's top-left corner), the print
+//                lying to the LEFT of the heading (its top edge runs front to rear, its left
+//                edge to the left of the target's track), not mirrored seen from above. Truth::
+//                corners_ned / corner_pixels give all four corners, in the detector's order
+//                (markers.hpp: clockwise from the print's top-left). The texel ladder has a
+//                whole number of texels per cell, so cell edges are texel edges.
 //     Target textures are coverage-anti-aliased (supersampled) with the points on texel
 //     corners, so each point is exactly where its mark says.
 //   * Rendering: each image pixel's undistorted ray is intersected with the ground plane: a
@@ -97,6 +107,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -111,6 +122,8 @@ namespace relalt::sim {
 
 using RowMat22 = Eigen::Matrix<double, 2, 2, Eigen::RowMajor>;
 using RowMat23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
+using RowMat42 = Eigen::Matrix<double, 4, 2, Eigen::RowMajor>;
+using RowMat43 = Eigen::Matrix<double, 4, 3, Eigen::RowMajor>;
 using Vec4 = Eigen::Vector4d;
 
 // ---- scenario description ------------------------------------------------------------------
@@ -152,15 +165,16 @@ struct GroundSpec {
 enum class TargetMotion : std::uint8_t { stationary = 0, circle = 1, line = 2 };
 
 /// What marks the two target points (see the model above): checker saddles (corners), discs
-/// centred on them (not corners), or a car's bumper ends (not corners).
-enum class TargetStyle : std::uint8_t { checker = 0, dots = 1, car = 2 };
+/// centred on them (not corners), a car's bumper ends (not corners), or two corners of a square
+/// fiducial marker (whose four corners are all in the truth).
+enum class TargetStyle : std::uint8_t { checker = 0, dots = 1, car = 2, marker = 3 };
 
 struct TargetSpec {
   TargetStyle style = TargetStyle::checker;
   double length = 0.125;   ///< distance between the two target points [m]
   double width = 0.08;     ///< plate (car) width [m]
-  double marker = 0.02;    ///< checker: square size [m] (each marker is 2 × 2 squares); dots: disc diameter [m]; car: unused
-  double margin = 0.02;    ///< checker, dots: plate beyond the markers [m]; car: unused
+  double marker = 0.02;    ///< checker: square size [m] (each marker is 2 × 2 squares); dots: disc diameter [m]; car, marker: unused
+  double margin = 0.02;    ///< checker, dots: plate beyond the markers [m]; marker: white quiet zone [m]; car: unused
   // With margin >= marker and width >= 4 · marker the plate is point-symmetric about each saddle
   // within a radius of 2 · marker. A corner refiner is unbiased when its window stays inside one
   // square (cv::cornerSubPix winSize <= marker in pixels − 1): the outer square edges pull it.
@@ -174,6 +188,9 @@ struct TargetSpec {
   double speed = 0.04;     ///< circle/line mean speed [m/s]; circle: > 0 clockwise seen from above (north → east)
   double roughness = 0.0;  ///< relative variation of radius and speed (0 = perfect circle/line)
   double roughness_hz = 0.1;  ///< highest frequency of that variation [Hz]
+  /// style marker: the marker's cells, CV_8UC1, square, 3–64 a side, 1 = white, 0 = black, row 0
+  /// the top of the print, the black border included (relalt::marker_bitmap()); side = length.
+  cv::Mat marker_bits;
 };
 
 enum class GimbalMode : std::uint8_t { fixed = 0, track = 1 };
@@ -277,6 +294,13 @@ Scenario scenario(const std::string& name, int frames = -1, std::uint64_t seed =
 /// std::invalid_argument naming the first bad field (e.g. "target.length must be > 0").
 void validate(const Scenario& s);
 
+/// Makes the target of `s` (any preset) a square marker of side `side` [m] with the cells `bits`
+/// (TargetSpec::marker_bits; relalt::marker_bitmap() of markers.hpp gives them): style marker,
+/// length = side, a quiet zone of one cell. The motion is the preset's (the uav car drives at
+/// 10 m/s; set target.motion = stationary for a landing pad). std::invalid_argument for bad bits
+/// or a side that is not > 0.
+void set_marker_target(Scenario& s, const cv::Mat& bits, double side);
+
 // ---- per-frame records ---------------------------------------------------------------------
 
 /// One telemetry sample, as an autopilot would publish it (noisy unless the noise is zero).
@@ -313,6 +337,11 @@ struct Truth {
   RowMat22 pixels = RowMat22::Zero();  ///< exact pixels of the two points (relalt::project, with distortion)
   std::array<bool, 2> in_image{{false, false}};  ///< point projects in front of the camera, inside the image
   bool visible = false;             ///< both points in the image
+  /// style marker: the marker's four outer corners, clockwise from the print's top-left (rows 0
+  /// and 1 are the two points), NED [m] and exact pixels; NaN for the other styles.
+  RowMat43 corners_ned = RowMat43::Constant(std::numeric_limits<double>::quiet_NaN());
+  RowMat42 corner_pixels = RowMat42::Constant(std::numeric_limits<double>::quiet_NaN());
+  bool corners_visible = false;     ///< style marker: all four corners in the image
 };
 
 /// One rendered frame with what arrived alongside it.
