@@ -43,3 +43,10 @@ relalt_test(test_alloc)
 relalt_test(test_bad_input)
 relalt_test(test_overlay)
 target_link_libraries(test_overlay PRIVATE relalt::overlay)
+
+# Markers (relalt::markers, OpenCV's aruco): ViSP's AprilTag photo and benchmark (visp-images-data).
+set(RELALT_VISP_DATA_DIR "/usr/share/visp-images-data/ViSP-images" CACHE PATH
+    "ViSP's sample data (Debian package visp-images-data): the AprilTag photo with published corners")
+relalt_test(test_markers)
+target_link_libraries(test_markers PRIVATE relalt::markers)
+target_compile_definitions(test_markers PRIVATE RELALT_VISP_DATA_DIR="${RELALT_VISP_DATA_DIR}")
