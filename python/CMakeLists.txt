@@ -15,8 +15,9 @@ pybind11_add_module(_core
   src/bind_pipeline.cpp
   src/bind_io.cpp
   src/bind_overlay.cpp
+  src/bind_markers.cpp
 )
 # relalt run: video/image-folder reading and the calibration YAML (the library itself needs neither).
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
-target_link_libraries(_core PRIVATE relalt::relalt relalt::overlay relalt_warnings ${OpenCV_LIBS})
+target_link_libraries(_core PRIVATE relalt::relalt relalt::overlay relalt::markers relalt_warnings ${OpenCV_LIBS})
 install(TARGETS _core LIBRARY DESTINATION relalt COMPONENT python)

@@ -6,8 +6,10 @@ installed, ``Scenario.note`` says which), a target of known length, stationary o
 along a camera trajectory, and outputs per frame the image, its time stamp, the telemetry that
 arrived with it and the exact truth. ``TargetSpec.style`` says what marks the two target points:
 ``'checker'`` (the saddles of a 2x2 checker at each end of a plate: corners), ``'dots'`` (a disc
-centred on each point) or ``'car'`` (a car in plan view: its bumper ends on the centre line; the
-``uav`` preset). ``NoiseSpec`` degrades the image as a camera does: motion blur over
+centred on each point), ``'car'`` (a car in plan view: its bumper ends on the centre line; the
+``uav`` preset) or ``'marker'`` (an ArUco / AprilTag marker of side ``length``: the two points are
+its corners 0 and 1, ``Truth.corner_pixels`` / ``corners_ned`` give all four; ``with_marker()``
+puts one in any preset). ``NoiseSpec`` degrades the image as a camera does: motion blur over
 ``exposure`` (the mean of sub-renders; the truth is the mid-exposure pose), optical blur,
 exposure drift (gain in [1 - gain_drift, 1 + gain_drift], offset in +-offset_drift: see
 ``Truth.gain``/``offset``), pixel noise and a JPEG round trip (``jpeg_quality``).
@@ -36,6 +38,14 @@ Example::
     table = sim.truths()                      # all frames' truth as arrays
     tel = sim.telemetry_table()               # all telemetry as arrays
 
+A marker target (detected without a click by ``relalt.detect_markers``)::
+
+    sc = relalt.sim.with_marker(relalt.sim.scenario("uav", frames=60), "apriltag_36h11", id=3, side=1.5)
+    sc.target.motion = "stationary"           # a landing pad, not the preset's driving car
+    f = relalt.sim.Simulator(sc)[0]
+    d = relalt.detect_markers(f.image, "apriltag_36h11")
+    d.find(3) - f.truth.corner_pixels         # within ~0.5 px
+
 Everything is a deterministic function of (scenario, seed, frame index).
 """
 
@@ -60,6 +70,21 @@ Truth = _sim.Truth
 TruthTable = _sim.TruthTable
 scenario = _sim.scenario
 scenario_names = _sim.scenario_names
+set_marker_target = _sim.set_marker_target
+
+
+def with_marker(scenario: Scenario, dictionary: str = "apriltag_36h11", id: int = 0,
+                side: float | None = None) -> Scenario:
+    """A copy of ``scenario`` whose target is marker ``id`` of ``dictionary`` (a name of
+    ``relalt.marker_dictionaries()``), ``side`` metres a side (default: the scenario's
+    ``target.length``), on a one-cell white quiet zone; its corners 0 and 1 are the two target
+    points. The motion is the preset's. ValueError naming a bad argument."""
+    from ._core import marker_bitmap
+
+    out = scenario.copy()
+    set_marker_target(out, marker_bitmap(dictionary, id), out.target.length if side is None else side)
+    return out
+
 
 __all__ = [
     "CameraSpec",
@@ -79,4 +104,6 @@ __all__ = [
     "TruthTable",
     "scenario",
     "scenario_names",
+    "set_marker_target",
+    "with_marker",
 ]

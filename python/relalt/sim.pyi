@@ -42,7 +42,7 @@ class GroundSpec:
     def __init__(self) -> None: ...
 
 class TargetSpec:
-    style: Literal["checker", "dots", "car"]
+    style: Literal["checker", "dots", "car", "marker"]
     length: float
     width: float
     marker: float
@@ -57,6 +57,7 @@ class TargetSpec:
     speed: float
     roughness: float
     roughness_hz: float
+    marker_bits: Optional[U8]
     def __init__(self) -> None: ...
 
 class TrajectorySpec:
@@ -130,6 +131,9 @@ class Scenario:
 
 def scenario_names() -> List[str]: ...
 def scenario(name: str, frames: Optional[int] = None, seed: int = 0) -> Scenario: ...
+def set_marker_target(scenario: Scenario, bits: U8, side: Scalar) -> None: ...
+def with_marker(scenario: Scenario, dictionary: str = "apriltag_36h11", id: int = 0,
+                side: Optional[Scalar] = None) -> Scenario: ...
 
 class TelemetrySample:
     @property
@@ -194,6 +198,12 @@ class Truth:
     def in_image(self) -> Tuple[bool, bool]: ...
     @property
     def visible(self) -> bool: ...
+    @property
+    def corners_ned(self) -> F64: ...
+    @property
+    def corner_pixels(self) -> F64: ...
+    @property
+    def corners_visible(self) -> bool: ...
 
 class Frame:
     @property
@@ -227,6 +237,9 @@ class TruthTable:
     C_cv: F64
     C_bv: F64
     visible: npt.NDArray[np.bool_]
+    corner_pixels: F64
+    corners_ned: F64
+    corners_visible: npt.NDArray[np.bool_]
     def __len__(self) -> int: ...
 
 class TelemetryTable:

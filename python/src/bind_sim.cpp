@@ -31,7 +31,8 @@ template <>
 struct Names<TargetStyle> {
   static constexpr const char* field = "style";
   static std::vector<std::pair<TargetStyle, const char*>> all() {
-    return {{TargetStyle::checker, "checker"}, {TargetStyle::dots, "dots"}, {TargetStyle::car, "car"}};
+    return {{TargetStyle::checker, "checker"}, {TargetStyle::dots, "dots"}, {TargetStyle::car, "car"},
+            {TargetStyle::marker, "marker"}};
   }
 };
 template <>
@@ -99,6 +100,14 @@ cv::Mat image_from(py::handle obj, const char* name) {
   return view.clone();
 }
 
+/// TargetSpec.marker_bits from a (n, n) uint8 array (or None); the values are checked by validate().
+cv::Mat bits_from(py::handle obj) {
+  if (obj.is_none()) return cv::Mat();
+  const cv::Mat m = image_from(obj, "target.marker_bits");
+  if (m.channels() != 1) throw py::value_error("target.marker_bits must have shape (n, n)");
+  return m;
+}
+
 // ---- tables over many frames / samples ----------------------------------------------------
 
 struct TruthTable {
@@ -106,6 +115,8 @@ struct TruthTable {
       target_heading;
   py::array_t<double> pixels, points_ned, centroid_ned, velocity_ned, camera_ned, uav_ned, euler, q_vb, C_cv, C_bv;
   py::array_t<bool> visible;
+  py::array_t<double> corner_pixels, corners_ned;
+  py::array_t<bool> corners_visible;
 };
 
 TruthTable truth_table(const Simulator& sim, const std::vector<int>& idx) {
@@ -114,7 +125,7 @@ TruthTable truth_table(const Simulator& sim, const std::vector<int>& idx) {
   auto v2 = [&](py::ssize_t a) { return py::array_t<double>({n, a}); };
   auto v3 = [&](py::ssize_t a, py::ssize_t b) { return py::array_t<double>({n, a, b}); };
   TruthTable t{v1(), v1(), v1(), v1(), v1(), v1(), v1(), v1(), v3(2, 2), v3(2, 3), v2(3), v2(3), v2(3), v2(3),
-               v2(3), v2(4), v3(3, 3), v3(3, 3), py::array_t<bool>(n)};
+               v2(3), v2(4), v3(3, 3), v3(3, 3), py::array_t<bool>(n), v3(4, 2), v3(4, 3), py::array_t<bool>(n)};
   double *time = t.time.mutable_data(), *stamp = t.stamp.mutable_data(), *alt = t.altitude.mutable_data(),
          *calt = t.camera_altitude.mutable_data(), *gel = t.ground_elevation.mutable_data(),
          *az = t.gimbal_azimuth.mutable_data(), *el = t.gimbal_elevation.mutable_data(),
@@ -123,6 +134,8 @@ TruthTable truth_table(const Simulator& sim, const std::vector<int>& idx) {
          *cam = t.camera_ned.mutable_data(), *uav = t.uav_ned.mutable_data(), *eul = t.euler.mutable_data(),
          *q = t.q_vb.mutable_data(), *ccv = t.C_cv.mutable_data(), *cbv = t.C_bv.mutable_data();
   bool* vis = t.visible.mutable_data();
+  double *cpx = t.corner_pixels.mutable_data(), *cned = t.corners_ned.mutable_data();
+  bool* cvis = t.corners_visible.mutable_data();
   {
     py::gil_scoped_release nogil;
     for (py::ssize_t i = 0; i < n; ++i) {
@@ -151,6 +164,9 @@ TruthTable truth_table(const Simulator& sim, const std::vector<int>& idx) {
         cbv[9 * i + j] = r.C_bv(j / 3, j % 3);
       }
       vis[i] = r.visible;
+      for (int j = 0; j < 8; ++j) cpx[8 * i + j] = r.corner_pixels(j / 2, j % 2);
+      for (int j = 0; j < 12; ++j) cned[12 * i + j] = r.corners_ned(j / 3, j % 3);
+      cvis[i] = r.corners_visible;
     }
   }
   return t;
@@ -264,9 +280,14 @@ void bind_sim(py::module_& m) {
       .def_readwrite("radius", &TargetSpec::radius, "circle radius [m]")
       .def_readwrite("speed", &TargetSpec::speed, "[m/s]")
       .def_readwrite("roughness", &TargetSpec::roughness, "relative variation of radius and speed")
-      .def_readwrite("roughness_hz", &TargetSpec::roughness_hz, "[Hz]");
+      .def_readwrite("roughness_hz", &TargetSpec::roughness_hz, "[Hz]")
+      .def_property(
+          "marker_bits", [](const TargetSpec& t) -> py::object { return t.marker_bits.empty() ? py::none() : py::object(mat_owned(t.marker_bits.clone())); },
+          [](TargetSpec& t, py::handle a) { t.marker_bits = bits_from(a); },
+          "style 'marker': the marker's cells, uint8 (n, n), 1 = white, 0 = black, row 0 the top of the print, "
+          "the black border included (relalt.marker_bitmap()), or None");
   enum_property(tgt, "motion", &TargetSpec::motion, "'stationary', 'circle' or 'line'");
-  enum_property(tgt, "style", &TargetSpec::style, "'checker', 'dots' or 'car'");
+  enum_property(tgt, "style", &TargetSpec::style, "'checker', 'dots', 'car' or 'marker'");
 
   py::class_<TrajectorySpec> trj(sm, "TrajectorySpec",
                                  "UAV position = offset_ned + follow * target (north, east) + wander(t); smooth "
@@ -341,16 +362,19 @@ void bind_sim(py::module_& m) {
       .def("copy", [](const Scenario& s) {
         Scenario c = s;
         c.ground.image = s.ground.image.clone();
+        c.target.marker_bits = s.target.marker_bits.clone();
         return c;
       }, "A deep copy.")
       .def("__copy__", [](const Scenario& s) {
         Scenario c = s;
         c.ground.image = s.ground.image.clone();
+        c.target.marker_bits = s.target.marker_bits.clone();
         return c;
       })
       .def("__deepcopy__", [](const Scenario& s, py::dict) {
         Scenario c = s;
         c.ground.image = s.ground.image.clone();
+        c.target.marker_bits = s.target.marker_bits.clone();
         return c;
       }, py::arg("memo"))
       .def("__repr__", [](const Scenario& s) {
@@ -362,6 +386,12 @@ void bind_sim(py::module_& m) {
       });
 
   sm.def("scenario_names", &scenario_names, "Names of the presets.");
+  sm.def("set_marker_target", [](Scenario& s, py::handle bits, py::handle side) {
+    set_marker_target(s, bits_from(bits), finite_scalar(side, "side"));
+  }, py::arg("scenario"), py::arg("bits"), py::arg("side"),
+  "Make the scenario's target (in place) a square marker of side `side` [m] with cells `bits`\n"
+  "(relalt.marker_bitmap()): style 'marker', target.length = side, a one-cell quiet zone. The motion\n"
+  "is the preset's. ValueError for bad bits or side.");
   sm.def("scenario", [](const std::string& name, py::object frames, py::object seed) {
     int n = -1;
     if (!frames.is_none()) {
@@ -422,6 +452,12 @@ void bind_sim(py::module_& m) {
                              "(2, 2) exact pixels (u, v) of the two points (NaN behind the camera)")
       .def_property_readonly("in_image", [](const Truth& t) { return py::make_tuple(t.in_image[0], t.in_image[1]); })
       .def_readonly("visible", &Truth::visible, "both points inside the image")
+      .def_property_readonly("corners_ned", [](const Truth& t) { return RowMat43(t.corners_ned); },
+                             "style 'marker': (4, 3) the marker's corners clockwise from the print's top-left "
+                             "(rows 0, 1 = the two points), NED [m]; NaN for other styles")
+      .def_property_readonly("corner_pixels", [](const Truth& t) { return RowMat42(t.corner_pixels); },
+                             "style 'marker': (4, 2) exact pixels (u, v) of the corners; NaN for other styles")
+      .def_readonly("corners_visible", &Truth::corners_visible, "style 'marker': all four corners inside the image")
       .def("__repr__", [](const Truth& t) {
         std::ostringstream os;
         os << "Truth(time=" << t.time << ", altitude=" << t.altitude << ", visible=" << (t.visible ? "True" : "False") << ")";
@@ -463,6 +499,9 @@ void bind_sim(py::module_& m) {
       .def_readonly("C_cv", &TruthTable::C_cv, "(N, 3, 3)")
       .def_readonly("C_bv", &TruthTable::C_bv, "(N, 3, 3)")
       .def_readonly("visible", &TruthTable::visible, "(N,) bool")
+      .def_readonly("corner_pixels", &TruthTable::corner_pixels, "(N, 4, 2) style 'marker': corner pixels [px]")
+      .def_readonly("corners_ned", &TruthTable::corners_ned, "(N, 4, 3) style 'marker': corners, NED [m]")
+      .def_readonly("corners_visible", &TruthTable::corners_visible, "(N,) bool, style 'marker'")
       .def("__len__", [](const TruthTable& t) { return t.time.size(); });
 
   py::class_<TelemetryTable>(sm, "TelemetryTable", "Telemetry samples as arrays (first axis: sample).")

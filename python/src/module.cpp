@@ -13,6 +13,7 @@ void bind_tracker(pybind11::module_& m);
 void bind_pipeline(pybind11::module_& m);
 void bind_io(pybind11::module_& m);
 void bind_overlay(pybind11::module_& m);
+void bind_markers(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -27,4 +28,5 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_pipeline(m);
   relalt::bind::bind_io(m);
   relalt::bind::bind_overlay(m);
+  relalt::bind::bind_markers(m);
 }

@@ -1,0 +1,163 @@
+// Bindings of the markers room: relalt.detect_markers, MarkerDetection, marker_bitmap and the
+// dictionary names (relalt::markers, OpenCV's aruco).
+#include <pybind11/stl.h>
+
+#include <sstream>
+#include <string>
+
+#include "common.hpp"
+#include "image.hpp"
+#include "relalt/markers.hpp"
+
+namespace relalt::bind {
+
+namespace {
+
+std::string str_arg(py::handle v, const char* name) {
+  if (!py::isinstance<py::str>(v)) throw py::type_error(std::string(name) + " must be a str");
+  return v.cast<std::string>();
+}
+
+bool bool_arg(py::handle v, const char* name) {
+  if (!py::isinstance<py::bool_>(v) && !py::isinstance(v, py::module_::import("numpy").attr("bool_")))
+    throw py::type_error(std::string(name) + " must be a bool");
+  return v.cast<bool>();
+}
+
+int int_arg(py::handle v, const char* name) {
+  if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__index__"))
+    throw py::type_error(std::string(name) + " must be an int");
+  const long long x = v.attr("__index__")().cast<long long>();
+  if (x < -(1LL << 30) || x > (1LL << 30)) throw py::value_error(std::string(name) + " is out of range");
+  return static_cast<int>(x);
+}
+
+/// A dictionary name relalt knows, else ValueError naming `dictionary` with the known names.
+std::string dictionary_arg(py::handle v) {
+  const std::string d = str_arg(v, "dictionary");
+  if (marker_dictionary_size(d) == 0) {
+    std::string known;
+    for (const std::string& n : marker_dictionaries()) known += (known.empty() ? "" : ", ") + n;
+    throw py::value_error("dictionary '" + d + "' is not a marker dictionary (known: " + known + ")");
+  }
+  return d;
+}
+
+CornerRefinement refinement_arg(py::handle v) {
+  const std::string s = str_arg(v, "refinement");
+  for (CornerRefinement r : {CornerRefinement::none, CornerRefinement::subpix, CornerRefinement::contour,
+                             CornerRefinement::apriltag})
+    if (s == to_string(r)) return r;
+  throw py::value_error("refinement must be 'none', 'subpix', 'contour' or 'apriltag', got '" + s + "'");
+}
+
+py::array_t<double> corners_array(const Marker& m) {
+  py::array_t<double> a({py::ssize_t(4), py::ssize_t(2)});
+  auto v = a.mutable_unchecked<2>();
+  for (py::ssize_t k = 0; k < 4; ++k) {
+    v(k, 0) = m.corners[std::size_t(k)].x();
+    v(k, 1) = m.corners[std::size_t(k)].y();
+  }
+  return a;
+}
+
+}  // namespace
+
+void bind_markers(py::module_& m) {
+  py::class_<MarkerDetection>(m, "MarkerDetection",
+                              "The markers of one dictionary found in an image (relalt.detect_markers).\n\n"
+                              "Corners are the four outer corners of each marker's black border, (u, v) pixels "
+                              "with the origin at the centre of the top-left pixel, clockwise in the image from "
+                              "the top-left corner of the marker as printed. Markers are sorted by id.")
+      .def_readonly("status", &MarkerDetection::status, "relalt.Status: ok, or marker_not_found when there is none")
+      .def_readonly("message", &MarkerDetection::message, "empty when ok, else why not")
+      .def_property_readonly("ids", [](const MarkerDetection& d) {
+        py::array_t<std::int64_t> a(py::ssize_t(d.markers.size()));
+        auto v = a.mutable_unchecked<1>();
+        for (py::ssize_t i = 0; i < v.shape(0); ++i) v(i) = d.markers[std::size_t(i)].id;
+        return a;
+      }, "(n,) int64 marker ids")
+      .def_property_readonly("corners", [](const MarkerDetection& d) {
+        py::array_t<double> a({py::ssize_t(d.markers.size()), py::ssize_t(4), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<3>();
+        for (py::ssize_t i = 0; i < v.shape(0); ++i)
+          for (py::ssize_t k = 0; k < 4; ++k) {
+            v(i, k, 0) = d.markers[std::size_t(i)].corners[std::size_t(k)].x();
+            v(i, k, 1) = d.markers[std::size_t(i)].corners[std::size_t(k)].y();
+          }
+        return a;
+      }, "(n, 4, 2) float64 corners (u, v) [px]")
+      .def_property_readonly("refinements", [](const MarkerDetection& d) {
+        std::vector<std::string> r;
+        for (const Marker& x : d.markers) r.emplace_back(to_string(x.refinement));
+        return r;
+      }, "the refinement that gave each marker's corners ('apriltag', or 'contour' from the fallback pass)")
+      .def("find", [](const MarkerDetection& d, py::handle id) -> py::object {
+        const Marker* x = d.find(int_arg(id, "id"));
+        return x == nullptr ? py::object(py::none()) : py::object(corners_array(*x));
+      }, py::arg("id"), "(4, 2) corners of the first marker with this id, or None")
+      .def("__len__", [](const MarkerDetection& d) { return d.markers.size(); })
+      .def("__repr__", [](const MarkerDetection& d) {
+        std::ostringstream os;
+        os << "MarkerDetection(" << to_string(d.status) << ", ids=[";
+        for (std::size_t i = 0; i < d.markers.size(); ++i) os << (i ? ", " : "") << d.markers[i].id;
+        os << "])";
+        return os.str();
+      });
+
+  m.def("detect_markers", [](py::handle image, py::handle dictionary, py::handle refinement,
+                             py::handle contour_fallback, py::handle subpix_window, py::handle min_side,
+                             py::handle detect_inverted) {
+    py::array keep;
+    const cv::Mat frame = image_view(image, "image", &keep);
+    const std::string dict = dictionary_arg(dictionary);
+    MarkerOptions o;
+    o.refinement = refinement_arg(refinement);
+    o.contour_fallback = bool_arg(contour_fallback, "contour_fallback");
+    o.subpix_window = int_arg(subpix_window, "subpix_window");
+    o.min_side = finite_scalar(min_side, "min_side");
+    o.detect_inverted = bool_arg(detect_inverted, "detect_inverted");
+    if (const char* bad = describe_marker_options(o); *bad) throw py::value_error(bad);
+    MarkerDetection d;
+    {
+      py::gil_scoped_release nogil;
+      d = detect_markers(frame, dict, o);
+    }
+    // The arguments were checked above: any other status is a failure inside OpenCV.
+    if (d.status != Status::ok && d.status != Status::marker_not_found) throw py::value_error(d.message);
+    return d;
+  }, py::arg("image"), py::arg("dictionary") = "apriltag_36h11", py::kw_only(), py::arg("refinement") = "apriltag",
+  py::arg("contour_fallback") = true, py::arg("subpix_window") = 5, py::arg("min_side") = 10.0,
+  py::arg("detect_inverted") = false,
+  "ArUco / AprilTag markers of `dictionary` in a uint8 image ((H, W) grey or (H, W, 3) BGR): a\n"
+  "MarkerDetection with ids (n,), corners (n, 4, 2) float64 and find(id). No marker is not an error\n"
+  "(status marker_not_found, n = 0); bad arguments raise TypeError/ValueError naming them.\n\n"
+  "refinement: 'apriltag' (default, the most accurate: 0.17 px mean on ViSP's AprilTag photo, shifted\n"
+  "to the pixel-centre convention), 'contour', 'subpix' or 'none'; contour_fallback: with 'apriltag',\n"
+  "a contour pass when apriltag finds nothing (it misses markers under ~25 px); subpix_window: half\n"
+  "window [px] of 'subpix'; min_side: smallest marker side looked for [px]; detect_inverted: also\n"
+  "white-on-black markers. See docs/markers.md for the measured accuracy of each.");
+
+  m.def("marker_bitmap", [](py::handle dictionary, py::handle id) {
+    const std::string dict = dictionary_arg(dictionary);
+    const int i = int_arg(id, "id");
+    const int n = marker_dictionary_size(dict);
+    if (i < 0 || i >= n)
+      throw py::value_error("id must be in [0, " + std::to_string(n) + ") for " + dict + ", got " + std::to_string(i));
+    cv::Mat bits;
+    if (marker_bitmap(dict, i, bits) != Status::ok) throw py::value_error("no bitmap for " + dict + " id " + std::to_string(i));
+    py::array_t<std::uint8_t> a({py::ssize_t(bits.rows), py::ssize_t(bits.cols)});
+    auto v = a.mutable_unchecked<2>();
+    for (int r = 0; r < bits.rows; ++r)
+      for (int c = 0; c < bits.cols; ++c) v(r, c) = bits.at<std::uint8_t>(r, c);
+    return a;
+  }, py::arg("dictionary"), py::arg("id"),
+  "The cells of marker `id`: (n + 2, n + 2) uint8, 1 = white, 0 = black, row 0 the top of the print,\n"
+  "the black border included (the sim's TargetSpec.marker_bits).");
+
+  m.def("marker_dictionaries", &marker_dictionaries, "The dictionary names detect_markers takes.");
+  m.def("marker_dictionary_size", [](py::handle dictionary) { return marker_dictionary_size(dictionary_arg(dictionary)); },
+        py::arg("dictionary"), "Number of markers (ids 0 .. n - 1) in a dictionary.");
+}
+
+}  // namespace relalt::bind
