@@ -20,6 +20,7 @@ cmake -S "$ROOT/examples/consumer" -B "$BUILD/consumer" -G Ninja -DCMAKE_PREFIX_
 cmake --build "$BUILD/consumer" >/dev/null
 "$BUILD/consumer/relalt_consumer"
 "$BUILD/consumer/relalt_consumer_overlay"
+"$BUILD/consumer/relalt_consumer_markers"
 
 if [ -x "$BUILD/bench/relalt_bench" ]; then
   echo "[test] benchmark smoke run"
