@@ -17,29 +17,29 @@
 //     The marker needs a white quiet zone around it (≥ 1 cell) to be found.
 //   Frames: 8-bit, 1 channel (grey) or 3 channels (BGR, converted to grey), any size.
 //
-// Corner refinement, measured (the figures: `ctest --test-dir build/test -R MarkerFigures
-// --output-on-failure -V`, which prints them; docs/markers.md has the tables). Mean / max corner
-// error in px, in the convention above:
-//                          real photo (12 tags)   rendered, 30–200 px      found (rendered)
-//     none                 0.82 / 1.96            0.60–0.78 / 2.1          from ~14 px
-//     subpix (window 5)    0.81 / 4.15            0.19–0.40 / 1.2          from ~14 px
-//     contour              0.69 / 1.08            0.26–0.71 / 0.96         from ~14 px
-//     apriltag (raw)       0.61 / 0.95            0.65 / 1.05              from ~25 px
-//     apriltag (default)   0.17 / 0.39            0.06–0.12 / 0.50         from ~25 px
-//   Real photo: ViSP's AprilTag.pgm (visp-images-data), against the published corners of its 12
-//   tags, which are in AprilTag's pixel convention (pixel centres at +0.5: AprilRobotics/apriltag
-//   issue #121) and are compared here after −0.5 px in u and v. Rendered: apriltag_36h11 markers
-//   warped by seeded homographies (cv::warpPerspective, 4× supersampled), Gaussian blur σ 0.8 px
-//   and noise σ 2 gray levels; corners exact.
-//   The default, apriltag: OpenCV's AprilTag 2 quad fit (CORNER_REFINE_APRILTAG) has the same
-//   +0.5 px convention as the AprilTag library, so detect_markers() subtracts 0.5 px in u and v;
-//   what remains is a bias of ≈ −0.04 px (rendered; the library's edge refinement: apriltag
-//   issues #334, #345). Its drawbacks: it misses markers under ~25 px a side, and it is the
-//   slowest (≈ 70 ms vs ≈ 11 ms for contour on the 640×480 photo, 2 shared cores): when it finds
-//   nothing, a contour pass follows (MarkerOptions::contour_fallback), and Marker::refinement
-//   says which method gave a marker. none and contour sit ≈ 0.5 px inside the border (they trace
-//   the dark pixels' contour); subpix (cv::cornerSubPix on a fixed window) is pulled by the code
-//   cells when the window is larger than a cell (4 px off on the photo).
+// Corner refinement, measured (printed by `ctest --test-dir build/test -R MarkerFigures -V`;
+// docs/markers.md has the details). Mean / max corner error [px] in the convention above:
+//                          real photo, 12 tags    rendered, 28–200 px    photo 640×480
+//     none                 0.82 / 1.96            0.66 / 1.61            14–21 ms
+//     subpix (window 5)    0.88 / 4.65            0.27 / 1.32            13–17 ms
+//     contour              0.69 / 1.08            0.50 / 0.98            11–16 ms
+//     apriltag, OpenCV's   0.62 / 0.95            0.66 / 0.96            70–130 ms
+//     apriltag (default)   0.17 / 0.39            0.09 / 0.36            70–130 ms
+//   Real photo: ViSP's AprilTag.pgm (visp-images-data) against the published corners of its 12
+//   tags, which are in the AprilTag library's pixel convention (pixel centres at +0.5:
+//   AprilRobotics/apriltag issue #121), compared after −0.5 px in u and v. Rendered:
+//   apriltag_36h11 drawn by cv::aruco, warped by seeded homographies (tilt ≤ 50°, 4× supersampled
+//   cv::warpPerspective), blur σ 0.8 px, noise σ 2; corners exact. Every method found every
+//   rendered marker from 28 px a side, none at 20 px or less.
+//   The default, apriltag (CORNER_REFINE_APRILTAG, OpenCV's AprilTag 2 quad fit), keeps the
+//   AprilTag convention: its raw corners are (+0.47, +0.46) px off on the rendered markers, so
+//   detect_markers() subtracts 0.5 px in u and v (a residual (−0.03, −0.04) px: the library's
+//   edge refinement, apriltag issues #334, #345). It is the slowest (470 ms on a 1920×1080 frame,
+//   2 shared cores) and misses small markers the others find (sharp, 18–24 px: 3 of 12, where a
+//   contour pass finds 8 more within 0.5 px): when it finds none at all, a contour pass follows
+//   (MarkerOptions::contour_fallback); Marker::refinement says which method gave a marker. none
+//   and contour trace the dark pixels (≈ 0.5 px inside the border); subpix's fixed window is
+//   pulled by the code cells of small markers (4.6 px off on the photo).
 //
 // Errors: a MarkerDetection's status, never an exception or a crash: unknown_dictionary for a
 // dictionary name OpenCV does not have, marker_not_found when no marker is in the frame (and for
@@ -75,7 +75,7 @@ const char* to_string(CornerRefinement r) noexcept;
 struct MarkerOptions {
   CornerRefinement refinement = CornerRefinement::apriltag;
   /// refinement == apriltag: when it finds no marker at all, detect again with contour (which
-  /// finds markers down to ~14 px); Marker::refinement says which gave each marker.
+  /// finds smaller markers; see the header comment); Marker::refinement says which gave each.
   bool contour_fallback = true;
   int subpix_window = 5;        ///< subpix: half-size of the window [px], [1, 64]
   double min_side = 10.0;       ///< smallest marker side looked for [px], [4, 100000]

@@ -67,19 +67,30 @@ std::map<int, Corners> benchmark_corners(const std::string& family) {
   return out;
 }
 
-/// Mean and max of corner errors [px].
+/// Mean and max of corner errors [px], and their mean signed offset (a translation).
 struct ErrorStats {
   int n = 0;
   double sum = 0, max = 0;
+  Vec2 offset_sum = Vec2::Zero();
   void add(double e) {
     ++n;
     sum += e;
     max = std::max(max, e);
   }
   void add(const Corners& a, const Corners& b, const Vec2& shift = Vec2::Zero()) {
-    for (std::size_t k = 0; k < 4; ++k) add((a[k] + shift - b[k]).norm());
+    for (std::size_t k = 0; k < 4; ++k) {
+      add((a[k] + shift - b[k]).norm());
+      offset_sum += a[k] + shift - b[k];
+    }
+  }
+  void merge(const ErrorStats& o) {
+    n += o.n;
+    sum += o.sum;
+    max = std::max(max, o.max);
+    offset_sum += o.offset_sum;
   }
   double mean() const { return n ? sum / n : std::numeric_limits<double>::quiet_NaN(); }
+  Vec2 offset() const { return offset_sum / std::max(n, 1); }
 };
 
 /// Errors of every detected marker against `truth` (an id missing from `truth` is a failure).
@@ -332,9 +343,7 @@ TEST(MarkersRendered, DefaultCornersAreSubPixelAtManyPosesAndSizes) {
                 kPoses, s.mean(), s.max);
     if (side >= 28) {
       EXPECT_EQ(found, kPoses) << "side " << side;
-      large.sum += s.sum;
-      large.n += s.n;
-      large.max = std::max(large.max, s.max);
+      large.merge(s);
     } else if (found > 0) {
       EXPECT_LT(s.max, 1.0) << "side " << side;
     }
@@ -454,16 +463,13 @@ TEST(MarkerFigures, RefinementMethodsOnThePhotoAndRenderedMarkers) {
       ErrorStats s;
       const bool ok = found_rendered(r, rendered_detection(i, method), s, shift);
       found[r.side] += ok;
-      if (ok && r.side >= 28) {
-        rendered_err[m].sum += s.sum;
-        rendered_err[m].n += s.n;
-        rendered_err[m].max = std::max(rendered_err[m].max, s.max);
-      }
+      if (ok && r.side >= 28) rendered_err[m].merge(s);
     }
     std::printf("[markers] %-15s %5.0f ms  %.3f / %.3f   %.3f / %.3f     ", raw ? "apriltag (raw)" : kMethodNames[m],
                 tm.getTimeMilli(), photo_err[m].mean(), photo_err[m].max, rendered_err[m].mean(), rendered_err[m].max);
     for (double side : kSizes) std::printf(" %d/%d", found[side], kPoses);
-    std::printf("\n");
+    std::printf("   mean offset (du, dv): photo (%+.2f, %+.2f), rendered (%+.2f, %+.2f)\n", photo_err[m].offset().x(),
+                photo_err[m].offset().y(), rendered_err[m].offset().x(), rendered_err[m].offset().y());
   }
   for (int m : {kNone, kSubpix, kContour, kMethods}) {
     EXPECT_LT(photo_err[kApriltag].mean(), photo_err[m].mean()) << m;
