@@ -14,6 +14,7 @@ void bind_tracker(pybind11::module_& m);
 void bind_pipeline(pybind11::module_& m);
 void bind_io(pybind11::module_& m);
 void bind_overlay(pybind11::module_& m);
+void bind_markers(pybind11::module_& m);
 }  // namespace relalt::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -29,4 +30,5 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_pipeline(m);
   relalt::bind::bind_io(m);
   relalt::bind::bind_overlay(m);
+  relalt::bind::bind_markers(m);
 }

@@ -1,0 +1,122 @@
+// relalt/markers.hpp — ArUco and AprilTag markers found in a frame, each with its id and four
+// sub-pixel corners (room "markers", issue 11), so that a target is acquired without a click.
+//
+// OpenCV's aruco module (OpenCV 4.6, Debian's libopencv-contrib-dev) does the detection. Library
+// target relalt::markers (it links opencv_aruco, which the flight library relalt::relalt does
+// not); not included by relalt.hpp. marker_bitmap() gives the simulator (sim.hpp, style marker)
+// its cells, so the simulator itself stays free of the contrib module.
+//
+// Conventions
+//   Pixels (u, v): u right, v down, origin at the CENTRE of the top-left pixel (OpenCV, DESIGN §1).
+//   Corners: the four OUTER corners of the marker's black border, in OpenCV's order: clockwise
+//     as seen in the image, starting at the top-left corner of the marker as printed (0 top-left,
+//     1 top-right, 2 bottom-right, 3 bottom-left of the printed marker, wherever the marker is
+//     turned in the image). The side between corners 0 and 1 is the top of the print.
+//   Bitmaps (marker_bitmap): (n + 2) × (n + 2) cells, CV_8UC1, 1 = white and 0 = black, row 0 the
+//     top of the print, including the one-cell black border (n = the dictionary's bits per side).
+//     The marker needs a white quiet zone around it (≥ 1 cell) to be found.
+//   Frames: 8-bit, 1 channel (grey) or 3 channels (BGR, converted to grey), any size.
+//
+// Corner refinement, measured (printed by `ctest --test-dir build/test -R MarkerFigures -V`;
+// docs/markers.md has the details). Mean / max corner error [px] in the convention above:
+//                          real photo, 12 tags    rendered, 28–200 px    photo 640×480
+//     none                 0.82 / 1.96            0.66 / 1.61            14–21 ms
+//     subpix (window 5)    0.88 / 4.65            0.27 / 1.32            13–17 ms
+//     contour              0.69 / 1.08            0.50 / 0.98            11–16 ms
+//     apriltag, OpenCV's   0.62 / 0.95            0.66 / 0.96            70–130 ms
+//     apriltag (default)   0.17 / 0.39            0.09 / 0.36            70–130 ms
+//   Real photo: ViSP's AprilTag.pgm (visp-images-data) against the published corners of its 12
+//   tags, which are in the AprilTag library's pixel convention (pixel centres at +0.5:
+//   AprilRobotics/apriltag issue #121), compared after −0.5 px in u and v. Rendered:
+//   apriltag_36h11 drawn by cv::aruco, warped by seeded homographies (tilt ≤ 50°, 4× supersampled
+//   cv::warpPerspective), blur σ 0.8 px, noise σ 2; corners exact. Every method found every
+//   rendered marker from 28 px a side, none at 20 px or less.
+//   The default, apriltag (CORNER_REFINE_APRILTAG, OpenCV's AprilTag 2 quad fit), keeps the
+//   AprilTag convention: its raw corners are (+0.47, +0.46) px off on the rendered markers, so
+//   detect_markers() subtracts 0.5 px in u and v (a residual (−0.03, −0.04) px: the library's
+//   edge refinement, apriltag issues #334, #345). It is the slowest (470 ms on a 1920×1080 frame,
+//   2 shared cores) and misses small markers the others find (sharp, 18–24 px: 3 of 12, where a
+//   contour pass finds 8 more within 0.5 px): when it finds none at all, a contour pass follows
+//   (MarkerOptions::contour_fallback); Marker::refinement says which method gave a marker. none
+//   and contour trace the dark pixels (≈ 0.5 px inside the border); subpix's fixed window is
+//   pulled by the code cells of small markers (4.6 px off on the photo).
+//
+// Errors: a MarkerDetection's status, never an exception or a crash: unknown_dictionary for a
+// dictionary name OpenCV does not have, marker_not_found when no marker is in the frame (and for
+// find() of an absent id, which returns nullptr), non_finite_input for an empty frame, a frame
+// that is not CV_8UC1/CV_8UC3, or options out of range; `message` says what, in words.
+// Cost: detection allocates (OpenCV's candidate lists); it is not for every frame of a flight
+// program: detect once, then track the corners (tracker.hpp), re-detect every N frames.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "relalt/frames.hpp"
+#include "relalt/status.hpp"
+
+namespace relalt {
+
+/// How the corners are refined after a marker is found (OpenCV's cornerRefinementMethod).
+enum class CornerRefinement : std::uint8_t {
+  none = 0,  ///< the polygon through the contour's pixels
+  subpix,    ///< cv::cornerSubPix in a (2·subpix_window + 1)² window
+  contour,   ///< lines fitted to the contour's pixels
+  apriltag,  ///< AprilTag 2 quad detection and fit (the default; corrected to the pixel convention)
+};
+
+/// Stable snake_case name, e.g. "apriltag".
+const char* to_string(CornerRefinement r) noexcept;
+
+struct MarkerOptions {
+  CornerRefinement refinement = CornerRefinement::apriltag;
+  /// refinement == apriltag: when it finds no marker at all, detect again with contour (which
+  /// finds smaller markers; see the header comment); Marker::refinement says which gave each.
+  bool contour_fallback = true;
+  int subpix_window = 5;        ///< subpix: half-size of the window [px], [1, 64]
+  double min_side = 10.0;       ///< smallest marker side looked for [px], [4, 100000]
+  bool detect_inverted = false; ///< also find markers printed white-on-black
+};
+
+/// Empty when valid, else the first bad field and its range.
+const char* describe_marker_options(const MarkerOptions& o) noexcept;
+
+/// One marker found in a frame.
+struct Marker {
+  int id = -1;                       ///< its index in the dictionary
+  std::array<Vec2, 4> corners{};     ///< (u, v) [px], the order of the header comment
+  CornerRefinement refinement = CornerRefinement::none;  ///< the method that gave the corners
+  /// Mean of the four sides [px].
+  double side() const noexcept;
+};
+
+/// All the markers of one dictionary found in a frame.
+struct MarkerDetection {
+  Status status = Status::marker_not_found;  ///< ok when at least one marker was found
+  std::string message;                       ///< empty when ok, else why not, in words
+  std::vector<Marker> markers;               ///< sorted by id (equal ids in detection order)
+  /// The first marker with this id, or nullptr.
+  const Marker* find(int id) const noexcept;
+};
+
+/// The markers of `dictionary` (see marker_dictionaries()) in an 8-bit grey or BGR frame.
+MarkerDetection detect_markers(const cv::Mat& frame, const std::string& dictionary,
+                               const MarkerOptions& options = {}) noexcept;
+
+/// The dictionary names: "aruco_4x4_50" ... "aruco_7x7_1000", "aruco_original", "apriltag_16h5",
+/// "apriltag_25h9", "apriltag_36h10", "apriltag_36h11". Names are matched case-insensitively, and
+/// OpenCV's own names are accepted too ("DICT_4X4_50", "DICT_APRILTAG_36h11").
+std::vector<std::string> marker_dictionaries();
+
+/// Number of markers (ids 0 .. n − 1) in `dictionary`, or 0 for an unknown name.
+int marker_dictionary_size(const std::string& dictionary) noexcept;
+
+/// The cells of marker `id` (see the header comment) into `bits`. unknown_dictionary, or
+/// non_finite_input for an id outside [0, marker_dictionary_size()); `bits` is then empty.
+Status marker_bitmap(const std::string& dictionary, int id, cv::Mat& bits) noexcept;
+
+}  // namespace relalt
