@@ -195,4 +195,16 @@ Status marker_bitmap(const std::string& dictionary, int id, cv::Mat& bits) noexc
   }
 }
 
+PointDetector marker_detector(const std::string& dictionary, int id, const MarkerOptions& options) {
+  return [dictionary, id, options](const cv::Mat& frame, Vec2* points, int n) -> Status {
+    if (n != 4) return Status::bad_shape;
+    const MarkerDetection d = detect_markers(frame, dictionary, options);
+    if (d.status != Status::ok) return d.status;
+    const Marker* m = d.find(id);
+    if (m == nullptr) return Status::marker_not_found;
+    for (int i = 0; i < 4; ++i) points[i] = m->corners[static_cast<std::size_t>(i)];
+    return Status::ok;
+  };
+}
+
 }  // namespace relalt

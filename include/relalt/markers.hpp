@@ -57,6 +57,7 @@
 #include <vector>
 
 #include "relalt/frames.hpp"
+#include "relalt/pipeline.hpp"
 #include "relalt/status.hpp"
 
 namespace relalt {
@@ -118,5 +119,11 @@ int marker_dictionary_size(const std::string& dictionary) noexcept;
 /// The cells of marker `id` (see the header comment) into `bits`. unknown_dictionary, or
 /// non_finite_input for an id outside [0, marker_dictionary_size()); `bits` is then empty.
 Status marker_bitmap(const std::string& dictionary, int id, cv::Mat& bits) noexcept;
+
+/// A PointDetector for Pipeline (pipeline.hpp, known shape: KnownShape::square(side)): the four
+/// corners of marker `id` of `dictionary`, in the order above. It returns unknown_dictionary,
+/// marker_not_found (the marker is not in the frame), bad_shape (the pipeline's shape has not 4
+/// points), or detect_markers()'s status for a bad frame.
+PointDetector marker_detector(const std::string& dictionary, int id, const MarkerOptions& options = {});
 
 }  // namespace relalt

@@ -12,6 +12,7 @@
 #include "image.hpp"
 #include "shape_arg.hpp"
 #include "track_error.hpp"
+#include "relalt/markers.hpp"
 #include "relalt/pipeline.hpp"
 
 namespace relalt::bind {
@@ -368,6 +369,29 @@ void bind_pipeline(py::module_& m) {
       }, py::arg("t"), py::arg("image"),
       "Find the target with the detector (set_marker) in image and start there. status not_detected "
       "(detect_status says why) when it is not in this image: try the next one.")
+      .def("set_marker", [](PyPipeline& self, py::handle dictionary, py::handle id, const std::string& refinement) {
+        if (!self.p->has_shape() || self.p->shape().n_points != 4)
+          throw py::value_error("set_marker: the Pipeline's shape must be the marker's 4 corners (shape=[[0, 0], [s, 0], [s, s], [0, s]])");
+        if (!py::isinstance<py::str>(dictionary)) throw py::type_error("dictionary must be a str");
+        const std::string dict = dictionary.cast<std::string>();
+        const int size = marker_dictionary_size(dict);
+        if (size == 0) throw py::value_error("dictionary: unknown marker dictionary '" + dict + "' (relalt.marker_dictionaries())");
+        if (py::isinstance<py::bool_>(id) || !py::hasattr(id, "__index__")) throw py::type_error("id must be an int");
+        const long long i = id.attr("__index__")().cast<long long>();
+        if (i < 0 || i >= size)
+          throw py::value_error("id must be in [0, " + std::to_string(size) + ") for " + dict + ", got " + std::to_string(i));
+        MarkerOptions o;
+        if (refinement == "apriltag") o.refinement = CornerRefinement::apriltag;
+        else if (refinement == "contour") o.refinement = CornerRefinement::contour;
+        else if (refinement == "subpix") o.refinement = CornerRefinement::subpix;
+        else if (refinement == "none") o.refinement = CornerRefinement::none;
+        else throw py::value_error("refinement must be 'apriltag', 'contour', 'subpix' or 'none', got '" + refinement + "'");
+        self.p->set_detector(marker_detector(dict, static_cast<int>(i), o));
+        self.has_detector = true;
+      }, py::arg("dictionary"), py::arg("id"), py::kw_only(), py::arg("refinement") = "apriltag",
+      "Find the target as marker `id` of `dictionary` (relalt.detect_markers): start_detect() starts on it, "
+      "and process() finds it again every redetect_every frames, when a corner is lost and after an "
+      "inconsistent frame. Corner order: the shape's, top-left, top-right, bottom-right, bottom-left.")
       .def_property_readonly("n_points", [](const PyPipeline& self) { return self.p->has_shape() ? self.p->shape().n_points : 2; })
       .def("reset", [](PyPipeline& self) { self.p->reset(); }, "Forget the track and the filter (telemetry is kept).")
       .def_property_readonly("started", [](const PyPipeline& self) { return self.p->started(); })
