@@ -124,6 +124,50 @@ def estimate_from_bearings(bearings: ArrayLike, C_cv: ArrayLike, length: Scalar,
 def estimate_batch(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, length: Union[Scalar, ArrayLike],
                    camera_ned: Optional[ArrayLike] = None,
                    plane_normal_ned: ArrayLike = (0, 0, 1)) -> BatchEstimate: ...
+class ShapeEstimate:
+    status: Status
+    ok: bool
+    altitude: float
+    altitude_sigma: float
+    points_ned: F64
+    centroid_ned: F64
+    centroid_cov: F64
+    output_cov: F64
+    point_covs: F64
+    residuals: F64
+    rms_relative_residual: float
+    chi2: float
+    dof: int
+    p_value: float
+    n_points: int
+    n_pairs: int
+
+class ShapeBatch:
+    status: npt.NDArray[np.uint8]
+    altitude: F64
+    altitude_sigma: F64
+    points_ned: F64
+    centroid_ned: F64
+    centroid_cov: F64
+    chi2: F64
+    dof: npt.NDArray[np.int32]
+    p_value: F64
+    ok: npt.NDArray[np.bool_]
+
+def estimate_shape(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, shape: Optional[ArrayLike] = None, *,
+                   distances: Optional[ArrayLike] = None, camera_ned: ArrayLike = (0, 0, 0),
+                   plane_normal_ned: ArrayLike = (0, 0, 1), pixel_sigma: Optional[ArrayLike] = None,
+                   pixel_cov: Optional[ArrayLike] = None, attitude_cov: Optional[ArrayLike] = None,
+                   angle_sigmas: Optional[ArrayLike] = None, angles: Optional[ArrayLike] = None,
+                   length_sigma: Optional[Scalar] = None, scale_sigma: Optional[Scalar] = None,
+                   camera_cov: Optional[ArrayLike] = None, min_p_value: Scalar = 0.0) -> ShapeEstimate: ...
+def estimate_shape_batch(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, shape: Optional[ArrayLike] = None, *,
+                         distances: Optional[ArrayLike] = None, camera_ned: Optional[ArrayLike] = None,
+                         plane_normal_ned: ArrayLike = (0, 0, 1), pixel_sigma: Optional[ArrayLike] = None,
+                         pixel_cov: Optional[ArrayLike] = None, attitude_cov: Optional[ArrayLike] = None,
+                         angle_sigmas: Optional[ArrayLike] = None, angles: Optional[ArrayLike] = None,
+                         length_sigma: Optional[Scalar] = None, scale_sigma: Optional[Scalar] = None,
+                         camera_cov: Optional[ArrayLike] = None) -> ShapeBatch: ...
 def localize_flat(pixel: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, altitude: Scalar,
                   camera_ned: ArrayLike = (0, 0, 0), plane_normal_ned: ArrayLike = (0, 0, 1)) -> F64: ...
 def ground_elevation(camera_altitude: Scalar, altitude: Scalar) -> float: ...
@@ -433,8 +477,19 @@ class PipelineStatus(enum.IntEnum):
     estimate_failed = 5
     rejected = 6
     bad_input = 7
+    inconsistent = 8
+    not_detected = 9
 
 class PipelineResult:
+    n_points: int
+    shape_points: F64
+    shape_states: Tuple[PointState, ...]
+    shape_points_ned: F64
+    chi2: float
+    dof: int
+    p_value: float
+    detect_status: Status
+    detected: bool
     @property
     def status(self) -> PipelineStatus: ...
     @property
@@ -495,14 +550,20 @@ class PipelineResult:
     def has_estimate(self) -> bool: ...
 
 class Pipeline:
-    def __init__(self, intrinsics: Intrinsics, length: Scalar, *, tracker: Optional[TrackerOptions] = None,
+    def __init__(self, intrinsics: Intrinsics, length: Optional[Scalar] = None, *, tracker: Optional[TrackerOptions] = None,
                  latency: Scalar = 0.0, max_gap: Scalar = 0.5, telemetry_capacity: int = 2048,
                  pixel_sigma: Scalar = 0.3, attitude_sigma: Scalar = 0.0, gimbal_sigma: Scalar = 0.0,
                  length_sigma: Scalar = 0.0, position_sigma: Scalar = 0.0, altitude_sigma: Scalar = 0.0,
                  accel_psd: Scalar = 0.05, initial_velocity_sigma: Scalar = 3.0, gate: Scalar = 11.345,
                  max_rejections: int = 5, timeout: Scalar = 2.0, ground_psd: Scalar = 0.05,
                  ground_gate: Scalar = 6.635, mount: str = "opencv", lever_body: ArrayLike = (0, 0, 0),
-                 lever_gimbal: ArrayLike = (0, 0, 0), plane_normal: ArrayLike = (0, 0, 1)) -> None: ...
+                 lever_gimbal: ArrayLike = (0, 0, 0), plane_normal: ArrayLike = (0, 0, 1),
+                 shape: Optional[ArrayLike] = None, distances: Optional[ArrayLike] = None,
+                 scale_sigma: Scalar = 0.0, min_p_value: Scalar = 1e-3, redetect_every: int = 30) -> None: ...
+    def set_marker(self, dictionary: str, id: int, *, refinement: str = "apriltag") -> None: ...
+    def start_detect(self, t: Scalar, image: U8) -> PipelineResult: ...
+    @property
+    def n_points(self) -> int: ...
     def add_telemetry(self, t: Scalar, *, quaternion: Optional[ArrayLike] = None,
                       euler: Optional[ArrayLike] = None, azimuth: Scalar = 0.0, elevation: Scalar = 0.0,
                       position_ned: ArrayLike = (0, 0, 0), altitude: Optional[Scalar] = None) -> None: ...

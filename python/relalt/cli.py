@@ -35,6 +35,11 @@ from . import sim as _sim
 DEFAULT_OUT = "relalt-demo"
 PAPER_SCENARIOS = ("paper-stationary", "paper-moving")
 SCENARIOS = ("paper-stationary", "paper-moving", "uav")
+# The same flights with an AprilTag (apriltag_36h11 id 0, side = the target length) for a target:
+# found without a click, its four corners tracked, h from all six distances (estimate_shape).
+MARKER = ("apriltag_36h11", 0)
+MARKER_SCENARIOS = tuple(f"{n}-marker" for n in SCENARIOS)
+DEMO_SCENARIOS = PAPER_SCENARIOS + ("paper-moving-marker",)
 DEG = math.pi / 180.0
 
 
@@ -231,26 +236,40 @@ def simulate(name: str, frames: Optional[int] = None, seed: int = 1,
              ) -> Tuple[Any, Dict[str, np.ndarray], Optional[RunPictures]]:
     """Runs scenario `name` (relalt.sim preset, `frames` or its full length) through a Pipeline.
     pictures(scenario, seeds, frame count), if given, makes the RunPictures that sees the pass.
-    Returns (scenario, columns with truth, the RunPictures or None)."""
-    sc = _sim.scenario(name, frames=None if frames is None else int(frames), seed=seed)
+    Returns (scenario, columns with truth, the RunPictures or None). A name ending in "-marker" is
+    that flight with the MARKER target: no seeds, the pipeline's marker detector finds it."""
+    marker = name.endswith("-marker")
+    base = name[: -len("-marker")] if marker else name
+    sc = _sim.scenario(base, frames=None if frames is None else int(frames), seed=seed)
+    if marker:
+        sc = _sim.with_marker(sc, *MARKER)
     s = _sim.Simulator(sc)
     opts = pipeline_options(sc)
     if options:
         opts.update(options)
     tel = s.telemetry_table()
     opts.setdefault("telemetry_capacity", max(2048, len(tel)))  # a replay keeps the whole log
-    pipe = _core.Pipeline(sc.camera.intrinsics, sc.target.length, **opts)
+    if marker:
+        side = sc.target.length
+        # Re-detected every 5 frames: the detector's corners are better than tracked ones (paper-moving,
+        # 150 frames: median |dh|/h 0.05 % detecting every frame, 0.11 % every 5, 0.23 % every 30).
+        opts.setdefault("redetect_every", 5)
+        pipe = _core.Pipeline(sc.camera.intrinsics, shape=[[0, 0], [side, 0], [side, side], [0, side]], **opts)
+        pipe.set_marker(*MARKER)
+    else:
+        pipe = _core.Pipeline(sc.camera.intrinsics, sc.target.length, **opts)
     pipe.add_telemetry_table(tel.stamp, tel.q_vb, tel.gimbal_azimuth, tel.gimbal_elevation,
                              tel.uav_ned, tel.camera_altitude)
     truth0 = s.truth(0)
     # A careful user's sub-pixel click on the two physical points: the exact truth, so that the
     # demo measures tracking and estimation, not where a refinement would move a rounded click.
-    seeds = np.asarray(truth0.pixels, dtype=float)
+    seeds = None if marker else np.asarray(truth0.pixels, dtype=float)
     pics = pictures(sc, seeds, len(s)) if pictures is not None else None
     cols = run_frames(pipe, _sim_frames(s), seeds, len(s), name, None if pics is None else pics.observe)
     tt = s.truths()
     cols["true_altitude"] = np.asarray(tt.altitude)
-    cen = np.asarray(tt.centroid_ned)
+    # The marker's centroid is its centre (the mean of its corners), not the midpoint of 0 and 1.
+    cen = np.asarray(tt.corners_ned).mean(axis=1) if marker else np.asarray(tt.centroid_ned)
     cols["true_north"], cols["true_east"], cols["true_down"] = cen[:, 0], cen[:, 1], cen[:, 2]
     vel = np.asarray(tt.velocity_ned)
     cols["true_v_north"], cols["true_v_east"] = vel[:, 0], vel[:, 1]
@@ -302,11 +321,12 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
 
-def summarize(name: str, cols: Dict[str, np.ndarray], fps: float, seconds: float) -> Summary:
-    """The demo's accuracy figures and the targets they are held to."""
+def summarize(scenario: str, cols: Dict[str, np.ndarray], fps: float, seconds: float) -> Summary:
+    """The demo's accuracy figures and the targets they are held to (a marker run: its flight's)."""
+    name = scenario[: -len("-marker")] if scenario.endswith("-marker") else scenario
     n = len(cols["frame"])
     est = np.isfinite(cols["altitude"])
-    s = Summary(name, n, int(est.sum()), seconds)
+    s = Summary(scenario, n, int(est.sum()), seconds)
     alt_err = 100.0 * np.abs(cols["altitude"] - cols["true_altitude"]) / cols["true_altitude"]
     s.metrics.append(Metric("altitude error max", _nanmax(alt_err), "%",
                             2.0 if name in ("paper-stationary", "uav") else None))
@@ -466,7 +486,7 @@ def demo_scenario(name: str, out: str, frames: Optional[int] = None, seed: int =
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    names = [args.scenario] if args.scenario else list(PAPER_SCENARIOS)
+    names = [args.scenario] if args.scenario else list(DEMO_SCENARIOS)
     if args.frames is not None and args.frames < 2:
         raise CliError("--frames must be >= 2")
     t0 = time.perf_counter()
@@ -579,8 +599,9 @@ def parse_marker(text: str) -> Tuple[str, int, float]:
     if len(parts) != 3:
         raise CliError(f"--marker must be DICT:ID:SIDE (e.g. apriltag_36h11:3:0.5), got {text!r}")
     name, id_text, side_text = parts
-    if _core.marker_dictionary_size(name) == 0:
+    if name.lower() not in _core.marker_dictionaries():
         raise CliError(f"--marker: unknown dictionary {name!r} (known: {', '.join(_core.marker_dictionaries())})")
+    name = name.lower()
     try:
         marker_id, side = int(id_text), float(side_text)
     except ValueError:
@@ -678,6 +699,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     except _core_tracker_error() as e:
         raise CliError(f"cannot start tracking at --points {args.points}: {e}") from None
     seconds = time.perf_counter() - t0
+    if marker is not None and "first_detection" not in start:
+        raise CliError(f"marker {marker[0]}:{marker[1]} was not found in any of the {len(cols['frame'])} frames "
+                       "(check the dictionary, the id and that the marker is at least ~15 px wide)")
     _logs_cli.clear_untimed(cols, times)
     est = np.isfinite(cols["altitude"])
     if not est.any():
@@ -701,13 +725,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     for note in log.notes:
         print(f"    {note}")
     if marker is not None:
-        if "first_detection" not in start:
-            print(f"  marker {marker[0]}:{marker[1]} was not found in any frame")
-        else:
-            p = cols["p_value"][est]
-            print(f"  marker {marker[0]}:{marker[1]} ({marker[2]:g} m): found first in frame {start['first_detection']}, "
-                  f"detected {start['detections']} times; chi2 p-value median "
-                  f"{np.median(p) if p.size else math.nan:.3g} over the frames with an estimate")
+        p = cols["p_value"][est]
+        print(f"  marker {marker[0]}:{marker[1]} ({marker[2]:g} m): found first in frame {start['first_detection']}, "
+              f"detected {start['detections']} times; chi2 p-value median "
+              f"{np.median(p) if p.size else math.nan:.3g} over the frames with an estimate")
     for i in range(2 if pts is not None else 0):
         d = start["refine_offsets"][i]
         print(f"  point {i + 1}: given ({pts[i, 0]:.2f}, {pts[i, 1]:.2f}), tracked from ({start['points'][i, 0]:.2f}, "
@@ -736,8 +757,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"relalt {_core.__version__}")
     sub = p.add_subparsers(dest="command")
     d = sub.add_parser("demo", help="simulated flights through the pipeline: CSV, plots, summary")
-    d.add_argument("--scenario", choices=SCENARIOS,
-                   help="one scenario (default: paper-stationary and paper-moving)")
+    d.add_argument("--scenario", choices=SCENARIOS + MARKER_SCENARIOS,
+                   help="one scenario (default: paper-stationary, paper-moving and paper-moving-marker, the "
+                        "same flight with an AprilTag found without a click)")
     d.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})")
     d.add_argument("--frames", type=int, default=None, help="frames per scenario (default: the preset's)")
     d.add_argument("--seed", type=int, default=1, help="simulation seed (default 1)")
@@ -757,7 +779,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="DICT:ID:SIDE, e.g. apriltag_36h11:3:0.5: no clicks, the marker's four corners are found "
                         "(first frame that shows it), tracked, found again every --redetect-every frames and "
                         "whenever a corner is lost or the distances disagree; SIDE is its black square [m]")
-    r.add_argument("--redetect-every", type=int, default=30, help="--marker: find it again every N frames (0: only when lost)")
+    r.add_argument("--redetect-every", type=int, default=10, help="--marker: find it again every N frames (0: only when lost)")
     r.add_argument("--min-p-value", type=float, default=1e-3,
                    help="--marker: frames whose chi-square p-value is below this are 'inconsistent' (no estimate)")
     r.add_argument("--refine", choices=("none", "corner", "blob"), default="none",

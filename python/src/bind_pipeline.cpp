@@ -314,7 +314,7 @@ void bind_pipeline(py::module_& m) {
         if (r.status == PipelineStatus::track_failed) {
           // The failing pair of points (known shape: the tracker of points 2k, 2k+1).
           int k = 0;
-          for (int i = 0; i < n; ++i)
+          for (int i = 0; i < n && self.p->has_shape(); ++i)
             if (r.shape_points[static_cast<std::size_t>(i)].state != PointState::tracking) {
               k = i / 2;
               break;
@@ -322,7 +322,9 @@ void bind_pipeline(py::module_& m) {
           const int a = 2 * k, b = 2 * k + 1 < n ? 2 * k + 1 : 0;
           TrackResult tr;
           tr.status = r.track_status;
-          tr.points = {r.shape_points[static_cast<std::size_t>(a)], r.shape_points[static_cast<std::size_t>(b)]};
+          tr.points = self.p->has_shape() ? std::array<TrackedPoint, 2>{r.shape_points[static_cast<std::size_t>(a)],
+                                                                       r.shape_points[static_cast<std::size_t>(b)]}
+                                          : r.points;
           const cv::Point2d s0(uv[a].x(), uv[a].y()), s1(uv[b].x(), uv[b].y());
           std::string which = n == 2 ? "" : " (points " + std::to_string(a) + " and " + std::to_string(b) + ")";
           raise_track(tr, "start: the tracker could not start" + which + ": " +

@@ -60,18 +60,8 @@ def test_demo_command_writes_csv_plots_and_summary(tmp_path, capsys):
 
 # ---- relalt run ---------------------------------------------------------------------------------
 
-def _write_yaml(path, K):
-    path.write_text(
-        "%YAML:1.0\n---\n"
-        "image_width: 640\nimage_height: 480\n"
-        "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
-        f"   data: [ {K.fx!r}, 0., {K.cx!r}, 0., {K.fy!r}, {K.cy!r}, 0., 0., 1. ]\n"
-        "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
-        "   data: [ 0., 0., 0., 0., 0. ]\n")
-
-
 @pytest.fixture(scope="module")
-def flight(tmp_path_factory):
+def flight(tmp_path_factory, write_camera_yaml):
     cv2 = pytest.importorskip("cv2")
     d = tmp_path_factory.mktemp("flight")
     sc = relalt.sim.scenario("paper-moving", frames=25, seed=2)
@@ -87,7 +77,7 @@ def flight(tmp_path_factory):
             w.writerow([repr(float(tel.stamp[i])), *map(repr, map(float, tel.euler[i])),
                         repr(float(tel.gimbal_azimuth[i])), repr(float(tel.gimbal_elevation[i])),
                         *map(repr, map(float, tel.camera_ned[i])), repr(float(tel.camera_altitude[i]))])
-    _write_yaml(d / "camera.yml", sc.camera.intrinsics)
+    write_camera_yaml(d / "camera.yml", sc.camera.intrinsics)
     px = s.truth(0).pixels  # a careful user's sub-pixel click on the two points
     return dict(dir=d, sc=sc, sim=s, points=",".join(repr(float(x)) for x in px.ravel()))
 
