@@ -179,3 +179,14 @@ def test_degenerate_geometry_raises_geometry_error(rng):
         relalt.estimate_shape(px, "K", C, shape)
     with pytest.raises(TypeError, match="unexpected keyword argument 'pixel_sigmas'"):
         relalt.estimate_shape(px, K, C, shape, pixel_sigmas=1.0)
+
+
+def test_readme_known_shape_example_runs(capsys):
+    import pathlib
+    import re
+
+    readme = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+    code = re.search(r"## Known shapes and markers\n.*?```python\n(.*?)```", readme.read_text(), re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    expected = re.search(r"# (h = 20.00 .*)\n", code).group(1)
+    assert capsys.readouterr().out.strip() == expected
