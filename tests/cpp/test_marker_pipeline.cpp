@@ -9,20 +9,12 @@
 #include "relalt/markers.hpp"
 #include "relalt/pipeline.hpp"
 #include "relalt/sim.hpp"
+#include "sim_telemetry.hpp"
 
 namespace relalt {
 namespace {
 
-TelemetrySample to_sample(const sim::TelemetrySample& s) {
-  TelemetrySample o;
-  o.t = s.stamp;
-  o.q_vb = Eigen::Quaterniond(s.q_vb(0), s.q_vb(1), s.q_vb(2), s.q_vb(3));
-  o.azimuth = s.gimbal_azimuth;
-  o.elevation = s.gimbal_elevation;
-  o.p_ned = s.uav_ned;
-  o.altitude = s.camera_altitude;
-  return o;
-}
+using test::to_sample;
 
 sim::Scenario marker_scenario(const std::string& preset, int id, double side, int frames) {
   sim::Scenario s = sim::scenario(preset, frames, 1);

@@ -9,22 +9,14 @@
 #include "cv_oracle.hpp"
 #include "relalt/pipeline.hpp"
 #include "relalt/sim.hpp"
+#include "sim_telemetry.hpp"
 
 namespace relalt {
 namespace {
 
 using test::cv_project;
 
-TelemetrySample to_sample(const sim::TelemetrySample& s) {
-  TelemetrySample o;
-  o.t = s.stamp;
-  o.q_vb = Eigen::Quaterniond(s.q_vb(0), s.q_vb(1), s.q_vb(2), s.q_vb(3));
-  o.azimuth = s.gimbal_azimuth;
-  o.elevation = s.gimbal_elevation;
-  o.p_ned = s.uav_ned;
-  o.altitude = s.camera_altitude;
-  return o;
-}
+using test::to_sample;
 
 /// A rectangle on the (level) ground: the sim's two points P, Q and P, Q moved sideways by
 /// `width`; corners in order P, Q, Q + w, P + w. Its shape in its own plane: (0,0), (l,0), (l,w), (0,w).
