@@ -107,16 +107,18 @@ def heights(corners: np.ndarray, K: relalt.Intrinsics, C_cv: np.ndarray, side: f
 
 @dataclass
 class Frame:
-    image: np.ndarray
-    corners: np.ndarray  # (4, 2) exact, OpenCV's order
+    image: np.ndarray    # the window of the 640x480 frame around the marker (1.0 side + 16 px margin)
+    offset: np.ndarray   # the window's top-left pixel in the frame
+    corners: np.ndarray  # (4, 2) exact, frame pixels, OpenCV's order
     C_cv: np.ndarray
     h: float
-    nadir: bool
 
 
-def ground_texture() -> Tuple[np.ndarray, float, np.ndarray]:
-    """The ground: aero1.jpg (grey) with the marker pasted at its centre on a one-cell white quiet
-    zone. Returns (texture, metres per texture pixel, the marker's corners in texture pixels)."""
+def ground_texture() -> Tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """The ground, aero1.jpg (grey, 1024 px square, mirrored beyond), and a
+    patch: the marker on a one-cell white quiet zone, pasted over it at the centre. Two images so
+    that the ground can repeat without repeating the marker. Returns (ground, patch, metres per
+    pixel of the patch, the marker's corners in patch pixels)."""
     path = os.path.join(OPENCV_DATA, "aero1.jpg")
     photo = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
     if photo is None:
@@ -124,14 +126,18 @@ def ground_texture() -> Tuple[np.ndarray, float, np.ndarray]:
     bits = relalt.marker_bitmap(DICTIONARY, MARKER_ID)
     cell = 16
     n = bits.shape[0] * cell
-    tex = cv2.resize(photo, (1024, 1024), interpolation=cv2.INTER_AREA)
-    c = 512
-    q = c - n // 2 - cell
-    tex[q:q + n + 2 * cell, q:q + n + 2 * cell] = 235  # quiet zone (white as paper, not 255)
-    mk = np.kron(bits, np.ones((cell, cell), np.uint8))
-    tex[q + cell:q + cell + n, q + cell:q + cell + n] = np.where(mk > 0, 235, 20).astype(np.uint8)
-    a, b = q + cell - 0.5, q + cell + n - 0.5  # the black border's outer edge, pixel centres at integers
-    return tex, SIDE / n, np.array([[a, a], [b, a], [b, b], [a, b]])
+    ground = cv2.resize(photo, (1024, 1024), interpolation=cv2.INTER_AREA)
+    patch = np.full((n + 2 * cell,) * 2, 235, np.uint8)  # quiet zone (white as paper, not 255)
+    patch[cell:cell + n, cell:cell + n] = np.where(np.kron(bits, np.ones((cell, cell), np.uint8)) > 0, 235, 20)
+    a, b = cell - 0.5, cell + n - 0.5  # the black border's outer edge, pixel centres at integers
+    return ground, patch, SIDE / n, np.array([[a, a], [b, a], [b, b], [a, b]])
+
+
+def texture_to_ground(m_per_px: float, size: int) -> np.ndarray:
+    """Texture pixel (x, y) of a square texture centred on the origin -> ground (north, east, 1):
+    x east, y south, so a nadir camera at heading 0 sees the print as printed (not mirrored)."""
+    c = (size - 1) / 2
+    return np.array([[0.0, -m_per_px, c * m_per_px], [m_per_px, 0.0, -c * m_per_px], [0.0, 0.0, 1.0]])
 
 
 def camera_pose(rng: np.random.Generator, nadir: bool) -> np.ndarray:
@@ -145,32 +151,45 @@ def camera_pose(rng: np.random.Generator, nadir: bool) -> np.ndarray:
     return np.stack([x, np.cross(z, x), z])  # rows: camera axes in NED
 
 
-def render(tex: np.ndarray, m_per_px: float, tex_corners: np.ndarray, size_px: float,
+def render(ground: np.ndarray, patch: np.ndarray, m_per_px: float, patch_corners: np.ndarray, size_px: float,
            rng: np.random.Generator, nadir: bool) -> Frame:
     """One frame of the marker (mean side ≈ size_px) seen from a seeded pose, and its exact truth."""
-    c = (tex.shape[0] - 1) / 2
-    # texture pixel (x, y) -> ground (north, east, 1): x east, y south, so a nadir camera at
-    # heading 0 sees the print as printed (not mirrored)
-    A = np.array([[0.0, -m_per_px, c * m_per_px], [m_per_px, 0.0, -c * m_per_px], [0.0, 0.0, 1.0]])
     K = CAMERA.camera_matrix
     C_cv = camera_pose(rng, nadir)
     # the marker's centre on a ray through a random pixel near the image centre
     uv0 = np.array([CAMERA.cx, CAMERA.cy]) + rng.uniform(-0.25, 0.25, 2) * (W - 2.5 * size_px, H - 2.5 * size_px)
     ray = C_cv.T @ np.linalg.solve(K, np.r_[uv0, 1.0])  # NED
-    rng_m = F * SIDE / size_px
+    range_m = F * SIDE / size_px
     for _ in range(4):  # scale the range until the mean projected side is size_px
-        p_c = -rng_m * ray / np.linalg.norm(ray)
+        p_c = -range_m * ray / np.linalg.norm(ray)
         Hg = K @ np.c_[C_cv[:, 0], C_cv[:, 1], -C_cv @ p_c]  # ground (n, e, 1) -> image
-        Ht = Hg @ A
-        p = np.c_[tex_corners, np.ones(4)] @ Ht.T
+        Hp = Hg @ texture_to_ground(m_per_px, patch.shape[0])
+        p = np.c_[patch_corners, np.ones(4)] @ Hp.T
         corners = p[:, :2] / p[:, 2:]
         side = np.linalg.norm(corners - np.roll(corners, -1, axis=0), axis=1).mean()
-        rng_m *= side / size_px
-    up = np.array([[SS, 0, (SS - 1) / 2], [0, SS, (SS - 1) / 2], [0, 0, 1.0]])
-    hi = cv2.warpPerspective(tex, up @ Ht, (SS * W, SS * H), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT_101)
-    img = cv2.resize(hi, (W, H), interpolation=cv2.INTER_AREA).astype(np.float32)
+        range_m *= side / size_px
+    # only the window that detect_near() searches is rendered (the rest of the frame is not used)
+    lo = np.maximum(np.floor(corners.min(0) - side - 16), 0).astype(int)
+    hi = np.minimum(np.ceil(corners.max(0) + side + 16), [W, H]).astype(int)
+    w, h = hi - lo
+    up = np.array([[SS, 0, (SS - 1) / 2 - SS * lo[0]], [0, SS, (SS - 1) / 2 - SS * lo[1]], [0, 0, 1.0]])
+    # the ground photo at ~1.5 image px per texture px whatever the range: clutter at the marker's
+    # scale, and few mirrorings (warpPerspective's border loop costs grow with them)
+    ground_m_per_px = 1.5 * SIDE / size_px
+    big = cv2.warpPerspective(ground, up @ Hg @ texture_to_ground(ground_m_per_px, ground.shape[0]), (SS * w, SS * h),
+                              flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT_101)
+    cv2.warpPerspective(patch, up @ Hp, (SS * w, SS * h), dst=big, flags=cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_TRANSPARENT)
+    img = cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)
     img = cv2.GaussianBlur(img, (0, 0), 0.8) + rng.normal(0.0, 2.0, img.shape).astype(np.float32)
-    return Frame(np.clip(img + 0.5, 0, 255).astype(np.uint8), corners, C_cv, float(-p_c[2]), nadir)
+    return Frame(np.clip(img + 0.5, 0, 255).astype(np.uint8), lo, corners, C_cv, float(-p_c[2]))
+
+
+def detect_near(f: Frame) -> Optional[np.ndarray]:
+    """The marker's corners found by relalt.detect_markers (default refinement) in the window, as
+    the pipeline re-detects around the tracked corners, in frame pixels; None if not found."""
+    c = relalt.detect_markers(f.image, DICTIONARY).find(MARKER_ID)
+    return None if c is None else c + f.offset
 
 
 @dataclass
@@ -195,14 +214,13 @@ class Rendered:
 
 def rendered_study(poses: int, seed: int = 11) -> Rendered:
     rng = np.random.default_rng(seed)
-    tex, m_per_px, tex_corners = ground_texture()
+    scene = ground_texture()
     found, corner_err, cells = {}, {}, {}
     for size in SIZES_PX:
         hits, errs = 0, []
         for k in range(poses):
-            f = render(tex, m_per_px, tex_corners, size, rng, nadir=k % 2 == 0)
-            d = relalt.detect_markers(f.image, DICTIONARY)
-            corners = d.find(MARKER_ID)
+            f = render(*scene, size, rng, nadir=k % 2 == 0)
+            corners = detect_near(f)
             for s_deg in ATTITUDE_SIGMAS_DEG:
                 C = perturbed(f.C_cv, math.radians(s_deg), rng)
                 hs = heights(corners, CAMERA, C, SIDE, math.radians(s_deg)) if corners is not None else {}
