@@ -349,9 +349,9 @@ def print_photo(p: Dict[Tuple[str, float, str], np.ndarray]) -> None:
 def main(argv: Optional[Sequence[str]] = None) -> Tuple[Rendered, Dict[Tuple[str, float, str], np.ndarray]]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="a seconds-long smoke run (few poses and draws)")
-    ap.add_argument("--poses", type=int, default=None, help="rendered poses per size (default 60, quick 8)")
+    ap.add_argument("--poses", type=int, default=None, help="rendered poses per size (default 60, quick 6)")
     args = ap.parse_args(argv)
-    poses = args.poses or (8 if args.quick else 60)
+    poses = args.poses or (6 if args.quick else 60)
     if poses < 2:
         ap.error("--poses must be >= 2 (one nadir and one oblique)")
     t0 = time.perf_counter()
