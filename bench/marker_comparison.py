@@ -4,6 +4,7 @@
 Methods, all on the same detected corners (relalt.detect_markers, default refinement):
   shape     relalt.estimate_shape on the four corners (a square of side s), pixel σ PIXEL_SIGMA
             per coordinate and attitude_cov = σ_att² I (the σ the attitude was perturbed by)
+  shape_ls  the same without a noise model: plain least squares over the six distances (the issue's figure)
   ippe      cv2.solvePnP(SOLVEPNP_IPPE_SQUARE): h = the camera centre's distance to the marker plane
   iterative cv2.solvePnP(SOLVEPNP_ITERATIVE), h likewise
   two       relalt.estimate on corners 0 and 1 (one side), the same attitude
@@ -20,7 +21,7 @@ rendered and detected once and every σ_att reuses them.
 Real photo: ViSP's AprilTag/AprilTag.pgm (12 tags of 53 mm, published poses), h vs the published
 pose's height above each tag's plane; attitude = the published rotation (+ the same σ sweep).
 
-    python bench/marker_comparison.py            # the full tables (about a minute)
+    python bench/marker_comparison.py            # the full tables (about two minutes)
     python bench/marker_comparison.py --quick    # a seconds-long smoke run (tests/python/test_marker_comparison.py)
 """
 
@@ -42,13 +43,15 @@ import relalt
 VISP = os.environ.get("RELALT_VISP_DATA_DIR", "/usr/share/visp-images-data/ViSP-images")
 OPENCV_DATA = os.environ.get("RELALT_OPENCV_DATA_DIR", "/usr/share/doc/opencv-doc/examples/data")
 
-METHODS = ("shape", "ippe", "iterative", "two")
+METHODS = ("shape", "shape_ls", "ippe", "iterative", "two")
 SIZES_PX = (10, 20, 50, 100, 200)
 ATTITUDE_SIGMAS_DEG = (0.0, 0.2, 0.5, 1.0, 2.0)
 #: Per-coordinate corner σ given to estimate_shape: the detector's measured error on rendered
 #: markers (docs/markers.md: 0.09 px mean, 0.36 px max corner distance).
 PIXEL_SIGMA = 0.15
 DICTIONARY, MARKER_ID = "apriltag_36h11", 7
+#: attitude errors drawn per frame and σ > 0 (the estimators cost µs, a frame ~0.1 s to make)
+ATTITUDE_DRAWS = 10
 SIDE = 0.5  # [m]; h scales with it, the relative errors do not
 W, H, F = 640, 480, 600.0
 CAMERA = relalt.Intrinsics(F, F, (W - 1) / 2, (H - 1) / 2)
@@ -57,6 +60,7 @@ SS = 4  # supersampling factor
 # ViSP's AprilTag photo: intrinsics from ViSP's testAprilTag.cpp (as docs/markers.md), tag side.
 PHOTO_K = relalt.Intrinsics(615.1674805, 615.1675415, 312.1889954, 243.4373779)
 PHOTO_SIDE = 0.053
+PHOTO_SOURCES = ("relalt", "cv2", "published")  # where the corners come from (photo_corners)
 
 
 # ---- geometry shared by the methods --------------------------------------------------------------
@@ -91,11 +95,12 @@ def heights(corners: np.ndarray, K: relalt.Intrinsics, C_cv: np.ndarray, side: f
     """h of every method from one frame's four corners; NaN where a method fails."""
     out = {"ippe": pnp_height(corners, K, side, cv2.SOLVEPNP_IPPE_SQUARE),
            "iterative": pnp_height(corners, K, side, cv2.SOLVEPNP_ITERATIVE)}
-    try:
-        out["shape"] = relalt.estimate_shape(corners, K, C_cv, square_points(side), pixel_sigma=PIXEL_SIGMA,
-                                             attitude_cov=np.eye(3) * sigma_rad ** 2).altitude
-    except relalt.GeometryError:
-        out["shape"] = math.nan
+    for name, noise in (("shape", dict(pixel_sigma=PIXEL_SIGMA, attitude_cov=np.eye(3) * sigma_rad ** 2)),
+                        ("shape_ls", {})):
+        try:
+            out[name] = relalt.estimate_shape(corners, K, C_cv, square_points(side), **noise).altitude
+        except relalt.GeometryError:
+            out[name] = math.nan
     try:
         out["two"] = relalt.estimate(corners[:2], K, C_cv, side).altitude
     except relalt.GeometryError:
@@ -222,10 +227,12 @@ def rendered_study(poses: int, seed: int = 11) -> Rendered:
             f = render(*scene, size, rng, nadir=k % 2 == 0)
             corners = detect_near(f)
             for s_deg in ATTITUDE_SIGMAS_DEG:
-                C = perturbed(f.C_cv, math.radians(s_deg), rng)
-                hs = heights(corners, CAMERA, C, SIDE, math.radians(s_deg)) if corners is not None else {}
-                for m in METHODS:
-                    if corners is not None:  # a method that fails on a found marker counts as infinitely wrong
+                if corners is None:
+                    continue
+                for _ in range(ATTITUDE_DRAWS if s_deg > 0 else 1):
+                    C = perturbed(f.C_cv, math.radians(s_deg), rng)
+                    hs = heights(corners, CAMERA, C, SIDE, math.radians(s_deg))
+                    for m in METHODS:  # a method that fails on a found marker counts as infinitely wrong
                         e = abs(hs[m] - f.h) / f.h
                         cells.setdefault((size, s_deg, m), Cell()).errors.append(e if math.isfinite(e) else math.inf)
             if corners is not None:
@@ -275,8 +282,18 @@ def tag_attitude(R_co: np.ndarray, t_co: np.ndarray) -> Tuple[np.ndarray, float]
 
 
 def photo_corners(source: str, img: np.ndarray) -> Dict[int, np.ndarray]:
-    """The tags' corners by: relalt.detect_markers's default, or cv2.aruco with
-    CORNER_REFINE_APRILTAG as OpenCV gives them (the issue's figures)."""
+    """The tags' corners by: relalt.detect_markers's default (OpenCV's pixel convention); cv2.aruco
+    with CORNER_REFINE_APRILTAG as OpenCV gives them (AprilTag's convention, pixel centres at +0.5:
+    docs/markers.md; the issue's figures); or the published ones (ground_truth_detection.txt, rows
+    "v u", AprilTag's corner order), as published: in AprilTag's convention, like the published
+    poses, which were computed from them (see docs/marker-comparison.md)."""
+    if source == "published":
+        lines = [s for s in open(os.path.join(VISP, "AprilTag/ground_truth_detection.txt")).read().split("\n") if s.strip()]
+        out = {}
+        for i in range(0, len(lines), 5):
+            uv = np.array([[float(x) for x in lines[i + 1 + k].split()][::-1] for k in range(4)])
+            out[int(lines[i].rsplit("_", 1)[1])] = uv[[(1 - k) % 4 for k in range(4)]]
+        return out
     if source == "relalt":
         d = relalt.detect_markers(img, DICTIONARY)
         return {int(i): d.find(int(i)) for i in d.ids}
@@ -296,7 +313,7 @@ def photo_study(draws: int, seed: int = 12) -> Dict[Tuple[str, float, str], np.n
     poses = published_poses()
     rng = np.random.default_rng(seed)
     out: Dict[Tuple[str, float, str], list] = {}
-    for source in ("relalt", "cv2"):
+    for source in PHOTO_SOURCES:
         corners = photo_corners(source, img)
         for s_deg in ATTITUDE_SIGMAS_DEG:
             for tag, (R, t) in sorted(poses.items()):
@@ -338,8 +355,8 @@ def print_photo(p: Dict[Tuple[str, float, str], np.ndarray]) -> None:
           "over the tags (× draws when σ > 0)")
     print("| corners | σ att ° | " + " | ".join(METHODS) + " |")
     print("|---|---|" + "---|" * len(METHODS))
-    names = {"relalt": "relalt default", "cv2": "cv2 APRILTAG raw"}
-    for source in ("relalt", "cv2"):
+    names = {"relalt": "relalt default", "cv2": "cv2 APRILTAG (+0.5)", "published": "published (+0.5)"}
+    for source in PHOTO_SOURCES:
         for s_deg in ATTITUDE_SIGMAS_DEG:
             e = [p[(source, s_deg, m)] for m in METHODS]
             print(f"| {names[source]} | {s_deg:g} | " + " | ".join(
@@ -349,9 +366,9 @@ def print_photo(p: Dict[Tuple[str, float, str], np.ndarray]) -> None:
 def main(argv: Optional[Sequence[str]] = None) -> Tuple[Rendered, Dict[Tuple[str, float, str], np.ndarray]]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="a seconds-long smoke run (few poses and draws)")
-    ap.add_argument("--poses", type=int, default=None, help="rendered poses per size (default 60, quick 6)")
+    ap.add_argument("--poses", type=int, default=None, help="rendered poses per size (default 100, quick 6)")
     args = ap.parse_args(argv)
-    poses = args.poses or (6 if args.quick else 60)
+    poses = args.poses or (6 if args.quick else 100)
     if poses < 2:
         ap.error("--poses must be >= 2 (one nadir and one oblique)")
     t0 = time.perf_counter()
