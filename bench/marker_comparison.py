@@ -50,7 +50,7 @@ ATTITUDE_SIGMAS_DEG = (0.0, 0.2, 0.5, 1.0, 2.0)
 #: markers (docs/markers.md: 0.09 px mean, 0.36 px max corner distance).
 PIXEL_SIGMA = 0.15
 DICTIONARY, MARKER_ID = "apriltag_36h11", 7
-#: attitude errors drawn per frame and σ > 0 (the estimators cost µs, a frame ~0.1 s to make)
+#: attitude errors drawn per frame and σ (the estimators cost µs, a frame ~0.1 s to make)
 ATTITUDE_DRAWS = 10
 SIDE = 0.5  # [m]; h scales with it, the relative errors do not
 W, H, F = 640, 480, 600.0
@@ -229,7 +229,7 @@ def rendered_study(poses: int, seed: int = 11) -> Rendered:
             for s_deg in ATTITUDE_SIGMAS_DEG:
                 if corners is None:
                     continue
-                for _ in range(ATTITUDE_DRAWS if s_deg > 0 else 1):
+                for _ in range(ATTITUDE_DRAWS):  # at σ 0 too: every cell weighs the frames alike
                     C = perturbed(f.C_cv, math.radians(s_deg), rng)
                     hs = heights(corners, CAMERA, C, SIDE, math.radians(s_deg))
                     for m in METHODS:  # a method that fails on a found marker counts as infinitely wrong
@@ -265,7 +265,8 @@ def published_poses() -> Dict[int, Tuple[np.ndarray, np.ndarray]]:
     path = os.path.join(VISP, "AprilTag/ground_truth_pose.txt")
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path} is missing: install the Debian package visp-images-data")
-    lines = [s for s in open(path).read().split("\n") if s.strip()]
+    with open(path) as fh:
+        lines = [s for s in fh.read().split("\n") if s.strip()]
     out = {}
     for i in range(0, len(lines), 2):
         v = np.array([float(x) for x in lines[i + 1].split()])
@@ -288,7 +289,8 @@ def photo_corners(source: str, img: np.ndarray) -> Dict[int, np.ndarray]:
     "v u", AprilTag's corner order), as published: in AprilTag's convention, like the published
     poses, which were computed from them (see docs/marker-comparison.md)."""
     if source == "published":
-        lines = [s for s in open(os.path.join(VISP, "AprilTag/ground_truth_detection.txt")).read().split("\n") if s.strip()]
+        with open(os.path.join(VISP, "AprilTag/ground_truth_detection.txt")) as fh:
+            lines = [s for s in fh.read().split("\n") if s.strip()]
         out = {}
         for i in range(0, len(lines), 5):
             uv = np.array([[float(x) for x in lines[i + 1 + k].split()][::-1] for k in range(4)])
@@ -320,7 +322,7 @@ def photo_study(draws: int, seed: int = 12) -> Dict[Tuple[str, float, str], np.n
                 if tag not in corners:
                     raise RuntimeError(f"{source}: tag {tag} of the photo was not found")
                 C_true, h = tag_attitude(R, t)
-                for _ in range(draws if s_deg > 0 else 1):
+                for _ in range(draws):  # at σ 0 too (the same numbers), so every row weighs the tags alike
                     hs = heights(corners[tag], PHOTO_K, perturbed(C_true, math.radians(s_deg), rng), PHOTO_SIDE,
                                  math.radians(s_deg))
                     for m in METHODS:
@@ -352,7 +354,7 @@ def print_rendered(r: Rendered) -> None:
 
 def print_photo(p: Dict[Tuple[str, float, str], np.ndarray]) -> None:
     print(f"\nReal photo (ViSP AprilTag.pgm, 12 tags of {PHOTO_SIDE * 1000:.0f} mm): |Δh|/h in %, median / max "
-          "over the tags (× draws when σ > 0)")
+          "over the tags × attitude draws")
     print("| corners | σ att ° | " + " | ".join(METHODS) + " |")
     print("|---|---|" + "---|" * len(METHODS))
     names = {"relalt": "relalt default", "cv2": "cv2 APRILTAG (+0.5)", "published": "published (+0.5)"}

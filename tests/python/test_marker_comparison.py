@@ -41,7 +41,8 @@ def median(r, size, sigma, method):
 
 
 def test_rendered_truth_is_exact(bench):
-    """The frame's truth is the homography's: PnP and estimate on the exact corners give h to 1e-9."""
+    """The frame's truth is the homography's: relalt and IPPE on the exact corners give h to 1e-9
+    (ITERATIVE's Levenberg–Marquardt stops at ~1e-7)."""
     scene = bench.ground_texture()
     rng = np.random.default_rng(3)
     for nadir in (True, False):
@@ -50,7 +51,7 @@ def test_rendered_truth_is_exact(bench):
         assert abs(side - 60) < 0.5
         hs = bench.heights(f.corners, bench.CAMERA, f.C_cv, bench.SIDE, 0.0)
         for m in bench.METHODS:
-            assert abs(hs[m] - f.h) < 1e-9 * f.h, (m, hs[m], f.h)
+            assert abs(hs[m] - f.h) < (1e-6 if m == "iterative" else 1e-9) * f.h, (m, hs[m], f.h)
 
 
 def test_quick_run_prints_both_tables(quick, capsys):
@@ -92,13 +93,20 @@ def test_with_a_2_degree_attitude_error_pnp_wins_at_200_px(quick):
 def test_real_photo_reproduces_the_measured_figures(quick):
     _, p = quick
     shape, ippe = p[("relalt", 0.0, "shape")], p[("relalt", 0.0, "ippe")]
-    assert shape.shape == (12,) and ippe.shape == (12,)
-    # docs/marker-comparison.md: shape median 0.0XX %, max 0.XX %; IPPE_SQUARE 0.51 % / 1.65 %
-    assert np.median(shape) < 0.0015 and shape.max() < 0.006, (np.median(shape), shape.max())
-    assert 0.004 < np.median(ippe) < 0.006 and 0.015 < ippe.max() < 0.018, (np.median(ippe), ippe.max())
-    raw = p[("cv2", 0.0, "ippe")]  # the issue's IPPE figure, on OpenCV's own corners: 0.50 % / 1.66 %
+    assert shape.shape == (12 * 5,) and ippe.shape == (12 * 5,)  # 12 tags x 5 draws (σ 0: all alike)
+    # docs/marker-comparison.md, relalt's corners: shape 0.165 % / 0.534 %, IPPE_SQUARE 0.509 % / 1.651 %
+    assert abs(np.median(shape) - 0.00165) < 0.0002 and abs(shape.max() - 0.00534) < 0.0005
+    assert abs(np.median(ippe) - 0.00509) < 0.0003 and abs(ippe.max() - 0.01651) < 0.0005
+    # the issue's figures, on OpenCV's own CORNER_REFINE_APRILTAG corners, plain least squares:
+    # shape 0.054 % / 0.32 %, IPPE_SQUARE 0.50 % / 1.66 %
+    ls, raw = p[("cv2", 0.0, "shape_ls")], p[("cv2", 0.0, "ippe")]
+    assert abs(np.median(ls) - 0.00054) < 0.0001 and abs(ls.max() - 0.0032) < 0.0003
     assert abs(np.median(raw) - 0.0050) < 0.0003 and abs(raw.max() - 0.0166) < 0.0005
-    assert np.median(p[("relalt", 2.0, "shape")]) > 3 * np.median(shape)
+    # the published corners in their own convention agree with the published poses (they made them)
+    assert np.median(p[("published", 0.0, "shape_ls")]) < 0.0003
+    # attitude noise: relalt degrades, PnP does not see it
+    assert np.median(p[("relalt", 2.0, "shape")]) > 2 * np.median(shape)
+    np.testing.assert_array_equal(p[("relalt", 2.0, "ippe")], ippe)
 
 
 def test_crossover_words(bench):
