@@ -61,8 +61,8 @@ def test_quick_run_prints_both_tables(quick, capsys):
     bench.print_rendered(r)
     bench.print_photo(p)
     out = capsys.readouterr().out
-    assert "| size px | found | corner err px | σ att ° | shape | ippe | iterative | two |" in out
-    assert "σ att 2°:" in out and "| relalt default | 0 |" in out and "| cv2 APRILTAG raw | 2 |" in out
+    assert "| size px | found | corner err px | σ att ° | shape | shape_ls | ippe | iterative | two |" in out
+    assert "σ att 2°:" in out and "| relalt default | 0 |" in out and "| cv2 APRILTAG (+0.5) | 2 |" in out
 
 
 def test_markers_are_found_from_50_px_and_corners_are_subpixel(quick):
