@@ -21,7 +21,7 @@ rendered and detected once and every σ_att reuses them.
 Real photo: ViSP's AprilTag/AprilTag.pgm (12 tags of 53 mm, published poses), h vs the published
 pose's height above each tag's plane; attitude = the published rotation (+ the same σ sweep).
 
-    python bench/marker_comparison.py            # the full tables (about two minutes)
+    python bench/marker_comparison.py            # the full tables (about a minute)
     python bench/marker_comparison.py --quick    # a seconds-long smoke run (tests/python/test_marker_comparison.py)
 """
 
