@@ -13,8 +13,6 @@ import sys
 import numpy as np
 import pytest
 
-import relalt
-
 BENCH = os.path.join(os.path.dirname(__file__), "..", "..", "bench", "marker_comparison.py")
 
 
@@ -117,3 +115,9 @@ def test_crossover_words(bench):
         r.cells[(s, 0.5, "ippe")] = bench.Cell([b])
     assert bench.crossover(r, 0.5) == "shape below 50 px, ippe from 50 px"
     assert math.isnan(bench.Cell().median())
+
+
+def test_too_few_poses_is_refused(bench, capsys):
+    with pytest.raises(SystemExit):
+        bench.main(["--poses", "1"])
+    assert "--poses must be >= 2" in capsys.readouterr().err
