@@ -44,8 +44,10 @@ std::string status_text(const PipelineResult& r) {
     case PipelineStatus::point_lost: {
       std::string s = "point_lost:";
       const char* sep = " ";
-      for (int i = 0; i < r.n_points; ++i) {
-        const TrackedPoint& p = r.shape_points[static_cast<std::size_t>(i)];
+      // A known shape's N points, else the two (PipelineResult::points).
+      const bool shape = r.n_points > 2;
+      for (int i = 0; i < (shape ? r.n_points : 2); ++i) {
+        const TrackedPoint& p = shape ? r.shape_points[static_cast<std::size_t>(i)] : r.points[static_cast<std::size_t>(i)];
         if (p.state != PointState::lost) continue;
         s += sep + std::string("point ") + char('1' + i) + " lost (" + to_string(p.cause) + ")";
         sep = ", ";
