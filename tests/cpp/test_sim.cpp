@@ -434,7 +434,11 @@ TEST(Sim, RenderCost) {
     const double per = std::chrono::duration<double>(t3 - t2).count() / s.size();
     std::printf("[sim] %s %dx%d: setup %.0f ms, render %.1f ms/frame\n", name, img.cols, img.rows,
                 build * 1e3, per * 1e3);
+#if defined(__SANITIZE_ADDRESS__)
+    EXPECT_LT(per, 0.6);  // ASan + UBSan (the 1080p uav render: ~0.25 s a frame on 2 loaded cores)
+#else
     EXPECT_LT(per, 0.2);  // generous: a shared, loaded machine
+#endif
   }
 }
 
