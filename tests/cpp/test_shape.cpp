@@ -403,8 +403,12 @@ TEST(Shape, ChiSquareFlagsABadAttitudeOnAnObliqueView) {
     std::printf(" %.0f deg: %.2g (h %+.2f %%)%s", err, e.p_value, 100 * (e.altitude / 40 - 1), err < 8 ? "," : "\n");
     EXPECT_LE(e.p_value, p_prev + 1e-12);  // more error, less consistent
     p_prev = e.p_value;
-    if (err == 0.0) EXPECT_GT(e.p_value, 0.99);
-    if (err >= 4.0) EXPECT_LT(e.p_value, 1e-3);
+    if (err == 0.0) {
+      EXPECT_GT(e.p_value, 0.99);
+    }
+    if (err >= 4.0) {
+      EXPECT_LT(e.p_value, 1e-3);
+    }
   }
 }
 
