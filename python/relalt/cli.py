@@ -10,6 +10,8 @@ target's length, and writes the same CSV and plots.
 
 ``relalt telemetry`` exports a flight log to that telemetry CSV (relalt.cli_telemetry).
 
+``relalt batch`` replays many flights listed in a manifest on Dask (relalt.batch).
+
 Both also write contact.png (where the points were: relalt.plots.contact_sheet) and, with
 --overlay, overlay.mp4 (every frame annotated: relalt.plots), made during the main pass.
 """
@@ -28,6 +30,7 @@ from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequ
 import numpy as np
 
 from . import _core
+from . import batch_cli as _batch_cli
 from . import cli_telemetry as _logs_cli
 from . import plots as _plots
 from . import sim as _sim
@@ -91,12 +94,12 @@ TRUTH_COLUMNS = [
 ]
 
 
-def _progress(total: Optional[int], desc: str) -> Any:
+def _progress(total: Optional[int], desc: str, unit: str = "frame") -> Any:
     try:
         from tqdm import tqdm
     except ImportError:  # pragma: no cover - tqdm is in the cli extra
         return None
-    return tqdm(total=total, desc=desc, unit="frame", file=sys.stderr, leave=False,
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False,
                 disable=not sys.stderr.isatty())
 
 
@@ -806,6 +809,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "frame with the points, their states, h +/- sigma and the status, at the input's frame rate")
     _logs_cli.add_log_arguments(r, run=True)
     _logs_cli.add_parser(sub)
+    _batch_cli.add_parser(sub)
     return p
 
 
@@ -821,6 +825,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return cmd_run(args)
         if args.command == "telemetry":
             return _logs_cli.cmd_telemetry(args, read_telemetry_csv)
+        if args.command == "batch":
+            return _batch_cli.cmd_batch(args)
     except CliError as e:
         print(f"relalt: error: {e}", file=sys.stderr)
         return 2
