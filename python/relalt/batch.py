@@ -48,11 +48,10 @@ def local_cluster(workers: Optional[int] = None, dashboard: Optional[str] = ":87
 
 def dashboard_link(client: Any) -> str:
     """The Dask dashboard's address, or why there is none."""
-    try:
-        link = client.dashboard_link
-    except (KeyError, AttributeError):
-        link = ""
-    return link or "none (the scheduler has no dashboard: pip install bokeh)"
+    # dashboard_link is made from a template even when no dashboard runs (it needs bokeh).
+    if "dashboard" not in client.scheduler_info(n_workers=0).get("services", {}):
+        return "none (the scheduler runs no dashboard: pip install bokeh)"
+    return client.dashboard_link
 
 
 def _collect(client: Any, flights: List[Flight], out: str, progress: bool) -> Dict[str, Dict[str, Any]]:
