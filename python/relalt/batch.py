@@ -23,9 +23,12 @@ from .batch_task import TMP_PREFIX, record, run_flight
 
 SUMMARY = "summary.csv"
 #: set in each local worker before it imports anything: one thread per worker process, so that N
-#: workers on N cores do not oversubscribe them (OpenCV's TBB pool, BLAS, OpenMP)
+#: workers on N cores do not oversubscribe them (OpenCV's TBB pool, BLAS, OpenMP); and glibc's
+#: malloc thresholds high (Dask's MALLOC_TRIM_THRESHOLD_=65536 sends every frame-sized buffer
+#: through mmap/munmap: a 150-frame 640x480 flight took 1.4x as long; bench/batch_bench.py)
 WORKER_ENV = {"OPENCV_FOR_THREADS_NUM": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-              "MKL_NUM_THREADS": "1"}
+              "MKL_NUM_THREADS": "1", "MALLOC_TRIM_THRESHOLD_": str(128 << 20),
+              "MALLOC_MMAP_THRESHOLD_": str(32 << 20)}
 #: how often a flight may take its worker down before it is reported failed (Dask's allowed-failures)
 ALLOWED_FAILURES = 3
 

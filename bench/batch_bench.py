@@ -1,0 +1,83 @@
+"""Flights per hour of `relalt batch` with 1 and 2 workers, and its overhead over a plain loop of
+`relalt run` (cli.main in this process, one flight after the other: the strictest baseline).
+
+    .venv/bin/python bench/batch_bench.py [--flights 8] [--frames 150] [--scenario paper-moving]
+
+Simulated flights (relalt.batch_sim: an MJPG video, telemetry CSV, calibration), CSV only (no
+plots). Times are wall-clock; 'batch' includes the LocalCluster's start and stop, 'batch, warm' is
+batch.run on a cluster already up (what a long batch amortizes the start to).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+from relalt import batch, batch_sim, cli
+
+
+def _loop(d: str, rows: list, out: str) -> float:
+    t0 = time.perf_counter()
+    for r in rows:
+        argv = ["run", "--video", os.path.join(d, r["video"]), "--telemetry", os.path.join(d, r["telemetry"]),
+                "--intrinsics", os.path.join(d, r["intrinsics"]), "--length", r["length"], "--points", r["points"],
+                "--latency", r["latency"], "--fps", r["fps"], "--t0", r["t0"], "--out", os.path.join(out, r["name"]),
+                "--no-plots"]
+        with open(os.devnull, "w") as null:
+            stdout, sys.stdout = sys.stdout, null
+            try:
+                assert cli.main(argv) == 0
+            finally:
+                sys.stdout = stdout
+    return time.perf_counter() - t0
+
+
+def _batch(manifest: str, out: str, workers: int) -> tuple:
+    import distributed
+    t0 = time.perf_counter()
+    with batch.local_cluster(workers, dashboard=None) as cluster, distributed.Client(cluster) as client:
+        t1 = time.perf_counter()
+        rows = batch.run(manifest, out, client=client, frame=False)
+        warm = time.perf_counter() - t1
+    assert all(r["state"] == "done" for r in rows), rows
+    return time.perf_counter() - t0, warm
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--flights", type=int, default=8)
+    p.add_argument("--frames", type=int, default=150)
+    p.add_argument("--scenario", default="paper-moving")
+    a = p.parse_args()
+    d = tempfile.mkdtemp(prefix="relalt-batch-bench-")
+    try:
+        rows = []
+        for i in range(a.flights):
+            r = batch_sim.write_flight(os.path.join(d, f"f{i}"), a.scenario, frames=a.frames, seed=100 + i)
+            r["no_plots"] = "1"
+            rows.append(r)
+        manifest = os.path.join(d, "manifest.csv")
+        batch_sim.write_manifest(manifest, rows)
+        n = a.flights
+        print(f"{n} flights x {a.frames} frames ({a.scenario}, MJPG video), {os.cpu_count()} cores; wall times")
+        loop = _loop(d, rows, os.path.join(d, "loop"))
+        print(f"  plain loop of relalt run:   {loop:7.2f} s  {3600 * n / loop:8.0f} flights/hour")
+        for w in (1, 2):
+            wall, warm = _batch(manifest, os.path.join(d, f"batch{w}"), w)
+            print(f"  batch, {w} worker(s):         {wall:7.2f} s  {3600 * n / wall:8.0f} flights/hour"
+                  f"  (warm: {warm:6.2f} s, {3600 * n / warm:6.0f}/h)"
+                  + (f"  overhead vs loop: {100 * (wall / loop - 1):+.1f} % (warm {100 * (warm / loop - 1):+.1f} %)"
+                     if w == 1 else f"  speed-up vs 1 worker (warm): x{one / warm:.2f}"))
+            if w == 1:
+                one = warm
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
