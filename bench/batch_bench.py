@@ -18,15 +18,15 @@ import tempfile
 import time
 
 from relalt import batch, batch_sim, cli
+from relalt.batch_manifest import read as read_manifest
 
 
-def _loop(d: str, rows: list, out: str) -> float:
+def _loop(manifest: str, out: str) -> float:
+    """The manifest's flights through `relalt run`, one after the other, in this process."""
+    flights = read_manifest(manifest)
     t0 = time.perf_counter()
-    for r in rows:
-        argv = ["run", "--video", os.path.join(d, r["video"]), "--telemetry", os.path.join(d, r["telemetry"]),
-                "--intrinsics", os.path.join(d, r["intrinsics"]), "--length", r["length"], "--points", r["points"],
-                "--latency", r["latency"], "--fps", r["fps"], "--t0", r["t0"], "--out", os.path.join(out, r["name"]),
-                "--no-plots"]
+    for fl in flights:
+        argv = ["run", *fl.argv, "--out", os.path.join(out, fl.name)]
         with open(os.devnull, "w") as null:
             stdout, sys.stdout = sys.stdout, null
             try:
@@ -64,7 +64,7 @@ def main() -> int:
         batch_sim.write_manifest(manifest, rows)
         n = a.flights
         print(f"{n} flights x {a.frames} frames ({a.scenario}, MJPG video), {os.cpu_count()} cores; wall times")
-        loop = _loop(d, rows, os.path.join(d, "loop"))
+        loop = _loop(manifest, os.path.join(d, "loop"))
         print(f"  plain loop of relalt run:   {loop:7.2f} s  {3600 * n / loop:8.0f} flights/hour")
         for w in (1, 2):
             wall, warm = _batch(manifest, os.path.join(d, f"batch{w}"), w)
