@@ -10,12 +10,11 @@ import signal
 import threading
 import time
 
+import distributed  # the test extra has it: a missing Dask is a failure, not a skip
 import pytest
 
-distributed = pytest.importorskip("distributed")
-
-from relalt import batch, batch_sim, cli  # noqa: E402
-from relalt.batch_task import DONE, TMP_PREFIX  # noqa: E402
+from relalt import batch, batch_sim, cli
+from relalt.batch_task import DONE, TMP_PREFIX
 
 FRAMES = 20
 SCENES = [("paper-moving", 11), ("paper-moving", 12), ("paper-moving", 13), ("paper-stationary", 14),
