@@ -48,8 +48,9 @@ if(RELALT_BUILD_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "RELALT_BUILD_FUZZ needs Clang (libFuzzer): CC=clang CXX=clang++ or the fuzz preset")
   endif()
+  # Line tables are enough for symbolized reports, and far cheaper to compile than -g.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
-                      -fno-omit-frame-pointer -g)
+                      -fno-omit-frame-pointer -gline-tables-only)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -9,6 +9,7 @@ set(RELALT_BENCH_SOURCES
   bench_estimator.cpp
   bench_tracker.cpp
   bench_rooms.cpp
+  bench_sim.cpp
 )
 
 add_executable(relalt_bench ${RELALT_BENCH_SOURCES})

@@ -1,5 +1,6 @@
-"""Flights per hour of `relalt batch` with 1 and 2 workers, and its overhead over a plain loop of
-`relalt run` (cli.main in this process, one flight after the other: the strictest baseline).
+"""Flights per hour of `relalt batch` with 1 and 2 workers, and its overhead over two plain loops of
+`relalt run`: a shell loop (one `relalt run` process per flight, what a user writes first) and
+cli.main in this process, one flight after the other (the strictest baseline: no start-up at all).
 
     .venv/bin/python bench/batch_bench.py [--flights 8] [--frames 150] [--scenario paper-moving]
 
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -33,6 +35,16 @@ def _loop(manifest: str, out: str) -> float:
                 assert cli.main(argv) == 0
             finally:
                 sys.stdout = stdout
+    return time.perf_counter() - t0
+
+
+def _shell_loop(manifest: str, out: str) -> float:
+    """The same flights as `relalt run` processes, one after the other (a shell for-loop)."""
+    flights = read_manifest(manifest)
+    t0 = time.perf_counter()
+    for fl in flights:
+        argv = [sys.executable, "-m", "relalt", "run", *fl.argv, "--out", os.path.join(out, fl.name)]
+        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0
 
 
@@ -64,13 +76,16 @@ def main() -> int:
         batch_sim.write_manifest(manifest, rows)
         n = a.flights
         print(f"{n} flights x {a.frames} frames ({a.scenario}, MJPG video), {os.cpu_count()} cores; wall times")
+        shell = _shell_loop(manifest, os.path.join(d, "shell"))
+        print(f"  shell loop of relalt run:   {shell:7.2f} s  {3600 * n / shell:8.0f} flights/hour")
         loop = _loop(manifest, os.path.join(d, "loop"))
-        print(f"  plain loop of relalt run:   {loop:7.2f} s  {3600 * n / loop:8.0f} flights/hour")
+        print(f"  in-process loop:            {loop:7.2f} s  {3600 * n / loop:8.0f} flights/hour")
         for w in (1, 2):
             wall, warm = _batch(manifest, os.path.join(d, f"batch{w}"), w)
             print(f"  batch, {w} worker(s):         {wall:7.2f} s  {3600 * n / wall:8.0f} flights/hour"
                   f"  (warm: {warm:6.2f} s, {3600 * n / warm:6.0f}/h)"
-                  + (f"  overhead vs loop: {100 * (wall / loop - 1):+.1f} % (warm {100 * (warm / loop - 1):+.1f} %)"
+                  + (f"  overhead vs shell loop {100 * (wall / shell - 1):+.1f} %, vs in-process loop "
+                     f"{100 * (wall / loop - 1):+.1f} % (warm {100 * (warm / loop - 1):+.1f} %)"
                      if w == 1 else f"  speed-up vs 1 worker (warm): x{one / warm:.2f}"))
             if w == 1:
                 one = warm

@@ -1,11 +1,14 @@
-// Per-frame cost of the rooms after the estimator: uncertainty, a filter update, one pipeline
+// Per-frame cost of the rooms after the estimator: uncertainty, a known shape (4 and 8 points, with
+// a full noise model: the fit, the covariance and the χ² test), a filter update, one pipeline
 // frame (process_points: telemetry in, telemetry query, estimate, uncertainty, filter).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
 #include "bench_scenes.hpp"
+#include "relalt/shape.hpp"
 
 namespace {
 
@@ -70,6 +73,40 @@ void BM_filter_update(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
 }
 
+/// N points of a regular polygon of circumradius 2 m on the ground below frames()[0]'s camera,
+/// projected into it; estimate_shape() with per-point pixel noise, attitude, length and scale σ.
+void BM_estimate_shape(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Intrinsics K = bench_intrinsics(false);
+  const Frame& f = frames()[0];
+  const Vec3 centre = f.p_c_ned + Vec3(0.0, 0.0, f.altitude);  // h below the camera (level ground)
+  std::vector<Vec2> xy(static_cast<std::size_t>(n)), uv(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * 3.14159265358979 * i / n;
+    xy[static_cast<std::size_t>(i)] = Vec2(2.0 * std::cos(a), 2.0 * std::sin(a));
+    const Vec3 X_ned = centre + Vec3(xy[static_cast<std::size_t>(i)].x(), xy[static_cast<std::size_t>(i)].y(), 0.0);
+    if (project(K, f.C_cv * (X_ned - f.p_c_ned), &uv[static_cast<std::size_t>(i)]) != Status::ok) {
+      state.SkipWithError("a polygon point does not project");
+      return;
+    }
+  }
+  const KnownShape shape = KnownShape::from_points(xy.data(), n);
+  ShapeOptions opt;
+  for (int i = 0; i < n; ++i) opt.noise.pixel_cov[static_cast<std::size_t>(i)] = Mat2::Identity() * 0.25;
+  opt.noise.attitude_cov = noise_model().attitude_cov;
+  opt.noise.length_sigma = 0.002;
+  opt.noise.scale_sigma = 0.003;
+  for (auto _ : state) {
+    ShapeEstimate e = estimate_shape(uv.data(), n, K, f.C_cv, shape, f.p_c_ned, Vec3::UnitZ(), opt);
+    benchmark::DoNotOptimize(e);
+    if (e.status != Status::ok) {
+      state.SkipWithError(to_string(e.status));
+      return;
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
 void BM_pipeline_frame(benchmark::State& state) {
   const Intrinsics K = bench_intrinsics(false);
   const Frame& f0 = frames()[0];
@@ -90,5 +127,6 @@ void BM_pipeline_frame(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_uncertainty);
+BENCHMARK(BM_estimate_shape)->Arg(4)->Arg(8);
 BENCHMARK(BM_filter_update);
 BENCHMARK(BM_pipeline_frame);

@@ -1,26 +1,33 @@
 # fuzz/ — fuzz harnesses. One line per harness: relalt_fuzzer(<name>) builds fuzz/<name>.cpp
 # (which defines LLVMFuzzerTestOneInput) and uses the seeds in fuzz/corpus/<name>/.
 #
-#   RELALT_BUILD_FUZZ=ON (Clang only; the `fuzz` preset, build/fuzz): a libFuzzer executable,
-#       instrumented with ASan + UBSan (see the top-level CMakeLists.txt). scripts/fuzz.sh runs
-#       each one for a while; docs/robustness.md has the long-run command.
-#   otherwise, with tests on (any compiler, incl. the asan preset): the same source linked with
-#       replay_main.cpp, and a ctest entry fuzz_replay.<name> that runs it over the committed
-#       corpus, so the seeds and every input that ever failed stay regression tests.
+#   RELALT_BUILD_FUZZ=ON (Clang only; the `fuzz` and `asan` presets): a libFuzzer executable
+#       <name>, instrumented with ASan + UBSan (see the top-level CMakeLists.txt). scripts/fuzz.sh
+#       runs each one for a while; docs/robustness.md has the long-run command.
+#   with tests on (any compiler): the same source linked with replay_main.cpp (<name>_replay, or
+#       <name> without RELALT_BUILD_FUZZ), and a ctest entry fuzz_replay.<name> that runs it over
+#       the committed corpus, so the seeds and every input that ever failed stay regression tests.
+#   Both in one tree (the asan preset, CI) share one instrumented build of the library.
 function(relalt_fuzzer name)
   set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
   if(RELALT_BUILD_FUZZ)
     add_executable(${name} ${name}.cpp)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
-  else()
-    add_executable(${name} ${name}.cpp replay_main.cpp)
-    if(RELALT_SANITIZE)
-      target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
-    endif()
-    add_test(NAME fuzz_replay.${name} COMMAND ${name} ${corpus})
+    target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings)
+    set_property(GLOBAL APPEND PROPERTY RELALT_FUZZERS ${name})
   endif()
-  target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings)
-  set_property(GLOBAL APPEND PROPERTY RELALT_FUZZERS ${name})
+  if(RELALT_BUILD_TESTS)
+    set(replay ${name})
+    if(RELALT_BUILD_FUZZ)
+      set(replay ${name}_replay)
+    endif()
+    add_executable(${replay} ${name}.cpp replay_main.cpp)
+    if(RELALT_SANITIZE)
+      target_sources(${replay} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+    endif()
+    target_link_libraries(${replay} PRIVATE relalt::relalt relalt_warnings)
+    add_test(NAME fuzz_replay.${name} COMMAND ${replay} ${corpus})
+  endif()
 endfunction()
 
 relalt_fuzzer(fuzz_estimate)   # estimate(), estimate_batch(), localize_flat()

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# Runs the Python test suite against the ASan + UBSan build of relalt._core in build/asan (built
+# Runs the Python test suite against the ASan + UBSan build of relalt._core in build/asan-gcc (built
 # by scripts/test.sh with -DRELALT_BUILD_PYTHON=ON): the package's Python files and that _core are
-# staged in build/asan/python-pkg and put first on PYTHONPATH; the sanitizer runtime is preloaded
+# staged in build/asan-gcc/python-pkg and put first on PYTHONPATH; the sanitizer runtime is preloaded
 # into the (uninstrumented) interpreter. Leak detection is off here: CPython itself does not free
 # everything at exit. Extra arguments go to pytest.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-BUILD="$ROOT/build/asan"
+BUILD="${ASAN_BUILD:-$ROOT/build/asan-gcc}"  # the asan-gcc preset (the asan preset is Clang)
 VENV_PY="${VENV_PY:-$ROOT/.venv/bin/python}"
 core="$(ls "$BUILD"/python/_core*.so 2>/dev/null | head -n 1 || true)"
 if [ -z "$core" ]; then

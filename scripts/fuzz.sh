@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzing (docs/robustness.md): builds the libFuzzer harnesses of fuzz/ with Clang, ASan and UBSan
-# into build/fuzz (the `fuzz` preset) and runs each one for SECONDS (default 20), starting from its
+# into build/$FUZZ_PRESET (default the `fuzz` preset; CI uses `asan`, whose tree also holds the
+# sanitized tests) and runs each one for SECONDS (default 20), starting from its
 # committed seeds in fuzz/corpus/<harness>/ (which it never modifies). Fails on any crash,
 # sanitizer report, leak, timeout or failed property, and keeps the input that did it in
 # build/fuzz/artifacts/. Prints the executions per harness.
@@ -11,11 +12,12 @@ cd "$ROOT"
 SECS="${1:-20}"
 shift || true
 JOBS="${JOBS:-$(nproc)}"
-BUILD="$ROOT/build/fuzz"
+PRESET="${FUZZ_PRESET:-fuzz}"
+BUILD="$ROOT/build/$PRESET"
 
 # Quiet when it works; the log's tail when configuring or building fails.
 mkdir -p "$BUILD"
-if ! { CC=clang CXX=clang++ cmake --preset fuzz -G Ninja && cmake --build "$BUILD" -j "$JOBS"; } \
+if ! { CC=clang CXX=clang++ cmake --preset "$PRESET" -G Ninja && cmake --build "$BUILD" -j "$JOBS"; } \
        >"$BUILD/build.log" 2>&1; then
   echo "[fuzz] building the harnesses FAILED ($BUILD/build.log):"
   grep -E -A3 'error|FAILED' "$BUILD/build.log" | head -n 60

@@ -1,7 +1,6 @@
 // estimate_shape(): the known-shape fit of shape.hpp (model, weights, χ² and covariance there).
 #include "relalt/shape.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 
 namespace relalt {
@@ -94,12 +93,12 @@ Status check_shape_noise(const ShapeNoise& m, int n) noexcept {
 /// returns the rank (0 when Σ = 0, then W = I: equal weights).
 int pseudo_inverse(const MatMM& S, MatMM* W) noexcept {
   const Eigen::Index m = S.rows();
-  Eigen::SelfAdjointEigenSolver<MatMM> es(S);
-  if (es.info() != Eigen::Success) {
+  MatMM D = 0.5 * (S + S.transpose()), V(m, m);
+  if (!symmetric_eigen(D, &V)) {
     W->setIdentity(m, m);
     return 0;
   }
-  const auto& lam = es.eigenvalues();
+  const auto lam = D.diagonal();
   const double top = lam.maxCoeff();
   if (!(top > 0.0) || !std::isfinite(top)) {
     W->setIdentity(m, m);
@@ -110,11 +109,48 @@ int pseudo_inverse(const MatMM& S, MatMM* W) noexcept {
   for (Eigen::Index k = 0; k < m; ++k) {
     if (lam(k) > 1e-10 * top) {
       ++rank;
-      const auto v = es.eigenvectors().col(k);
+      const auto v = V.col(k);
       W->noalias() += (v / lam(k)) * v.transpose();
     }
   }
   return rank;
+}
+
+/// An orthonormal basis of the span of J's first c columns into U's first columns; returns its
+/// rank. Modified Gram–Schmidt with column pivoting (the largest remaining column first) and a
+/// second orthogonalization pass; a column whose remainder is below 1e-6 of the largest column's
+/// norm is dependent (singular values below 1e-6·σ_max: what an eigen-decomposition of J·Jᵀ
+/// with a 1e-12 cut keeps). Works on J itself, not J·Jᵀ, so the condition number is not squared.
+int column_space(const MatMP& J, int c, MatMM* U) noexcept {
+  using Cols = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxShapePairs, 2 * kMaxShapePoints>;
+  const Eigen::Index m = J.rows();
+  Cols R = J.leftCols(c);
+  double top = 0.0;
+  for (int j = 0; j < c; ++j) top = std::max(top, R.col(j).norm());
+  if (!(top > 0.0 && std::isfinite(top))) return 0;
+  std::array<bool, 2 * kMaxShapePoints> used{};
+  int r = 0;
+  while (r < m && r < c) {
+    int best = -1;
+    double best_norm = 1e-6 * top;
+    for (int j = 0; j < c; ++j) {
+      if (used[static_cast<std::size_t>(j)]) continue;
+      const double nj = R.col(j).norm();
+      if (nj > best_norm) {
+        best = j;
+        best_norm = nj;
+      }
+    }
+    if (best < 0) break;
+    used[static_cast<std::size_t>(best)] = true;
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxShapePairs, 1> v = R.col(best) / best_norm;
+    for (int k = 0; k < r; ++k) v -= U->col(k).dot(v) * U->col(k);  // the second pass
+    v.normalize();
+    U->col(r++) = v;
+    for (int j = 0; j < c; ++j)
+      if (!used[static_cast<std::size_t>(j)]) R.col(j) -= v.dot(R.col(j)) * v;
+  }
+  return r;
 }
 
 }  // namespace
@@ -255,14 +291,8 @@ ShapeEstimate estimate_shape(const Vec2* pixels, int n, const Intrinsics& K, con
   MatMM U(m, m);
   int r_u = m;
   if (planar) {
-    MatMM G(m, m);
-    G.noalias() = J_q.leftCols(2 * n) * J_q.leftCols(2 * n).transpose();
-    Eigen::SelfAdjointEigenSolver<MatMM> es(G);
-    const double top = es.eigenvalues().maxCoeff();
-    r_u = 0;
-    for (Eigen::Index k = m - 1; k >= 0; --k)  // descending
-      if (es.eigenvalues()(k) > 1e-12 * top) U.col(r_u++) = es.eigenvectors().col(k);
-    if (!(top > 0.0) || r_u == 0) {
+    r_u = column_space(J_q, 2 * n, &U);
+    if (r_u == 0) {
       U.setIdentity();
       r_u = m;
     }

@@ -13,6 +13,7 @@
 #include "relalt/localization.hpp"
 #include "relalt/batch.hpp"
 #include "relalt/paper.hpp"
+#include "relalt/symmetric_eigen.hpp"
 #include "relalt/uncertainty.hpp"
 #include "relalt/shape.hpp"
 #include "relalt/filter.hpp"

@@ -32,11 +32,10 @@
 // Header-only, noexcept, no allocation (fixed-size Eigen only).
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include "relalt/localization.hpp"
+#include "relalt/symmetric_eigen.hpp"
 
 namespace relalt {
 
@@ -115,21 +114,24 @@ inline bool is_covariance(const Eigen::Matrix<double, N, N>& C) noexcept {
   const double scale = C.cwiseAbs().maxCoeff();
   if (scale == 0.0) return true;
   const double tol = -1e-12 * scale;
-  // Cheaper answers first (per-frame calls): a diagonal matrix is its eigenvalues; a 2×2 has an
-  // accurate closed form. The 3×3 closed form loses up to ~2e-8·scale on the smallest eigenvalue
-  // (cancellation; LDLᵀ does no better on singular matrices), so it decides only when that
-  // eigenvalue is far from zero, and the iterative solver (backward stable) decides the rest —
-  // singular ones included (rank-deficient attitude noise is common).
+  // Cheaper answers first (per-frame calls). A diagonal matrix is its eigenvalues. A clearly
+  // positive definite one: every pivot of the unpivoted LDLᵀ above 1e-6·scale (multipliers are
+  // then ≤ 1e6, so rounding moves a pivot by ≲ 1e-9·scale: the sign is certain). The rest —
+  // singular (rank-deficient attitude noise is common), nearly so, or indefinite — is decided by
+  // Jacobi, whose eigenvalues of a semi-definite matrix are accurate to ~eps·scale.
   if ((C - Eigen::Matrix<double, N, N>(C.diagonal().asDiagonal())).isZero(0.0))
     return C.diagonal().minCoeff() >= tol;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es;
-  if constexpr (N == 2 || N == 3) {
-    es.computeDirect(C, Eigen::EigenvaluesOnly);
-    const double lo = es.eigenvalues().minCoeff();
-    if (N == 2 || std::abs(lo) >= 1e-6 * scale) return lo >= tol;  // NaN: iterative
+  Eigen::Matrix<double, N, N> D = 0.5 * (C + C.transpose());
+  bool clear = true;
+  for (int k = 0; k < N && clear; ++k) {
+    const double d = D(k, k);
+    clear = d > 1e-6 * scale;
+    for (int i = k + 1; i < N && clear; ++i)
+      for (int j = k + 1; j <= i; ++j) D(i, j) -= D(i, k) * D(j, k) / d;  // lower triangle
   }
-  es.compute(C, Eigen::EigenvaluesOnly);
-  return es.info() == Eigen::Success && es.eigenvalues().minCoeff() >= tol;
+  if (clear) return true;
+  D = 0.5 * (C + C.transpose());
+  return symmetric_eigen(D) && D.diagonal().minCoeff() >= tol;
 }
 
 /// Status::ok, or Status::bad_covariance for a non-finite, asymmetric or indefinite block or a

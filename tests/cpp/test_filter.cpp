@@ -1,6 +1,7 @@
 // filter.hpp: the constant-velocity Kalman filter against frame-to-frame differencing on a
 // simulated 1 m/s target with fixes noised per the uncertainty model; gating, reset, timeout;
 // the ground-elevation filter.
+#include <Eigen/Cholesky>
 #include <cstdio>
 
 #include "eigen_gtest.hpp"
@@ -80,8 +81,11 @@ TEST(Filter, BeatsDifferencingRejectsAJumpAndStops) {
     EstimateWithCovariance e = f.fix(t, rng);
     if (k == 300) {
       // A single 20σ jump along R's major axis: rejected, and the state is exactly the prediction.
-      const Eigen::SelfAdjointEigenSolver<Mat3> es(e.centroid_cov);
-      const Vec3 jump = 20.0 * std::sqrt(es.eigenvalues()(2)) * es.eigenvectors().col(2);
+      Mat3 D = e.centroid_cov, V;
+      ASSERT_TRUE(symmetric_eigen(D, &V));
+      Eigen::Index major = 0;
+      D.diagonal().maxCoeff(&major);
+      const Vec3 jump = 20.0 * std::sqrt(D(major, major)) * V.col(major);
       TargetFilter twin = kf;
       ASSERT_EQ(twin.predict(t), Status::ok);
       const FilterUpdate u = kf.update(t, e.centroid_ned + jump, e.centroid_cov);

@@ -58,7 +58,9 @@ TEST(MarkerPipeline, FindsTracksAndMeasuresTheSimMarkerWithoutAClick) {
       ASSERT_EQ(two.add_telemetry(to_sample(ts)), Status::ok);
     }
     const PipelineResult r = k == 0 ? marker.start_detect(f.stamp, f.image) : marker.process(f.stamp, f.image);
-    if (k == 0) ASSERT_TRUE(r.detected) << to_string(r.detect_status);
+    if (k == 0) {
+      ASSERT_TRUE(r.detected) << to_string(r.detect_status);
+    }
     ++m.frames;
     m.detections += r.detected;
     m.inconsistent += r.status == PipelineStatus::inconsistent;

@@ -2,6 +2,7 @@
 // projected by cv::projectPoints (cv_oracle.hpp) at seeded random poses; estimate() and
 // estimate_with_uncertainty() for two points; Monte Carlo for the covariance and the χ²
 // calibration; published χ² quantiles for chi2_upper_tail().
+#include <Eigen/Cholesky>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -15,16 +16,9 @@ using namespace relalt;
 using relalt::test::cv_project;
 
 // Every heap allocation of this program is counted while g_count is set: malloc itself is
-// replaced (Eigen allocates with malloc, not operator new). Not under ASan, which owns malloc.
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define RELALT_TEST_ASAN 1
-#endif
-#endif
-#if defined(__SANITIZE_ADDRESS__)
-#define RELALT_TEST_ASAN 1
-#endif
-#ifndef RELALT_TEST_ASAN
+// replaced (Eigen allocates with malloc, not operator new). Not under ASan, which owns malloc
+// (RELALT_TEST_SANITIZED: tests/cpp/CMakeLists.txt).
+#ifndef RELALT_TEST_SANITIZED
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* __libc_calloc(std::size_t, std::size_t);
 extern "C" void* __libc_realloc(void*, std::size_t);
@@ -484,7 +478,7 @@ TEST(Shape, BadInputGivesItsStatus) {
   EXPECT_EQ(estimate_shape(s.px.data(), 4, kK, s.C_cv, sq, s.p_c, Vec3::Zero()).status, Status::bad_plane_normal);
 }
 
-#ifndef RELALT_TEST_ASAN  // ASan owns malloc: this test exists in the other builds only
+#ifndef RELALT_TEST_SANITIZED  // ASan owns malloc: this test exists in the other builds only
 TEST(Shape, NoHeapAllocation) {
   std::mt19937_64 rng(5);
   const Scene s = make_scene(rng, 8, kBarrel);

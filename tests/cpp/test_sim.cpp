@@ -3,7 +3,6 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
-#include <chrono>
 #include <cstdio>
 
 #include "eigen_gtest.hpp"
@@ -418,28 +417,6 @@ TEST(Sim, TextureHasCornersEverywhere) {
   int cells[16] = {};
   for (const auto& p : c) cells[int(p.y * 4 / img.rows) * 4 + int(p.x * 4 / img.cols)]++;
   for (int n : cells) EXPECT_GT(n, 5);
-}
-
-TEST(Sim, RenderCost) {
-  for (const char* name : {"paper-stationary", "uav"}) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const sim::Simulator s(sim::scenario(name, 40));
-    const auto t1 = std::chrono::steady_clock::now();
-    cv::Mat img;
-    s.render_image(0, img);
-    const auto t2 = std::chrono::steady_clock::now();
-    for (int k = 0; k < s.size(); ++k) s.render_image(k, img);
-    const auto t3 = std::chrono::steady_clock::now();
-    const double build = std::chrono::duration<double>(t1 - t0).count();
-    const double per = std::chrono::duration<double>(t3 - t2).count() / s.size();
-    std::printf("[sim] %s %dx%d: setup %.0f ms, render %.1f ms/frame\n", name, img.cols, img.rows,
-                build * 1e3, per * 1e3);
-#if defined(__SANITIZE_ADDRESS__)
-    EXPECT_LT(per, 0.6);  // ASan + UBSan (the 1080p uav render: ~0.25 s a frame on 2 loaded cores)
-#else
-    EXPECT_LT(per, 0.2);  // generous: a shared, loaded machine
-#endif
-  }
 }
 
 TEST(Sim, MarkersAreTrackableThroughTheFlight) {

@@ -7,6 +7,9 @@
 #include "eigen_gtest.hpp"
 #include "relalt/relalt.hpp"
 
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
 using namespace relalt;
 using relalt::test::deg;
 
@@ -206,15 +209,18 @@ TEST(Uncertainty, PropagateEqualsTheDenseProduct) {
   }
 }
 
-TEST(Uncertainty, IsCovarianceAgreesWithTheIterativeEigensolver) {
-  // The closed-form 2×2 / 3×3 eigenvalues of is_covariance() against Eigen's iterative solver,
-  // on PSD matrices of every rank and on indefinite ones, away from the tolerance itself.
+TEST(Uncertainty, IsCovarianceAgreesWithOpenCVsEigensolver) {
+  // is_covariance() (Jacobi eigenvalues) against OpenCV's cv::eigen, an independent
+  // implementation, on PSD matrices of every rank and on indefinite ones, away from the tolerance.
   std::mt19937_64 rng(4011);
   const auto oracle = [](const auto& C) {
-    using M = std::decay_t<decltype(C)>;
     const double scale = C.cwiseAbs().maxCoeff();
-    const Eigen::SelfAdjointEigenSolver<M> es(C, Eigen::EigenvaluesOnly);
-    return es.eigenvalues().minCoeff() / scale;
+    cv::Mat m, lam;
+    cv::eigen2cv(C, m);
+    cv::eigen(m, lam);
+    double lo = 0.0;
+    cv::minMaxLoc(lam, &lo);
+    return lo / scale;
   };
   int accepted = 0, rejected = 0;
   for (int i = 0; i < 4000; ++i) {
