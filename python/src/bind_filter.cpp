@@ -1,5 +1,6 @@
 // Bindings of the filter room: relalt.TargetFilter (constant-velocity Kalman filter of the target
 // and random-walk filter of the ground elevation) and its FilterUpdate.
+#include <Eigen/Cholesky>
 #include <sstream>
 
 #include "common.hpp"
