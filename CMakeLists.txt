@@ -25,11 +25,19 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 set(RELALT_OPENCV_COMPONENTS core imgproc imgcodecs video)  # imgcodecs: the sim (JPEG)
 set(RELALT_OVERLAY_OPENCV_COMPONENTS core imgproc imgcodecs videoio)  # relalt::overlay only
 set(RELALT_MARKERS_OPENCV_COMPONENTS core imgproc aruco)  # relalt::markers only (contrib)
-find_package(OpenCV REQUIRED COMPONENTS ${RELALT_OPENCV_COMPONENTS})
+# A missing dependency is one line that says what to install, not CMake's page on config files
+# (the leading space keeps CMake from wrapping it).
+find_package(Eigen3 3.3 QUIET NO_MODULE)
+if(NOT Eigen3_FOUND)
+  message(FATAL_ERROR " relalt needs Eigen 3.3+: apt-get install libeigen3-dev (or -DEigen3_DIR=<dir of Eigen3Config.cmake>)")
+endif()
+find_package(OpenCV 4 QUIET COMPONENTS ${RELALT_OPENCV_COMPONENTS} videoio aruco)
+if(NOT OpenCV_FOUND)
+  message(FATAL_ERROR " relalt needs OpenCV 4 with contrib's aruco: apt-get install libopencv-dev libopencv-contrib-dev (or -DOpenCV_DIR=<dir of OpenCVConfig.cmake>)")
+endif()
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/relalt/version.hpp @ONLY)
 

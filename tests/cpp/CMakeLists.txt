@@ -54,3 +54,13 @@ target_link_libraries(test_markers PRIVATE relalt::markers)
 relalt_test(test_marker_pipeline)
 target_link_libraries(test_marker_pipeline PRIVATE relalt::markers)
 target_compile_definitions(test_markers PRIVATE RELALT_VISP_DATA_DIR="${RELALT_VISP_DATA_DIR}")
+
+# A source build without Eigen or OpenCV stops with one line naming the Debian packages.
+foreach(dep_pkg "Eigen3|libeigen3-dev" "OpenCV|libopencv-dev libopencv-contrib-dev")
+  string(REPLACE "|" ";" dep_pkg "${dep_pkg}")
+  list(GET dep_pkg 0 dep)
+  list(GET dep_pkg 1 pkg)
+  add_test(NAME cmake_missing_${dep}
+           COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBIN=${CMAKE_CURRENT_BINARY_DIR}/missing_${dep}
+                   -DDEP=${dep} "-DEXPECT=apt-get install ${pkg}" -P ${PROJECT_SOURCE_DIR}/tests/cmake/missing_dependency.cmake)
+endforeach()
