@@ -23,3 +23,11 @@ pybind11_add_module(_core
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs videoio)
 target_link_libraries(_core PRIVATE relalt::relalt relalt::overlay relalt::markers relalt_warnings ${OpenCV_LIBS})
 install(TARGETS _core LIBRARY DESTINATION relalt COMPONENT python)
+# opencv_info()["shared"]: the wheel links a static OpenCV (scripts/opencv-static.sh), a source
+# install Debian's shared one; tests/python/test_linkage.py checks the loader agrees.
+target_compile_definitions(_core PRIVATE RELALT_OPENCV_SHARED=$<BOOL:${OpenCV_SHARED}>)
+if(NOT OpenCV_SHARED)
+  # A static OpenCV's API symbols stay private to _core, so they cannot clash with the cv2 module
+  # (its own OpenCV) loaded into the same interpreter.
+  target_link_options(_core PRIVATE "LINKER:--exclude-libs,ALL")
+endif()

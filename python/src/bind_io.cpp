@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <opencv2/videoio/registry.hpp>
 
 #include "common.hpp"
 #include "relalt/camera.hpp"
@@ -22,6 +23,21 @@ namespace relalt::bind {
 namespace {
 
 namespace fs = std::filesystem;
+
+std::vector<std::string> backend_names(const std::vector<cv::VideoCaptureAPIs>& apis) {
+  std::vector<std::string> names;
+  for (auto api : apis) names.push_back(cv::videoio_registry::getBackendName(api));
+  return names;
+}
+
+// The self-contained wheel's OpenCV has no ffmpeg/GStreamer (docs/wheel.md): only its built-in
+// MJPEG AVI reader and image folders, so a failure there says how to convert the video.
+std::string cannot_open_video(const std::string& path) {
+  using cv::videoio_registry::hasBackend;
+  if (hasBackend(cv::CAP_FFMPEG) || hasBackend(cv::CAP_GSTREAMER)) return "cannot open video " + path;
+  return "cannot open video " + path + ": this relalt build reads only MJPEG .avi videos and image folders "
+         "(no ffmpeg); convert it, e.g. `ffmpeg -i " + path + " -c:v mjpeg -q:v 2 video.avi` or to a folder of PNGs";
+}
 
 class FrameSource {
  public:
@@ -40,7 +56,7 @@ class FrameSource {
       if (files_.empty()) throw py::value_error("no images (.png, .jpg, ...) in folder " + path);
       folder_ = true;
     } else {
-      if (!cap_.open(path) || !cap_.isOpened()) throw py::value_error("cannot open video " + path);
+      if (!cap_.open(path) || !cap_.isOpened()) throw py::value_error(cannot_open_video(path));
       fps_ = cap_.get(cv::CAP_PROP_FPS);
       const double n = cap_.get(cv::CAP_PROP_FRAME_COUNT);
       count_ = n > 0 ? static_cast<long>(n) : -1;
@@ -149,6 +165,17 @@ void bind_io(py::module_& m) {
   m.def("read_intrinsics", &read_intrinsics, py::arg("path"),
         "Intrinsics from an OpenCV calibration file (YAML/XML with camera_matrix and "
         "distortion_coefficients (k1, k2, p1, p2[, k3])). ValueError naming the problem.");
+  m.def("opencv_info", [] {
+        py::dict d;
+        d["version"] = cv::getVersionString();
+        d["shared"] = bool(RELALT_OPENCV_SHARED);
+        d["video_readers"] = backend_names(cv::videoio_registry::getStreamBackends());
+        d["video_writers"] = backend_names(cv::videoio_registry::getWriterBackends());
+        return d;
+      },
+      "The OpenCV relalt._core was built with: {'version', 'shared' (False: linked statically, as in "
+      "the wheel), 'video_readers', 'video_writers' (the backends' names, e.g. FFMPEG, CV_MJPEG; the "
+      "wheel has only CV_MJPEG: docs/wheel.md)}.");
 }
 
 }  // namespace relalt::bind

@@ -1,0 +1,69 @@
+"""How relalt._core is linked, checked with the loader (ldd), in either install (docs/wheel.md):
+the self-contained wheel links a static OpenCV 4.6.0, so no libopencv is loaded at all (nothing
+from the machine's OpenCV); a source install links the system's shared OpenCV."""
+import os
+import re
+import subprocess
+
+import pytest
+
+import relalt
+from relalt import _core
+
+INFO = _core.opencv_info()
+
+
+def ldd(path):
+    """{library name: resolved path or 'not found'} as the dynamic loader resolves them."""
+    out = subprocess.run(["ldd", path], capture_output=True, text=True, check=True).stdout
+    libs = {}
+    for line in out.splitlines():
+        m = re.match(r"\s*(\S+) => (.+?)(?: \(0x[0-9a-f]+\))?$", line)
+        if m:
+            libs[m.group(1)] = m.group(2)
+    return libs
+
+
+@pytest.fixture(scope="module")
+def core_libs():
+    return ldd(_core.__file__)
+
+
+def test_every_library_resolves(core_libs):
+    assert core_libs, "ldd listed no library"
+    missing = [n for n, p in core_libs.items() if p == "not found"]
+    assert not missing, missing
+
+
+def test_opencv_is_where_the_build_says(core_libs):
+    opencv = {n: p for n, p in core_libs.items() if n.startswith("libopencv")}
+    if not INFO["shared"]:
+        # The wheel: the OpenCV that PyPI's 4.6.0.66 sdist carries, inside _core itself.
+        assert opencv == {}, opencv
+        assert INFO["version"] == "4.6.0"
+    else:
+        # A source install: the system's OpenCV (Debian's libopencv-dev), outside the package.
+        major, minor = INFO["version"].split(".")[:2]
+        core = opencv.get(f"libopencv_core.so.{major}{minor}")
+        assert core is not None, opencv
+        pkg = os.path.dirname(os.path.realpath(relalt.__file__))
+        assert not os.path.realpath(core).startswith(pkg + os.sep), core
+        assert {"libopencv_imgproc", "libopencv_video", "libopencv_aruco"} <= {n.split(".so")[0] for n in opencv}
+
+
+def test_video_backends_match_the_linkage():
+    # The static build has no ffmpeg: only OpenCV's own MJPEG AVI reader and writer.
+    assert "CV_MJPEG" in INFO["video_writers"]
+    if not INFO["shared"]:
+        assert INFO["video_readers"] == ["CV_MJPEG"]
+        assert INFO["video_writers"] == ["CV_MJPEG"]
+
+
+def test_unreadable_video_says_what_to_do(tmp_path):
+    bad = tmp_path / "clip.mp4"
+    bad.write_bytes(b"\0" * 64)  # not a video any backend opens
+    with pytest.raises(ValueError, match="cannot open video") as e:
+        _core.FrameSource(str(bad))
+    if "FFMPEG" not in INFO["video_readers"] and "GSTREAMER" not in INFO["video_readers"]:
+        assert "MJPEG .avi" in str(e.value) and "ffmpeg -i" in str(e.value)
+        assert "\n" not in str(e.value)
