@@ -17,8 +17,9 @@ VERSION=4.6.0
 SDIST=opencv-contrib-python-headless-4.6.0.66
 SDIST_SHA256=6de67452f8fea8ac40e997dc158614ef25b8448d1e16977de242f0c4141fa2a0
 MODULES=core,imgproc,imgcodecs,video,videoio,aruco
-# x86-64 baseline is SSE3; the run-time dispatched variants below are what the build spends the
-# most on (docs/wheel.md has the measured cost of each).
+# The baseline is SSE3; these variants are compiled too and picked at run time (OpenCV's default,
+# as in Debian's and PyPI's builds); docs/wheel.md measures their build cost. RELALT_OPENCV_DISPATCH
+# overrides it ('' for none) and gets its own cache entry.
 CPU_DISPATCH="${RELALT_OPENCV_DISPATCH-SSE4_1;SSE4_2;AVX;FMA3;AVX2;AVX512_SKX}"
 
 HASH="$( (cat "${BASH_SOURCE[0]}"; echo "$CPU_DISPATCH") | sha256sum | cut -c1-12)"
@@ -48,36 +49,41 @@ for f in json.load(sys.stdin)["releases"]["4.6.0.66"]:
   echo "$SDIST_SHA256  $TARBALL" | sha256sum -c --status || { log "checksum mismatch: $TARBALL"; exit 1; }
 fi
 
+# A build that was interrupted (this file unchanged: same hash) goes on where it stopped.
 WORK="$CACHE/opencv-$VERSION-$HASH.build"
-rm -rf "$WORK" "$PREFIX.part"
-mkdir -p "$WORK"
-log "extracting the sources"
-tar xzf "$TARBALL" -C "$WORK" "$SDIST/opencv" "$SDIST/opencv_contrib/modules/aruco"
 SRC="$WORK/$SDIST"
-
-OFF=(IPP TBB OPENCL OPENCLAMDFFT OPENCLAMDBLAS VA VA_INTEL FFMPEG GSTREAMER V4L 1394 GTK QT OPENGL
-     VTK CUDA OPENVX HALIDE VULKAN EIGEN LAPACK OPENMP ITT PROTOBUF ADE QUIRC GDAL GDCM OPENEXR
-     WEBP JASPER OPENJPEG CAROTENE OBSENSOR GPHOTO2 MSMF DSHOW AVFOUNDATION)
-flags=()
-for w in "${OFF[@]}"; do flags+=("-DWITH_$w=OFF"); done
-
-log "configuring (modules $MODULES, dispatch '$CPU_DISPATCH')"
 start=$SECONDS
-cmake -S "$SRC/opencv" -B "$WORK/build" -G Ninja -Wno-dev \
-  -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX.part" \
-  -DBUILD_SHARED_LIBS=OFF -DCMAKE_POSITION_INDEPENDENT_CODE=ON \
-  -DOPENCV_EXTRA_MODULES_PATH="$SRC/opencv_contrib/modules" -DBUILD_LIST="$MODULES" \
-  -DCPU_DISPATCH="$CPU_DISPATCH" \
-  -DBUILD_ZLIB=ON -DBUILD_PNG=ON -DBUILD_JPEG=ON -DBUILD_TIFF=ON -DWITH_PNG=ON -DWITH_JPEG=ON -DWITH_TIFF=ON \
-  "${flags[@]}" \
-  -DOPENCV_FORCE_3RDPARTY_BUILD=ON -DOPENCV_SKIP_PYTHON_LOADER=ON -DOPENCV_GENERATE_PKGCONFIG=OFF \
-  -DBUILD_TESTS=OFF -DBUILD_PERF_TESTS=OFF -DBUILD_EXAMPLES=OFF -DBUILD_DOCS=OFF -DBUILD_JAVA=OFF \
-  -DBUILD_opencv_apps=OFF -DBUILD_opencv_python3=OFF -DBUILD_opencv_python2=OFF \
-  -DINSTALL_PYTHON_EXAMPLES=OFF -DINSTALL_C_EXAMPLES=OFF >"$WORK/configure.log" 2>&1 \
-  || { tail -n 40 "$WORK/configure.log" >&2; exit 1; }
+if [ ! -f "$WORK/build/build.ninja" ]; then
+  rm -rf "$WORK" "$PREFIX.part"
+  mkdir -p "$WORK"
+  log "extracting the sources"
+  tar xzf "$TARBALL" -C "$WORK" "$SDIST/opencv" "$SDIST/opencv_contrib/modules/aruco"
+
+  OFF=(IPP TBB OPENCL OPENCLAMDFFT OPENCLAMDBLAS VA VA_INTEL FFMPEG GSTREAMER V4L 1394 GTK QT OPENGL
+       VTK CUDA OPENVX HALIDE VULKAN EIGEN LAPACK OPENMP ITT PROTOBUF ADE QUIRC GDAL GDCM OPENEXR
+       WEBP JASPER OPENJPEG CAROTENE OBSENSOR GPHOTO2 MSMF DSHOW AVFOUNDATION)
+  flags=()
+  for w in "${OFF[@]}"; do flags+=("-DWITH_$w=OFF"); done
+
+  log "configuring (modules $MODULES, dispatch '$CPU_DISPATCH')"
+  cmake -S "$SRC/opencv" -B "$WORK/build" -G Ninja -Wno-dev \
+    -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX.part" \
+    -DBUILD_SHARED_LIBS=OFF -DCMAKE_POSITION_INDEPENDENT_CODE=ON \
+    -DOPENCV_EXTRA_MODULES_PATH="$SRC/opencv_contrib/modules" -DBUILD_LIST="$MODULES" \
+    -DCPU_DISPATCH="$CPU_DISPATCH" \
+    -DBUILD_ZLIB=ON -DBUILD_PNG=ON -DBUILD_JPEG=ON -DBUILD_TIFF=ON -DWITH_PNG=ON -DWITH_JPEG=ON -DWITH_TIFF=ON \
+    "${flags[@]}" \
+    -DOPENCV_FORCE_3RDPARTY_BUILD=ON -DOPENCV_SKIP_PYTHON_LOADER=ON -DOPENCV_GENERATE_PKGCONFIG=OFF \
+    -DBUILD_TESTS=OFF -DBUILD_PERF_TESTS=OFF -DBUILD_EXAMPLES=OFF -DBUILD_DOCS=OFF -DBUILD_JAVA=OFF \
+    -DBUILD_opencv_apps=OFF -DBUILD_opencv_python3=OFF -DBUILD_opencv_python2=OFF \
+    -DINSTALL_PYTHON_EXAMPLES=OFF -DINSTALL_C_EXAMPLES=OFF >"$WORK/configure.log" 2>&1 \
+    || { tail -n 40 "$WORK/configure.log" >&2; exit 1; }
+else
+  log "resuming the interrupted build in $WORK"
+fi
 log "building with -j$JOBS (cold: see docs/wheel.md for the measured time)"
-cmake --build "$WORK/build" -j "$JOBS" >"$WORK/build.log" 2>&1 || { tail -n 40 "$WORK/build.log" >&2; exit 1; }
-cmake --install "$WORK/build" >/dev/null
+cmake --build "$WORK/build" -j "$JOBS" >>"$WORK/build.log" 2>&1 || { tail -n 40 "$WORK/build.log" >&2; exit 1; }
+cmake --install "$WORK/build" --prefix "$PREFIX.part" >/dev/null
 mv "$PREFIX.part" "$PREFIX"
 # The install's CMake files name the prefix they were configured with; point them at the final one.
 grep -rl -- "$PREFIX.part" "$PREFIX" | xargs -r sed -i "s|$PREFIX.part|$PREFIX|g"

@@ -5,6 +5,7 @@ import os
 import re
 import subprocess
 
+import numpy as np
 import pytest
 
 import relalt
@@ -67,3 +68,25 @@ def test_unreadable_video_says_what_to_do(tmp_path):
     if "FFMPEG" not in INFO["video_readers"] and "GSTREAMER" not in INFO["video_readers"]:
         assert "MJPEG .avi" in str(e.value) and "ffmpeg -i" in str(e.value)
         assert "\n" not in str(e.value)
+
+
+def test_mjpeg_avi_reads_in_every_build(tmp_path):
+    # What the wheel's video reading can do without ffmpeg: OpenCV's own MJPEG AVI reader. The
+    # file is written by cv2's ffmpeg (the test extra's opencv-python-headless), as a user's
+    # `ffmpeg -c:v mjpeg` conversion would be; frames checked against what was written.
+    import cv2
+
+    rng = np.random.default_rng(13)
+    frames = [cv2.GaussianBlur(rng.integers(0, 256, (48, 64), dtype=np.uint8), (7, 7), 2) for _ in range(5)]
+    path = str(tmp_path / "clip.avi")
+    w = cv2.VideoWriter(path, cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (64, 48))
+    assert w.isOpened()
+    for f in frames:
+        w.write(cv2.cvtColor(f, cv2.COLOR_GRAY2BGR))
+    w.release()
+    src = _core.FrameSource(path)
+    assert src.fps == pytest.approx(10.0) and src.count == 5
+    got = [src.read() for _ in range(5)]
+    assert src.read() is None
+    for a, b in zip(got, frames):
+        assert a.shape == b.shape and np.abs(a.astype(int) - b).mean() < 3  # JPEG is lossy
