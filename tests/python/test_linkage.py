@@ -39,7 +39,7 @@ def test_every_library_resolves(core_libs):
 def test_opencv_is_where_the_build_says(core_libs):
     opencv = {n: p for n, p in core_libs.items() if n.startswith("libopencv")}
     if not INFO["shared"]:
-        # The wheel: the OpenCV that PyPI's 4.6.0.66 sdist carries, inside _core itself.
+        # The wheel: the OpenCV of PyPI's 4.6.0.66 sdist (Debian 12's version), inside _core itself.
         assert opencv == {}, opencv
         assert INFO["version"] == "4.6.0"
     else:
@@ -53,11 +53,11 @@ def test_opencv_is_where_the_build_says(core_libs):
 
 
 def test_video_backends_match_the_linkage():
-    # The static build has no ffmpeg: only OpenCV's own MJPEG AVI reader and writer.
-    assert "CV_MJPEG" in INFO["video_writers"]
+    # The static build has no ffmpeg: only OpenCV's own MJPEG AVI reader and writer (and its
+    # image-sequence backend, which relalt does not use: folders are read with imread).
+    assert "CV_MJPEG" in INFO["video_readers"] and "CV_MJPEG" in INFO["video_writers"]
     if not INFO["shared"]:
-        assert INFO["video_readers"] == ["CV_MJPEG"]
-        assert INFO["video_writers"] == ["CV_MJPEG"]
+        assert set(INFO["video_readers"]) == set(INFO["video_writers"]) == {"CV_IMAGES", "CV_MJPEG"}
 
 
 def test_unreadable_video_says_what_to_do(tmp_path):

@@ -21,6 +21,9 @@ cv2 = pytest.importorskip("cv2")
 CUBE = "/usr/share/visp-images-data/ViSP-images/cube"
 C = plots.COLOURS
 STATE_COLOUR = {0: C["tracking"], 1: C["lost"], 2: C["reacquired"]}
+# mp4v needs ffmpeg: the wheel's OpenCV has only its own MJPEG writer (docs/wheel.md), where the
+# overlay's codecs (plots.VIDEO_CODECS) fall back to MJPG .avi.
+OVERLAY = "overlay.mp4" if "FFMPEG" in relalt._core.opencv_info()["video_writers"] else "overlay.avi"
 
 
 def _rows(path):
@@ -107,7 +110,7 @@ def test_demo_writes_contact_sheet_and_overlay(tmp_path, name, frames):
     assert not (d / "contact.png").exists()  # --no-plots: CSV only, as documented
     table = plots.read_table(str(d / "frames.csv"))
     sc = relalt.sim.scenario(name, frames=frames, seed=1)
-    _check_overlay_video(d / "overlay.mp4", table, s.frames, sc.timing.fps)
+    _check_overlay_video(d / OVERLAY, table, s.frames, sc.timing.fps)
 
     s2 = cli.demo_scenario(name, str(tmp_path / "b"), frames=frames, seed=1, plots=True)
     sheet_png = cv2.imread(str(tmp_path / "b" / name / "contact.png"), cv2.IMREAD_COLOR)
@@ -128,7 +131,7 @@ def test_overlay_changes_no_number_in_frames_csv(tmp_path):
     a = (tmp_path / "a" / "paper-moving" / "frames.csv").read_bytes()
     b = (tmp_path / "b" / "paper-moving" / "frames.csv").read_bytes()
     assert a == b
-    assert (tmp_path / "b" / "paper-moving" / "overlay.mp4").stat().st_size > 0
+    assert (tmp_path / "b" / "paper-moving" / OVERLAY).stat().st_size > 0
 
 
 def test_demo_command_overlay_flag(tmp_path, capsys):
@@ -136,7 +139,7 @@ def test_demo_command_overlay_flag(tmp_path, capsys):
                    "--overlay", "--no-plots"])
     assert rc in (0, 1)
     assert "overlay" in capsys.readouterr().out
-    frames, _ = _video_frames(tmp_path / "paper-stationary" / "overlay.mp4")
+    frames, _ = _video_frames(tmp_path / "paper-stationary" / OVERLAY)
     assert len(frames) == 6
 
 
@@ -193,16 +196,16 @@ def _cube_run(cube, out, *extra):
 def test_run_real_folder_writes_contact_sheet_by_default_and_overlay_on_request(cube, tmp_path, capsys):
     assert _cube_run(cube, tmp_path / "plain") == 0, capsys.readouterr().err
     assert (tmp_path / "plain" / "contact.png").stat().st_size > 0
-    assert not (tmp_path / "plain" / "overlay.mp4").exists()
+    assert not (tmp_path / "plain" / OVERLAY).exists()
     assert _cube_run(cube, tmp_path / "ov", "--overlay") == 0, capsys.readouterr().err
     out = capsys.readouterr().out
-    assert "contact.png" in out and "overlay.mp4" in out
+    assert "contact.png" in out and OVERLAY in out
 
     # Writing the overlay changed nothing in frames.csv.
     assert (tmp_path / "plain" / "frames.csv").read_bytes() == (tmp_path / "ov" / "frames.csv").read_bytes()
     table = plots.read_table(str(tmp_path / "ov" / "frames.csv"))
     assert len(table["frame"]) == cube["n"]
-    _check_overlay_video(tmp_path / "ov" / "overlay.mp4", table, cube["n"], cube["fps"])
+    _check_overlay_video(tmp_path / "ov" / OVERLAY, table, cube["n"], cube["fps"])
 
     # The contact sheet is plots.contact_sheet's, marks where frames.csv says.
     src = relalt.FrameSource(CUBE)
@@ -248,7 +251,7 @@ def test_overlay_stops_cleanly_when_the_frames_change_size(cube, tmp_path, capsy
     assert rc == 0, err
     assert "the overlay stops at frame 6" in err and err.count("\n") == 1
     assert len(_rows(tmp_path / "o" / "frames.csv")) == 7
-    frames, _ = _video_frames(tmp_path / "o" / "overlay.mp4")
+    frames, _ = _video_frames(tmp_path / "o" / OVERLAY)
     assert len(frames) == 6  # what was written before is kept
 
 
