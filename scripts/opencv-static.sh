@@ -86,7 +86,7 @@ cmake --build "$WORK/build" -j "$JOBS" >>"$WORK/build.log" 2>&1 || { tail -n 40 
 cmake --install "$WORK/build" --prefix "$PREFIX.part" >/dev/null
 mv "$PREFIX.part" "$PREFIX"
 # The install's CMake files name the prefix they were configured with; point them at the final one.
-grep -rl -- "$PREFIX.part" "$PREFIX" | xargs -r sed -i "s|$PREFIX.part|$PREFIX|g"
+{ grep -rl -- "$PREFIX.part" "$PREFIX" || true; } | xargs -r sed -i "s|$PREFIX.part|$PREFIX|g"
 cp "$WORK/build/.ninja_log" "$PREFIX/ninja_log"  # per-file compile times (docs/wheel.md)
 rm -rf "$WORK"
 log "built in $((SECONDS - start)) s: $PREFIX"
