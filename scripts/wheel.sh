@@ -28,7 +28,8 @@ wheel() {
 }
 repair() {
   rm -f "$OUT/repaired/relalt-"*"-$tag-"*.whl
-  "$VENV/bin/auditwheel" repair -w "$OUT/repaired" "$OUT/dist/relalt-"*"-$tag-"*.whl >"$OUT/repair-$tag.log" 2>&1 \
+  # The venv's patchelf first: auditwheel needs >= 0.14.5, Debian 12 ships 0.14.3.
+  PATH="$VENV/bin:$PATH" "$VENV/bin/auditwheel" repair -w "$OUT/repaired" "$OUT/dist/relalt-"*"-$tag-"*.whl >"$OUT/repair-$tag.log" 2>&1 \
     || { cat "$OUT/repair-$tag.log" >&2; exit 1; }
 }
 
