@@ -68,7 +68,13 @@ bind() {  # bind SRC DST [ro]
   MOUNTS+=("$dst")
   [ "${3:-}" != ro ] || mount -o remount,bind,ro "$dst"
 }
-in_root() { chroot "$R" /usr/bin/env -i HOME=/root LANG=C.UTF-8 PATH=/usr/local/bin:/usr/bin:/bin "$@"; }
+# pip inside the root trusts what the host's pip trusts (a network may re-sign TLS with its own CA)
+# and uses the host's index when one is set.
+ROOT_ENV=(HOME=/root LANG=C.UTF-8 PATH=/usr/local/bin:/usr/bin:/bin)
+HOST_CA="${PIP_CERT:-/etc/ssl/certs/ca-certificates.crt}"
+[ ! -f "$HOST_CA" ] || ROOT_ENV+=(PIP_CERT=/etc/ssl/host-ca.crt)
+[ -z "${PIP_INDEX_URL:-}" ] || ROOT_ENV+=(PIP_INDEX_URL="$PIP_INDEX_URL")
+in_root() { chroot "$R" /usr/bin/env -i "${ROOT_ENV[@]}" "$@"; }
 
 unpack() { tar xzf "$TARBALL" -C "$R"; }
 step "root unpack" unpack
@@ -95,6 +101,7 @@ PIP_CACHE="$(python3 -m pip cache dir 2>/dev/null || echo "$HOME/.cache/pip")"
 mkdir -p "$PIP_CACHE"
 bind "$PIP_CACHE" /root/.cache/pip
 bind "$(dirname "$WHL")" /wheels ro
+[ ! -f "$HOST_CA" ] || bind "$HOST_CA" /etc/ssl/host-ca.crt ro
 for p in tests bench README.md pyproject.toml; do bind "$ROOT/$p" "/src/$p" ro; done
 for d in "${DATA[@]}"; do [ -d "$d" ] && bind "$d" "$d" ro; done
 
@@ -122,6 +129,7 @@ run_pytest() {
   # -p no:cacheprovider: the test tree is read-only.
   in_root sh -c 'cd /tmp && exec /opt/venv/bin/python -m pytest -q -p no:cacheprovider /src/tests/python' \
     >"$LOG" 2>&1 || RC=$?
+  cp "$LOG" "$ROOT/build/wheel/pytest-root.log"  # kept: the root is removed on exit
   tail -n 40 "$LOG" | grep -v "^$" | sed -n '/short test summary/,$p' >&2 || true
 }
 RC=0

@@ -18,12 +18,15 @@ VENV="$OUT/venv-$tag"
 opencv() { PREFIX="$(bash "$ROOT/scripts/opencv-static.sh")"; }
 venv() {
   [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
-  "$VENV/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip auditwheel patchelf
+  "$VENV/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip auditwheel patchelf \
+    "scikit-build-core>=0.10" "pybind11>=3.0"
 }
 wheel() {
   rm -f "$OUT/dist/relalt-"*"-$tag-"*.whl
   # Its own CMake build dir: the source install's (build/python-*) is configured for Debian's OpenCV.
-  "$VENV/bin/python" -m pip wheel -q --disable-pip-version-check --no-deps -w "$OUT/dist" "$ROOT" \
+  # No build isolation: the build venv has pyproject's build requirements, and a fixed pybind11
+  # path lets a rebuild recompile only what changed.
+  "$VENV/bin/python" -m pip wheel -q --disable-pip-version-check --no-deps --no-build-isolation -w "$OUT/dist" "$ROOT" \
     -C cmake.define.OpenCV_DIR="$PREFIX/lib/cmake/opencv4" -C "build-dir=$OUT/cmake-{wheel_tag}"
 }
 repair() {

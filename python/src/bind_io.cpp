@@ -24,9 +24,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The registry lists every backend OpenCV knows, plugins it could not load included: keep the
+// ones that are there.
 std::vector<std::string> backend_names(const std::vector<cv::VideoCaptureAPIs>& apis) {
   std::vector<std::string> names;
-  for (auto api : apis) names.push_back(cv::videoio_registry::getBackendName(api));
+  for (auto api : apis)
+    if (cv::videoio_registry::hasBackend(api)) names.push_back(cv::videoio_registry::getBackendName(api));
   return names;
 }
 
