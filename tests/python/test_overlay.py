@@ -23,7 +23,8 @@ C = plots.COLOURS
 STATE_COLOUR = {0: C["tracking"], 1: C["lost"], 2: C["reacquired"]}
 # mp4v needs ffmpeg: the wheel's OpenCV has only its own MJPEG writer (docs/wheel.md), where the
 # overlay's codecs (plots.VIDEO_CODECS) fall back to MJPG .avi.
-OVERLAY = "overlay.mp4" if "FFMPEG" in relalt._core.opencv_info()["video_writers"] else "overlay.avi"
+OVERLAY, CODEC = (("overlay.mp4", "mp4v") if "FFMPEG" in relalt._core.opencv_info()["video_writers"]
+                  else ("overlay.avi", "MJPG"))
 
 
 def _rows(path):
@@ -263,7 +264,7 @@ def test_plots_overlay_and_sheet_from_a_table(cube, tmp_path):
     src = relalt.FrameSource(CUBE)
     frames = [src.read() for _ in range(cube["n"])]
     w = plots.write_overlay(frames, table, str(tmp_path / "nb"), fps=cube["fps"], clicks=cube["clicks"])
-    assert w.output == "video" and w.codec == "mp4v" and w.frames == cube["n"]
+    assert w.output == "video" and w.codec == CODEC and w.frames == cube["n"]
     _check_overlay_video(w.path, table, cube["n"], cube["fps"])
     # A FrameKeeper that did not know the length keeps a spread of frames and the last one.
     keeper = plots.FrameKeeper(None, count=5)
