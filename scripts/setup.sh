@@ -4,7 +4,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
-APT_PACKAGES=(build-essential cmake ninja-build pkg-config libeigen3-dev libopencv-dev libopencv-contrib-dev libgtest-dev
+APT_PACKAGES=(build-essential cmake ninja-build pkg-config curl ca-certificates debootstrap libeigen3-dev libopencv-dev libopencv-contrib-dev libgtest-dev
               libbenchmark-dev opencv-doc visp-images-data clang libclang-rt-14-dev python3-venv python3-dev)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do

@@ -5,8 +5,12 @@
 #               reuses this tree (no second compile of the extension);
 #   build/asan  Clang, ASan + UBSan: the whole ctest suite again and each libFuzzer harness for
 #               FUZZ_SECONDS (default 20) from the same instrumented library;
-#   the wheel   (scripts/wheel-test.sh, when present) against a cached static OpenCV, installed in a
-#               clean Debian root where the Python suite runs; without it, pytest runs here.
+#   the wheel   scripts/wheel.sh against a static OpenCV (cached outside the clone, built when
+#               missing), installed by scripts/wheel-test.sh in a clean Debian 12 root (no compiler,
+#               Eigen or OpenCV) where the whole Python suite runs against it.
+# The source install (Debian's OpenCV) runs the Python tests whose subject is the install itself
+# (test_linkage: which OpenCV is linked; test_overlay: the video codecs it has); the rest of the
+# suite is the same code and runs once, against the wheel.
 # RELALT_ASAN_PYTHON=1 also runs the Python suite against a GCC ASan build (build/asan-gcc).
 # Prints each step's time; ends with ctest's and pytest's summaries.
 set -euo pipefail
@@ -67,7 +71,13 @@ step "Python package from source (pip install ., reusing build/test)"
 step "Python benchmark smoke run"
 "$VENV_PY" "$ROOT/bench/bench_python.py" --smoke
 
+step "pytest against the source install: the install-specific tests"
+"$VENV_PY" -m pytest -q -n "$JOBS" --dist loadfile "$ROOT/tests/python/test_linkage.py" "$ROOT/tests/python/test_overlay.py"
+
+step "the wheel (scripts/wheel.sh: static OpenCV, cached in ${RELALT_CACHE:-$HOME/.cache/relalt})"
+bash "$ROOT/scripts/wheel.sh" python3
+
 step "ctest"
 (cd "$BUILD" && ctest --output-on-failure -j "$JOBS")
-step "pytest (on $JOBS cores, one file per worker: module fixtures are made once)"
-"$VENV_PY" -m pytest -q -n "$JOBS" --dist loadfile "$ROOT/tests/python"
+step "pytest: the whole suite against the wheel, in a clean Debian 12 root (scripts/wheel-test.sh)"
+JOBS="$JOBS" bash "$ROOT/scripts/wheel-test.sh"

@@ -127,7 +127,8 @@ LOG="$R/tmp/pytest.log"
 run_pytest() {
   # The tests run from /tmp so nothing but the installed package can be imported as relalt;
   # -p no:cacheprovider: the test tree is read-only.
-  in_root sh -c 'cd /tmp && exec /opt/venv/bin/python -m pytest -q -p no:cacheprovider /src/tests/python' \
+  # -n: both cores (pytest-xdist, in the test extra), one test file per worker.
+  in_root sh -c "cd /tmp && exec /opt/venv/bin/python -m pytest -q -p no:cacheprovider -n ${JOBS:-$(nproc)} --dist loadfile /src/tests/python" \
     >"$LOG" 2>&1 || RC=$?
   cp "$LOG" "$ROOT/build/wheel/pytest-root.log"  # kept: the root is removed on exit
   tail -n 40 "$LOG" | grep -v "^$" | sed -n '/short test summary/,$p' >&2 || true
