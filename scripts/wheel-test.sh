@@ -15,7 +15,11 @@ MIRROR="${RELALT_DEBIAN_MIRROR:-http://deb.debian.org/debian}"
 SUITE=bookworm
 PACKAGES=python3,python3-venv
 DATA=(/usr/share/doc/opencv-doc/examples/data /usr/share/visp-images-data)
-[ "$(id -u)" -eq 0 ] || { echo "[wheel-test] needs root (debootstrap, chroot, mount)" >&2; exit 1; }
+# debootstrap, chroot and mount need root: as setup.sh does for apt, go through sudo when not root.
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "[wheel-test] needs root (debootstrap, chroot, mount), and there is no sudo" >&2; exit 1; }
+  exec sudo -E HOME="$HOME" bash "${BASH_SOURCE[0]}" "$@"
+fi
 
 declare -a TIMES=()
 step() {
