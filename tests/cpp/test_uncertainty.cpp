@@ -365,7 +365,7 @@ namespace {
 struct MonteCarloResult {
   double sigma_ratio;  ///< predicted σ_h / sample σ_h
   double mean_nees;    ///< of the centroid
-  double band_lo, band_hi;
+  double band_lo, band_hi;  ///< the mean NEES's 99.9 % band (two-sided) for a right model
   double frac_in_95;   ///< fraction of draws with NEES below χ²₃(0.95) = 7.815
 };
 
@@ -414,8 +414,11 @@ MonteCarloResult monte_carlo(double off_nadir, const Intrinsics& K, int N, std::
   MonteCarloResult r;
   r.sigma_ratio = nominal.altitude_sigma / sd;
   r.mean_nees = nees / N;
-  r.band_lo = chi2_quantile(3.0 * N, -1.959964) / N;
-  r.band_hi = chi2_quantile(3.0 * N, 1.959964) / N;
+  // 99.9 %, not 95 %: MonteCarloSigmaAndNees tests 8 configurations, and a 95 % band fails one of
+  // them a third of the time for a right model (it did, once the sampling order changed with the
+  // compiler: argument evaluation order). A missing noise source is over 100σ out (the test below).
+  r.band_lo = chi2_quantile(3.0 * N, -3.290527) / N;
+  r.band_hi = chi2_quantile(3.0 * N, 3.290527) / N;
   r.frac_in_95 = double(in95) / N;
   return r;
 }
@@ -442,7 +445,7 @@ TEST(Uncertainty, MonteCarloSigmaAndNeesFromNadirTo60Degrees) {
     for (double off : {0.0, 20.0, 40.0, 60.0}) {
       const MonteCarloResult r = monte_carlo(deg(off), K, N, ++seed, m, m);
       std::printf("[uncertainty] %s off-nadir %4.0f deg: sigma_h predicted/sample = %.4f, "
-                  "centroid NEES = %.4f (95%% band [%.4f, %.4f]), P(NEES <= chi2_3(95%%)) = %.4f\n",
+                  "centroid NEES = %.4f (99.9%% band [%.4f, %.4f]), P(NEES <= chi2_3(95%%)) = %.4f\n",
                   K.has_distortion() ? "distorted  " : "undistorted", off, r.sigma_ratio, r.mean_nees,
                   r.band_lo, r.band_hi, r.frac_in_95);
       EXPECT_GT(r.sigma_ratio, 0.9) << off;
