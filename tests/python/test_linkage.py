@@ -44,8 +44,9 @@ def test_opencv_is_where_the_build_says(core_libs):
         assert INFO["version"] == "4.6.0"
     else:
         # A source install: the system's OpenCV (Debian's libopencv-dev), outside the package.
+        # Debian's soname carries the version: libopencv_core.so.406 for 4.6.0.
         major, minor = INFO["version"].split(".")[:2]
-        core = opencv.get(f"libopencv_core.so.{major}{minor}")
+        core = opencv.get(f"libopencv_core.so.{major}{int(minor):02d}")
         assert core is not None, opencv
         pkg = os.path.dirname(os.path.realpath(relalt.__file__))
         assert not os.path.realpath(core).startswith(pkg + os.sep), core
