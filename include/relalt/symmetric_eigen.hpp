@@ -32,11 +32,19 @@ inline bool symmetric_eigen(MatA& A, MatV* V = nullptr) noexcept {
   A /= scale;
   const double fro2 = A.squaredNorm();
   const double eps = std::numeric_limits<double>::epsilon();
+  // Raw storage (Eigen's coeffRef is a call per entry in unoptimized and sanitized builds, where
+  // it made this loop ~100× slower). A is symmetric, so a[i + j·lda] is A(i, j) in either
+  // storage order; V's order matters: (i, j) is v[i·vi + j·vj].
+  double* const a = A.data();
+  const Eigen::Index lda = A.outerStride();
+  double* const v = V != nullptr ? V->data() : nullptr;
+  const Eigen::Index vi = V == nullptr ? 0 : (MatV::IsRowMajor ? V->outerStride() : 1);
+  const Eigen::Index vj = V == nullptr ? 0 : (MatV::IsRowMajor ? 1 : V->outerStride());
   bool converged = false;
   for (int sweep = 0; sweep < 64 && !converged; ++sweep) {
     double off = 0.0;
-    for (Eigen::Index p = 0; p < n; ++p)
-      for (Eigen::Index q = p + 1; q < n; ++q) off += A(p, q) * A(p, q);
+    for (Eigen::Index q = 1; q < n; ++q)
+      for (Eigen::Index p = 0; p < q; ++p) off += a[p + q * lda] * a[p + q * lda];
     converged = off <= eps * eps * fro2;  // every |A_pq| below eps·‖A‖_F
     if (converged) break;
     // The first sweeps rotate only the larger entries (the threshold of Numerical Recipes'
@@ -44,35 +52,40 @@ inline bool symmetric_eigen(MatA& A, MatV* V = nullptr) noexcept {
     const double skip = sweep < 3 ? 0.2 * std::sqrt(off) / static_cast<double>(n * n) : 0.0;
     for (Eigen::Index p = 0; p < n; ++p) {
       for (Eigen::Index q = p + 1; q < n; ++q) {
-        const double apq = A(p, q);
+        double* const cp = a + p * lda;  // column p (= row p)
+        double* const cq = a + q * lda;
+        const double apq = cq[p];
         if (std::abs(apq) <= skip) continue;
+        const double app = cp[p], aqq = cq[q];
         // Negligible next to both diagonal entries (late sweeps): zero it, no rotation.
         const double g = 100.0 * std::abs(apq);
-        if (sweep > 3 && std::abs(A(p, p)) + g == std::abs(A(p, p)) && std::abs(A(q, q)) + g == std::abs(A(q, q))) {
-          A(p, q) = A(q, p) = 0.0;
+        if (sweep > 3 && std::abs(app) + g == std::abs(app) && std::abs(aqq) + g == std::abs(aqq)) {
+          cq[p] = cp[q] = 0.0;
           continue;
         }
         // The smaller root t = tan θ of t² + 2τt − 1 = 0 (|θ| ≤ π/4: the stable choice).
-        const double tau = (A(q, q) - A(p, p)) / (2.0 * apq);
+        const double tau = (aqq - app) / (2.0 * apq);
         const double t = std::abs(tau) > 1e150 ? 0.5 / tau
                                                : std::copysign(1.0, tau) / (std::abs(tau) + std::sqrt(1.0 + tau * tau));
         const double c = 1.0 / std::sqrt(1.0 + t * t);
         const double s = t * c;
         // A ← Jᵀ·A·J on rows and columns p, q, kept symmetric by hand (half the work).
-        A(p, p) -= t * apq;
-        A(q, q) += t * apq;
-        A(p, q) = A(q, p) = 0.0;
+        cp[p] = app - t * apq;
+        cq[q] = aqq + t * apq;
+        cq[p] = cp[q] = 0.0;
         for (Eigen::Index k = 0; k < n; ++k) {
           if (k == p || k == q) continue;
-          const double akp = A(k, p), akq = A(k, q);
-          A(k, p) = A(p, k) = c * akp - s * akq;
-          A(k, q) = A(q, k) = s * akp + c * akq;
+          const double akp = cp[k], akq = cq[k];
+          cp[k] = a[p + k * lda] = c * akp - s * akq;
+          cq[k] = a[q + k * lda] = s * akp + c * akq;
         }
-        if (V != nullptr) {
+        if (v != nullptr) {
           for (Eigen::Index k = 0; k < n; ++k) {  // V ← V·J
-            const double vkp = (*V)(k, p), vkq = (*V)(k, q);
-            (*V)(k, p) = c * vkp - s * vkq;
-            (*V)(k, q) = s * vkp + c * vkq;
+            double& vkp = v[k * vi + p * vj];
+            double& vkq = v[k * vi + q * vj];
+            const double x = vkp, y = vkq;
+            vkp = c * x - s * y;
+            vkq = s * x + c * y;
           }
         }
       }
