@@ -1,5 +1,4 @@
 add_library(relalt STATIC
-  status.cpp
   shape.cpp
   batch.cpp
   filter.cpp
