@@ -12,6 +12,9 @@ option(RELALT_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" OFF)
 option(RELALT_BUILD_PYTHON "Build the pybind11 module (used by pip install .)" OFF)
 option(RELALT_NATIVE "Compile with -march=native (not portable)" OFF)
 option(RELALT_BUILD_FUZZ "Build the libFuzzer harnesses in fuzz/ (Clang; the fuzz preset)" OFF)
+option(RELALT_ESTIMATOR_ONLY
+       "Only the estimator (relalt::estimator, relalt::estimator_full: Eigen, no OpenCV), e.g. for ARM" OFF)
+option(RELALT_WERROR "Warnings are errors in the estimator and its tests (CI; PX4's rule)" OFF)
 set(RELALT_SANITIZE "" CACHE STRING
     "Sanitizers for every target of this build, e.g. address,undefined (the asan preset)")
 
@@ -34,8 +37,16 @@ find_package(Eigen3 3.3 QUIET NO_MODULE)
 if(NOT Eigen3_FOUND)
   message(FATAL_ERROR " relalt needs Eigen 3.3+: apt-get install libeigen3-dev (or -DEigen3_DIR=<dir of Eigen3Config.cmake>)")
 endif()
-find_package(OpenCV 4 QUIET COMPONENTS ${RELALT_OPENCV_COMPONENTS} videoio aruco)
-if(NOT OpenCV_FOUND)
+if(RELALT_ESTIMATOR_ONLY)
+  foreach(opt RELALT_BUILD_BENCH RELALT_BUILD_PYTHON RELALT_BUILD_FUZZ)
+    if(${opt})
+      message(FATAL_ERROR " ${opt} needs OpenCV: it cannot be combined with RELALT_ESTIMATOR_ONLY")
+    endif()
+  endforeach()
+else()
+  find_package(OpenCV 4 QUIET COMPONENTS ${RELALT_OPENCV_COMPONENTS} videoio aruco)
+endif()
+if(NOT RELALT_ESTIMATOR_ONLY AND NOT OpenCV_FOUND)
   message(FATAL_ERROR " relalt needs OpenCV 4 with contrib's aruco: apt-get install libopencv-dev libopencv-contrib-dev (or -DOpenCV_DIR=<dir of OpenCVConfig.cmake>)")
 endif()
 
@@ -45,6 +56,13 @@ configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/relalt/v
 add_library(relalt_warnings INTERFACE)
 target_compile_options(relalt_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+
+# PX4's rules for the estimator and its tests (docs/onboard.md): no exceptions, no RTTI, and the
+# warnings PX4 builds with. relalt::estimator_full and the estimator tests use it privately.
+add_library(relalt_px4 INTERFACE)
+target_compile_options(relalt_px4 INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti -Wall -Wextra -Wdouble-promotion -Wshadow>
+  $<$<AND:$<BOOL:${RELALT_WERROR}>,$<CXX_COMPILER_ID:GNU,Clang>>:-Werror>)
 
 # Sanitizers (docs/robustness.md). Whole-build flags, so the library, the tests and the fuzz
 # replayers are all instrumented; OpenCV and the system libraries are not.
@@ -68,7 +86,7 @@ if(RELALT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
 endif()
-if(RELALT_BUILD_FUZZ OR RELALT_BUILD_TESTS)
+if(RELALT_BUILD_FUZZ OR (RELALT_BUILD_TESTS AND NOT RELALT_ESTIMATOR_ONLY))
   add_subdirectory(fuzz)
 endif()
 if(RELALT_BUILD_BENCH)
@@ -78,13 +96,21 @@ if(RELALT_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
 
-# --- install + export (find_package(relalt)) ----------------------------------------------
-install(TARGETS relalt relalt_overlay relalt_markers EXPORT relaltTargets COMPONENT dev
+# --- install + export (find_package(relalt), find_package(relalt COMPONENTS estimator)) ------
+# Two export sets: the estimator's needs only Eigen, so a machine without OpenCV can use it.
+install(TARGETS relalt_estimator relalt_estimator_full EXPORT relaltEstimatorTargets COMPONENT dev
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+if(NOT RELALT_ESTIMATOR_ONLY)
+  install(TARGETS relalt relalt_overlay relalt_markers EXPORT relaltTargets COMPONENT dev
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 install(DIRECTORY include/ ${CMAKE_CURRENT_BINARY_DIR}/include/
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
 set(RELALT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/relalt)
-install(EXPORT relaltTargets NAMESPACE relalt:: DESTINATION ${RELALT_CMAKE_DIR} COMPONENT dev)
+install(EXPORT relaltEstimatorTargets NAMESPACE relalt:: DESTINATION ${RELALT_CMAKE_DIR} COMPONENT dev)
+if(NOT RELALT_ESTIMATOR_ONLY)
+  install(EXPORT relaltTargets NAMESPACE relalt:: DESTINATION ${RELALT_CMAKE_DIR} COMPONENT dev)
+endif()
 configure_package_config_file(cmake/relaltConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/relaltConfig.cmake INSTALL_DESTINATION ${RELALT_CMAKE_DIR})
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/relaltConfigVersion.cmake

@@ -1,7 +1,46 @@
+# relalt::estimator — the per-frame math, header-only, Eigen only: status, frames, camera, angles,
+# altitude, localization, symmetric_eigen, uncertainty (umbrella relalt/estimator.hpp). What a flight
+# controller links (docs/onboard.md).
+add_library(relalt_estimator INTERFACE)
+add_library(relalt::estimator ALIAS relalt_estimator)
+target_compile_features(relalt_estimator INTERFACE cxx_std_17)
+target_include_directories(relalt_estimator INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(relalt_estimator INTERFACE Eigen3::Eigen)
+set_target_properties(relalt_estimator PROPERTIES EXPORT_NAME estimator)
+
+# relalt::estimator_full — the estimator plus its compiled parts (each ~20-55 s of GCC's front end:
+# kept out of the headers): the known-shape fit, the target filter, the batch loops. Eigen only,
+# built with PX4's flags (no exceptions, no RTTI).
+add_library(relalt_estimator_full STATIC shape.cpp filter.cpp batch.cpp)
+add_library(relalt::estimator_full ALIAS relalt_estimator_full)
+target_link_libraries(relalt_estimator_full PUBLIC relalt_estimator PRIVATE $<BUILD_INTERFACE:relalt_px4>)
+set_target_properties(relalt_estimator_full PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME estimator_full)
+# The batch loop's square roots vectorize only when they need not set errno (relalt never reads
+# errno; results are unchanged); no FMA contraction, so the vector loops give estimate()'s bits.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
+endif()
+# estimate_batch's vector loops are also compiled for AVX2 and picked at load time on CPUs that
+# have it (GCC/Clang function multi-versioning, x86-64 only; the library stays portable).
+option(RELALT_MULTIVERSION "Compile estimate_batch's loops for AVX2 too, chosen at run time" ON)
+if(NOT RELALT_MULTIVERSION)
+  set_property(SOURCE batch.cpp APPEND PROPERTY COMPILE_DEFINITIONS RELALT_NO_MULTIVERSION)
+endif()
+if(RELALT_NATIVE)
+  # -ffp-contract=off: with FMA available GCC would fuse multiply-adds differently in the
+  # vectorized batch loop and in scalar estimate(); unfused, both give the same bits.
+  target_compile_options(relalt_estimator_full PUBLIC $<BUILD_INTERFACE:-march=native -ffp-contract=off>)
+endif()
+if(RELALT_ESTIMATOR_ONLY)
+  return()
+endif()
+
+# relalt::relalt — the whole library: the estimator, telemetry, the simulator, the tracker and the
+# pipeline (OpenCV).
 add_library(relalt STATIC
-  shape.cpp
-  batch.cpp
-  filter.cpp
   telemetry.cpp
   sim.cpp
   tracker.cpp
@@ -14,24 +53,8 @@ target_include_directories(relalt PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(relalt PUBLIC Eigen3::Eigen ${OpenCV_LIBS} PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
+target_link_libraries(relalt PUBLIC relalt_estimator_full ${OpenCV_LIBS} PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
 set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME relalt)
-if(RELALT_NATIVE)
-  # -ffp-contract=off: with FMA available GCC would fuse multiply-adds differently in the
-  # vectorized batch loop and in scalar estimate(); unfused, both give the same bits.
-  target_compile_options(relalt PUBLIC $<BUILD_INTERFACE:-march=native -ffp-contract=off>)
-endif()
-# The batch loop's square roots vectorize only when they need not set errno (relalt never reads
-# errno; results are unchanged); no FMA contraction, so the vector loops give estimate()'s bits.
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
-endif()
-# estimate_batch's vector loops are also compiled for AVX2 and picked at load time on CPUs that
-# have it (GCC/Clang function multi-versioning, x86-64 only; the library stays portable).
-option(RELALT_MULTIVERSION "Compile estimate_batch's loops for AVX2 too, chosen at run time" ON)
-if(NOT RELALT_MULTIVERSION)
-  set_property(SOURCE batch.cpp APPEND PROPERTY COMPILE_DEFINITIONS RELALT_NO_MULTIVERSION)
-endif()
 # The sim's per-pixel ground mapping is written branch-free to vectorize; GCC only if-converts
 # its float compares without trapping math (FP exceptions are never enabled here).
 set_source_files_properties(sim.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")

@@ -91,8 +91,18 @@ Status check_shape_noise(const ShapeNoise& m, int n) noexcept {
 
 /// W = Σ⁺ from the eigen-decomposition (eigenvalues below 1e-10 of the largest are dropped);
 /// returns the rank (0 when Σ = 0, then W = I: equal weights).
+// GCC 12 at -O2+ warns that D "may be used uninitialized": it cannot see that the m×m assignment
+// covers the coefficients read after it (m ≥ 1 is checked). A false positive; PX4's -Werror.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 int pseudo_inverse(const MatMM& S, MatMM* W) noexcept {
   const Eigen::Index m = S.rows();
+  if (m == 0) {  // no pairs: nothing to weight (and maxCoeff() below needs a coefficient)
+    W->resize(0, 0);
+    return 0;
+  }
   MatMM D = 0.5 * (S + S.transpose()), V(m, m);
   if (!symmetric_eigen(D, &V)) {
     W->setIdentity(m, m);
@@ -115,6 +125,9 @@ int pseudo_inverse(const MatMM& S, MatMM* W) noexcept {
   }
   return rank;
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 /// An orthonormal basis of the span of J's first c columns into U's first columns; returns its
 /// rank. Modified Gram–Schmidt with column pivoting (the largest remaining column first) and a

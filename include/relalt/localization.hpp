@@ -318,7 +318,7 @@ inline Fix localize_flat(const Vec2& uv, const Intrinsics& K, const Mat3& C_cv, 
     f.status = Status::non_finite_input;
     return f;
   }
-  Vec3 d_c, s_c;
+  Vec3 d_c = Vec3::Zero(), s_c = Vec3::Zero();  // set by check_pose/unproject when ok
   Status s = detail::check_pose(K, C_cv, p_c_ned, n_ned, opt.rotation_tolerance, &d_c);
   if (s == Status::ok && !(altitude > 0.0)) s = Status::bad_altitude;
   if (s == Status::ok) s = unproject(K, uv, &s_c);

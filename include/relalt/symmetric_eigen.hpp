@@ -26,6 +26,7 @@ template <typename MatA, typename MatV = MatA>
 inline bool symmetric_eigen(MatA& A, MatV* V = nullptr) noexcept {
   const Eigen::Index n = A.rows();
   if (V != nullptr) V->setIdentity(n, n);
+  if (n == 0) return true;  // maxCoeff() would read a coefficient that is not there
   const double scale = A.cwiseAbs().maxCoeff();  // work on A/scale: no over- or underflow
   if (!std::isfinite(scale)) return false;
   if (scale == 0.0) return true;

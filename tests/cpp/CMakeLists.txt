@@ -1,41 +1,75 @@
-find_package(GTest REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
 include(GoogleTest)
 
-set(RELALT_OPENCV_DATA_DIR "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
-    "OpenCV's sample data (Debian package opencv-doc): calibrated chessboard photos")
-
-# One executable per room; each test case is its own ctest entry (one per executable when sanitized).
-function(relalt_test name)
-  add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings GTest::gtest GTest::gtest_main
-                        ${OpenCV_LIBS})
-  target_compile_definitions(${name} PRIVATE RELALT_OPENCV_DATA_DIR="${RELALT_OPENCV_DATA_DIR}")
+# Registers a test executable: each test case is its own ctest entry, or one entry per executable
+# when sanitized (each process start costs ~0.3 s under ASan, ×700 test cases). Cross builds run
+# them through CMAKE_CROSSCOMPILING_EMULATOR (qemu-user: cmake/toolchains/).
+function(relalt_register_test name)
   if(RELALT_SANITIZE OR RELALT_BUILD_FUZZ)  # instrumented: malloc is ASan's, timings are ~5× slower
     target_compile_definitions(${name} PRIVATE RELALT_TEST_SANITIZED=1)
   endif()
   if(RELALT_SANITIZE)
     target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
-  endif()
-  if(RELALT_SANITIZE)
-    # Sanitized builds: one ctest entry per executable (the same tests, all of them): each process
-    # start costs ~0.3 s under ASan, ×700 test cases.
     add_test(NAME ${name} COMMAND ${name})
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120)
   endif()
 endfunction()
 
-relalt_test(test_frames)
+# --- the estimator suite: Eigen + GoogleTest only, PX4's flags, also for ARM (docs/onboard.md) ---
+# GoogleTest from Debian's sources (libgtest-dev ships them), compiled like the tests (no
+# exceptions, no RTTI) and for the target: a cross build has no aarch64/armhf libgtest.
+set(RELALT_GTEST_SOURCE_DIR "/usr/src/googletest/googletest" CACHE PATH
+    "GoogleTest's sources (Debian package libgtest-dev), built for the estimator suite")
+if(NOT EXISTS "${RELALT_GTEST_SOURCE_DIR}/src/gtest-all.cc")
+  message(FATAL_ERROR " the estimator tests need GoogleTest's sources: apt-get install libgtest-dev (or -DRELALT_GTEST_SOURCE_DIR=<dir with src/gtest-all.cc>)")
+endif()
+find_package(Threads REQUIRED)
+add_library(relalt_gtest_px4 STATIC ${RELALT_GTEST_SOURCE_DIR}/src/gtest-all.cc
+                                    ${RELALT_GTEST_SOURCE_DIR}/src/gtest_main.cc)
+target_include_directories(relalt_gtest_px4 SYSTEM PUBLIC ${RELALT_GTEST_SOURCE_DIR}/include
+                           PRIVATE ${RELALT_GTEST_SOURCE_DIR})
+target_compile_options(relalt_gtest_px4 PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti>)
+target_link_libraries(relalt_gtest_px4 PUBLIC Threads::Threads)
+
+function(relalt_estimator_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE relalt::estimator_full relalt_px4 relalt_gtest_px4)
+  relalt_register_test(${name})
+endfunction()
+
+relalt_estimator_test(test_frames)
+relalt_estimator_test(test_altitude)
+relalt_estimator_test(test_localization)
+relalt_estimator_test(test_uncertainty)
+relalt_estimator_test(test_shape)
+relalt_estimator_test(test_filter)
+relalt_estimator_test(test_bad_input)
+relalt_estimator_test(test_alloc)
+
+if(RELALT_ESTIMATOR_ONLY)
+  return()
+endif()
+
+# --- everything else: OpenCV as the oracle (cv::projectPoints, cv::eigen, real photos) and the
+# vision rooms; Debian's GoogleTest.
+find_package(GTest REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+
+set(RELALT_OPENCV_DATA_DIR "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
+    "OpenCV's sample data (Debian package opencv-doc): calibrated chessboard photos")
+
+function(relalt_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings GTest::gtest GTest::gtest_main
+                        ${OpenCV_LIBS})
+  target_compile_definitions(${name} PRIVATE RELALT_OPENCV_DATA_DIR="${RELALT_OPENCV_DATA_DIR}")
+  relalt_register_test(${name})
+endfunction()
+
 relalt_test(test_camera)
-relalt_test(test_altitude)
-relalt_test(test_localization)
 relalt_test(test_oracle)
 relalt_test(test_real_images)
-relalt_test(test_uncertainty)
 relalt_test(test_symmetric_eigen)
-relalt_test(test_shape)
-relalt_test(test_filter)
 relalt_test(test_telemetry)
 relalt_test(test_no_alloc)
 relalt_test(test_sim)
@@ -45,8 +79,6 @@ relalt_test(test_tracker_seed)
 relalt_test(test_pipeline)
 relalt_test(test_pipeline_shape)
 relalt_test(test_fast_path)
-relalt_test(test_alloc)
-relalt_test(test_bad_input)
 relalt_test(test_overlay)
 target_link_libraries(test_overlay PRIVATE relalt::overlay)
 

@@ -34,6 +34,15 @@ inline void* counted_alloc(std::size_t n, std::size_t align = 0) {
                                              : std::malloc(n);
   return p;
 }
+/// operator new's failure: bad_alloc, or abort where exceptions are off (the estimator suite is
+/// built with PX4's -fno-exceptions).
+[[noreturn]] inline void out_of_memory() {
+#if defined(__cpp_exceptions)
+  relalt::test::detail::out_of_memory();
+#else
+  std::abort();
+#endif
+}
 inline void counted_free(void* p) noexcept {
   if (g_depth > 0 && p) ++g_deallocations;
   std::free(p);
@@ -71,11 +80,11 @@ class AllocationScope {
 // ---- the replacements (one definition per program: see the header comment) ----------------
 void* operator new(std::size_t n) {
   if (void* p = relalt::test::detail::counted_alloc(n)) return p;
-  throw std::bad_alloc();
+  relalt::test::detail::out_of_memory();
 }
 void* operator new[](std::size_t n) {
   if (void* p = relalt::test::detail::counted_alloc(n)) return p;
-  throw std::bad_alloc();
+  relalt::test::detail::out_of_memory();
 }
 void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
   return relalt::test::detail::counted_alloc(n);
@@ -85,11 +94,11 @@ void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
 }
 void* operator new(std::size_t n, std::align_val_t a) {
   if (void* p = relalt::test::detail::counted_alloc(n, static_cast<std::size_t>(a))) return p;
-  throw std::bad_alloc();
+  relalt::test::detail::out_of_memory();
 }
 void* operator new[](std::size_t n, std::align_val_t a) {
   if (void* p = relalt::test::detail::counted_alloc(n, static_cast<std::size_t>(a))) return p;
-  throw std::bad_alloc();
+  relalt::test::detail::out_of_memory();
 }
 void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
   return relalt::test::detail::counted_alloc(n, static_cast<std::size_t>(a));

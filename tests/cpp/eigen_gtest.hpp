@@ -36,6 +36,15 @@ inline double uniform(std::mt19937_64& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
 }
 
+/// A random covariance: A·Aᵀ of a random N×N matrix, of rank `rank` (<= N) and scale `scale`.
+template <int N>
+Eigen::Matrix<double, N, N> random_cov(std::mt19937_64& rng, int rank, double scale) {
+  Eigen::Matrix<double, N, N> A = Eigen::Matrix<double, N, N>::Zero();
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < rank; ++j) A(i, j) = uniform(rng, -1, 1);
+  return scale * A * A.transpose();
+}
+
 }  // namespace relalt::test
 
 #define EXPECT_EIGEN_NEAR(a, b, tol) EXPECT_PRED_FORMAT3(::relalt::test::eigen_near, a, b, tol)

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/estimator.hpp"
 
 using namespace relalt;
 using relalt::test::AllocationScope;

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/estimator.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/estimator.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

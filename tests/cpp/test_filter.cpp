@@ -5,7 +5,7 @@
 #include <cstdio>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/estimator.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

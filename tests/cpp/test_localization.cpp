@@ -1,7 +1,7 @@
 // localization.hpp and batch.hpp: flat-earth fixes, ground elevation, velocity, every status of
 // estimate(), batch == single.
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/estimator.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

@@ -1,6 +1,7 @@
 // The estimator against an independent oracle: known 3-D points projected with cv::projectPoints
 // at >= 10^4 seeded random poses (DESIGN §2; issue "Core estimator", item 7).
 #include "cv_oracle.hpp"
+#include "pinhole_oracle.hpp"
 #include "eigen_gtest.hpp"
 #include "relalt/relalt.hpp"
 
@@ -107,6 +108,31 @@ void run_oracle(bool distorted, std::uint64_t seed) {
 
 TEST(Oracle, TenThousandPosesPinhole) { run_oracle(false, 20261214); }
 TEST(Oracle, TenThousandPosesDistorted) { run_oracle(true, 4242); }
+
+TEST(Oracle, PinholeOracleIsOpenCVsProjectPoints) {
+  // The estimator suite (built without OpenCV, also for ARM) projects with pinhole_oracle.hpp:
+  // here that function meets cv::projectPoints at random poses and lenses, inside the image.
+  std::mt19937_64 rng(151515);
+  double worst = 0.0;
+  for (int i = 0; i < 10000; ++i) {
+    const double d = i % 2 ? 1.0 : 0.0;
+    const Intrinsics K{uniform(rng, 300, 3000), uniform(rng, 300, 3000), uniform(rng, 200, 1000),
+                       uniform(rng, 200, 700),
+                       {d * uniform(rng, -0.3, 0.3), d * uniform(rng, -0.1, 0.1), d * uniform(rng, -1e-3, 1e-3),
+                        d * uniform(rng, -1e-3, 1e-3), d * uniform(rng, -0.02, 0.02)}};
+    const Mat3 C_cv = camera_from_ned(uniform(rng, -M_PI, M_PI), uniform(rng, -M_PI / 2, M_PI / 2),
+                                      uniform(rng, -M_PI, M_PI), uniform(rng, -M_PI, M_PI),
+                                      uniform(rng, -M_PI / 2, M_PI / 2));
+    const Vec3 p_c(uniform(rng, -100, 100), uniform(rng, -100, 100), uniform(rng, -300, 0));
+    const Vec3 ray(uniform(rng, -0.6, 0.6), uniform(rng, -0.4, 0.4), 1.0);
+    const Vec3 X = p_c + C_cv.transpose() * (log_uniform(rng, 1, 1000) * ray);
+    const Vec2 a = test::project(K, C_cv, p_c, X), b = cv_project(K, C_cv, p_c, X);
+    const double err = (a - b).norm();
+    worst = std::max(worst, err);
+    ASSERT_LT(err, 1e-9 * (1.0 + b.norm())) << "pose " << i << ": " << a.transpose() << " vs " << b.transpose();
+  }
+  std::printf("[oracle] pinhole_oracle vs cv::projectPoints: 10000 poses, max |d uv| = %.3g px\n", worst);
+}
 
 TEST(Oracle, SingularCorners) {
   // Pitch ±90° (Euler gimbal lock), 180° roll/yaw, gimbal azimuth ±180°: the camera still sees the

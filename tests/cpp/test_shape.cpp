@@ -1,5 +1,6 @@
 // estimate_shape() (shape.hpp): N ≥ 2 points of a known shape. Oracles: target points in NED
-// projected by cv::projectPoints (cv_oracle.hpp) at seeded random poses; estimate() and
+// projected by OpenCV's camera model (pinhole_oracle.hpp, itself checked against cv::projectPoints
+// in test_oracle.cpp; this suite builds without OpenCV) at seeded random poses; estimate() and
 // estimate_with_uncertainty() for two points; Monte Carlo for the covariance and the χ²
 // calibration; published χ² quantiles for chi2_upper_tail().
 #include <Eigen/Cholesky>
@@ -8,12 +9,12 @@
 #include <random>
 #include <vector>
 
-#include "cv_oracle.hpp"
+#include "pinhole_oracle.hpp"
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/estimator.hpp"
 
 using namespace relalt;
-using relalt::test::cv_project;
+using relalt::test::project;
 
 // Every heap allocation of this program is counted while g_count is set: malloc itself is
 // replaced (Eigen allocates with malloc, not operator new). Not under ASan, which owns malloc
@@ -96,7 +97,7 @@ Scene make_scene(std::mt19937_64& rng, int n, const Intrinsics& K, bool tilted_p
       ok = Xc.z() > 0.2 * s.h && (s.n_ned.dot(X - s.p_c) - s.h) < 1e-9 * s.h;
       s.shape2d.push_back(q);
       s.X_ned.push_back(X);
-      s.px.push_back(cv_project(K, s.C_cv, s.p_c, X));
+      s.px.push_back(project(K, s.C_cv, s.p_c, X));
       if (K.has_distortion()) ok = ok && std::abs(s.px.back().x() - K.cx) < 700 && std::abs(s.px.back().y() - K.cy) < 600;
     }
     if (ok) return s;
@@ -282,7 +283,7 @@ Scene polygon_scene(std::mt19937_64& rng, int n) {
     const Vec3 X = G + q.x() * e1 + q.y() * e2;
     s.shape2d.push_back(q);
     s.X_ned.push_back(X);
-    s.px.push_back(cv_project(kK, s.C_cv, s.p_c, X));
+    s.px.push_back(project(kK, s.C_cv, s.p_c, X));
   }
   return s;
 }
@@ -331,7 +332,7 @@ Detect car_scene(unsigned seed) {
     const Vec3 X = G + Vec3(q.x(), q.y(), 0);
     d.s.shape2d.push_back(q);
     d.s.X_ned.push_back(X);
-    d.s.px.push_back(cv_project(kK, d.s.C_cv, d.s.p_c, X));
+    d.s.px.push_back(project(kK, d.s.C_cv, d.s.p_c, X));
   }
   d.shape = KnownShape::from_points(d.s.shape2d.data(), 4);
   d.opt.noise = ShapeNoise::pixels(0.3);
@@ -383,7 +384,7 @@ TEST(Shape, ChiSquareFlagsABadAttitudeOnAnObliqueView) {
   const Vec3 p_c(0, 0, -40), G = p_c + axis * (40 / axis.z());
   const Vec2 corners[4] = {Vec2(-2.25, -0.9), Vec2(2.25, -0.9), Vec2(2.25, 0.9), Vec2(-2.25, 0.9)};
   std::vector<Vec2> px;
-  for (const Vec2& q : corners) px.push_back(cv_project(kK, C_cv, p_c, G + Vec3(q.x(), q.y(), 0)));
+  for (const Vec2& q : corners) px.push_back(project(kK, C_cv, p_c, G + Vec3(q.x(), q.y(), 0)));
   ShapeOptions opt;
   opt.noise = ShapeNoise::pixels(0.3);
   opt.noise.attitude_cov = Mat3::Identity() * std::pow(0.2 * deg, 2);

@@ -8,6 +8,7 @@
 
 #include "eigen_gtest.hpp"
 #include "relalt/symmetric_eigen.hpp"
+#include "relalt/uncertainty.hpp"
 
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -128,4 +129,48 @@ TEST(SymmetricEigen, Corners) {
     EXPECT_NEAR(std::max(M(0, 0), M(1, 1)), 2.0 * s, 1e-15 * s) << s;
     EXPECT_LE(std::abs(std::min(M(0, 0), M(1, 1))), 1e-15 * s) << s;
   }
+}
+
+TEST(SymmetricEigen, IsCovarianceAgreesWithOpenCVsEigensolver) {
+  // is_covariance() (Jacobi eigenvalues) against OpenCV's cv::eigen, an independent
+  // implementation, on PSD matrices of every rank and on indefinite ones, away from the tolerance.
+  std::mt19937_64 rng(4011);
+  const auto oracle = [](const auto& C) {
+    const double scale = C.cwiseAbs().maxCoeff();
+    cv::Mat m, lam;
+    cv::eigen2cv(C, m);
+    cv::eigen(m, lam);
+    double lo = 0.0;
+    cv::minMaxLoc(lam, &lo);
+    return lo / scale;
+  };
+  int accepted = 0, rejected = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const double scale = test::log_uniform(rng, 1e-12, 1e6);
+    Mat3 C3 = test::random_cov<3>(rng, i % 4, scale);
+    Mat2 C2 = test::random_cov<2>(rng, i % 3, scale);
+    if (i % 2) {  // minus a rank-one term: indefinite or not, the oracle says
+      const Vec3 v = Vec3(test::uniform(rng, -1, 1), test::uniform(rng, -1, 1), test::uniform(rng, -1, 1)).normalized();
+      C3 -= test::log_uniform(rng, 1e-6, 1.0) * scale * v * v.transpose();
+      const Eigen::Vector2d w = Eigen::Vector2d(test::uniform(rng, -1, 1), test::uniform(rng, -1, 1)).normalized();
+      C2 -= test::log_uniform(rng, 1e-6, 1.0) * scale * w * w.transpose();
+    }
+    if (i % 2 == 0) {  // PSD by construction, singular when the rank is below N
+      ASSERT_TRUE(is_covariance(C3)) << C3;
+      ASSERT_TRUE(is_covariance(C2)) << C2;
+      accepted += 2;
+      continue;
+    }
+    const double lo3 = oracle(C3), lo2 = oracle(C2);
+    if (std::abs(lo3) > 1e-10) {  // otherwise too close to call
+      ASSERT_EQ(is_covariance(C3), lo3 > 0) << C3 << "\nmin eigenvalue / scale " << lo3;
+      (lo3 > 0 ? accepted : rejected)++;
+    }
+    if (std::abs(lo2) > 1e-10) {
+      ASSERT_EQ(is_covariance(C2), lo2 > 0) << C2 << "\nmin eigenvalue / scale " << lo2;
+      (lo2 > 0 ? accepted : rejected)++;
+    }
+  }
+  EXPECT_GT(accepted, 1000);
+  EXPECT_GT(rejected, 1000);
 }

@@ -5,10 +5,8 @@
 #include <string>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/estimator.hpp"
 
-#include <opencv2/core.hpp>
-#include <opencv2/core/eigen.hpp>
 
 using namespace relalt;
 using relalt::test::deg;
@@ -175,15 +173,6 @@ TEST(Uncertainty, JacobianOfEstimateMatchesEstimate) {
   }
 }
 
-/// A random covariance: A·Aᵀ of a random N×N matrix, of rank `rank` (<= N) and scale `scale`.
-template <int N>
-Eigen::Matrix<double, N, N> random_cov(std::mt19937_64& rng, int rank, double scale) {
-  Eigen::Matrix<double, N, N> A = Eigen::Matrix<double, N, N>::Zero();
-  for (int i = 0; i < N; ++i)
-    for (int j = 0; j < rank; ++j) A(i, j) = test::uniform(rng, -1, 1);
-  return scale * A * A.transpose();
-}
-
 TEST(Uncertainty, PropagateEqualsTheDenseProduct) {
   // propagate() exploits the structure of J_y_z and Σ_z; the oracle is the plain dense
   // J_y_z · Σ_z · J_y_zᵀ with Σ_z from NoiseModel::input_cov().
@@ -191,11 +180,11 @@ TEST(Uncertainty, PropagateEqualsTheDenseProduct) {
   for (int i = 0; i < 300; ++i) {
     const Scene s = random_scene(rng, i % 2 ? kKd : kK, i % 3 == 0);
     NoiseModel m;
-    m.pixel1_cov = random_cov<2>(rng, 1 + i % 2, test::log_uniform(rng, 1e-4, 10));
-    m.pixel2_cov = random_cov<2>(rng, 2, test::log_uniform(rng, 1e-4, 10));
-    m.attitude_cov = random_cov<3>(rng, 1 + i % 3, test::log_uniform(rng, 1e-10, 1e-2));
+    m.pixel1_cov = test::random_cov<2>(rng, 1 + i % 2, test::log_uniform(rng, 1e-4, 10));
+    m.pixel2_cov = test::random_cov<2>(rng, 2, test::log_uniform(rng, 1e-4, 10));
+    m.attitude_cov = test::random_cov<3>(rng, 1 + i % 3, test::log_uniform(rng, 1e-10, 1e-2));
     m.length_sigma = i % 4 ? test::log_uniform(rng, 1e-4, 1e-1) : 0.0;
-    m.camera_cov = random_cov<3>(rng, 3 - i % 3, test::log_uniform(rng, 1e-4, 10));
+    m.camera_cov = test::random_cov<3>(rng, 3 - i % 3, test::log_uniform(rng, 1e-4, 10));
     const double l = (s.P - s.Q).norm();
     const EstimateWithCovariance e = estimate_with_uncertainty(s.uv1, s.uv2, s.K, s.C_cv, l, m, s.p_c, s.n);
     ASSERT_EQ(e.status, Status::ok);
@@ -207,50 +196,6 @@ TEST(Uncertainty, PropagateEqualsTheDenseProduct) {
     EXPECT_EQ(e.points_cov, (e.output_cov.block<6, 6>(OutputIndex::point1, OutputIndex::point1)));
     EXPECT_EQ(e.altitude_sigma, std::sqrt(e.output_cov(0, 0)));
   }
-}
-
-TEST(Uncertainty, IsCovarianceAgreesWithOpenCVsEigensolver) {
-  // is_covariance() (Jacobi eigenvalues) against OpenCV's cv::eigen, an independent
-  // implementation, on PSD matrices of every rank and on indefinite ones, away from the tolerance.
-  std::mt19937_64 rng(4011);
-  const auto oracle = [](const auto& C) {
-    const double scale = C.cwiseAbs().maxCoeff();
-    cv::Mat m, lam;
-    cv::eigen2cv(C, m);
-    cv::eigen(m, lam);
-    double lo = 0.0;
-    cv::minMaxLoc(lam, &lo);
-    return lo / scale;
-  };
-  int accepted = 0, rejected = 0;
-  for (int i = 0; i < 4000; ++i) {
-    const double scale = test::log_uniform(rng, 1e-12, 1e6);
-    Mat3 C3 = random_cov<3>(rng, i % 4, scale);
-    Mat2 C2 = random_cov<2>(rng, i % 3, scale);
-    if (i % 2) {  // minus a rank-one term: indefinite or not, the oracle says
-      const Vec3 v = Vec3(test::uniform(rng, -1, 1), test::uniform(rng, -1, 1), test::uniform(rng, -1, 1)).normalized();
-      C3 -= test::log_uniform(rng, 1e-6, 1.0) * scale * v * v.transpose();
-      const Eigen::Vector2d w = Eigen::Vector2d(test::uniform(rng, -1, 1), test::uniform(rng, -1, 1)).normalized();
-      C2 -= test::log_uniform(rng, 1e-6, 1.0) * scale * w * w.transpose();
-    }
-    if (i % 2 == 0) {  // PSD by construction, singular when the rank is below N
-      ASSERT_TRUE(is_covariance(C3)) << C3;
-      ASSERT_TRUE(is_covariance(C2)) << C2;
-      accepted += 2;
-      continue;
-    }
-    const double lo3 = oracle(C3), lo2 = oracle(C2);
-    if (std::abs(lo3) > 1e-10) {  // otherwise too close to call
-      ASSERT_EQ(is_covariance(C3), lo3 > 0) << C3 << "\nmin eigenvalue / scale " << lo3;
-      (lo3 > 0 ? accepted : rejected)++;
-    }
-    if (std::abs(lo2) > 1e-10) {
-      ASSERT_EQ(is_covariance(C2), lo2 > 0) << C2 << "\nmin eigenvalue / scale " << lo2;
-      (lo2 > 0 ? accepted : rejected)++;
-    }
-  }
-  EXPECT_GT(accepted, 1000);
-  EXPECT_GT(rejected, 1000);
 }
 
 TEST(Uncertainty, AttitudeConventionIsCameraRotatedByDeltaThetaInNed) {

@@ -1,0 +1,28 @@
+// relalt/estimator.hpp — umbrella header of the estimator: the math a flight computer or a
+// flight controller runs every frame, Eigen only (no OpenCV), no exceptions, no RTTI, no heap
+// allocation after construction, no iostream, no static initializers.
+//
+// Conventions (DESIGN §1): metres, radians, seconds; NED local frame; FRD body; gimbal x along
+// the optical axis with positive elevation down; OpenCV camera axes and pixels. Model: the
+// target's two points at depths proportional to their unit-depth rays, h = l / ‖a − b‖ (the
+// paper's Eqs. 9–13; Eq. 14 replaced, DESIGN §2).
+//
+// Header-only (target relalt::estimator): status, frames, camera, angles, altitude,
+// localization, symmetric_eigen, uncertainty, paper. Compiled, still Eigen only
+// (target relalt::estimator_full): shape (estimate_shape), filter (TargetFilter), batch
+// (estimate_batch). docs/onboard.md: ARM builds, PX4's flags, flash and stack figures.
+#pragma once
+
+#include "relalt/status.hpp"
+#include "relalt/version.hpp"
+#include "relalt/frames.hpp"
+#include "relalt/camera.hpp"
+#include "relalt/angles.hpp"
+#include "relalt/altitude.hpp"
+#include "relalt/localization.hpp"
+#include "relalt/paper.hpp"
+#include "relalt/symmetric_eigen.hpp"
+#include "relalt/uncertainty.hpp"
+#include "relalt/shape.hpp"
+#include "relalt/filter.hpp"
+#include "relalt/batch.hpp"
