@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
+#include <new>
 
 #include "entries.hpp"
 #include "semihost.h"
@@ -528,7 +529,12 @@ static void test_stack() {
   relalt::EstimateWithCovariance r;
   const uint32_t s1 = stack_high_water([&] { e = relalt_m7::estimate(uv1, uv2, s.K, s.cam.C_cv(), l, s.cam.p_ned(), Vec3::UnitZ()); });
   const uint32_t s1b = stack_high_water([&] { e = relalt_m7::estimate(uv1, uv1, s.K, s.cam.C_cv(), l, s.cam.p_ned(), Vec3::UnitZ()); });
-  const uint32_t s2 = stack_high_water([&] { r = relalt_m7::estimate_with_uncertainty(uv1, uv2, s.K, s.cam.C_cv(), l, full_noise(), s.cam.p_ned(), Vec3::UnitZ()); });
+  // Constructed in place (guaranteed elision), so that no 2.9 KB temporary of this probe lands
+  // in the measured stack.
+  const uint32_t s2 = stack_high_water([&] {
+    ::new (static_cast<void*>(&r)) relalt::EstimateWithCovariance(relalt_m7::estimate_with_uncertainty(
+        uv1, uv2, s.K, s.cam.C_cv(), l, full_noise(), s.cam.p_ned(), Vec3::UnitZ()));
+  });
   relalt::TargetFilter f;
   f.update(0.0, r);
   relalt::FilterUpdate u;
