@@ -529,7 +529,7 @@ static void test_stack() {
   relalt::EstimateWithCovariance r;
   const uint32_t s1 = stack_high_water([&] { e = relalt_m7::estimate(uv1, uv2, s.K, s.cam.C_cv(), l, s.cam.p_ned(), Vec3::UnitZ()); });
   const uint32_t s1b = stack_high_water([&] { e = relalt_m7::estimate(uv1, uv1, s.K, s.cam.C_cv(), l, s.cam.p_ned(), Vec3::UnitZ()); });
-  // Constructed in place (guaranteed elision), so that no 2.9 KB temporary of this probe lands
+  // Constructed in place (guaranteed elision), so that no 2.7 KB temporary of this probe lands
   // in the measured stack.
   const uint32_t s2 = stack_high_water([&] {
     ::new (static_cast<void*>(&r)) relalt::EstimateWithCovariance(relalt_m7::estimate_with_uncertainty(
@@ -551,7 +551,7 @@ static void test_stack() {
   check(u.status == Status::ok && r.status == Status::ok, "stack probe: the measured calls succeeded");
   check(s1 <= 4096 && s1b <= 4096, "stack: estimate high-water <= 4096 bytes (the goal)");
   check(s3 <= 4096, "stack: TargetFilter::update high-water <= 4096 bytes (the goal)");
-  // Over the 4 KB goal today (two ~2.9 KB EstimateWithCovariance values live in its frame; the
+  // Over the 4 KB goal today (two 2.7 KB EstimateWithCovariance values live in its frame; the
   // header change that fixes it: docs/onboard-mcu.md). Pinned at its present size so that it
   // cannot grow unnoticed; lower this to 4096 once the header is changed.
   check(s2 <= 9216, "stack: estimate_with_uncertainty high-water <= 9216 bytes (goal 4096 NOT met)");
