@@ -277,16 +277,20 @@ inline void linearize(const Vec2& xy1, const Mat2& J_xy1_uv, const Vec2& xy2, co
 
 }  // namespace detail
 
-/// estimate() and its analytic Jacobian J_y_z (see the header for the layouts and the attitude
-/// convention). Same statuses as estimate().
-inline EstimateJacobian estimate_jacobian(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K,
-                                          const Mat3& C_cv, double length,
-                                          const Vec3& p_c_ned = Vec3::Zero(),
-                                          const Vec3& n_ned = Vec3::UnitZ(),
-                                          const EstimateOptions& opt = {}) noexcept {
-  EstimateJacobian r;
-  static_cast<Estimate&>(r) = estimate(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
-  if (r.status != Status::ok) return r;  // J_y_z stays NaN
+namespace detail {
+
+/// estimate_jacobian() into *out, in place (no result temporary: the result structs are 1–3 KB,
+/// which counts on a flight controller's 4 KB-per-call stack budget, docs/onboard-mcu.md). Every
+/// field of the EstimateJacobian part of *out is written, whatever it held before.
+inline void estimate_jacobian_into(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K,
+                                   const Mat3& C_cv, double length, const Vec3& p_c_ned,
+                                   const Vec3& n_ned, const EstimateOptions& opt,
+                                   EstimateJacobian* out) noexcept {
+  static_cast<Estimate&>(*out) = estimate(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
+  if (out->status != Status::ok) {
+    out->J_y_z.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
   // estimate() succeeded, so the pose, the intrinsics and both pixels are valid: the same d_c and
   // normalized coordinates again (cheap next to the Jacobian), and the linearization at its h.
   Vec3 d_c;
@@ -295,7 +299,20 @@ inline EstimateJacobian estimate_jacobian(const Vec2& uv1, const Vec2& uv2, cons
   undistort(K, uv1, &xy1);
   undistort(K, uv2, &xy2);
   detail::linearize(xy1, detail::J_xy_uv(K, xy1), xy2, detail::J_xy_uv(K, xy2), d_c,
-                    n_ned.normalized(), C_cv, length, r.altitude, &r.J_y_z);
+                    n_ned.normalized(), C_cv, length, out->altitude, &out->J_y_z);
+}
+
+}  // namespace detail
+
+/// estimate() and its analytic Jacobian J_y_z (see the header for the layouts and the attitude
+/// convention). Same statuses as estimate().
+inline EstimateJacobian estimate_jacobian(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K,
+                                          const Mat3& C_cv, double length,
+                                          const Vec3& p_c_ned = Vec3::Zero(),
+                                          const Vec3& n_ned = Vec3::UnitZ(),
+                                          const EstimateOptions& opt = {}) noexcept {
+  EstimateJacobian r;  // one named result, one return: built in the caller's slot (NRVO)
+  detail::estimate_jacobian_into(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt, &r);
   return r;
 }
 
@@ -319,7 +336,11 @@ inline void propagate(const NoiseModel& noise, EstimateWithCovariance* out) noex
   JS.middleCols<2>(I::pixel2).noalias() = J.middleCols<2>(I::pixel2) * noise.pixel2_cov;
   JS.middleCols<3>(I::attitude).noalias() = J.middleCols<3>(I::attitude) * noise.attitude_cov;
   JS.col(I::length) = J.col(I::length) * (noise.length_sigma * noise.length_sigma);
-  Eigen::Matrix<double, kRows, kRows> S;
+  // S is built where it ends up, in out->output_cov (no 9×9 local: stack, docs/onboard-mcu.md).
+  // J and JS stay local row-major copies: the dot products' summation order (Eigen vectorizes
+  // the contiguous ones) is part of the result, bit for bit.
+  OutputCov& M = out->output_cov;
+  auto S = M.topLeftCorner<kRows, kRows>();
   for (int i = 0; i < kRows; ++i)
     for (int j = i; j < kRows; ++j) S(j, i) = S(i, j) = JS.row(i).dot(J.row(j));
   const Mat3 Sc = 0.5 * (noise.camera_cov + noise.camera_cov.transpose());
@@ -328,8 +349,6 @@ inline void propagate(const NoiseModel& noise, EstimateWithCovariance* out) noex
   S.block<3, 3>(O::point2, O::point1) += Sc;
   S.block<3, 3>(O::point2, O::point2) += Sc;
 
-  OutputCov& M = out->output_cov;
-  M.topLeftCorner<kRows, kRows>() = S;
   const Eigen::Matrix<double, kRows, 3> S_y_c =
       0.5 * (S.middleCols<3>(O::point1) + S.middleCols<3>(O::point2));
   M.block<kRows, 3>(0, O::centroid) = S_y_c;
@@ -343,22 +362,46 @@ inline void propagate(const NoiseModel& noise, EstimateWithCovariance* out) noex
   out->centroid_cov = M.block<3, 3>(O::centroid, O::centroid);
 }
 
+namespace detail {
+
+/// estimate_with_uncertainty() into *out, in place: *out is the only result object (the Jacobian
+/// is linearized into out->J_y_z, propagate() reads it there), so the call needs no second
+/// 2.7 KB result on the stack. Every field of *out is written, whatever it held before.
+inline void estimate_with_uncertainty_into(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K,
+                                           const Mat3& C_cv, double length,
+                                           const NoiseModel& noise, const Vec3& p_c_ned,
+                                           const Vec3& n_ned, const EstimateOptions& opt,
+                                           EstimateWithCovariance* out) noexcept {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  estimate_jacobian_into(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt, out);
+  Status s = out->status;
+  if (s == Status::ok) {
+    s = check_noise(noise);
+    if (s == Status::ok) {
+      propagate(noise, out);  // writes every covariance field
+      return;
+    }
+    // A bad NoiseModel: a failed result (NaN everywhere), as for any other failure.
+    static_cast<Estimate&>(*out) = failed(s);
+    out->J_y_z.setConstant(nan);
+  }
+  out->altitude_sigma = nan;
+  out->depths_cov.setConstant(nan);
+  out->points_cov.setConstant(nan);
+  out->centroid_cov.setConstant(nan);
+  out->output_cov.setConstant(nan);
+}
+
+}  // namespace detail
+
 /// estimate() with the first-order covariance of every output under `noise`.
 /// Status::bad_covariance for an invalid NoiseModel (check_noise), else estimate()'s statuses.
 inline EstimateWithCovariance estimate_with_uncertainty(
     const Vec2& uv1, const Vec2& uv2, const Intrinsics& K, const Mat3& C_cv, double length,
     const NoiseModel& noise, const Vec3& p_c_ned = Vec3::Zero(), const Vec3& n_ned = Vec3::UnitZ(),
     const EstimateOptions& opt = {}) noexcept {
-  EstimateWithCovariance r;
-  static_cast<EstimateJacobian&>(r) = estimate_jacobian(uv1, uv2, K, C_cv, length, p_c_ned, n_ned, opt);
-  if (r.status != Status::ok) return r;
-  const Status ns = check_noise(noise);
-  if (ns != Status::ok) {
-    EstimateWithCovariance bad;
-    bad.status = ns;
-    return bad;
-  }
-  propagate(noise, &r);
+  EstimateWithCovariance r;  // one named result, one return: built in the caller's slot (NRVO)
+  detail::estimate_with_uncertainty_into(uv1, uv2, K, C_cv, length, noise, p_c_ned, n_ned, opt, &r);
   return r;
 }
 
