@@ -33,9 +33,9 @@ echo "== worst-case stack and reachable code per entry point (stack_report.py)"
 mapfile -t CI < <(find "$BUILD/CMakeFiles/m7_estimator.dir" -name '*.ci' | sort)
 [ "${#CI[@]}" -ge 2 ] || { echo "no .ci call graphs under $BUILD" >&2; exit 1; }
 STACK_OUT=$BUILD/stack_report.txt
-# --max-* unset: the 4 KB / 32 KB goals are reported in the summary, not enforced (see
-# docs/onboard-mcu.md: estimate_with_uncertainty needs a header change to meet the stack goal).
-python3 "$M7/stack_report.py" --elf "$BUILD/selftest.elf" "${CI[@]}" \
+# The 4 KB worst-case stack goal is enforced per entry point (--max-stack: the report exits 1
+# and so does this script); the 32 KB code goal is for the union, reported in the summary.
+python3 "$M7/stack_report.py" --elf "$BUILD/selftest.elf" "${CI[@]}" --max-stack 4096 \
   --entry 'relalt_m7::estimate(' --entry 'relalt_m7::estimate_with_uncertainty(' \
   --entry 'relalt::TargetFilter::update(double, Eigen::Matrix<double, 3, 1' | tee "$STACK_OUT"
 

@@ -551,10 +551,9 @@ static void test_stack() {
   check(u.status == Status::ok && r.status == Status::ok, "stack probe: the measured calls succeeded");
   check(s1 <= 4096 && s1b <= 4096, "stack: estimate high-water <= 4096 bytes (the goal)");
   check(s3 <= 4096, "stack: TargetFilter::update high-water <= 4096 bytes (the goal)");
-  // Over the 4 KB goal today (two 2.7 KB EstimateWithCovariance values live in its frame; the
-  // header change that fixes it: docs/onboard-mcu.md). Pinned at its present size so that it
-  // cannot grow unnoticed; lower this to 4096 once the header is changed.
-  check(s2 <= 9216, "stack: estimate_with_uncertainty high-water <= 9216 bytes (goal 4096 NOT met)");
+  // Was 8.5 KB while its frame held two 2.7 KB EstimateWithCovariance values; the result is now
+  // built in place in the caller's (uncertainty.hpp, detail::estimate_with_uncertainty_into).
+  check(s2 <= 4096, "stack: estimate_with_uncertainty high-water <= 4096 bytes (the goal)");
 }
 
 int main() {
