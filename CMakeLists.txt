@@ -59,9 +59,14 @@ target_compile_options(relalt_warnings INTERFACE
 
 # PX4's rules for the estimator and its tests (docs/onboard.md): no exceptions, no RTTI, and the
 # warnings PX4 builds with. relalt::estimator_full and the estimator tests use it privately.
+# Also no FMA contraction: GCC fuses a·b + c where the ISA has FMA (aarch64 always, armv7 with
+# VFPv4, x86 with -mfma), so the same source would round differently per target, and
+# estimate_batch() would no longer equal estimate() bit for bit (seen on aarch64). A consumer
+# that contracts gets results within a few ULPs (docs/onboard.md has the measured figures).
 add_library(relalt_px4 INTERFACE)
 target_compile_options(relalt_px4 INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti -Wall -Wextra -Wdouble-promotion -Wshadow>
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti -Wall -Wextra -Wdouble-promotion -Wshadow
+                                 -ffp-contract=off>
   $<$<AND:$<BOOL:${RELALT_WERROR}>,$<CXX_COMPILER_ID:GNU,Clang>>:-Werror>)
 
 # Sanitizers (docs/robustness.md). Whole-build flags, so the library, the tests and the fuzz

@@ -5,7 +5,9 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 APT_PACKAGES=(build-essential cmake ninja-build pkg-config curl ca-certificates debootstrap libeigen3-dev libopencv-dev libopencv-contrib-dev libgtest-dev
-              libbenchmark-dev opencv-doc visp-images-data clang libclang-rt-14-dev python3-venv python3-dev)
+              libbenchmark-dev opencv-doc visp-images-data clang libclang-rt-14-dev python3-venv python3-dev
+              g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user-static
+              gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

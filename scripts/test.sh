@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Quick start, command 2: set up and run every test. Three builds, each compiled once:
+# Quick start, command 2: set up and run every test. Three builds, each compiled once, and the
+# estimator's onboard builds (aarch64, armhf under qemu-user; a Cortex-M7 under qemu-system-arm):
 #   build/test  Release (GCC): library, tests, benchmarks and relalt._core; ctest, a consumer
 #               project against the installed package, the benchmarks' smoke run; `pip install .`
 #               reuses this tree (no second compile of the extension);
@@ -41,6 +42,19 @@ cmake --build "$BUILD/consumer" >/dev/null
 
 step "benchmark smoke run"
 "$BUILD/bench/relalt_bench" --benchmark_min_time=0.01 >/dev/null
+
+step "onboard example on x86-64: find_package(relalt COMPONENTS estimator) with OpenCV hidden"
+cmake -S "$ROOT/examples/onboard" -B "$BUILD/onboard" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+      -DCMAKE_PREFIX_PATH="$BUILD/install" -DCMAKE_DISABLE_FIND_PACKAGE_OpenCV=ON >/dev/null
+cmake --build "$BUILD/onboard" >/dev/null
+"$BUILD/onboard/relalt_onboard"
+
+step "the estimator on aarch64 and armhf: cross builds, suite under qemu-user (scripts/cross.sh)"
+"$BUILD/tests/cpp/estimator_vectors" >"$BUILD/estimator_vectors.txt"
+HOST_VECTORS="$BUILD/estimator_vectors.txt" JOBS="$JOBS" bash "$ROOT/scripts/cross.sh" aarch64 armhf
+
+step "the estimator on a Cortex-M7: size, stack, self-test under qemu-system-arm (scripts/cortex-m7.sh)"
+JOBS="$JOBS" bash "$ROOT/scripts/cortex-m7.sh"
 
 step "C++ under AddressSanitizer + UndefinedBehaviorSanitizer (Clang, asan preset, build/asan)"
 cmake --preset asan -G Ninja >/dev/null

@@ -1,14 +1,21 @@
 include(GoogleTest)
 
 # Registers a test executable: each test case is its own ctest entry, or one entry per executable
-# when sanitized (each process start costs ~0.3 s under ASan, ×700 test cases). Cross builds run
-# them through CMAKE_CROSSCOMPILING_EMULATOR (qemu-user: cmake/toolchains/).
+# when sanitized or cross-built. Cross builds run them through CMAKE_CROSSCOMPILING_EMULATOR
+# (qemu-user: cmake/toolchains/).
 function(relalt_register_test name)
   if(RELALT_SANITIZE OR RELALT_BUILD_FUZZ)  # instrumented: malloc is ASan's, timings are ~5× slower
     target_compile_definitions(${name} PRIVATE RELALT_TEST_SANITIZED=1)
   endif()
+  if(RELALT_SANITIZE OR RELALT_BUILD_FUZZ OR CMAKE_CROSSCOMPILING)  # Monte Carlo ÷ 4 (eigen_gtest.hpp)
+    target_compile_definitions(${name} PRIVATE RELALT_TEST_SLOW=1)
+  endif()
   if(RELALT_SANITIZE)
     target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+  endif()
+  if(RELALT_SANITIZE OR CMAKE_CROSSCOMPILING)
+    # One ctest entry per executable (the same tests, all of them): a process start costs ~0.3 s
+    # under ASan or qemu, ×700 test cases.
     add_test(NAME ${name} COMMAND ${name})
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120)
@@ -45,6 +52,26 @@ relalt_estimator_test(test_shape)
 relalt_estimator_test(test_filter)
 relalt_estimator_test(test_bad_input)
 relalt_estimator_test(test_alloc)
+
+# The estimator's outputs at 300 seeded poses as hex floats: a cross build compares its own
+# (run under qemu) with the host's file, value by value (ULPs reported; docs/onboard.md).
+add_executable(estimator_vectors estimator_vectors.cpp)
+target_link_libraries(estimator_vectors PRIVATE relalt::estimator_full relalt_px4)
+set(RELALT_HOST_VECTORS "" CACHE FILEPATH
+    "estimator_vectors' output on the host (x86-64): a cross build's ctest compares with it")
+# The same with the header-only estimator contracted (-ffp-contract=fast, GCC's default for a
+# consumer on aarch64): how far FMA moves the results.
+add_executable(estimator_vectors_fma estimator_vectors.cpp)
+target_link_libraries(estimator_vectors_fma PRIVATE relalt::estimator_full relalt_px4)
+target_compile_options(estimator_vectors_fma PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=fast>)
+if(RELALT_HOST_VECTORS)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  foreach(v estimator_vectors estimator_vectors_fma)
+    add_test(NAME ${v}_match_host
+             COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tests/cmake/compare_vectors.py
+                     --host ${RELALT_HOST_VECTORS} -- ${CMAKE_CROSSCOMPILING_EMULATOR} $<TARGET_FILE:${v}>)
+  endforeach()
+endif()
 
 if(RELALT_ESTIMATOR_ONLY)
   return()

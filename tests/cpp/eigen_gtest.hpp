@@ -36,6 +36,19 @@ inline double uniform(std::mt19937_64& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
 }
 
+#ifdef RELALT_TEST_SLOW
+constexpr int kMonteCarloDivisor = 4;
+#else
+constexpr int kMonteCarloDivisor = 1;
+#endif
+/// Monte Carlo trials: n, or n/4 in slow builds (RELALT_TEST_SLOW: sanitized, or cross-built and
+/// run under qemu, ~20× slower). Sanitizers look for memory errors, the cross builds for
+/// portability; the statistics are the same code and are checked in full on the host.
+constexpr int mc_trials(int n) { return n / kMonteCarloDivisor; }
+/// A statistical tolerance set for n trials, widened for mc_trials(n) (√4 = 2: the same number of
+/// standard errors).
+constexpr double mc_band(double tol) { return kMonteCarloDivisor == 1 ? tol : 2.0 * tol; }
+
 /// A random covariance: A·Aᵀ of a random N×N matrix, of rank `rank` (<= N) and scale `scale`.
 template <int N>
 Eigen::Matrix<double, N, N> random_cov(std::mt19937_64& rng, int rank, double scale) {

@@ -296,16 +296,16 @@ TEST(Shape, CovarianceAndChiSquareMatchMonteCarlo) {
       const KnownShape shape = KnownShape::from_points(s.shape2d.data(), n);
       ShapeNoise noise = full_noise(0.7);
       if (as_points) noise.length_sigma = 0.0;  // a planar shape: only a common scale error
-      const MonteCarlo mc = monte_carlo(s, shape, noise, 4000, 100 + n, as_points);
+      const MonteCarlo mc = monte_carlo(s, shape, noise, test::mc_trials(4000), 100 + n, as_points);
       std::printf("[shape] N = %d %s, h = %.1f m: sigma_h MC/predicted %.3f, centroid %.3f %.3f %.3f, "
                   "mean chi2 %.3f (dof %d), P(p < 0.05) %.3f\n", n, as_points ? "points   " : "distances", s.h,
                   mc.sigma_ratio, mc.centroid_ratio[0], mc.centroid_ratio[1], mc.centroid_ratio[2], mc.mean_chi2,
                   mc.dof, mc.frac_p05);
       EXPECT_EQ(mc.dof, as_points ? 2 * n - 4 : n * (n - 1) / 2 - 1);
-      EXPECT_NEAR(mc.sigma_ratio, 1.0, 0.1);
-      for (double c : mc.centroid_ratio) EXPECT_NEAR(c, 1.0, 0.1);
-      EXPECT_NEAR(mc.mean_chi2 / mc.dof, 1.0, 0.08);
-      EXPECT_NEAR(mc.frac_p05, 0.05, 0.015);
+      EXPECT_NEAR(mc.sigma_ratio, 1.0, test::mc_band(0.1));
+      for (double c : mc.centroid_ratio) EXPECT_NEAR(c, 1.0, test::mc_band(0.1));
+      EXPECT_NEAR(mc.mean_chi2 / mc.dof, 1.0, test::mc_band(0.08));
+      EXPECT_NEAR(mc.frac_p05, 0.05, test::mc_band(0.015));
     }
   }
 }
