@@ -23,6 +23,10 @@ cmake -S "$M7" -B "$BUILD" --toolchain "$ROOT/cmake/toolchains/cortex-m7.cmake" 
   -DCMAKE_BUILD_TYPE=MinSizeRel >"$BUILD/configure.log" 2>&1 || { cat "$BUILD/configure.log"; exit 1; }
 cmake --build "$BUILD" -j "$JOBS"
 
+echo "== PX4's rules at the symbol level (tests/cmake/check_symbols.cmake)"
+mapfile -t OBJS < <(find "$BUILD/CMakeFiles/m7_estimator.dir" -name '*.o' | sort)
+cmake -DNM=arm-none-eabi-nm "-DFILES=$(IFS=';'; echo "${OBJS[*]}")" -P "$ROOT/tests/cmake/check_symbols.cmake"
+
 echo "== size (whole images)"
 arm-none-eabi-size "$BUILD"/selftest.elf "$BUILD"/bench.elf
 echo "== largest functions in selftest.elf (nm --size-sort, bytes; per-entry totals below)"

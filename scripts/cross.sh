@@ -26,7 +26,10 @@ for arch in "$@"; do
   B="$BUILD_ROOT/$arch"
   TC="$ROOT/cmake/toolchains/$triplet.cmake"
   echo "[cross] $arch: build ($B)"
+  # -O2 instead of CMake's -O3: less compile time; results are the same bits (no -ffast-math, no
+  # contraction: GCC does not reorder floating-point arithmetic at either level).
   cmake -S "$ROOT" -B "$B" -G Ninja --toolchain "$TC" -DCMAKE_BUILD_TYPE=Release \
+        -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
         -DRELALT_ESTIMATOR_ONLY=ON -DRELALT_WERROR=ON -DRELALT_HOST_VECTORS="${HOST_VECTORS:-}" \
         -DCMAKE_INSTALL_PREFIX="$B/install" >"$B.configure.log" 2>&1 || { cat "$B.configure.log"; exit 1; }
   cmake --build "$B" -j "$JOBS"
@@ -34,6 +37,7 @@ for arch in "$@"; do
 
   echo "[cross] $arch: examples/onboard against the install (find_package(relalt COMPONENTS estimator))"
   cmake -S "$ROOT/examples/onboard" -B "$B/onboard" -G Ninja --toolchain "$TC" -DCMAKE_BUILD_TYPE=Release \
+        -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
         -DCMAKE_PREFIX_PATH="$B/install" >/dev/null
   cmake --build "$B/onboard" >/dev/null
   "$qemu" -L "/usr/$triplet" "$B/onboard/relalt_onboard" | sed "s/^onboard:/onboard ($arch, emulated):/"

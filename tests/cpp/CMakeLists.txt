@@ -53,6 +53,12 @@ relalt_estimator_test(test_filter)
 relalt_estimator_test(test_bad_input)
 relalt_estimator_test(test_alloc)
 
+# PX4's rules at the symbol level, on the compiled estimator (and so on what it instantiates from
+# the headers): tests/cmake/check_symbols.cmake.
+add_test(NAME estimator_symbols
+         COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DFILES=$<TARGET_FILE:relalt_estimator_full>
+                 -DMALLOC_ALLOWED=shape.cpp.o -P ${PROJECT_SOURCE_DIR}/tests/cmake/check_symbols.cmake)
+
 # The estimator's outputs at 300 seeded poses as hex floats: a cross build compares its own
 # (run under qemu) with the host's file, value by value (ULPs reported; docs/onboard.md).
 add_executable(estimator_vectors estimator_vectors.cpp)
@@ -62,13 +68,13 @@ set(RELALT_HOST_VECTORS "" CACHE FILEPATH
 # The same with the header-only estimator contracted (-ffp-contract=fast, GCC's default for a
 # consumer on aarch64): how far FMA moves the results.
 add_executable(estimator_vectors_fma estimator_vectors.cpp)
-target_link_libraries(estimator_vectors_fma PRIVATE relalt::estimator_full relalt_px4)
-target_compile_options(estimator_vectors_fma PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=fast>)
+target_link_libraries(estimator_vectors_fma PRIVATE relalt::estimator_full)  # not relalt_px4: its -ffp-contract=off would win
+target_compile_options(estimator_vectors_fma PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti -ffp-contract=fast>)
 if(RELALT_HOST_VECTORS)
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
   foreach(v estimator_vectors estimator_vectors_fma)
     add_test(NAME ${v}_match_host
-             COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tests/cmake/compare_vectors.py
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/cmake/compare_vectors.py
                      --host ${RELALT_HOST_VECTORS} -- ${CMAKE_CROSSCOMPILING_EMULATOR} $<TARGET_FILE:${v}>)
   endforeach()
 endif()

@@ -44,7 +44,10 @@ int main() {
     const Mat3 C_cv = camera_from_ned(roll, pitch, yaw, rng.uniform(-3.1, 3.1), el);
     noise.attitude_cov = attitude_cov_from_angles(roll, pitch, yaw, 0.0, el,
                                                   Eigen::Matrix<double, 5, 1>::Constant(0.003));
-    const Vec3 p_c(rng.uniform(-100, 100), rng.uniform(-100, 100), -rng.uniform(5, 300));
+    // One draw per statement: the order in which a call's arguments are evaluated is
+    // unspecified (GCC differs between x86-64 and aarch64), and every target must see the same inputs.
+    const double pn = rng.uniform(-100, 100), pe = rng.uniform(-100, 100), pd = -rng.uniform(5, 300);
+    const Vec3 p_c(pn, pe, pd);
     // Pixels near the principal point (the camera looks down: C_cv(2, 2) large enough).
     const double du = rng.uniform(-600, 600), dv = rng.uniform(-400, 400), len = rng.uniform(20, 300);
     const double a = rng.uniform(-3.1, 3.1);
@@ -60,7 +63,10 @@ int main() {
     // The filter follows a smooth track (so it fuses rather than gates), with this pose's R.
     const double t = 0.1 * i;
     const Mat3 R = u.status == Status::ok ? Mat3(u.centroid_cov) : Mat3(Mat3::Identity());
-    const Vec3 z(3.0 * t + 0.1 * rng.uniform(-1, 1), -2.0 * t + 0.1 * rng.uniform(-1, 1), 0.05 * rng.uniform(-1, 1));
+    const double zn = 3.0 * t + 0.1 * rng.uniform(-1, 1);
+    const double ze = -2.0 * t + 0.1 * rng.uniform(-1, 1);
+    const double zd = 0.05 * rng.uniform(-1, 1);
+    const Vec3 z(zn, ze, zd);
     const FilterUpdate f = filter.update(t, z, R);
     put("filter_status", i, static_cast<double>(f.status));
     put("filter_x", i, filter.state());
