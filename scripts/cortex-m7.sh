@@ -24,7 +24,8 @@ cmake -S "$M7" -B "$BUILD" --toolchain "$ROOT/cmake/toolchains/cortex-m7.cmake" 
 cmake --build "$BUILD" -j "$JOBS"
 
 echo "== PX4's rules at the symbol level (tests/cmake/check_symbols.cmake)"
-mapfile -t OBJS < <(find "$BUILD/CMakeFiles/m7_estimator.dir" -name '*.o' | sort)
+mapfile -t OBJS < <(find "$BUILD/CMakeFiles/m7_estimator.dir" -name '*.o' -o -name '*.obj' | sort)
+[ "${#OBJS[@]}" -ge 2 ] || { echo "no estimator objects under $BUILD" >&2; exit 1; }
 cmake -DNM=arm-none-eabi-nm "-DFILES=$(IFS=';'; echo "${OBJS[*]}")" -P "$ROOT/tests/cmake/check_symbols.cmake"
 
 echo "== size (whole images)"
