@@ -89,14 +89,17 @@ Status check_shape_noise(const ShapeNoise& m, int n) noexcept {
   return Status::ok;
 }
 
-/// W = Σ⁺ from the eigen-decomposition (eigenvalues below 1e-10 of the largest are dropped);
-/// returns the rank (0 when Σ = 0, then W = I: equal weights).
-// GCC 12 at -O2+ warns that D "may be used uninitialized": it cannot see that the m×m assignment
-// covers the coefficients read after it (m ≥ 1 is checked). A false positive; PX4's -Werror.
+// GCC 12 at -O2+ warns that the dynamic-size (fixed-capacity) matrices below "may be used
+// uninitialized" (D in pseudo_inverse on x86-64, v in column_space on armhf): it cannot see that
+// an m×m (or rows×1) assignment covers the coefficients read after it. False positives; PX4's
+// -Werror.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
+
+/// W = Σ⁺ from the eigen-decomposition (eigenvalues below 1e-10 of the largest are dropped);
+/// returns the rank (0 when Σ = 0, then W = I: equal weights).
 int pseudo_inverse(const MatMM& S, MatMM* W) noexcept {
   const Eigen::Index m = S.rows();
   if (m == 0) {  // no pairs: nothing to weight (and maxCoeff() below needs a coefficient)
@@ -125,9 +128,6 @@ int pseudo_inverse(const MatMM& S, MatMM* W) noexcept {
   }
   return rank;
 }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 /// An orthonormal basis of the span of J's first c columns into U's first columns; returns its
 /// rank. Modified Gram–Schmidt with column pivoting (the largest remaining column first) and a
@@ -165,6 +165,9 @@ int column_space(const MatMP& J, int c, MatMM* U) noexcept {
   }
   return r;
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 }  // namespace
 

@@ -1,5 +1,11 @@
 include(GoogleTest)
 
+# The host's test executables are compiled at -O1: half of the Release build's compile time is
+# Eigen-heavy test code, and the library they test keeps the build's flags (-O3). The header-only
+# estimator is also run at -O3 by the Python suite, the benchmarks, examples/onboard and
+# estimator_vectors, and at -O2 by the cross builds' suites. Empty: the build's own level.
+set(RELALT_TEST_OPT "-O1" CACHE STRING "Extra compile options of the host's test executables")
+
 # Registers a test executable: each test case is its own ctest entry, or one entry per executable
 # when sanitized or cross-built. Cross builds run them through CMAKE_CROSSCOMPILING_EMULATOR
 # (qemu-user: cmake/toolchains/).
@@ -12,6 +18,9 @@ function(relalt_register_test name)
   endif()
   if(RELALT_SANITIZE)
     target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+  endif()
+  if(RELALT_TEST_OPT AND NOT (RELALT_SANITIZE OR RELALT_BUILD_FUZZ OR CMAKE_CROSSCOMPILING))
+    target_compile_options(${name} PRIVATE ${RELALT_TEST_OPT})
   endif()
   if(RELALT_SANITIZE OR CMAKE_CROSSCOMPILING)
     # One ctest entry per executable (the same tests, all of them): a process start costs ~0.3 s
@@ -60,17 +69,22 @@ add_test(NAME estimator_symbols
                  -DMALLOC_ALLOWED=shape.cpp.o -P ${PROJECT_SOURCE_DIR}/tests/cmake/check_symbols.cmake)
 
 # The estimator's outputs at 300 seeded poses as hex floats: a cross build compares its own
-# (run under qemu) with the host's file, value by value (ULPs reported; docs/onboard.md).
-add_executable(estimator_vectors estimator_vectors.cpp)
-target_link_libraries(estimator_vectors PRIVATE relalt::estimator_full relalt_px4)
+# (run under qemu) with the host's file, value by value (ULPs reported; docs/onboard.md). Built
+# where it is used: the host's Release tree writes the file, cross trees compare.
 set(RELALT_HOST_VECTORS "" CACHE FILEPATH
     "estimator_vectors' output on the host (x86-64): a cross build's ctest compares with it")
-# The same with the header-only estimator contracted (-ffp-contract=fast, GCC's default for a
-# consumer on aarch64): how far FMA moves the results.
-add_executable(estimator_vectors_fma estimator_vectors.cpp)
-target_link_libraries(estimator_vectors_fma PRIVATE relalt::estimator_full)  # not relalt_px4: its -ffp-contract=off would win
-target_compile_options(estimator_vectors_fma PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti -ffp-contract=fast>)
-if(RELALT_HOST_VECTORS)
+if(NOT RELALT_SANITIZE AND NOT RELALT_BUILD_FUZZ)
+  add_executable(estimator_vectors estimator_vectors.cpp)
+  target_link_libraries(estimator_vectors PRIVATE relalt::estimator_full relalt_px4)
+endif()
+if(CMAKE_CROSSCOMPILING)
+  # The same with the header-only estimator contracted (-ffp-contract=fast, GCC's default for a
+  # consumer on aarch64): how far FMA moves the results.
+  add_executable(estimator_vectors_fma estimator_vectors.cpp)
+  target_link_libraries(estimator_vectors_fma PRIVATE relalt::estimator_full)  # not relalt_px4: its -ffp-contract=off would win
+  target_compile_options(estimator_vectors_fma PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti -ffp-contract=fast>)
+endif()
+if(RELALT_HOST_VECTORS AND CMAKE_CROSSCOMPILING)
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
   foreach(v estimator_vectors estimator_vectors_fma)
     add_test(NAME ${v}_match_host
