@@ -20,6 +20,13 @@
 #include <cstdlib>
 #include <new>
 
+// These operator new/delete forward to malloc/free on purpose; where GCC inlines both into a test
+// (armhf at -O2) it warns that free() gets a pointer from operator new (-Wmismatched-new-delete).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+
 namespace relalt::test {
 
 namespace detail {
@@ -122,3 +129,7 @@ void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept 
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept {
   relalt::test::detail::counted_free(p);
 }
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
