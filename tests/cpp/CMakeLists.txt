@@ -64,9 +64,13 @@ relalt_estimator_test(test_alloc)
 
 # PX4's rules at the symbol level, on the compiled estimator (and so on what it instantiates from
 # the headers): tests/cmake/check_symbols.cmake.
-add_test(NAME estimator_symbols
-         COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DFILES=$<TARGET_FILE:relalt_estimator_full>
-                 -DMALLOC_ALLOWED=shape.cpp.o -P ${PROJECT_SOURCE_DIR}/tests/cmake/check_symbols.cmake)
+# Not in sanitized or fuzzing builds: their instrumentation brings its own runtime calls (Clang's
+# ASan + UBSan build of shape.cpp references operator new).
+if(NOT RELALT_SANITIZE AND NOT RELALT_BUILD_FUZZ)
+  add_test(NAME estimator_symbols
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DFILES=$<TARGET_FILE:relalt_estimator_full>
+                   -DMALLOC_ALLOWED=shape.cpp.o -P ${PROJECT_SOURCE_DIR}/tests/cmake/check_symbols.cmake)
+endif()
 
 # The estimator's outputs at 300 seeded poses as hex floats: a cross build compares its own
 # (run under qemu) with the host's file, value by value (ULPs reported; docs/onboard.md). Built
