@@ -24,7 +24,8 @@ set(M7_WARN -Wall -Wextra -Wdouble-promotion -Wshadow -Werror)
 # The estimator code: the out-of-line entry points (the inline headers) and the filter. Stack
 # usage (.su) and call graphs (.ci) come out next to the objects, for stack_report.py.
 add_library(m7_estimator OBJECT entries.cpp ${RELALT_ROOT}/src/filter.cpp)
-target_include_directories(m7_estimator PUBLIC ${RELALT_ROOT}/include ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(m7_estimator PUBLIC ${RELALT_ROOT}/include ${CMAKE_CURRENT_SOURCE_DIR}
+                           ${RELALT_ROOT}/tests/cpp)  # pinhole_oracle.hpp, the self-test's projection
 target_include_directories(m7_estimator SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
 target_compile_options(m7_estimator PRIVATE ${M7_WARN} -fstack-usage -fcallgraph-info=su)
 

@@ -3,8 +3,8 @@
 // Runs relalt::estimate, relalt::estimate_with_uncertainty (through the out-of-line forwarders
 // of entries.hpp) and relalt::TargetFilter::update on cases whose truth is built here,
 // independently of the library: a camera posed by a hand-written look-at (not frames.hpp) over
-// known ground points, projected by a hand-written pinhole (+ OpenCV's distortion polynomial),
-// the pixels fed back in. Then bad inputs and their statuses. Prints one PASS/FAIL line per
+// known ground points, projected by the suite's pinhole oracle (tests/cpp/pinhole_oracle.hpp:
+// OpenCV's model written out, not camera.hpp), the pixels fed back in. Then bad inputs and their statuses. Prints one PASS/FAIL line per
 // check through semihosting and returns 0 only if every check passed (startup.c turns that into
 // QEMU's exit status).
 //
@@ -24,6 +24,7 @@
 #include <new>
 
 #include "entries.hpp"
+#include "pinhole_oracle.hpp"
 #include "semihost.h"
 
 #ifndef RELALT_M7_INJECT_FAULT
@@ -208,18 +209,11 @@ static Camera look_at(V3 p, V3 target, double heading, double roll) {
   return c;
 }
 
-/// Pinhole + OpenCV's distortion (k1, k2, p1, p2, k3), written out from OpenCV's documentation.
+/// Pinhole + OpenCV's distortion (k1, k2, p1, p2, k3): the suite's oracle (tests/cpp/
+/// pinhole_oracle.hpp, written out from OpenCV's documentation and checked against
+/// cv::projectPoints on the host), through this file's own camera pose.
 static Vec2 project(const Camera& c, const Intrinsics& K, V3 P) {
-  const V3 d = sub(P, c.p);
-  const double X = dot(c.x, d), Y = dot(c.y, d), Z = dot(c.z, d);
-  const double x = X / Z, y = Y / Z;
-  const double k1 = K.distortion[0], k2 = K.distortion[1], p1 = K.distortion[2],
-               p2 = K.distortion[3], k3 = K.distortion[4];
-  const double r2 = x * x + y * y;
-  const double radial = 1.0 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2;
-  const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
-  const double yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
-  return Vec2(K.fx * xd + K.cx, K.fy * yd + K.cy);
+  return relalt::test::project(K, c.C_cv(), c.p_ned(), Vec3(P.x, P.y, P.z));
 }
 
 static Intrinsics pinhole() {
