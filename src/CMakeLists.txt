@@ -48,11 +48,7 @@ add_library(relalt STATIC
   pipeline.cpp
 )
 add_library(relalt::relalt ALIAS relalt)
-target_compile_features(relalt PUBLIC cxx_std_17)
-target_include_directories(relalt PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# C++17 and the include directories come with relalt::estimator (through estimator_full).
 target_link_libraries(relalt PUBLIC relalt_estimator_full ${OpenCV_LIBS} PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
 set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME relalt)
 # The sim's per-pixel ground mapping is written branch-free to vectorize; GCC only if-converts
