@@ -28,17 +28,15 @@ for arch in "$@"; do
   echo "[cross] $arch: build ($B)"
   # -O2 instead of CMake's -O3: less compile time; results are the same bits (no -ffast-math, no
   # contraction: GCC does not reorder floating-point arithmetic at either level).
-  cmake -S "$ROOT" -B "$B" -G Ninja --toolchain "$TC" -DCMAKE_BUILD_TYPE=Release \
-        -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
+  CONFIG=(-G Ninja --toolchain "$TC" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG")
+  cmake -S "$ROOT" -B "$B" "${CONFIG[@]}" \
         -DRELALT_ESTIMATOR_ONLY=ON -DRELALT_WERROR=ON -DRELALT_HOST_VECTORS="${HOST_VECTORS:-}" \
         -DCMAKE_INSTALL_PREFIX="$B/install" >"$B.configure.log" 2>&1 || { cat "$B.configure.log"; exit 1; }
   cmake --build "$B" -j "$JOBS"
   cmake --install "$B" --component dev >/dev/null
 
   echo "[cross] $arch: examples/onboard against the install (find_package(relalt COMPONENTS estimator))"
-  cmake -S "$ROOT/examples/onboard" -B "$B/onboard" -G Ninja --toolchain "$TC" -DCMAKE_BUILD_TYPE=Release \
-        -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
-        -DCMAKE_PREFIX_PATH="$B/install" >/dev/null
+  cmake -S "$ROOT/examples/onboard" -B "$B/onboard" "${CONFIG[@]}" -DCMAKE_PREFIX_PATH="$B/install" >/dev/null
   cmake --build "$B/onboard" >/dev/null
   "$qemu" -L "/usr/$triplet" "$B/onboard/relalt_onboard" | sed "s/^onboard:/onboard ($arch, emulated):/"
   # An estimator-only install says so when a project asks for all of relalt.
