@@ -31,10 +31,10 @@ trap 'rm -rf "$WORK"' EXIT
 mkdir -p "$BUILD/artifacts"
 export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
-status=0
-for h in "${HARNESSES[@]}"; do
+# One harness per core at a time (JOBS), each reported when it ends.
+run_one() {
+  local h="$1" log="$WORK/$1/log" execs rate cov
   mkdir -p "$WORK/$h/corpus"
-  log="$WORK/$h/log"
   # New inputs go to the scratch corpus (first directory); the committed seeds are read only.
   if "$BUILD/fuzz/$h" -max_total_time="$SECS" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 \
        -detect_leaks=1 -artifact_prefix="$BUILD/artifacts/$h-" \
@@ -46,7 +46,14 @@ for h in "${HARNESSES[@]}"; do
   else
     echo "[fuzz] $h FAILED; the input is in $BUILD/artifacts/ (replay: $BUILD/fuzz/$h <file>):"
     grep -v '^#' "$log" | tail -n 40
-    status=1
+    return 1
   fi
+}
+for h in "${HARNESSES[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n || true; done
+  { rc=0; run_one "$h" || rc=1; echo "$rc" >"$WORK/$h.rc"; } &
 done
+wait
+status=0
+for h in "${HARNESSES[@]}"; do [ "$(cat "$WORK/$h.rc" 2>/dev/null)" = 0 ] || status=1; done
 exit $status

@@ -26,10 +26,30 @@ HASH="$( (cat "${BASH_SOURCE[0]}"; echo "$CPU_DISPATCH") | sha256sum | cut -c1-1
 PREFIX="$CACHE/opencv-$VERSION-$HASH"
 log() { echo "[opencv] $*" >&2; }
 
-if [ -f "$PREFIX/lib/cmake/opencv4/OpenCVConfig.cmake" ]; then
-  log "cached: $PREFIX"
-  echo "$PREFIX"
-  exit 0
+# Every archive of the install must be one the linker can read: `nm` parses each member's ELF
+# headers (a member whose bytes were rewritten in place fails here, not at the wheel's link).
+EXPECTED=(libopencv_core.a libopencv_imgproc.a libopencv_imgcodecs.a libopencv_video.a
+          libopencv_videoio.a libopencv_aruco.a libopencv_calib3d.a libopencv_features2d.a libopencv_flann.a)
+check_install() {
+  local a
+  [ -f "$PREFIX/.complete" ] && [ -f "$PREFIX/lib/cmake/opencv4/OpenCVConfig.cmake" ] || { log "$PREFIX: incomplete install"; return 1; }
+  for a in "${EXPECTED[@]}"; do [ -f "$PREFIX/lib/$a" ] || { log "$PREFIX: $a missing"; return 1; }; done
+  while IFS= read -r a; do
+    if ! ar t "$a" >/dev/null 2>&1 || ! nm -A "$a" >/dev/null 2>&1; then
+      log "$a: malformed archive ($(nm -A "$a" 2>&1 >/dev/null | head -n 1))"
+      return 1
+    fi
+  done < <(find "$PREFIX/lib" -name '*.a')
+}
+
+if [ -d "$PREFIX" ]; then
+  if check_install; then
+    log "cached: $PREFIX"
+    echo "$PREFIX"
+    exit 0
+  fi
+  log "the cached install is broken: removing it and building again"
+  rm -rf "$PREFIX"
 fi
 
 # The sdist, checked against its pinned digest. The version's own JSON page is not served by
@@ -49,12 +69,17 @@ for f in json.load(sys.stdin)["releases"]["4.6.0.66"]:
   echo "$SDIST_SHA256  $TARBALL" | sha256sum -c --status || { log "checksum mismatch: $TARBALL"; exit 1; }
 fi
 
+# ccache, where installed, keeps the objects of an earlier build of the same sources (its cache is
+# outside the clone: CCACHE_DIR, or ~/.cache/ccache).
+LAUNCHER=()
+command -v ccache >/dev/null && LAUNCHER=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+
 # A build that was interrupted (this file unchanged: same hash) goes on where it stopped.
 WORK="$CACHE/opencv-$VERSION-$HASH.build"
 SRC="$WORK/$SDIST"
 start=$SECONDS
 if [ ! -f "$WORK/build/build.ninja" ]; then
-  rm -rf "$WORK" "$PREFIX.part"
+  rm -rf "$WORK"
   mkdir -p "$WORK"
   log "extracting the sources"
   tar xzf "$TARBALL" -C "$WORK" "$SDIST/opencv" "$SDIST/opencv_contrib/modules/aruco"
@@ -67,7 +92,7 @@ if [ ! -f "$WORK/build/build.ninja" ]; then
 
   log "configuring (modules $MODULES, dispatch '$CPU_DISPATCH')"
   cmake -S "$SRC/opencv" -B "$WORK/build" -G Ninja -Wno-dev \
-    -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX.part" \
+    -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX" "${LAUNCHER[@]}" \
     -DBUILD_SHARED_LIBS=OFF -DCMAKE_POSITION_INDEPENDENT_CODE=ON \
     -DOPENCV_EXTRA_MODULES_PATH="$SRC/opencv_contrib/modules" -DBUILD_LIST="$MODULES" \
     -DCPU_DISPATCH="$CPU_DISPATCH" \
@@ -83,11 +108,14 @@ else
 fi
 log "building with -j$JOBS (cold: see docs/wheel.md for the measured time)"
 cmake --build "$WORK/build" -j "$JOBS" >>"$WORK/build.log" 2>&1 || { tail -n 40 "$WORK/build.log" >&2; exit 1; }
-cmake --install "$WORK/build" --prefix "$PREFIX.part" >/dev/null
-mv "$PREFIX.part" "$PREFIX"
-# The install's CMake files name the prefix they were configured with; point them at the final one.
-{ grep -rl -- "$PREFIX.part" "$PREFIX" || true; } | xargs -r sed -i "s|$PREFIX.part|$PREFIX|g"
+# Installed straight to its final prefix, so no file names another path (the archives embed it
+# in OpenCV's build information); .complete, written last, marks an install that finished and
+# passed check_install.
+rm -rf "$PREFIX"
+cmake --install "$WORK/build" >/dev/null
 cp "$WORK/build/.ninja_log" "$PREFIX/ninja_log"  # per-file compile times (docs/wheel.md)
+touch "$PREFIX/.complete"
+check_install || { log "the fresh install fails its check"; exit 1; }
 rm -rf "$WORK"
 log "built in $((SECONDS - start)) s: $PREFIX"
 echo "$PREFIX"

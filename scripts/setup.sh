@@ -1,31 +1,48 @@
 #!/usr/bin/env bash
 # Installs what relalt needs, only what is missing: Debian packages (apt) and a Python virtual
-# environment at .venv with the package's Python dependencies. Sourced by demo.sh and test.sh.
+# environment at .venv. Sourced by demo.sh and test.sh, which say how much they need:
+#   relalt_setup demo    the source install and `relalt demo`: compilers, Eigen, OpenCV, Python headers
+#   relalt_setup quick   + GoogleTest, Google Benchmark and the real test data (opencv-doc, ViSP's images)
+#   relalt_setup full    + Clang (ASan, libFuzzer), the ARM cross compilers and qemu, debootstrap
+# relalt_apt PKG... installs just those (test.sh starts the static OpenCV build after the compilers).
+# Exports ROOT and VENV_PY.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
-APT_PACKAGES=(build-essential cmake ninja-build pkg-config curl ca-certificates debootstrap libeigen3-dev libopencv-dev libopencv-contrib-dev libgtest-dev
-              libbenchmark-dev opencv-doc visp-images-data clang libclang-rt-14-dev python3-venv python3-dev
-              g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user-static
-              gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
-missing=()
-for p in "${APT_PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "[setup] installing Debian packages: ${missing[*]}"
-  SUDO=""
-  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+APT_BUILD=(build-essential cmake ninja-build ccache pkg-config curl ca-certificates)
+APT_DEMO=("${APT_BUILD[@]}" libeigen3-dev libopencv-dev libopencv-contrib-dev python3-venv python3-dev)
+APT_QUICK=("${APT_DEMO[@]}" libgtest-dev libbenchmark-dev opencv-doc visp-images-data)
+APT_FULL=("${APT_QUICK[@]}" debootstrap clang libclang-rt-14-dev
+          g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user-static
+          gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 
-# A virtual environment keeps pip away from Debian's externally managed Python.
-PY="${PYTHON:-python3}"
-if [ ! -x "$ROOT/.venv/bin/python" ]; then
-  echo "[setup] creating $ROOT/.venv"
-  "$PY" -m venv "$ROOT/.venv"
-fi
-VENV_PY="$ROOT/.venv/bin/python"
-"$VENV_PY" -m pip install -q --disable-pip-version-check --upgrade pip >/dev/null
-export VENV_PY ROOT
+_RELALT_APT_UPDATED=0
+relalt_apt() {
+  local missing=() p sudo=""
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -gt 0 ] || return 0
+  echo "[setup] installing Debian packages: ${missing[*]}"
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  if [ "$_RELALT_APT_UPDATED" = 0 ]; then $sudo apt-get update -qq; _RELALT_APT_UPDATED=1; fi
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+relalt_setup() {
+  case "$1" in
+    demo) relalt_apt "${APT_DEMO[@]}" ;;
+    quick) relalt_apt "${APT_QUICK[@]}" ;;
+    full) relalt_apt "${APT_FULL[@]}" ;;
+    *) echo "relalt_setup: demo, quick or full, not '$1'" >&2; return 2 ;;
+  esac
+  # A virtual environment keeps pip away from Debian's externally managed Python.
+  local py="${PYTHON:-python3}"
+  if [ ! -x "$ROOT/.venv/bin/python" ]; then
+    echo "[setup] creating $ROOT/.venv"
+    "$py" -m venv "$ROOT/.venv"
+    "$ROOT/.venv/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip >/dev/null
+  fi
+  VENV_PY="$ROOT/.venv/bin/python"
+  export VENV_PY ROOT
+}

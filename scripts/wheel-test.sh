@@ -4,6 +4,8 @@
 # wheel pip-installed there with its test, cli and logs extras, `ldd` of relalt._core, then the
 # whole Python suite against the installed wheel. Usage: bash scripts/wheel-test.sh (builds the
 # wheel with scripts/wheel.sh first when there is none). Ends with pytest's summary line.
+# `--prepare-root`: only make the cached root tarball (if missing) and stop (test.sh runs this in the
+# background while it builds).
 #
 # The root is cached as a tarball in ${RELALT_CACHE:-~/.cache/relalt}; the host's pip cache is
 # shared into it. Read-only inside it: the test files (tests/, bench/, README.md, pyproject.toml:
@@ -30,6 +32,27 @@ step() {
 }
 fail() { echo "[wheel-test] FAIL: $*" >&2; exit 1; }
 
+PREPARE_ONLY=0
+[ "${1:-}" = --prepare-root ] && PREPARE_ONLY=1
+
+# --- the root: debootstrap once, then a fresh copy per run ---------------------------------------
+# Uncompressed: gzip alone took a minute of one core, and the disk has room.
+TARBALL="$CACHE/debian-$SUITE-minbase-$(echo "$SUITE $PACKAGES" | sha256sum | cut -c1-12).tar"
+make_root_tarball() {
+  command -v debootstrap >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap >/dev/null
+  local tmp="$CACHE/debootstrap.$$"
+  rm -rf "$tmp"
+  debootstrap --variant=minbase --include="$PACKAGES" "$SUITE" "$tmp" "$MIRROR" >"$CACHE/debootstrap.log" 2>&1 \
+    || { tail -n 20 "$CACHE/debootstrap.log" >&2; rm -rf "$tmp"; fail "debootstrap"; }
+  rm -rf "$tmp"/var/cache/apt/archives/*.deb "$tmp"/var/lib/apt/lists/*
+  tar cf "$TARBALL.part" -C "$tmp" . && mv "$TARBALL.part" "$TARBALL"
+  rm -rf "$tmp"
+}
+mkdir -p "$CACHE"
+[ -f "$TARBALL" ] || step "root creation (debootstrap)" make_root_tarball
+if [ "$PREPARE_ONLY" = 1 ]; then echo "[wheel-test] root: $TARBALL" >&2; exit 0; fi
+
+
 # --- the wheel (the root's python3 is 3.11: cp311) ----------------------------------------------
 WHL=""
 find_wheel() { WHL="$(ls -t "$ROOT"/build/wheel/repaired/relalt-*-cp311-*manylinux*.whl 2>/dev/null | head -n 1 || true)"; }
@@ -38,21 +61,6 @@ find_wheel
 [ -n "$WHL" ] || { step "wheel (scripts/wheel.sh)" build_wheel; find_wheel; }
 [ -n "$WHL" ] || fail "scripts/wheel.sh made no cp311 manylinux wheel"
 echo "[wheel-test] wheel: $WHL" >&2
-
-# --- the root: debootstrap once, then a fresh copy per run ---------------------------------------
-TARBALL="$CACHE/debian-$SUITE-minbase-$(echo "$SUITE $PACKAGES" | sha256sum | cut -c1-12).tar.gz"
-make_root_tarball() {
-  command -v debootstrap >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap >/dev/null
-  local tmp="$CACHE/debootstrap.$$"
-  rm -rf "$tmp"
-  debootstrap --variant=minbase --include="$PACKAGES" "$SUITE" "$tmp" "$MIRROR" >"$CACHE/debootstrap.log" 2>&1 \
-    || { tail -n 20 "$CACHE/debootstrap.log" >&2; rm -rf "$tmp"; fail "debootstrap"; }
-  rm -rf "$tmp"/var/cache/apt/archives/*.deb "$tmp"/var/lib/apt/lists/*
-  tar czf "$TARBALL.part" -C "$tmp" . && mv "$TARBALL.part" "$TARBALL"
-  rm -rf "$tmp"
-}
-mkdir -p "$CACHE"
-[ -f "$TARBALL" ] || step "root creation (debootstrap)" make_root_tarball
 
 R="$(mktemp -d "${TMPDIR:-/tmp}/relalt-root.XXXXXX")"
 MOUNTS=()
@@ -80,7 +88,7 @@ HOST_CA="${PIP_CERT:-/etc/ssl/certs/ca-certificates.crt}"
 [ -z "${PIP_INDEX_URL:-}" ] || ROOT_ENV+=(PIP_INDEX_URL="$PIP_INDEX_URL")
 in_root() { chroot "$R" /usr/bin/env -i "${ROOT_ENV[@]}" "$@"; }
 
-unpack() { tar xzf "$TARBALL" -C "$R"; }
+unpack() { tar xf "$TARBALL" -C "$R"; }
 step "root unpack" unpack
 
 # What the root must not have: it stands for a user's machine without the build dependencies.

@@ -16,6 +16,7 @@
 #include <opencv2/videoio/registry.hpp>
 
 #include "common.hpp"
+#include "linkage.hpp"
 #include "relalt/camera.hpp"
 
 namespace relalt::bind {
@@ -171,7 +172,7 @@ void bind_io(py::module_& m) {
   m.def("opencv_info", [] {
         py::dict d;
         d["version"] = cv::getVersionString();
-        d["shared"] = bool(RELALT_OPENCV_SHARED);
+        d["shared"] = opencv_linked_shared();
         d["video_readers"] = backend_names(cv::videoio_registry::getStreamBackends());
         d["video_writers"] = backend_names(cv::videoio_registry::getWriterBackends());
         return d;

@@ -1,9 +1,10 @@
 include(GoogleTest)
 
-# The host's test executables are compiled at -O1: half of the Release build's compile time is
-# Eigen-heavy test code, and the library they test keeps the build's flags (-O3). The header-only
-# estimator is also run at -O3 by the Python suite, the benchmarks, examples/onboard and
-# estimator_vectors, and at -O2 by the cross builds' suites. Empty: the build's own level.
+# The test executables are compiled at -O1 (host and cross builds): half of a build's compile time
+# is Eigen-heavy test code, and the library they test keeps the build's flags (-O3, -O2 in cross
+# builds). The header-only estimator is also run at the build's level by the Python suite, the
+# benchmarks, examples/onboard and estimator_vectors (compared between host and ARM value by
+# value). Empty: the build's own level.
 set(RELALT_TEST_OPT "-O1" CACHE STRING "Extra compile options of the host's test executables")
 
 # Registers a test executable: each test case is its own ctest entry, or one entry per executable
@@ -19,12 +20,17 @@ function(relalt_register_test name)
   if(RELALT_SANITIZE)
     target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
   endif()
-  if(RELALT_TEST_OPT AND NOT (RELALT_SANITIZE OR RELALT_BUILD_FUZZ OR CMAKE_CROSSCOMPILING))
+  if(RELALT_TEST_OPT AND NOT (RELALT_SANITIZE OR RELALT_BUILD_FUZZ))
     target_compile_options(${name} PRIVATE ${RELALT_TEST_OPT})
   endif()
-  if(RELALT_SANITIZE OR CMAKE_CROSSCOMPILING)
-    # One ctest entry per executable (the same tests, all of them): a process start costs ~0.3 s
-    # under ASan or qemu, ×700 test cases.
+  if(CMAKE_CROSSCOMPILING)
+    # One ctest entry per executable: a process start costs ~0.3 s under qemu, ×700 test cases.
+    # The Monte Carlo statistics (test names with MonteCarlo) are left to the host, which runs
+    # them in full: emulated, they were 84 % of the suite's time, and the arithmetic they would
+    # check on ARM is compared value by value with the host's by estimator_vectors.
+    add_test(NAME ${name} COMMAND ${name} --gtest_filter=-*MonteCarlo*)
+  elseif(RELALT_SANITIZE)
+    # One ctest entry per executable (the same tests, all of them): ~0.3 s per process under ASan.
     add_test(NAME ${name} COMMAND ${name})
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120)
