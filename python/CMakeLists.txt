@@ -69,7 +69,7 @@ if(RELALT_WHEEL_OPENCV_DIR)
   add_dependencies(_core_wheel relalt relalt_overlay relalt_markers relalt_estimator_full)
   target_link_libraries(_core_wheel PRIVATE
     $<TARGET_FILE:relalt_markers> $<TARGET_FILE:relalt_overlay> $<TARGET_FILE:relalt> $<TARGET_FILE:relalt_estimator_full>
-    -Wl,--start-group ${_ocv_archives} -Wl,--end-group Threads::Threads ${CMAKE_DL_LIBS})
+    -Wl,--start-group ${_ocv_archives} -Wl,--end-group Threads::Threads ${CMAKE_DL_LIBS} m rt)
   target_link_options(_core_wheel PRIVATE "LINKER:--exclude-libs,ALL")
   install(FILES $<TARGET_FILE:_core_wheel> DESTINATION relalt COMPONENT python_wheel)
 endif()

@@ -47,25 +47,31 @@ wheel() {
 }
 cache_var() { sed -n "s/^$1:[A-Z]*=//p" "$RELALT_WHEEL_BUILD_DIR/CMakeCache.txt"; }
 # Objects compiled against one OpenCV and linked against another are sound only for the same
-# headers: the tree's OpenCV must be the same release, and every header of the modules relalt
-# uses byte-identical, except the two that list a build's modules and CPU features.
+# headers: every header of the static OpenCV must be, comments aside (Debian patches a few
+# comments), the same as the one the tree compiled with, except the two that describe a build
+# (cvconfig.h: which optional libraries; opencv_modules.hpp: which modules), which relalt's
+# sources do not read.
 same_headers() {
-  local tree_inc="" d
-  [ -f "$RELALT_WHEEL_BUILD_DIR/CMakeCache.txt" ] || { echo "[wheel] $RELALT_WHEEL_BUILD_DIR is not a CMake tree" >&2; exit 1; }
-  d="$(cache_var OpenCV_DIR)"
-  for tree_inc in "$d/../../../include/opencv4" "/usr/include/opencv4" ""; do
-    [ -f "$tree_inc/opencv2/core/version.hpp" ] && break
-  done
-  [ -n "$tree_inc" ] || { echo "[wheel] cannot find the headers of $RELALT_WHEEL_BUILD_DIR's OpenCV ($d)" >&2; exit 1; }
-  local diffs
-  diffs="$(cd "$PREFIX/include/opencv4" && find opencv2 -type f ! -name opencv_modules.hpp ! -name cv_cpu_config.h \
-             -exec cmp -s {} "$tree_inc/{}" \; -o -print)"
-  if [ -n "$diffs" ]; then
-    echo "[wheel] the OpenCV headers of $RELALT_WHEEL_BUILD_DIR ($tree_inc) differ from the static OpenCV's:" >&2
-    echo "$diffs" | head -n 10 >&2
+  [ -f "$RELALT_WHEEL_BUILD_DIR/build.ninja" ] || { echo "[wheel] $RELALT_WHEEL_BUILD_DIR is not a Ninja tree of relalt" >&2; exit 1; }
+  local dirs f d found n=0 bad=()
+  mapfile -t dirs < <(grep -o -- '-isystem [^ ]*opencv4[^ ]*' "$RELALT_WHEEL_BUILD_DIR/build.ninja" | cut -d' ' -f2 | sort -u)
+  [ ${#dirs[@]} -gt 0 ] || { echo "[wheel] no OpenCV include directory in $RELALT_WHEEL_BUILD_DIR/build.ninja" >&2; exit 1; }
+  strip() { g++ -fpreprocessed -dD -E -P -x c++ "$1" 2>/dev/null | grep -v '^[[:space:]]*$'; }
+  while IFS= read -r f; do
+    found=""
+    for d in "${dirs[@]}"; do [ -f "$d/$f" ] && { found="$d/$f"; break; }; done
+    if [ -z "$found" ] || ! cmp -s <(strip "$PREFIX/include/opencv4/$f") <(strip "$found"); then bad+=("$f"); fi
+    n=$((n + 1))
+  done < <(cd "$PREFIX/include/opencv4" && find opencv2 -type f ! -name cvconfig.h ! -name opencv_modules.hpp | sort)
+  if [ ${#bad[@]} -gt 0 ]; then
+    echo "[wheel] $RELALT_WHEEL_BUILD_DIR compiled against other OpenCV headers (${dirs[*]}) than the static OpenCV's: ${bad[*]:0:8}" >&2
     exit 1
   fi
-  echo "[wheel] $tree_inc and the static OpenCV's headers are the same ($(find "$PREFIX/include/opencv4/opencv2" -type f | wc -l) files)" >&2
+  if grep -rqE '#include.*(cvconfig|opencv_modules)' "$ROOT/src" "$ROOT/python/src" "$ROOT/include"; then
+    echo "[wheel] relalt's sources include cvconfig.h or opencv_modules.hpp: the wheel must be compiled on its own" >&2
+    exit 1
+  fi
+  echo "[wheel] $RELALT_WHEEL_BUILD_DIR's OpenCV headers (${dirs[*]}) are the static OpenCV's ($n files, comments aside)" >&2
 }
 repair() {
   rm -f "$OUT/repaired/relalt-"*"-$tag-"*.whl
