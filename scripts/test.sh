@@ -46,6 +46,11 @@ export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
 # --- step times --------------------------------------------------------------------------------
 STEP_NAMES=() STEP_TIMES=() STEP_T=$SECONDS STEP_CUR="" STEP_LAST="setup"
 mmss() { printf '%d:%02d' $(($1 / 60)) $(($1 % 60)); }
+# The CPU time the hypervisor gave to others ("steal", /proc/stat) since the start, in %: on a
+# shared VM it makes every step slower, so the table says how much there was.
+cpu_ticks() { awk '/^cpu /{t=0; for(i=2;i<=NF;i++) t+=$i; print t, $9}' /proc/stat; }
+read -r CPU_T0 STEAL_T0 < <(cpu_ticks)
+steal_pct() { local t s; read -r t s < <(cpu_ticks); echo $(( (s - STEAL_T0) * 100 / (t - CPU_T0 + 1) )); }
 end_step() {
   [ -n "$STEP_CUR" ] || return 0
   STEP_NAMES+=("$STEP_CUR"); STEP_TIMES+=($((SECONDS - STEP_T))); STEP_CUR=""
@@ -59,7 +64,9 @@ table() {
   local i
   echo "[test] step times (wall, $(nproc) cores):"
   for i in "${!STEP_NAMES[@]}"; do printf '    %7s  %s\n' "$(mmss "${STEP_TIMES[$i]}")" "${STEP_NAMES[$i]}"; done
-  printf '    %7s  %s\n' "$(mmss $((SECONDS - T0)))" "total"
+  printf '    %7s  %s\n' "$(mmss $((SECONDS - T0)))" "total (CPU stolen by the hypervisor meanwhile: $(steal_pct) %)"
+  # The work itself, whatever the machine's load: CPU time of every process this script waited for.
+  times | tail -n 1 | awk '{ split($1, u, "m"); split($2, s, "m"); printf "    %7s  CPU time of the steps (user + sys), min\n", int(u[1] + s[1] + (u[2] + s[2]) / 60) }'
 }
 BG_PIDS=()
 on_exit() {
@@ -141,7 +148,8 @@ step "pytest against the source install: the install-specific tests; Python benc
 "$VENV_PY" "$ROOT/bench/bench_python.py" --smoke
 
 step "installed CMake package: consumer project, benchmark smoke run, onboard example (OpenCV hidden)"
-cmake --install "$BUILD" --component dev >/dev/null
+# --prefix: pip's configure (the step above) pointed the tree's install prefix at its wheel staging.
+cmake --install "$BUILD" --component dev --prefix "$BUILD/install" >/dev/null
 cmake -S "$ROOT/examples/consumer" -B "$BUILD/consumer" -G Ninja -DCMAKE_PREFIX_PATH="$BUILD/install" >/dev/null
 cmake --build "$BUILD/consumer" >/dev/null
 "$BUILD/consumer/relalt_consumer"

@@ -41,7 +41,7 @@ TARBALL="$CACHE/debian-$SUITE-minbase-$(echo "$SUITE $PACKAGES" | sha256sum | cu
 make_root_tarball() {
   command -v debootstrap >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap >/dev/null
   local tmp="$CACHE/debootstrap.$$"
-  rm -rf "$tmp"
+  rm -rf "$CACHE"/debootstrap.[0-9]*  # left by a run that was stopped
   debootstrap --variant=minbase --include="$PACKAGES" "$SUITE" "$tmp" "$MIRROR" >"$CACHE/debootstrap.log" 2>&1 \
     || { tail -n 20 "$CACHE/debootstrap.log" >&2; rm -rf "$tmp"; fail "debootstrap"; }
   rm -rf "$tmp"/var/cache/apt/archives/*.deb "$tmp"/var/lib/apt/lists/*

@@ -1,30 +1,9 @@
-// The per-frame calls of the uncertainty, filter and telemetry rooms allocate nothing: the global
-// operator new is replaced by a counting one, and the count must not move across the calls.
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+// The per-frame calls of the uncertainty, filter and telemetry code allocate nothing, in the whole
+// library's build (OpenCV linked; test_alloc checks the estimator alone, with PX4's flags): the
+// global operator new counts (alloc_counter.hpp), and the count must not move across the calls.
+#include "alloc_counter.hpp"
 #include "eigen_gtest.hpp"
 #include "relalt/relalt.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace relalt;
 
@@ -38,8 +17,8 @@ TEST(NoAlloc, UncertaintyFilterAndTelemetryPerFrameCalls) {
   m.camera_cov = Mat3::Identity() * 0.1;
   TargetFilter kf;
   TelemetryBuffer tel(64);  // the one allocation, before the count starts
-  const long before = g_allocations.load();
   double sink = 0;
+  test::AllocationScope scope;
   for (int k = 0; k < 1000; ++k) {
     const double t = 0.05 * k;
     tel.push(TelemetrySample::from_euler(t, 0.02, -0.03, 0.7 + 0.01 * t, 0.1, 1.2, Vec3(t, 0, -50), 300));
@@ -51,10 +30,10 @@ TEST(NoAlloc, UncertaintyFilterAndTelemetryPerFrameCalls) {
     kf.predict(t + 0.01);
     sink += e.altitude_sigma + u.nis + s.azimuth + kf.position().x();
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(scope.allocations(), 0);
   EXPECT_TRUE(std::isfinite(sink) || std::isnan(sink));
   // The counter does see allocations (so the check above can fail).
-  const long mid = g_allocations.load();
+  const long mid = scope.allocations();
   TelemetryBuffer another(8);
-  EXPECT_GT(g_allocations.load(), mid);
+  EXPECT_GT(scope.allocations(), mid);
 }
