@@ -66,7 +66,10 @@ table() {
   for i in "${!STEP_NAMES[@]}"; do printf '    %7s  %s\n' "$(mmss "${STEP_TIMES[$i]}")" "${STEP_NAMES[$i]}"; done
   printf '    %7s  %s\n' "$(mmss $((SECONDS - T0)))" "total (CPU stolen by the hypervisor meanwhile: $(steal_pct) %)"
   # The work itself, whatever the machine's load: CPU time of every process this script waited for.
-  times | tail -n 1 | awk '{ split($1, u, "m"); split($2, s, "m"); printf "    %7s  CPU time of the steps (user + sys), min\n", int(u[1] + s[1] + (u[2] + s[2]) / 60) }'
+  # (`times` in this shell, not in a pipeline's subshell, which would have no children.)
+  times >"$LOGS/times.txt"
+  tail -n 1 "$LOGS/times.txt" | awk '{ split($1, u, "m"); split($2, s, "m")
+    printf "    %7s  CPU time of the steps (user + sys), min\n", int(u[1] + s[1] + (u[2] + s[2]) / 60) }'
 }
 BG_PIDS=()
 on_exit() {
