@@ -19,7 +19,10 @@ done
 
 mkdir -p "$BUILD"
 echo "== build ($BUILD)"
+# Never through ccache (which the caller may set in CMAKE_<LANG>_COMPILER_LAUNCHER): the stack
+# report reads the call graphs (.ci) GCC writes beside each object, which a cache hit does not.
 cmake -S "$M7" -B "$BUILD" --toolchain "$ROOT/cmake/toolchains/cortex-m7.cmake" \
+  -DCMAKE_C_COMPILER_LAUNCHER= -DCMAKE_CXX_COMPILER_LAUNCHER= \
   -DCMAKE_BUILD_TYPE=MinSizeRel >"$BUILD/configure.log" 2>&1 || { cat "$BUILD/configure.log"; exit 1; }
 cmake --build "$BUILD" -j "$JOBS"
 
