@@ -31,6 +31,7 @@ import numpy as np
 
 from . import _core
 from . import batch_cli as _batch_cli
+from . import cli_position as _position
 from . import cli_telemetry as _logs_cli
 from . import plots as _plots
 from . import sim as _sim
@@ -123,26 +124,8 @@ def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: Opt
                 r = pipe.start(t, img, seeds) if k == 0 else pipe.process(t, img)
             if observe is not None:
                 observe(k, img, r)
-            c = r.centroid_ned
-            raw_v = (math.nan, math.nan)
-            if r.has_estimate:
-                if prev is not None and r.capture_time > prev[0]:
-                    dv = (c[:2] - prev[1]) / (r.capture_time - prev[0])
-                    raw_v = (dv[0], dv[1])
-                prev = (r.capture_time, c[:2].copy())
-            else:
-                prev = None
-            cov = r.centroid_cov
-            p, v, cam, uv = r.position_ned, r.velocity_ned, r.camera_ned, r.points
-            rows.append([
-                k, r.time, r.capture_time, int(r.status), uv[0, 0], uv[0, 1], uv[1, 0], uv[1, 1],
-                int(r.states[0]), int(r.states[1]), r.altitude, r.altitude_sigma, c[0], c[1], c[2],
-                math.sqrt(cov[0, 0]) if r.has_estimate else math.nan,
-                math.sqrt(cov[1, 1]) if r.has_estimate else math.nan,
-                p[0], p[1], p[2], raw_v[0], raw_v[1], v[0], v[1], v[2],
-                r.ground_raw, r.ground_elevation, r.ground_sigma, cam[0], cam[1], cam[2],
-                r.chi2, r.p_value, int(r.detected),
-            ])
+            row, prev = result_row(k, r, prev)
+            rows.append(row)
             if bar is not None:
                 bar.update(1)
     finally:
@@ -150,6 +133,31 @@ def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: Opt
             bar.close()
     a = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
     return {name: a[:, i] for i, name in enumerate(COLUMNS)}
+
+
+def result_row(k: int, r: Any, prev: Optional[Tuple[float, np.ndarray]]) -> Tuple[List[float], Any]:
+    """Frame k's COLUMNS from its PipelineResult, and the (capture time, centroid) that the next
+    frame's raw velocity differences against (None after a frame without an estimate)."""
+    c = r.centroid_ned
+    raw_v = (math.nan, math.nan)
+    if r.has_estimate:
+        if prev is not None and r.capture_time > prev[0]:
+            dv = (c[:2] - prev[1]) / (r.capture_time - prev[0])
+            raw_v = (dv[0], dv[1])
+        prev = (r.capture_time, c[:2].copy())
+    else:
+        prev = None
+    cov = r.centroid_cov
+    p, v, cam, uv = r.position_ned, r.velocity_ned, r.camera_ned, r.points
+    return [
+        k, r.time, r.capture_time, int(r.status), uv[0, 0], uv[0, 1], uv[1, 0], uv[1, 1],
+        int(r.states[0]), int(r.states[1]), r.altitude, r.altitude_sigma, c[0], c[1], c[2],
+        math.sqrt(cov[0, 0]) if r.has_estimate else math.nan,
+        math.sqrt(cov[1, 1]) if r.has_estimate else math.nan,
+        p[0], p[1], p[2], raw_v[0], raw_v[1], v[0], v[1], v[2],
+        r.ground_raw, r.ground_elevation, r.ground_sigma, cam[0], cam[1], cam[2],
+        r.chi2, r.p_value, int(r.detected),
+    ], prev
 
 
 def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> None:
@@ -511,8 +519,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 TELEMETRY_DOC = """\
 telemetry CSV: a header row, then one row per sample, time stamps increasing. Columns (any order,
 others ignored): t [s, the video's clock]; attitude as roll, pitch, yaw [rad, 3-2-1] or qw, qx,
-qy, qz (Hamilton, body to NED); north, east, down [m, NED, the camera (or UAV with
---lever-body/--lever-gimbal)]; optional azimuth, elevation [rad, gimbal, +elevation down;
+qy, qz (Hamilton, body to NED); optional north, east, down [m, NED, the camera (or UAV with
+--lever-body/--lever-gimbal); absent or empty cells: no position then, h is still measured];
+optional azimuth, elevation [rad, gimbal, +elevation down;
 default --mount, 0 and pi/2: a camera looking straight down]; optional altitude [m, up, absolute:
 gives the ground elevation; an empty cell: unknown]."""
 
@@ -530,7 +539,6 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
             raise CliError(f"{path}: empty file") from None
         rows = [r for r in reader if r and any(x.strip() for x in r)]
     idx = {h: i for i, h in enumerate(header)}
-    need = ["t", "north", "east", "down"]
     if all(c in idx for c in ("qw", "qx", "qy", "qz")):
         att = ["qw", "qx", "qy", "qz"]
     elif all(c in idx for c in ("roll", "pitch", "yaw")):
@@ -538,18 +546,23 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
     else:
         raise CliError(f"{path}: missing attitude columns: need roll, pitch, yaw or qw, qx, qy, qz "
                        f"(header: {', '.join(header)})")
-    for c in need:
-        if c not in idx:
-            raise CliError(f"{path}: missing column '{c}' (need t, north, east, down; header: {', '.join(header)})")
+    if "t" not in idx:
+        raise CliError(f"{path}: missing column 't' (header: {', '.join(header)})")
+    # h needs no position: north, east, down are optional (all three or none), an empty cell
+    # is a row without one (no GPS fix then).
+    pos = [c for c in ("north", "east", "down") if c in idx]
+    if pos and len(pos) != 3:
+        raise CliError(f"{path}: north, east, down come together: only {', '.join(pos)} (header: {', '.join(header)})")
     if not rows:
         raise CliError(f"{path}: no telemetry rows")
     opt = [c for c in ("azimuth", "elevation", "altitude") if c in idx]
-    data: Dict[str, List[float]] = {c: [] for c in need + att + opt}
+    data: Dict[str, List[float]] = {c: [] for c in ["t"] + pos + att + opt}
+    may_be_empty = {"altitude", "north", "east", "down"}
     for line, r in enumerate(rows, start=2):
         for c in data:
             i = idx[c]
             s = r[i].strip() if i < len(r) else ""
-            if c == "altitude" and not s:
+            if c in may_be_empty and not s:
                 data[c].append(math.nan)
                 continue
             try:
@@ -572,6 +585,8 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
         if np.any(norm < 1e-9):
             raise CliError(f"{path}: a zero quaternion (line {int(np.argmax(norm < 1e-9)) + 2})")
         out["quaternion"] = q / norm[:, None]
+    for c in ("north", "east", "down"):
+        out.setdefault(c, np.full(n, math.nan))
     out.setdefault("azimuth", np.full(n, float(mount[0])))
     out.setdefault("elevation", np.full(n, float(mount[1])))
     return out
@@ -649,19 +664,29 @@ def cmd_run(args: argparse.Namespace) -> int:
         # Corners in the detector's order (markers.hpp): top-left, top-right, bottom-right, bottom-left.
         target = {"shape": [[0, 0], [s_m, 0], [s_m, s_m], [0, s_m]], "redetect_every": args.redetect_every,
                   "min_p_value": args.min_p_value}
-    pipe = _core.Pipeline(K, tracker=_core.TrackerOptions(refine=args.refine),
-                          latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
-                          pixel_sigma=args.pixel_sigma, attitude_sigma=args.attitude_sigma * DEG,
-                          gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
-                          altitude_sigma=args.altitude_sigma, accel_psd=args.accel_psd,
-                          telemetry_capacity=max(2, len(tel["t"])), **target)
-    if marker is not None:
-        pipe.set_marker(marker[0], marker[1])
-    pipe.add_telemetry_table(tel["t"], tel["quaternion"], tel["azimuth"], tel["elevation"],
-                             np.stack([tel["north"], tel["east"], tel["down"]], axis=1), tel.get("altitude"))
+    valid = log.position_valid
+    relative_frame = not valid.all()  # cli_position: h on every frame, absolute where there is a position
 
-    def frames() -> Iterator[Tuple[float, np.ndarray]]:
-        k = 0
+    def make_pipe() -> Any:
+        pipe = _core.Pipeline(K, tracker=_core.TrackerOptions(refine=args.refine),
+                              latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
+                              pixel_sigma=args.pixel_sigma, attitude_sigma=args.attitude_sigma * DEG,
+                              gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
+                              altitude_sigma=args.altitude_sigma, accel_psd=args.accel_psd,
+                              telemetry_capacity=max(2, len(tel["t"])), **target)
+        if marker is not None:
+            pipe.set_marker(marker[0], marker[1])
+        return pipe
+
+    pipe = make_pipe()
+    ned = np.stack([tel["north"], tel["east"], tel["down"]], axis=1)
+    pipe.add_telemetry_table(tel["t"], tel["quaternion"], tel["azimuth"], tel["elevation"],
+                             np.zeros_like(ned) if relative_frame else ned, tel.get("altitude"))
+    points = _position.PointLog(lambda s: _core.PipelineStatus(s).name)
+    stamps: List[float] = []
+
+    def frames() -> Iterator[Tuple[float, np.ndarray]]:  # the frames after the first
+        k = 1
         while True:
             img = src.read()
             if img is None:
@@ -678,11 +703,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CliError(f"--points {args.points} lie outside the {w}x{h} image")
 
     def all_frames() -> Iterator[Tuple[float, np.ndarray]]:
-        yield times.stamp(0), first
-        k = 1
+        stamps.append(times.stamp(0))
+        yield stamps[-1], first
         for t, img in frames():
-            yield times.stamp(k), img
-            k += 1
+            stamps.append(t)
+            yield t, img
 
     os.makedirs(args.out, exist_ok=True)
     pics = RunPictures(args.out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay)
@@ -695,6 +720,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         if pts is None and r.detected:
             start.setdefault("first_detection", k)
             start["detections"] = start.get("detections", 0) + 1
+        if relative_frame:
+            points.observe(k, r)
         pics.observe(k, img, r)
 
     try:
@@ -705,6 +732,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if marker is not None and "first_detection" not in start:
         raise CliError(f"marker {marker[0]}:{marker[1]} was not found in any of the {len(cols['frame'])} frames "
                        "(check the dictionary, the id and that the marker is at least ~15 px wide)")
+    _position.add_relative(cols, relative_frame)
+    located = int(np.isfinite(cols["north"]).sum())
+    if relative_frame:
+        located = _position.absolute_pass(make_pipe, tel, valid, stamps, points, cols, result_row, COLUMNS)
     _logs_cli.clear_untimed(cols, times)
     est = np.isfinite(cols["altitude"])
     if not est.any():
@@ -712,7 +743,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         if bad.all():
             raise CliError("no frame has telemetry at its capture time: check --t0, --fps, --latency"
                            + (", --first-trigger" if args.frame_times == "trigger" else ""))
-    write_csv(os.path.join(args.out, "frames.csv"), cols, COLUMNS)
+    write_csv(os.path.join(args.out, "frames.csv"), cols, COLUMNS + _position.RELATIVE)
     written = ["frames.csv"]
     if not args.no_plots and write_plots(args.out, cols, os.path.basename(os.path.normpath(args.video)), truth=False):
         written.append("*.png")
@@ -727,6 +758,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"  telemetry: {_logs_cli.describe(log)}; frame times: {args.frame_times}")
     for note in log.notes:
         print(f"    {note}")
+    if relative_frame:
+        print(f"  target position (north, east, down, filtered_*, camera_*): {located} of {int(est.sum())} frames "
+              f"with an estimate; the others are empty: {log.position_note or 'no position at their capture time'}"
+              "; h, sigma and the target relative to the camera (rel_*) are on every frame with an estimate")
     if marker is not None:
         p = cols["p_value"][est]
         print(f"  marker {marker[0]}:{marker[1]} ({marker[2]:g} m): found first in frame {start['first_detection']}, "

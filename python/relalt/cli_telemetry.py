@@ -71,9 +71,16 @@ def load(path: str, args: argparse.Namespace, read_csv: Callable[..., Dict[str, 
     fmt = logs.format_of(path, args.telemetry_format)
     if fmt == "csv":
         c = read_csv(path, mount=mount)
-        return Telemetry(t=c["t"], quaternion=c["quaternion"], azimuth=c["azimuth"], elevation=c["elevation"],
-                         position_ned=np.stack([c["north"], c["east"], c["down"]], axis=1),
-                         altitude=c.get("altitude"), source=path, format="csv")
+        tel = Telemetry(t=c["t"], quaternion=c["quaternion"], azimuth=c["azimuth"], elevation=c["elevation"],
+                        position_ned=np.stack([c["north"], c["east"], c["down"]], axis=1),
+                        altitude=c.get("altitude"), source=path, format="csv")
+        ok = tel.position_valid
+        if not ok.all():
+            tel.position_note = (f"no position: {os.path.basename(path)} has no north, east, down"
+                                 if not ok.any() else
+                                 f"position in {int(ok.sum())} of {len(ok)} rows of {os.path.basename(path)}")
+            tel.notes.append(tel.position_note)
+        return tel
     try:
         return logs.read(path, fmt, args.gimbal, mount)
     except ImportError as e:

@@ -9,9 +9,10 @@ datum the autopilot uses (AMSL), NaN where unknown.
 A log's streams come at their own rates. The table has one row per attitude sample (the fastest
 stream and the one h is most sensitive to); position, altitude and gimbal are interpolated at
 those times (linear; the gimbal's quaternion by slerp). A row whose bracketing samples of a
-stream are further apart than ``max_gap`` (or that lies outside the stream) is dropped for a
-required stream (position, gimbal) and has a NaN altitude for the optional one, so a gap in any
-stream stays a gap that the pipeline reports (``telemetry_gap``) instead of being bridged.
+stream are further apart than ``max_gap`` (or that lies outside the stream) is dropped for the
+gimbal, and has a NaN position or altitude for those: h needs only attitude and gimbal, so a
+flight without a valid position (no GPS fix) still gives h, and a gap in the attitude or gimbal
+stays a gap that the pipeline reports (``telemetry_gap``) instead of being bridged.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -55,12 +56,16 @@ class Telemetry:
     quaternion: np.ndarray             #: (n, 4) q_vb (w, x, y, z), unit, w >= 0
     azimuth: np.ndarray                #: (n,) gimbal azimuth [rad]
     elevation: np.ndarray              #: (n,) gimbal elevation [rad], +pi/2 = nadir
-    position_ned: np.ndarray           #: (n, 3) UAV position NED [m]
+    position_ned: np.ndarray           #: (n, 3) UAV position NED [m]; NaN rows: no valid position then
     altitude: Optional[np.ndarray] = None  #: (n,) absolute altitude [m, up], NaN = unknown; None: not logged
     triggers: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: camera capture times [s]
     source: str = ""                   #: the file
     format: str = ""                   #: ulog, dataflash, tlog or csv
     notes: List[str] = field(default_factory=list)  #: which messages were used, what was dropped
+    #: (lat [deg], lon [deg], alt [m AMSL]) of the NED origin, None: the log has no geodetic reference
+    origin: Optional[Tuple[float, float, float]] = None
+    #: why some or all rows have no position ("" when every row has one)
+    position_note: str = ""
 
     def __len__(self) -> int:
         return len(self.t)
@@ -73,6 +78,11 @@ class Telemetry:
         if self.altitude is not None:
             out["altitude"] = self.altitude
         return out
+
+    @property
+    def position_valid(self) -> np.ndarray:
+        """(n,) rows with a usable position (h needs none: attitude and gimbal are enough)."""
+        return np.all(np.isfinite(self.position_ned), axis=1)
 
     def gaps(self, max_gap: float = MAX_GAP) -> List[Tuple[float, float]]:
         """(start, length) [s] of each spacing between rows longer than max_gap."""
@@ -304,6 +314,8 @@ class Stream:
 
 def usable(t: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Mask of the samples with finite values, each later than every earlier kept one."""
+    if len(t) == 0:  # (reshape(0, -1) is an error)
+        return np.zeros(0, dtype=bool)
     v = np.asarray(values, dtype=float).reshape(len(t), -1)
     finite = np.all(np.isfinite(v), axis=1)
     keep = np.zeros(len(t), dtype=bool)
@@ -315,26 +327,31 @@ def usable(t: np.ndarray, values: np.ndarray) -> np.ndarray:
 def assemble(path: str, fmt: str, attitude: Optional[Stream], position: Optional[Stream],
              altitude: Optional[Stream], gimbal: Optional[Stream], gimbal_vehicle_frame: Optional[np.ndarray],
              mount: Tuple[float, float], triggers: Optional[Stream], notes: List[str],
-             max_gap: float = MAX_GAP) -> Telemetry:
+             max_gap: float = MAX_GAP, no_position: str = "",
+             origin: Optional[Tuple[float, float, float]] = None) -> Telemetry:
     """The Telemetry of a log's streams (module docstring). attitude: q_vb (m, 4); position: NED
-    (m, 3); altitude: up (m,); gimbal: q (m, 4) of the gimbal's attitude, each row in the earth
-    frame (gimbal → NED) or, where gimbal_vehicle_frame is True, relative to the vehicle's
-    heading (PX4 / MAVLink gimbal protocol v2: q_earth = q_yaw(vehicle yaw) ⊗ q_vehicle); None:
-    the fixed `mount` (azimuth, elevation) [rad]. Raises LogError when a required stream is
-    empty or nothing is left (the readers first say which message is missing)."""
+    (m, 3) of the valid samples only (None or empty: no usable position; `no_position` says why);
+    altitude: up (m,); gimbal: q (m, 4) of the gimbal's attitude, each row in the earth frame
+    (gimbal → NED) or, where gimbal_vehicle_frame is True, relative to the vehicle's heading (PX4
+    / MAVLink gimbal protocol v2: q_earth = q_yaw(vehicle yaw) ⊗ q_vehicle); None: the fixed
+    `mount` (azimuth, elevation) [rad]. h needs only attitude and gimbal: a row without a
+    position within max_gap keeps a NaN position instead of being dropped. Raises LogError when
+    attitude is empty or nothing is left."""
     name = os.path.basename(path)
     if attitude is None or len(attitude.t) == 0:
         raise LogError(f"{name}: no attitude samples")
-    if position is None or len(position.t) == 0:
-        raise LogError(f"{name}: no valid local position samples")
     t = attitude.t
     q = normalized(attitude.values)
     keep = np.ones(len(t), dtype=bool)
-    pos, ok = resample_linear(position.t, position.values, t, max_gap)
-    keep &= ok
     notes = list(notes)
-    used = [f"attitude: {attitude.name} ({len(t)} samples, {t[0]:.3f}..{t[-1]:.3f} s)",
-            f"position: {position.name} ({len(position.t)} samples)"]
+    used = [f"attitude: {attitude.name} ({len(t)} samples, {t[0]:.3f}..{t[-1]:.3f} s)"]
+    if position is not None and len(position.t):
+        pos, ok_p = resample_linear(position.t, position.values, t, max_gap)
+        pos = np.where(ok_p[:, None], pos, np.nan)
+        used.append(f"position: {position.name} ({len(position.t)} valid samples)")
+    else:
+        pos, ok_p = np.full((len(t), 3), np.nan), np.zeros(len(t), dtype=bool)
+        used.append("position: none")
     alt = None
     if altitude is not None and len(altitude.t):
         alt, ok_a = resample_linear(altitude.t, altitude.values, t, max_gap)
@@ -363,17 +380,39 @@ def assemble(path: str, fmt: str, attitude: Optional[Stream], position: Optional
                     f"elevation {math.degrees(mount[1]):g} deg")
     dropped = int((~keep).sum())
     if dropped:
-        notes.append(f"{dropped} attitude sample(s) without position or gimbal within {max_gap:g} s dropped")
+        notes.append(f"{dropped} attitude sample(s) without gimbal within {max_gap:g} s dropped")
     if keep.sum() < 2:
-        raise LogError(f"{name}: fewer than 2 samples have attitude, position"
+        raise LogError(f"{name}: fewer than 2 samples have attitude"
                        f"{' and gimbal' if gimbal is not None and len(gimbal.t) else ''} together")
+    ok_p = ok_p[keep]
+    position_note = ""
+    if not ok_p.all():
+        spans = valid_spans(t[keep], ok_p)
+        if not ok_p.any():
+            position_note = (f"no position: {no_position or 'none within ' + format(max_gap, 'g') + ' s of any sample'}; "
+                             "h, its sigma and the target relative to the camera need none")
+        else:
+            position_note = (f"position valid in {int(ok_p.sum())} of {len(ok_p)} samples "
+                             f"({', '.join(f'{a:.3f}..{b:.3f} s' for a, b in spans[:4])}"
+                             f"{', ...' if len(spans) > 4 else ''}){': ' + no_position if no_position else ''}")
+        notes.append(position_note)
     trig = np.zeros(0) if triggers is None else triggers.t
     if triggers is not None:
         used.append(f"capture times: {triggers.name} ({len(trig)})")
+    if origin is not None:
+        used.append(f"origin of the NED frame: lat {origin[0]:.7f}, lon {origin[1]:.7f}, alt {origin[2]:.2f} m")
     return Telemetry(t=t[keep], quaternion=q[keep], azimuth=np.asarray(az, dtype=float)[keep],
                      elevation=np.asarray(el, dtype=float)[keep], position_ned=pos[keep],
                      altitude=None if alt is None else alt[keep], triggers=trig, source=path, format=fmt,
-                     notes=used + notes)
+                     notes=used + notes, origin=origin, position_note=position_note)
+
+
+def valid_spans(t: np.ndarray, ok: np.ndarray) -> List[Tuple[float, float]]:
+    """(first, last) time of each run of True in ok."""
+    ok = np.asarray(ok, dtype=bool)
+    edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends)]
 
 
 # ---- gimbal frames --------------------------------------------------------------------------------

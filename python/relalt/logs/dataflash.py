@@ -1,15 +1,18 @@
-"""ArduPilot DataFlash (.bin) and MAVLink telemetry logs (.tlog) → Telemetry, read with pymavlink
-(DFReader for DataFlash, mavutil.mavlogfile for tlogs).
+"""ArduPilot DataFlash (.bin) and MAVLink telemetry logs (.tlog) → Telemetry, read by the
+vectorised readers relalt.logs.binlog and relalt.logs.mavlog (pymavlink's message layouts; its
+own DFReader and mavlogfile are the tests' oracle).
 
-DataFlash, times ``TimeUS`` [µs since boot] → s; angles in degrees (pymavlink applies the
-format's scaling: ``c``/``C`` fields are centidegrees) → rad:
+DataFlash, times ``TimeUS`` [µs since boot] (``TimeMS`` [ms] before ArduPilot 3.3) → s; angles
+in degrees (the format's scaling: ``c``/``C`` fields are centidegrees) → rad. Of each role the
+first message the log has is used, and the choice is in the notes:
 
 | quantity | message.field | notes |
 |---|---|---|
-| attitude | ATT.Roll/Pitch/Yaw | degrees, 3-2-1 Euler |
-| position | XKF1.PN/PE/PD (EKF3; NKF1 for EKF2) | NED [m]; the lowest core ``C`` (the primary) |
-| absolute altitude | POS.Alt | AMSL [m, up] |
-| gimbal | MNT.Roll/Pitch (earth frame) and YawE (earth) or YawB (body) | degrees; instance 0 |
+| attitude | ATT.Roll/Pitch/Yaw, else AHR2 | degrees, 3-2-1 Euler |
+| position | XKF1.PN/PE/PD (EKF3), else NKF1 (EKF2), else EKF1 (the first EKF), else POS/GPS Lat/Lng/Alt | NED [m]; the lowest core ``C`` (the primary); geodetic fixes converted to NED (pymap3d) about the origin |
+| NED origin | ORGN (Type 0: the EKF origin), else the first POS/GPS fix | lat, lon [deg], alt AMSL [m] |
+| absolute altitude | POS.Alt, else GPS.Alt (3D fixes) | AMSL [m, up] |
+| gimbal | MNT (else MNT2).Roll/Pitch (earth frame) and YawE (earth) or YawB / Yaw (body) | degrees; instance 0 |
 | capture times | CAM (the camera's feedback), else TRIG | .TimeUS |
 
 tlog, times ``time_boot_ms`` [ms since boot] → s (the autopilot's clock, not the ground
@@ -18,25 +21,21 @@ station's receive time that precedes each message in the file):
 | quantity | message.field | notes |
 |---|---|---|
 | attitude | ATTITUDE.roll/pitch/yaw | rad |
-| position | LOCAL_POSITION_NED.x/y/z | NED [m] |
+| position | LOCAL_POSITION_NED.x/y/z, else GLOBAL_POSITION_INT.lat/lon/alt | NED [m] |
+| NED origin | GPS_GLOBAL_ORIGIN, else the first GLOBAL_POSITION_INT | |
 | absolute altitude | GLOBAL_POSITION_INT.alt | mm AMSL → m |
-| gimbal | GIMBAL_DEVICE_ATTITUDE_STATUS.q, flags | earth or vehicle frame by the flags |
-| capture times | CAMERA_TRIGGER.time_usec | µs since boot, or UNIX time (then mapped through SYSTEM_TIME) |
+| gimbal | GIMBAL_DEVICE_ATTITUDE_STATUS.q, flags, else MOUNT_STATUS | earth or vehicle frame by the flags; MOUNT_STATUS (centidegrees, yaw relative to the vehicle) is timed by its reception |
+| capture times | CAMERA_FEEDBACK, else CAMERA_TRIGGER .time_usec | µs since boot, or UNIX time (then mapped through SYSTEM_TIME) |
 
 Only the messages of the vehicle that sends the most ATTITUDE are used (a tlog may hold several).
 """
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import io
 import math
 import os
-import sys
-import tempfile
-from collections import Counter, defaultdict
-from typing import Any, Dict, Iterator, List, Optional, Tuple
+from collections import Counter
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -45,41 +44,9 @@ from .common import (NADIR, LogError, Stream, Telemetry, assemble, gimbal_vehicl
 
 DEG = math.pi / 180.0
 
-DATAFLASH_TYPES = ["ATT", "XKF1", "NKF1", "POS", "MNT", "CAM", "TRIG"]
-TLOG_TYPES = {"ATTITUDE", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "GIMBAL_DEVICE_ATTITUDE_STATUS",
-              "CAMERA_TRIGGER", "SYSTEM_TIME"}
-
 #: A MAVLink time_usec above this is UNIX time, below it time since boot (MAVLink's own rule:
 #: "the receiving end can infer the format by the magnitude"; 1e15 µs is 31.7 years).
 UNIX_USEC = 1e15
-
-
-@contextlib.contextmanager
-def _captured() -> Iterator[io.StringIO]:
-    """What is printed meanwhile, by Python or by C (pymavlink's Cython indexer prints what it
-    skips straight to the process's stdout/stderr): read it after the block, show none of it."""
-    buf = io.StringIO()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    libc = ctypes.CDLL(None)
-    with tempfile.TemporaryFile() as tmp:
-        saved = [os.dup(1), os.dup(2)]
-        try:
-            os.dup2(tmp.fileno(), 1)
-            os.dup2(tmp.fileno(), 2)
-            with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
-                yield buf
-        finally:
-            libc.fflush(None)
-            for fd, old in zip((1, 2), saved):
-                os.dup2(old, fd)
-                os.close(old)
-            tmp.seek(0)
-            buf.write(tmp.read().decode("utf-8", "replace"))
-
-
-def _columns(msgs: List[Any], names: List[str]) -> Dict[str, np.ndarray]:
-    return {n: np.array([getattr(m, n, math.nan) for m in msgs], dtype=float) for n in names}
 
 
 def _first_instance(instance: np.ndarray) -> np.ndarray:
@@ -90,179 +57,264 @@ def _first_instance(instance: np.ndarray) -> np.ndarray:
 
 # ---- DataFlash ------------------------------------------------------------------------------------
 
-def _dataflash_messages(path: str) -> Dict[str, List[Any]]:
-    """The DATAFLASH_TYPES messages of a .bin; LogError if it is not DataFlash, truncated or
-    corrupted. pymavlink prints what it skips instead of raising: its output is read here."""
-    DFReader = require("pymavlink.DFReader", "ArduPilot DataFlash logs")
+#: The message types read, by role (first present wins): attitude, EKF position (NED), geodetic
+#: position (POS, else GPS with a 3D fix), NED origin, gimbal, capture times.
+DF_ATTITUDE = ("ATT", "AHR2")
+DF_EKF = ("XKF1", "NKF1", "EKF1")
+DF_GEODETIC = ("POS", "GPS")
+DF_TYPES = list(DF_ATTITUDE + DF_EKF + DF_GEODETIC) + ["ORGN", "MNT", "MNT2", "CAM", "TRIG"]
+
+
+def _time(c: Dict[str, np.ndarray]) -> Optional[np.ndarray]:
+    """Seconds since boot: TimeUS (ArduPilot 3.3+) or TimeMS (before)."""
+    if "TimeUS" in c:
+        return seconds(c["TimeUS"])
+    if "TimeMS" in c:
+        return c["TimeMS"] / 1e3
+    return None
+
+
+def scan_dataflash(path: str, types: Optional[List[str]] = None) -> Tuple[Any, List[str]]:
+    """The BinLog of a .bin (binlog.scan) and the notes on where it is cut or damaged; LogError if
+    it is not DataFlash."""
+    from . import binlog
     name = os.path.basename(path)
-    msgs: Dict[str, List[Any]] = defaultdict(list)
-    try:
-        with _captured() as out:
-            r = DFReader.DFReader_binary(path)
-            try:
-                while True:
-                    m = r.recv_match(type=DATAFLASH_TYPES)
-                    if m is None:
-                        break
-                    msgs[m.get_type()].append(m)
-                formats, offsets, size = r.formats, getattr(r, "offsets", []), r.data_len
-            finally:
-                r.close()
-    except Exception as e:
-        raise LogError(f"{name}: not a readable DataFlash log ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
-    said = out.getvalue()
-    if len(formats) <= 1:
+    with open(path, "rb") as f:
+        raw = f.read()
+    log = binlog.scan(raw, DF_TYPES if types is None else types)
+    if len(log.formats) <= 1:
         raise LogError(f"{name}: not a DataFlash log (no FMT message)")
-    if any(w in said for w in ("bad header", "Skipped", "unknown msg type", "Failed to parse", "bad msg")):
-        raise LogError(f"{name}: corrupted: pymavlink: {said.strip().splitlines()[0]}")
-    # DFReader stops quietly at a message cut by the end of the file.
-    ends = [ofs[-1] + formats[t].len for t, ofs in enumerate(offsets) if ofs and t in formats]
-    if ends and max(ends) > size:
-        raise LogError(f"{name}: truncated: the file ends inside a message (a log cut short?)")
-    return msgs
+    notes: List[str] = []
+    if log.cut_at >= 0:
+        notes.append(f"cut short: the file ends inside the message at byte {log.cut_at} of {len(raw)}"
+                     f"{_last_time(log)}: read up to there")
+    if log.skipped_bytes:
+        notes.append(f"damaged: {log.skipped_bytes} byte(s) that are not messages skipped in {log.skipped_runs} place(s), "
+                     f"the first at byte {log.first_skip} (resynchronised on the next message header)")
+    return log, notes
+
+
+def _last_time(log: Any) -> str:
+    last = -np.inf
+    for t, offs in log.offsets.items():
+        if offs:
+            c = log.columns(log.formats[t].name, ["TimeUS", "TimeMS"])
+            tt = _time(c) if c else None
+            if tt is not None and len(tt):
+                last = max(last, float(tt[-1]))
+    return f" (t = {last:.3f} s)" if np.isfinite(last) else ""
+
+
+def _first_of(log: Any, names: Tuple[str, ...], cols: List[str]) -> Tuple[Optional[str], Optional[Dict[str, np.ndarray]]]:
+    for n in names:
+        c = log.columns(n)
+        if c is not None and _time(c) is not None and all(x in c for x in cols):
+            return n, c
+    return None, None
+
+
+def _ned_of_geodetic(lat: np.ndarray, lon: np.ndarray, alt: np.ndarray,
+                     origin: Tuple[float, float, float]) -> np.ndarray:
+    pymap3d = require("pymap3d", "positions from latitude/longitude")
+    n, e, d = pymap3d.geodetic2ned(lat, lon, alt, *origin)
+    return np.stack([n, e, d], axis=1)
 
 
 def read_dataflash(path: str, gimbal: str = "auto", mount: Tuple[float, float] = NADIR) -> Telemetry:
     """The Telemetry of an ArduPilot DataFlash log (module docstring); gimbal and mount as
     relalt.logs.ulog.read ('vehicle'/'earth' force MNT's yaw to YawB/YawE)."""
-    msgs = _dataflash_messages(path)
+    log, notes = scan_dataflash(path)
     name = os.path.basename(path)
-    notes: List[str] = []
-    if not msgs["ATT"]:
-        raise LogError(f"{name}: no attitude: the log has no ATT message")
-    a = _columns(msgs["ATT"], ["TimeUS", "Roll", "Pitch", "Yaw"])
-    attitude = Stream.of(seconds(a["TimeUS"]), quat_from_euler(a["Roll"] * DEG, a["Pitch"] * DEG, a["Yaw"] * DEG),
-                         "ATT.Roll/Pitch/Yaw")
 
-    kf = "XKF1" if msgs["XKF1"] else "NKF1"
-    if not msgs[kf]:
-        raise LogError(f"{name}: no position: the log has no XKF1 (or NKF1) message")
-    p = _columns(msgs[kf], ["TimeUS", "C", "PN", "PE", "PD"])
-    core = _first_instance(p["C"])
-    cores = len(set(p["C"][np.isfinite(p["C"])]))
-    if cores > 1:
-        notes.append(f"{kf}: the primary core (C = {int(p['C'][core][0])}) of {cores}")
-    position = Stream.of(seconds(p["TimeUS"][core]), np.stack([p["PN"], p["PE"], p["PD"]], axis=1)[core],
-                         f"{kf}.PN/PE/PD")
+    kind, a = _first_of(log, DF_ATTITUDE, ["Roll", "Pitch", "Yaw"])
+    if a is None:
+        raise LogError(f"{name}: no attitude: the log has no ATT (or AHR2) message"
+                       + (" (it ends before any was logged)" if log.cut_at >= 0 else ""))
+    attitude = Stream.of(_time(a), quat_from_euler(a["Roll"] * DEG, a["Pitch"] * DEG, a["Yaw"] * DEG),
+                         f"{kind}.Roll/Pitch/Yaw")
+
+    origin = None
+    o = log.columns("ORGN", ["Type", "Lat", "Lng", "Alt"])
+    if o is not None and all(k in o for k in ("Lat", "Lng", "Alt")):
+        ekf = o["Type"] == 0 if "Type" in o else np.ones(len(o["Lat"]), dtype=bool)
+        if ekf.any():
+            i = int(np.flatnonzero(ekf)[-1])
+            origin = (float(o["Lat"][i]), float(o["Lng"][i]), float(o["Alt"][i]))
+
+    position, why = None, ""
+    kf, p = _first_of(log, DF_EKF, ["PN", "PE", "PD"])
+    if p is not None:
+        core = _first_instance(p["C"]) if "C" in p else np.ones(len(p["PN"]), dtype=bool)
+        if "C" in p:
+            cores = len(set(p["C"][np.isfinite(p["C"])]))
+            if cores > 1:
+                notes.append(f"{kf}: the primary core (C = {int(p['C'][core][0])}) of {cores}")
+        position = Stream.of(_time(p)[core], np.stack([p["PN"], p["PE"], p["PD"]], axis=1)[core], f"{kf}.PN/PE/PD")
+    else:
+        geo, g = _first_of(log, DF_GEODETIC, ["Lat", "Lng", "Alt"])
+        fix = np.ones(0, dtype=bool)
+        if g is not None:
+            fix = (g["Status"] >= 3) if "Status" in g else np.ones(len(g["Lat"]), dtype=bool)
+            fix &= (g["Lat"] != 0) | (g["Lng"] != 0)
+        if g is not None and fix.any():
+            if origin is None:
+                i = int(np.flatnonzero(fix)[0])
+                origin = (float(g["Lat"][i]), float(g["Lng"][i]), float(g["Alt"][i]))
+                notes.append(f"no ORGN: the NED origin is the first {geo} fix")
+            ned = _ned_of_geodetic(g["Lat"][fix], g["Lng"][fix], g["Alt"][fix], origin)
+            position = Stream.of(_time(g)[fix], ned, f"{geo}.Lat/Lng/Alt (no EKF position: converted to NED)")
+        else:
+            why = "the log has no XKF1, NKF1, EKF1, POS or GPS with a 3D fix"
 
     altitude = None
-    if msgs["POS"]:
-        h = _columns(msgs["POS"], ["TimeUS", "Alt"])
-        altitude = Stream.of(seconds(h["TimeUS"]), h["Alt"], "POS.Alt")
+    geo, h = _first_of(log, DF_GEODETIC, ["Alt"])
+    if h is not None:
+        ok = (h["Status"] >= 3) if "Status" in h else np.ones(len(h["Alt"]), dtype=bool)
+        if ok.any():
+            altitude = Stream.of(_time(h)[ok], h["Alt"][ok], f"{geo}.Alt")
 
     g, vehicle_frame = None, None
-    if gimbal != "fixed" and msgs["MNT"]:
-        m = _columns(msgs["MNT"], ["TimeUS", "I", "Roll", "Pitch", "YawE", "YawB"])
-        inst = _first_instance(m["I"])
-        earth = np.isfinite(m["YawE"]) if gimbal == "auto" else np.full(len(m["YawE"]), gimbal == "earth")
-        yaw = np.where(earth, m["YawE"], m["YawB"])
+    mk, m = _first_of(log, ("MNT", "MNT2"), ["Roll", "Pitch"])
+    if gimbal != "fixed" and m is not None:
+        nn = len(m["Roll"])
+        inst = _first_instance(m["I"]) if "I" in m else np.ones(nn, dtype=bool)
+        yaw_e = m.get("YawE", np.full(nn, np.nan))
+        yaw_b = m.get("YawB", m.get("Yaw", np.full(nn, np.nan)))  # older mounts log one Yaw, body-relative
+        earth = np.isfinite(yaw_e) if gimbal == "auto" else np.full(nn, gimbal == "earth")
+        yaw = np.where(earth, yaw_e, yaw_b)
         q = quat_from_euler(m["Roll"] * DEG, m["Pitch"] * DEG, yaw * DEG)
-        t = seconds(m["TimeUS"])
+        t = _time(m)
         keep = usable(t, q) & inst
         if keep.any():
-            g = Stream(t[keep], q[keep], "MNT.Roll/Pitch/" + ("YawE" if earth[keep].all() else
-                                                                "YawB" if not earth[keep].any() else "YawE|YawB"))
+            g = Stream(t[keep], q[keep], f"{mk}.Roll/Pitch/" + ("YawE" if earth[keep].all() else
+                                                               "YawB" if not earth[keep].any() else "YawE|YawB"))
             vehicle_frame = ~earth[keep]
         else:
-            notes.append("MNT has no finite attitude: no gimbal")
+            notes.append(f"{mk} has no finite attitude: no gimbal")
 
     triggers = None
     for kind in ("CAM", "TRIG"):
-        if msgs[kind]:
-            c = _columns(msgs[kind], ["TimeUS", "I"])
-            inst = _first_instance(c["I"])
-            triggers = Stream.of(seconds(c["TimeUS"][inst]), np.zeros(int(inst.sum())), kind)
+        c = log.columns(kind)
+        if c is not None and _time(c) is not None:
+            inst = _first_instance(c["I"]) if "I" in c else np.ones(len(_time(c)), dtype=bool)
+            triggers = Stream.of(_time(c)[inst], np.zeros(int(inst.sum())), kind)
             break
-    return assemble(path, "dataflash", attitude, position, altitude, g, vehicle_frame, mount, triggers, notes)
+    return assemble(path, "dataflash", attitude, position, altitude, g, vehicle_frame, mount, triggers, notes,
+                    no_position=why, origin=origin)
 
 
 # ---- tlog -----------------------------------------------------------------------------------------
 
-def _tlog_messages(path: str) -> List[Any]:
-    """The TLOG_TYPES messages of a tlog, in file order; LogError if it holds corrupted packets
-    or ends inside one."""
-    mavutil = require("pymavlink.mavutil", "MAVLink tlogs")
+def scan_tlog(path: str) -> Tuple[Any, Any, List[str]]:
+    """The TLog of a .tlog (mavlog.scan), pymavlink's dialect, and the notes on a cut or damage;
+    LogError if nothing in it frames as MAVLink."""
+    from . import mavlog
+    mav = mavlog.dialect()
     name = os.path.basename(path)
-    # MAVLink 2 parsing (it reads MAVLink 1 packets too); pymavlink switches the same way itself
-    # when it meets a MAVLink 2 packet first.
-    os.environ["MAVLINK20"] = "1"
-    if not mavutil.mavlink.__name__.startswith("pymavlink.dialects.v20."):
-        mavutil.set_dialect("all")
-    msgs: List[Any] = []
-    bad = 0
-    try:
-        with _captured():
-            # mavlogfile, not mavlink_connection: that one would *run* a file whose path contains /bin/.
-            f = mavutil.mavlogfile(path, robust_parsing=True)
-            try:
-                while True:
-                    m = f.recv_msg()
-                    if m is None:
-                        break
-                    kind = m.get_type()
-                    if kind == "BAD_DATA":
-                        bad += 1
-                    elif kind in TLOG_TYPES:
-                        msgs.append(m)
-                leftover = f.mav.buf_len()  # the start of a packet the file ends in
-            finally:
-                f.close()
-    except Exception as e:
-        raise LogError(f"{name}: not a readable tlog ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
-    if bad:
-        raise LogError(f"{name}: corrupted: {bad} damaged MAVLink packet(s)")
-    if leftover:
-        raise LogError(f"{name}: truncated: the file ends inside a MAVLink packet (a log cut short?)")
-    return msgs
+    with open(path, "rb") as f:
+        raw = f.read()
+    log = mavlog.scan(raw)
+    if len(log.start) == 0:
+        raise LogError(f"{name}: not a tlog (no MAVLink packet in it)")
+    notes: List[str] = []
+    if log.cut_at >= 0:
+        notes.append(f"cut short: the file ends inside the packet at byte {log.cut_at} of {len(raw)}: read up to there")
+    if log.skipped_bytes:
+        notes.append(f"damaged: {log.skipped_bytes} byte(s) that are not packets skipped in {log.skipped_runs} place(s), "
+                     f"the first at byte {log.first_skip} (resynchronised on the next packet)")
+    return log, mav, notes
+
+
+def _boot_of_receive(att: Dict[str, np.ndarray]) -> float:
+    """receive time [µs] − boot time [µs] of the vehicle's ATTITUDE: maps a message without a
+    time field (MOUNT_STATUS) to the autopilot's clock (to the link's latency)."""
+    return float(np.median(att["recv_us"] - 1000.0 * att["time_boot_ms"]))
 
 
 def read_tlog(path: str, gimbal: str = "auto", mount: Tuple[float, float] = NADIR) -> Telemetry:
     """The Telemetry of a MAVLink tlog (module docstring); gimbal and mount as relalt.logs.ulog.read."""
     name = os.path.basename(path)
-    all_msgs = _tlog_messages(path)
-    att_src = Counter((m.get_srcSystem(), m.get_srcComponent()) for m in all_msgs if m.get_type() == "ATTITUDE")
-    if not att_src:
-        raise LogError(f"{name}: no attitude: the log has no ATTITUDE message")
-    (sysid, compid), _ = att_src.most_common(1)[0]
-    notes: List[str] = [f"vehicle: MAVLink system {sysid}"] if len({s for s, _ in att_src}) > 1 else []
-    by: Dict[str, List[Any]] = defaultdict(list)
-    for m in all_msgs:
-        # The gimbal and the camera are other components of the same system.
-        if m.get_srcSystem() == sysid and (m.get_srcComponent() == compid or m.get_type() in (
-                "GIMBAL_DEVICE_ATTITUDE_STATUS", "CAMERA_TRIGGER")):
-            by[m.get_type()].append(m)
+    log, mav, notes = scan_tlog(path)
+    all_att = log.messages("ATTITUDE", mav)
+    if all_att is None:
+        raise LogError(f"{name}: no attitude: the log has no ATTITUDE message"
+                       + (" (it ends before any was logged)" if log.cut_at >= 0 else ""))
+    src = Counter(zip(all_att["sysid"].tolist(), all_att["compid"].tolist()))
+    (sysid, compid), _ = src.most_common(1)[0]
+    if len({s for s, _ in src}) > 1:
+        notes.append(f"vehicle: MAVLink system {sysid}")
 
-    a = _columns(by["ATTITUDE"], ["time_boot_ms", "roll", "pitch", "yaw"])
+    def get(kind: str, any_component: bool = False) -> Optional[Dict[str, np.ndarray]]:
+        # The gimbal and the camera are other components of the same system.
+        m = log.messages(kind, mav, sysid)
+        if m is None or any_component:
+            return m
+        sel = m["compid"] == compid
+        return {k: v[sel] for k, v in m.items()} if sel.any() else None
+
+    a = get("ATTITUDE")
     attitude = Stream.of(a["time_boot_ms"] / 1e3, quat_from_euler(a["roll"], a["pitch"], a["yaw"]),
                          "ATTITUDE.roll/pitch/yaw")
-    if not by["LOCAL_POSITION_NED"]:
-        raise LogError(f"{name}: no position: the log has no LOCAL_POSITION_NED message")
-    p = _columns(by["LOCAL_POSITION_NED"], ["time_boot_ms", "x", "y", "z"])
-    position = Stream.of(p["time_boot_ms"] / 1e3, np.stack([p["x"], p["y"], p["z"]], axis=1), "LOCAL_POSITION_NED.x/y/z")
+    origin = None
+    o = get("GPS_GLOBAL_ORIGIN", any_component=True)
+    if o is not None:
+        origin = (float(o["latitude"][-1]) / 1e7, float(o["longitude"][-1]) / 1e7, float(o["altitude"][-1]) / 1e3)
+    position, why = None, ""
+    p = get("LOCAL_POSITION_NED")
+    gp = get("GLOBAL_POSITION_INT")
+    if p is not None:
+        position = Stream.of(p["time_boot_ms"] / 1e3, np.stack([p["x"], p["y"], p["z"]], axis=1), "LOCAL_POSITION_NED.x/y/z")
+    elif gp is not None and np.any((gp["lat"] != 0) | (gp["lon"] != 0)):
+        fix = (gp["lat"] != 0) | (gp["lon"] != 0)
+        lat, lon, alt = gp["lat"][fix] / 1e7, gp["lon"][fix] / 1e7, gp["alt"][fix] / 1e3
+        if origin is None:
+            origin = (float(lat[0]), float(lon[0]), float(alt[0]))
+            notes.append("no GPS_GLOBAL_ORIGIN: the NED origin is the first GLOBAL_POSITION_INT")
+        position = Stream.of(gp["time_boot_ms"][fix] / 1e3, _ned_of_geodetic(lat, lon, alt, origin),
+                             "GLOBAL_POSITION_INT.lat/lon/alt (no LOCAL_POSITION_NED: converted to NED)")
+    else:
+        why = "the log has no LOCAL_POSITION_NED or GLOBAL_POSITION_INT with a fix"
     altitude = None
-    if by["GLOBAL_POSITION_INT"]:
-        h = _columns(by["GLOBAL_POSITION_INT"], ["time_boot_ms", "alt"])
-        altitude = Stream.of(h["time_boot_ms"] / 1e3, h["alt"] / 1e3, "GLOBAL_POSITION_INT.alt")
+    if gp is not None:
+        altitude = Stream.of(gp["time_boot_ms"] / 1e3, gp["alt"] / 1e3, "GLOBAL_POSITION_INT.alt")
 
     g, vehicle_frame = None, None
-    if gimbal != "fixed" and by["GIMBAL_DEVICE_ATTITUDE_STATUS"]:
-        ms = by["GIMBAL_DEVICE_ATTITUDE_STATUS"]
-        t = np.array([m.time_boot_ms for m in ms], dtype=float) / 1e3
-        q = np.array([list(m.q) for m in ms], dtype=float)
+    gd = get("GIMBAL_DEVICE_ATTITUDE_STATUS", any_component=True) if gimbal != "fixed" else None
+    ms = get("MOUNT_STATUS", any_component=True) if gimbal != "fixed" else None
+    if gd is not None:
+        t = gd["time_boot_ms"] / 1e3
+        q = np.asarray(gd["q"], dtype=float)
         keep = usable(t, q)
         g = Stream(t[keep], q[keep], "GIMBAL_DEVICE_ATTITUDE_STATUS.q")
-        vehicle_frame = gimbal_vehicle_frame(np.array([m.flags for m in ms])[keep], gimbal)
+        vehicle_frame = gimbal_vehicle_frame(gd["flags"][keep], gimbal)
+    elif ms is not None:
+        # ArduPilot's MOUNT_STATUS: pitch (a), roll (b) in the earth frame, yaw (c) relative to the
+        # vehicle, centidegrees; no time of its own: its receive time on the autopilot's clock.
+        t = (ms["recv_us"] - _boot_of_receive(a)) / 1e6
+        q = quat_from_euler(ms["pointing_b"] / 100.0 * DEG, ms["pointing_a"] / 100.0 * DEG, ms["pointing_c"] / 100.0 * DEG)
+        keep = usable(t, q)
+        g = Stream(t[keep], q[keep], "MOUNT_STATUS.pointing_a/b/c (timed by reception)")
+        vehicle_frame = np.full(int(keep.sum()), gimbal != "earth")
 
     triggers = None
-    if by["CAMERA_TRIGGER"]:
-        us = np.array([m.time_usec for m in by["CAMERA_TRIGGER"]], dtype=np.float64)
+    for kind in ("CAMERA_FEEDBACK", "CAMERA_TRIGGER"):
+        c = get(kind, any_component=True)
+        if c is None:
+            continue
+        us = c["time_usec"].astype(np.float64)
         if np.any(us > UNIX_USEC):
-            st = [m for m in by["SYSTEM_TIME"] if m.time_unix_usec > UNIX_USEC]
-            if not st:
-                raise LogError(f"{name}: CAMERA_TRIGGER.time_usec is UNIX time and no SYSTEM_TIME relates it "
+            st = get("SYSTEM_TIME", any_component=True)
+            st_ok = st is not None and np.any(st["time_unix_usec"] > UNIX_USEC)
+            if not st_ok:
+                raise LogError(f"{name}: {kind}.time_usec is UNIX time and no SYSTEM_TIME relates it "
                                "to the autopilot's clock (time_boot_ms)")
-            offset = float(np.median([m.time_unix_usec - 1000.0 * m.time_boot_ms for m in st]))
+            sel = st["time_unix_usec"] > UNIX_USEC
+            offset = float(np.median(st["time_unix_usec"][sel].astype(np.float64) - 1000.0 * st["time_boot_ms"][sel]))
             us = np.where(us > UNIX_USEC, us - offset, us)
-            notes.append(f"CAMERA_TRIGGER in UNIX time, mapped to boot time by SYSTEM_TIME ({len(st)} messages)")
-        triggers = Stream.of(seconds(us), np.zeros(len(us)), "CAMERA_TRIGGER.time_usec")
-    return assemble(path, "tlog", attitude, position, altitude, g, vehicle_frame, mount, triggers, notes)
+            notes.append(f"{kind} in UNIX time, mapped to boot time by SYSTEM_TIME ({int(sel.sum())} messages)")
+        triggers = Stream.of(seconds(us), np.zeros(len(us)), f"{kind}.time_usec")
+        break
+    if log.bad_crc:
+        notes.append("damaged: " + ", ".join(f"{v} {k}" for k, v in log.bad_crc.items()) + " packet(s) with a bad CRC skipped")
+    return assemble(path, "tlog", attitude, position, altitude, g, vehicle_frame, mount, triggers, notes,
+                    no_position=why, origin=origin)
