@@ -22,6 +22,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -31,7 +32,9 @@ import numpy as np
 
 from . import _core
 from . import batch_cli as _batch_cli
+from . import cli_geodesy as _geodesy
 from . import cli_position as _position
+from . import cli_run_io as _run_io
 from . import cli_telemetry as _logs_cli
 from . import plots as _plots
 from . import sim as _sim
@@ -161,6 +164,7 @@ def result_row(k: int, r: Any, prev: Optional[Tuple[float, np.ndarray]]) -> Tupl
 
 
 def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> None:
+    """The per-frame CSV; a 'status_name' column is the status' name (PipelineStatus) beside its number."""
     ints = {"frame", "status", "state1", "state2", "detected"}
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
@@ -169,10 +173,11 @@ def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> N
         for i in range(n):
             row = []
             for name in names:
+                if name == "status_name":
+                    row.append(_core.PipelineStatus(int(cols["status"][i])).name)
+                    continue
                 x = cols[name][i]
                 if name in ints:
-                    row.append(str(int(x)))
-                elif name == "status":
                     row.append(str(int(x)))
                 else:
                     row.append("" if not np.isfinite(x) else f"{x:.9g}")
@@ -631,33 +636,75 @@ def parse_marker(text: str) -> Tuple[str, int, float]:
     return name, marker_id, side
 
 
+#: relalt run's exit status when it ran but no frame got an estimate (frames.csv says why per frame).
+EXIT_NO_ESTIMATE = 3
+
+
+def _number(value: Optional[float], option: str, positive: bool = False) -> float:
+    """A number option checked: finite (and > 0); the error names it and its value."""
+    if value is None or not math.isfinite(value) or (positive and value <= 0):
+        raise CliError(f"{option} {'(none)' if value is None else format(value, 'g')}: must be a "
+                       f"{'positive ' if positive else ''}finite number")
+    return float(value)
+
+
+def _tracker_message(e: Exception) -> str:
+    """The tracker's refusal for the CLI: points numbered from 1 as --points gives them, no
+    Python-API hint."""
+    msg = str(e).replace(" (TrackerError.result has the details)", "")
+    return re.sub(r"\bpoint (\d+) \(u=", lambda m: f"point {int(m.group(1)) + 1} (u=", msg)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
+    """relalt run (module docstring); everything is checked before a frame is processed and the
+    output folder is written as a temporary one, renamed into place at the end (cli_run_io)."""
     marker = parse_marker(args.marker) if args.marker else None
     if marker is not None and (args.points is not None or args.length is not None):
         raise CliError("--marker finds the target itself: give it without --points and --length")
     if marker is None and (args.points is None or args.length is None):
         raise CliError("give --points and --length (two points of known distance), or --marker DICT:ID:SIDE")
-    if marker is None and not (args.length > 0 and math.isfinite(args.length)):
-        raise CliError("--length must be > 0 [m]")
+    if marker is None:
+        _number(args.length, "--length", positive=True)
     pts = None if marker else np.array(_floats(args.points, 4, "--points"), dtype=float).reshape(2, 2)
+    if args.fps is not None:
+        _number(args.fps, "--fps", positive=True)
+    _number(args.t0, "--t0")
+    _number(args.latency, "--latency")
     if not os.path.exists(args.video):
-        raise CliError(f"video not found: {args.video}")
+        raise CliError(f"--video {args.video}: not found")
     if not os.path.isfile(args.intrinsics):
-        raise CliError(f"intrinsics file not found: {args.intrinsics}")
+        raise CliError(f"--intrinsics {args.intrinsics}: not found")
     K = _core.read_intrinsics(args.intrinsics)
     if not os.path.isfile(args.telemetry):
-        raise CliError(f"telemetry file not found: {args.telemetry}")
+        raise CliError(f"--telemetry {args.telemetry}: not found")
+    lever_b = _floats(args.lever_body, 3, "--lever-body")
+    lever_g = _floats(args.lever_gimbal, 3, "--lever-gimbal")
     log = _logs_cli.load(args.telemetry, args, read_telemetry_csv)
     tel = log.columns()
-    src = _core.FrameSource(args.video)
-    n = src.count
+    try:
+        src = _run_io.Video(_core, args.video)
+        first = src.read()
+    except _run_io.RunError as e:
+        raise CliError(str(e)) from None
+    if first is None:
+        raise CliError(f"--video {args.video}: no frames (a damaged video, or one OpenCV cannot decode)")
+    h, w = first.shape
+    try:
+        K, cal_notes = _run_io.check_calibration(_core, K, args.intrinsics, (w, h), args.scale_intrinsics)
+    except _run_io.RunError as e:
+        raise CliError(str(e)) from None
+    if pts is not None and not (0 <= pts[:, 0].min() and pts[:, 0].max() <= w - 1 and 0 <= pts[:, 1].min() and pts[:, 1].max() <= h - 1):
+        raise CliError(f"--points {args.points}: outside the {w}x{h} image")
+    if pts is not None and np.array_equal(pts[0], pts[1]):
+        raise CliError(f"--points {args.points}: point 1 and point 2 are the same pixel")
+    n = src.announced
     latency = args.latency
     # Frame k is stamped times.stamp(k) (t0 + k / fps, or its trigger); its capture time is that minus the latency.
     times = _logs_cli.frame_times(args, log, n, args.fps if args.fps else src.fps)
     fps = times.fps
+    for note in cal_notes:
+        _warn(note)
     _logs_cli.warn_gaps(log)
-    lever_b = _floats(args.lever_body, 3, "--lever-body")
-    lever_g = _floats(args.lever_gimbal, 3, "--lever-gimbal")
     target: Dict[str, Any] = {"length": args.length}
     if marker is not None:
         s_m = marker[2]
@@ -685,32 +732,40 @@ def cmd_run(args: argparse.Namespace) -> int:
     points = _position.PointLog(lambda s: _core.PipelineStatus(s).name)
     stamps: List[float] = []
 
-    def frames() -> Iterator[Tuple[float, np.ndarray]]:  # the frames after the first
+    def all_frames() -> Iterator[Tuple[float, np.ndarray]]:
+        stamps.append(times.stamp(0))
+        yield stamps[-1], first
         k = 1
         while True:
             img = src.read()
             if img is None:
                 return
-            yield times.stamp(k), img
+            stamps.append(times.stamp(k))
+            yield stamps[-1], img
             k += 1
 
-    h, w = None, None
-    first = src.read()
-    if first is None:
-        raise CliError(f"{args.video}: no frames")
-    h, w = first.shape
-    if pts is not None and not (0 <= pts[:, 0].min() and pts[:, 0].max() <= w - 1 and 0 <= pts[:, 1].min() and pts[:, 1].max() <= h - 1):
-        raise CliError(f"--points {args.points} lie outside the {w}x{h} image")
+    try:
+        tmp, previous = _run_io.prepare_out(args.out)
+    except _run_io.RunError as e:
+        raise CliError(str(e)) from None
+    try:
+        rc = _run_into(tmp, args, log, tel, marker, pts, pipe, make_pipe, all_frames, points, stamps, times, fps,
+                       n, valid, relative_frame, src)
+    except BaseException:
+        _run_io.discard(tmp)
+        raise
+    _run_io.publish(tmp, args.out)
+    if previous:
+        print(f"  (the previous run in {args.out}/ was replaced: the folder holds only this run's files)")
+    return rc
 
-    def all_frames() -> Iterator[Tuple[float, np.ndarray]]:
-        stamps.append(times.stamp(0))
-        yield stamps[-1], first
-        for t, img in frames():
-            stamps.append(t)
-            yield t, img
 
-    os.makedirs(args.out, exist_ok=True)
-    pics = RunPictures(args.out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay)
+def _run_into(out: str, args: argparse.Namespace, log: Any, tel: Dict[str, np.ndarray], marker: Any,
+              pts: Optional[np.ndarray], pipe: Any, make_pipe: Callable[[], Any], all_frames: Callable[[], Any],
+              points: Any, stamps: List[float], times: Any, fps: float, n: int, valid: np.ndarray,
+              relative_frame: bool, src: Any) -> int:
+    """The run proper, writing into `out` (the temporary folder cmd_run renames into place)."""
+    pics = RunPictures(out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay)
     t0 = time.perf_counter()
     start: Dict[str, Any] = {}
 
@@ -727,11 +782,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video), observe)
     except _core_tracker_error() as e:
-        raise CliError(f"cannot start tracking at --points {args.points}: {e}") from None
+        raise CliError(f"cannot start tracking at --points {args.points}: {_tracker_message(e)}") from None
     seconds = time.perf_counter() - t0
     if marker is not None and "first_detection" not in start:
         raise CliError(f"marker {marker[0]}:{marker[1]} was not found in any of the {len(cols['frame'])} frames "
                        "(check the dictionary, the id and that the marker is at least ~15 px wide)")
+    early = src.ended_early()
+    if early:
+        _warn(early)
     _position.add_relative(cols, relative_frame)
     located = int(np.isfinite(cols["north"]).sum())
     if relative_frame:
@@ -743,12 +801,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         if bad.all():
             raise CliError("no frame has telemetry at its capture time: check --t0, --fps, --latency"
                            + (", --first-trigger" if args.frame_times == "trigger" else ""))
-    write_csv(os.path.join(args.out, "frames.csv"), cols, COLUMNS + _position.RELATIVE)
+    geo = _geodesy.add_geodetic(cols, log.origin)
+    names = COLUMNS[:4] + ["status_name"] + COLUMNS[4:] + _position.RELATIVE + (_geodesy.COLUMNS if geo else [])
+    write_csv(os.path.join(out, "frames.csv"), cols, names)
     written = ["frames.csv"]
-    if not args.no_plots and write_plots(args.out, cols, os.path.basename(os.path.normpath(args.video)), truth=False):
+    if args.geojson:
+        if geo:
+            _geodesy.write_geojson(os.path.join(out, "target.geojson"), cols, os.path.basename(args.video))
+            written.append("target.geojson")
+        else:
+            _warn(f"--geojson: no target track: {_geodesy.why_not(log, cols)}")
+    if not args.no_plots and write_plots(out, cols, os.path.basename(os.path.normpath(args.video)), truth=False):
         written.append("*.png")
-    written += [os.path.relpath(f, args.out) for f in pics.finish(cols)]
-    statuses = {}
+    written += [os.path.relpath(f, out) for f in pics.finish(cols)]
+    statuses: Dict[str, int] = {}
     for s in cols["status"].astype(int):
         nm = _core.PipelineStatus(s).name
         statuses[nm] = statuses.get(nm, 0) + 1
@@ -765,8 +831,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if marker is not None:
         p = cols["p_value"][est]
         print(f"  marker {marker[0]}:{marker[1]} ({marker[2]:g} m): found first in frame {start['first_detection']}, "
-              f"detected {start['detections']} times; chi2 p-value median "
-              f"{np.median(p) if p.size else math.nan:.3g} over the frames with an estimate")
+              f"detected {start['detections']} times; "
+              + (f"chi2 p-value median {np.median(p):.3g} over the frames with an estimate" if p.size else
+                 "no frame with an estimate: no chi2 p-value"))
     for i in range(2 if pts is not None else 0):
         d = start["refine_offsets"][i]
         print(f"  point {i + 1}: given ({pts[i, 0]:.2f}, {pts[i, 1]:.2f}), tracked from ({start['points'][i, 0]:.2f}, "
@@ -779,6 +846,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         if g.size:
             print(f"  ground elevation (filtered, last): {g[-1]:.3f} m")
     print(f"  -> {args.out}/ ({', '.join(written)})")
+    if not est.any():
+        top = max(statuses.items(), key=lambda kv: kv[1])[0]
+        _warn(f"no frame got an estimate (most frames: {top}; frames.csv has each frame's status): "
+              f"exit status {EXIT_NO_ESTIMATE}")
+        return EXIT_NO_ESTIMATE
     return 0
 
 
@@ -789,9 +861,29 @@ def _core_tracker_error() -> type:
 
 # ---- main -----------------------------------------------------------------------------------------
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose complaints are one line (`relalt: error: …`, exit 2) naming the option,
+    not a usage dump; the subcommands' parsers are of this class too."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"relalt: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        sys.exit(2)
+
+
+def _negative_values(argv: Sequence[str]) -> List[str]:
+    """`--points -5,10,20,30` as `--points=-5,10,20,30`: argparse takes a value starting with '-'
+    that is not a plain number for an option, and refuses."""
+    out: List[str] = []
+    for tok in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and re.match(r"^-[\d.]", tok):
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="relalt", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="relalt", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"relalt {_core.__version__}")
     sub = p.add_subparsers(dest="command")
     d = sub.add_parser("demo", help="simulated flights through the pipeline: CSV, plots, summary")
@@ -839,6 +931,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m]")
     r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³]")
     r.add_argument("--no-plots", action="store_true", help="CSV only (no plots, no contact sheet)")
+    r.add_argument("--scale-intrinsics", action="store_true",
+                   help="the calibration was made at another image size of the same lens and field of view: scale it "
+                        "to the video's (without this a size mismatch is an error)")
+    r.add_argument("--geojson", action="store_true",
+                   help="also write target.geojson: the target's track (latitude, longitude) for a map; needs a log "
+                        "with a geodetic origin (PX4 ref_lat/ref_lon, ArduPilot ORGN/POS, MAVLink GPS_GLOBAL_ORIGIN)")
     r.add_argument("--overlay", action="store_true",
                    help="also write overlay.mp4 (MJPG .avi or PNG frames if that encoder is missing): every "
                         "frame with the points, their states, h +/- sigma and the status, at the input's frame rate")
@@ -850,7 +948,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_negative_values(sys.argv[1:] if argv is None else list(argv)))
     if args.command is None:
         args = parser.parse_args(["demo"])
     try:

@@ -85,6 +85,17 @@ class ULogWriter:
         self.ids[name] = (msg_id, _ulog_struct(fields))
         self.subs += self._msg(b"A", struct.pack("<BH", 0, msg_id) + name.encode())
 
+    def topic_instance(self, name: str, multi_id: int) -> None:
+        """A further subscription of a topic already defined: instance `multi_id` (PX4 logs one
+        per estimator in EKF2's multi-instance mode); written with write_instance."""
+        _, st = self.ids[name]
+        msg_id = len(self.ids)
+        self.ids[f"{name}#{multi_id}"] = (msg_id, st)
+        self.subs += self._msg(b"A", struct.pack("<BH", multi_id, msg_id) + name.encode())
+
+    def write_instance(self, name: str, multi_id: int, *values) -> None:
+        self.write(f"{name}#{multi_id}", *values)
+
     def write(self, name: str, *values) -> None:
         """One sample: values in the topic's field order (arrays flattened), timestamp first."""
         if name not in self.ids:
@@ -309,6 +320,75 @@ def dataflash_of(f: Flight, mount: bool = False, triggers: str = "CAM") -> Tuple
     for k, c in enumerate(f.capture_us):
         w.write(triggers, int(c), 0, k + 1, 0, 0, 473977418, 85455939, 0, 0, 0, 0.0, 0.0, 0.0)
     return w.bytes(), held
+
+
+#: Formats of earlier ArduPilot releases, as their LogStructure.h had them (ids arbitrary):
+#: ArduCopter 3.2 (TimeMS, EKF1), 3.5 (EKF2's NKF1 without a core field), 4.0 (NKF1 with C),
+#: the DCM backup attitude AHR2, the GPS and the EKF origin.
+ARDUPILOT_VARIANT_FORMATS = {
+    "ATT_MS": (0x41, "IccccCCCC", "TimeMS,DesRoll,Roll,DesPitch,Pitch,DesYaw,Yaw,ErrRP,ErrYaw"),
+    "EKF1": (0x47, "IccCffffffccc", "TimeMS,Roll,Pitch,Yaw,VN,VE,VD,PN,PE,PD,GX,GY,GZ"),
+    "NKF1_35": (0x48, "QccCfffffffccce", "TimeUS,Roll,Pitch,Yaw,VN,VE,VD,dPD,PN,PE,PD,GX,GY,GZ,OH"),
+    "NKF1": (0x48, "QBccCfffffffccce", "TimeUS,C,Roll,Pitch,Yaw,VN,VE,VD,dPD,PN,PE,PD,GX,GY,GZ,OH"),
+    "AHR2": (0x49, "QccCfLLffff", "TimeUS,Roll,Pitch,Yaw,Alt,Lat,Lng,Q1,Q2,Q3,Q4"),
+    "GPS": (0x4A, "QBBIHBcLLeffffB", "TimeUS,I,Status,GMS,GWk,NSats,HDop,Lat,Lng,Alt,Spd,GCrs,VZ,Yaw,U"),
+    "ORGN": (0x4B, "QBLLe", "TimeUS,Type,Lat,Lng,Alt"),
+}
+
+#: Where the simulated flights are (the EKF origin), as ArduPilot's SITL puts them.
+ORIGIN = (-35.3632621, 149.1652374, 584.09)
+
+
+def dataflash_variant(f: Flight, variant: str) -> bytes:
+    """A DataFlash log of `f` as an earlier ArduPilot writes it. variant: 'ekf2' (ATT, NKF1
+    without C, POS, no XKF1: ArduPilot 3.5–3.7), 'ekf2c' (NKF1 with C, two cores, ArduPilot 4.0),
+    'ekf1' (TimeMS, ATT and EKF1 only: ArduCopter 3.2), 'ahr2' (AHR2 for the attitude, POS and
+    GPS for the position: no EKF at all), 'gps' (ATT and GPS only, with an ORGN). Positions in the
+    EKF messages are f's; POS/GPS carry f's position converted to latitude/longitude about
+    ORIGIN by pymap3d (what the reader converts back)."""
+    import pymap3d
+    w = DataFlashWriter()
+
+    def fmt(key: str) -> None:
+        tid, form, cols = ARDUPILOT_VARIANT_FORMATS[key]
+        w.fmt(tid, key.split("_")[0] if key != "NKF1_35" else "NKF1", form, cols)
+        w.structs[key] = w.structs[key.split("_")[0] if key != "NKF1_35" else "NKF1"]
+
+    roll = [centi(math.degrees(x)) for x in f.euler[:, 0]]
+    pitch = [centi(math.degrees(x)) for x in f.euler[:, 1]]
+    yaw = [centi(math.degrees(x) % 360.0) % 36000 for x in f.euler[:, 2]]
+    lat, lon, alt = pymap3d.ned2geodetic(f.position[:, 0], f.position[:, 1], f.position[:, 2], *ORIGIN)
+    keys = {"ekf2": ["NKF1_35"], "ekf2c": ["NKF1"], "ekf1": ["ATT_MS", "EKF1"], "ahr2": ["AHR2", "GPS"],
+            "gps": ["GPS", "ORGN"]}[variant]
+    for k in keys:
+        fmt(k)
+    if "ORGN" in keys:
+        w.write("ORGN", int(f.t_us[0]) - 1000, 0, int(round(ORIGIN[0] * 1e7)), int(round(ORIGIN[1] * 1e7)),
+                int(round(ORIGIN[2] * 100)))
+    for i in range(len(f.t_us)):
+        ts = int(f.t_us[i])
+        pn, pe, pd = (float(v) for v in f.position[i])
+        if variant == "ekf1":
+            ms = ts // 1000
+            w.write("ATT_MS", ms, 0, roll[i], 0, pitch[i], 0, yaw[i], 0, 0)
+            w.write("EKF1", ms, roll[i], pitch[i], yaw[i], 0.0, 0.0, 0.0, pn, pe, pd, 0, 0, 0)
+            continue
+        if variant == "ahr2":
+            w.write("AHR2", ts, roll[i], pitch[i], yaw[i], float(alt[i]), int(round(lat[i] * 1e7)),
+                    int(round(lon[i] * 1e7)), 1.0, 0.0, 0.0, 0.0)
+        else:
+            w.write("ATT", ts, 0, roll[i], 0, pitch[i], 0, yaw[i], 0, 0, 3)
+        if variant == "ekf2":
+            w.write("NKF1_35", ts, roll[i], pitch[i], yaw[i], 0.0, 0.0, 0.0, 0.0, pn, pe, pd, 0, 0, 0, 0)
+        elif variant == "ekf2c":
+            for core in (0, 1):  # the second core's position is off by 5 m: the reader must take core 0
+                w.write("NKF1", ts, core, roll[i], pitch[i], yaw[i], 0.0, 0.0, 0.0, 0.0, pn + 5.0 * core, pe, pd, 0, 0, 0, 0)
+        if variant in ("ahr2", "gps") and i % 10 == 0:  # a 10 Hz GPS with a 3D fix (Status 3)
+            w.write("GPS", ts, 0, 3, 0, 0, 12, 80, int(round(lat[i] * 1e7)), int(round(lon[i] * 1e7)),
+                    int(round(alt[i] * 100)), 0.0, 0.0, 0.0, 0.0, 1)
+        if variant in ("ekf2", "ekf2c"):
+            w.write("POS", ts, int(round(lat[i] * 1e7)), int(round(lon[i] * 1e7)), float(alt[i]), 0.0, 0.0)
+    return w.bytes()
 
 
 def _gimbal_euler(f: Flight) -> np.ndarray:

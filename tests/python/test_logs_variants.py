@@ -1,0 +1,364 @@
+"""Logs as autopilots write them, beside the ones relalt's tests write in today's layout: the PX4
+ULogs of tests/data/logs (written by PX4 itself), ArduPilot DataFlash logs of earlier releases
+(EKF2 only, EKF1 only with TimeMS, AHR2 and GPS without an EKF), and logs cut short or damaged in
+the middle, in all three formats. The oracle is always the autopilot project's own reader:
+pyulog, pymavlink's DFReader and mavutil — never relalt's writer alone."""
+
+import hashlib
+import importlib.util
+import lzma
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+import relalt
+from relalt.logs import LogError
+from relalt.logs import common as C
+
+pyulog = pytest.importorskip("pyulog")
+pytest.importorskip("pymavlink")
+pymap3d = pytest.importorskip("pymap3d")
+
+DATA = os.path.join(os.path.dirname(__file__), "..", "data", "logs")
+REAL = {  # the SHA-256 of each .ulg (tests/data/logs/README.md)
+    "sample_px4_events.ulg": "4b43a23a7b7f649004facba5c7835d800bbc8cc13e71cbc96678d971451e3d7e",
+    "sample_logging_tagged_and_default_params.ulg": "32f564608d46caf5a4cbb1cb0cd0dc839fb9512b06c6d1384fb96ec3d6c9173d",
+    "sample_appended_multiple.ulg": "daf30f3224303e39d5c97701e048e84ba04480797e369502331f45ab2e99a2b7",
+}
+
+
+def _load(name):
+    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), f"{name}.py"))
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+lw = _load("logwriters")
+
+
+@pytest.fixture(scope="module")
+def real(tmp_path_factory):
+    """The three PX4 ULogs, decompressed, unchanged (their SHA-256 checked)."""
+    d = tmp_path_factory.mktemp("px4")
+    out = {}
+    for name, sha in REAL.items():
+        with lzma.open(os.path.join(DATA, name + ".xz")) as f:
+            data = f.read()
+        assert hashlib.sha256(data).hexdigest() == sha
+        (d / name).write_bytes(data)
+        out[name] = str(d / name)
+    return out
+
+
+@pytest.fixture(scope="module")
+def moving():
+    return relalt.sim.Simulator(relalt.sim.scenario("paper-moving", frames=12, seed=2))
+
+
+def _write(tmp_path, name, data):
+    p = tmp_path / name
+    p.write_bytes(data)
+    return str(p)
+
+
+# ---- PX4, real logs -------------------------------------------------------------------------------
+
+def _pyulog_attitude(path):
+    """pyulog's own vehicle_attitude (instance 0): sample times [s] and quaternions."""
+    u = pyulog.ULog(path, ["vehicle_attitude"])
+    d = [x for x in u.data_list if x.name == "vehicle_attitude" and x.multi_id == 0][0].data
+    t = d["timestamp_sample"] if "timestamp_sample" in d and np.all(d["timestamp_sample"] > 0) else d["timestamp"]
+    return t / 1e6, np.stack([d[f"q[{i}]"] for i in range(4)], axis=1).astype(float)
+
+
+@pytest.mark.parametrize("name", sorted(REAL))
+def test_every_real_px4_log_exports_with_pyulogs_attitude(real, name, tmp_path, capsys):
+    path = real[name]
+    out = tmp_path / "tel.csv"
+    assert relalt.cli.main(["telemetry", path, "-o", str(out)]) == 0
+    said = capsys.readouterr().out
+    tel = relalt.logs.read(path)
+    t, q = _pyulog_attitude(path)
+    # Every exported row is one of pyulog's attitude samples, with its quaternion (sign aside).
+    i = np.searchsorted(t, tel.t)
+    assert np.array_equal(t[i], tel.t)
+    assert np.allclose(C.dcm_from_quat(tel.quaternion), C.dcm_from_quat(q[i]), atol=1e-7)
+    assert len(tel) >= 0.95 * len(t)  # nothing but NaN / repeated samples dropped
+    cols = relalt.cli.read_telemetry_csv(str(out))
+    assert np.array_equal(cols["t"], tel.t)
+    # The position columns are empty exactly where the log's flags say the position is not valid.
+    assert np.array_equal(np.isfinite(cols["north"]), tel.position_valid)
+    if not tel.position_valid.all():
+        assert "position valid in" in said or "no position:" in said
+
+
+def test_real_px4_logs_position_validity_follows_the_flags(real):
+    """sample_px4_events: valid from the first xy_valid & z_valid sample on; the other two never
+    (no GPS fix): h needs none, and the reason is said."""
+    for name, expect_any in (("sample_px4_events.ulg", True), ("sample_logging_tagged_and_default_params.ulg", False),
+                             ("sample_appended_multiple.ulg", False)):
+        tel = relalt.logs.read(real[name])
+        u = pyulog.ULog(real[name], ["vehicle_local_position"])
+        d = u.get_dataset("vehicle_local_position").data
+        ok = (d["xy_valid"] != 0) & (d["z_valid"] != 0)
+        assert tel.position_valid.any() == expect_any == ok.any()
+        if not expect_any:
+            assert "xy_valid" in tel.position_note and "h, its sigma" in tel.position_note
+        else:
+            tv = d["timestamp_sample"][ok] / 1e6 if "timestamp_sample" in d else d["timestamp"][ok] / 1e6
+            assert tel.t[tel.position_valid][0] >= tv[0]
+            # The origin is the log's ref_lat/ref_lon/ref_alt.
+            assert tel.origin == pytest.approx((d["ref_lat"][ok][-1], d["ref_lon"][ok][-1], d["ref_alt"][ok][-1]))
+
+
+def test_real_px4_log_altitude_from_the_gps_when_no_global_position(real):
+    """sample_logging_tagged has no vehicle_global_position: the altitude is vehicle_gps_position's
+    (3D fixes only, mm → m), as pyulog reads it."""
+    tel = relalt.logs.read(real["sample_logging_tagged_and_default_params.ulg"])
+    assert any("altitude: vehicle_gps_position.alt" in n for n in tel.notes)
+    u = pyulog.ULog(real["sample_logging_tagged_and_default_params.ulg"], ["vehicle_gps_position"])
+    d = u.get_dataset("vehicle_gps_position").data
+    fix = d["fix_type"] >= 3
+    alt = d["alt"][fix] / 1e3
+    h = tel.altitude[np.isfinite(tel.altitude)]
+    assert h.size and alt.min() - 1e-6 <= h.min() and h.max() <= alt.max() + 1e-6
+
+
+def test_real_px4_log_cut_in_half_reads_up_to_the_cut(real, tmp_path):
+    data = open(real["sample_px4_events.ulg"], "rb").read()
+    cut = _write(tmp_path, "half.ulg", data[:len(data) // 2])
+    tel = relalt.logs.read(cut)
+    t, _ = _pyulog_attitude(cut)  # pyulog too reads up to the cut
+    assert len(t) and tel.t[-1] == t[-1]
+    note = [n for n in tel.notes if n.startswith("cut short")]
+    assert len(note) == 1 and f"of {len(data) // 2}" in note[0] and f"t = " in note[0]
+
+
+# ---- PX4 variants written here ---------------------------------------------------------------------
+
+def test_ulog_several_estimator_instances_the_selectors_primary(tmp_path, moving):
+    """Two instances of vehicle_attitude (multi_id 0 and 1) and estimator_selector_status naming 1:
+    instance 1 is used and the choice said; without the selector, instance 0."""
+    f = lw.as_float32(lw.flight(moving))
+    for with_selector, expect in ((True, 1), (False, 0)):
+        w = lw.ULogWriter(start_us=int(f.t_us[0]) - 1000)
+        w.topic("vehicle_attitude")
+        w.topic_instance("vehicle_attitude", 1)
+        w.topic("vehicle_local_position")
+        if with_selector:
+            w.topic("estimator_selector_status", [("uint64_t", "timestamp"), ("uint8_t", "primary_instance")])
+            w.write("estimator_selector_status", int(f.t_us[0]), 1)
+        tilted = lw.quat_mul(f.quaternion, [math.cos(0.05), math.sin(0.05), 0, 0])
+        for i in range(len(f.t_us)):
+            ts = int(f.t_us[i])
+            w.write("vehicle_attitude", ts, ts, f.quaternion[i], [0.0] * 4, 0)
+            w.write_instance("vehicle_attitude", 1, ts, ts, tilted[i], [0.0] * 4, 0)
+            w.write("vehicle_local_position", ts, ts, *f.position[i], 37.0, True, True)
+        tel = relalt.logs.read(_write(tmp_path, f"multi{with_selector}.ulg", w.bytes()))
+        want = tilted if expect == 1 else f.quaternion
+        assert np.allclose(C.dcm_from_quat(tel.quaternion), C.dcm_from_quat(want), atol=1e-6)
+        assert any(f"multi_id {expect} used" in n for n in tel.notes)
+
+
+def test_ulog_no_local_position_topic_still_gives_attitude(tmp_path, moving):
+    f = lw.as_float32(lw.flight(moving))
+    w = lw.ULogWriter(start_us=int(f.t_us[0]) - 1000)
+    for i in range(len(f.t_us)):
+        ts = int(f.t_us[i])
+        w.write("vehicle_attitude", ts, ts, f.quaternion[i], [0.0] * 4, 0)
+    tel = relalt.logs.read(_write(tmp_path, "att.ulg", w.bytes()))
+    assert len(tel) == len(f.t_us) and not tel.position_valid.any()
+    assert "no vehicle_local_position topic" in tel.position_note
+
+
+# ---- ArduPilot variants ---------------------------------------------------------------------------
+
+def _dfreader(path, kind):
+    """DFReader's messages of type `kind`, as dicts (what pymavlink reads)."""
+    from pymavlink import DFReader
+    r = DFReader.DFReader_binary(path)
+    out = []
+    try:
+        while True:
+            m = r.recv_match(type=[kind])
+            if m is None:
+                break
+            out.append(m.to_dict())
+    finally:
+        r.close()
+    return out
+
+
+def _df_time(m):
+    return m["TimeUS"] / 1e6 if "TimeUS" in m else m["TimeMS"] / 1e3
+
+
+@pytest.mark.parametrize("variant, att, pos", [
+    ("ekf2", "ATT", "NKF1"), ("ekf2c", "ATT", "NKF1"), ("ekf1", "ATT", "EKF1"), ("ahr2", "AHR2", "GPS"),
+    ("gps", "ATT", "GPS")])
+def test_ardupilot_variants_read_as_dfreader_reads_them(tmp_path, moving, variant, att, pos, capfd):
+    f = lw.flight(moving)
+    path = _write(tmp_path, f"{variant}.bin", lw.dataflash_variant(f, variant))
+    tel = relalt.logs.read(path)
+    assert any(n.startswith(f"attitude: {att}.") for n in tel.notes)
+    assert any(n.startswith(f"position: {pos}.") for n in tel.notes)
+    ms = _dfreader(path, att)
+    t = np.array([_df_time(m) for m in ms])
+    q = C.quat_from_euler(*(np.radians([m[k] for m in ms]) for k in ("Roll", "Pitch", "Yaw")))
+    assert np.array_equal(tel.t, t)
+    assert np.allclose(C.dcm_from_quat(tel.quaternion), C.dcm_from_quat(q), atol=1e-12)
+    ps = _dfreader(path, pos)
+    if pos == "GPS":
+        ps = [m for m in ps if m["Status"] >= 3]
+        tp = np.array([_df_time(m) for m in ps])
+        if variant == "gps":
+            o = _dfreader(path, "ORGN")[0]
+            origin = (o["Lat"], o["Lng"], o["Alt"])
+        else:
+            origin = (ps[0]["Lat"], ps[0]["Lng"], ps[0]["Alt"])
+        ned = np.stack(pymap3d.geodetic2ned(*(np.array([m[k] for m in ps]) for k in ("Lat", "Lng", "Alt")), *origin), 1)
+        assert tel.origin == pytest.approx(origin)
+    else:
+        if variant == "ekf2c":
+            ps = [m for m in ps if m["C"] == 0]
+        tp = np.array([_df_time(m) for m in ps])
+        ned = np.array([[m["PN"], m["PE"], m["PD"]] for m in ps])
+    i = np.flatnonzero(np.isin(tel.t, tp))
+    assert i.size == len(tp)
+    assert np.allclose(tel.position_ned[i], ned, rtol=0, atol=1e-9)
+    if pos in ("NKF1", "EKF1"):
+        assert np.max(np.abs(tel.position_ned - f.position)) < 1e-5  # the flight's own positions, float32
+    else:  # a 10 Hz GPS, degrees to 1e-7 and cm: the flight's positions to ~2 cm where it fixed
+        assert np.max(np.abs(tel.position_ned[i] - f.position[np.isin(f.t_us / 1e6, tp)])) < 0.03
+    capfd.readouterr()
+
+
+# ---- cut and damaged logs, all three formats -------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def logs_of(moving):
+    f32 = lw.as_float32(lw.flight(moving))
+    ms = lw.as_float32(lw.flight(moving, tick_us=1000))
+    return {".ulg": lw.ulog_of(f32), ".bin": lw.dataflash_of(lw.flight(moving))[0], ".tlog": lw.tlog_of(ms)}
+
+
+def _oracle_attitude_times(path, ext):
+    """The attitude sample times [s] the format's own reader gets from the file."""
+    if ext == ".ulg":
+        return _pyulog_attitude(path)[0]
+    if ext == ".bin":
+        return np.array([_df_time(m) for m in _dfreader(path, "ATT")])
+    os.environ["MAVLINK20"] = "1"
+    from pymavlink import mavutil
+    mavutil.set_dialect("all")
+    r = mavutil.mavlogfile(path, robust_parsing=True)
+    t = []
+    while True:
+        m = r.recv_msg()
+        if m is None:
+            break
+        if m.get_type() == "ATTITUDE":
+            t.append(m.time_boot_ms / 1e3)
+    r.close()
+    return np.array(t)
+
+
+def _boundaries(data, ext):
+    """Byte offsets where messages start (after the definitions), found by each format's framing."""
+    if ext == ".bin":
+        from relalt.logs import binlog
+        log = binlog.scan(data, ["ATT"])
+        return [o for o in log.offsets[log.names()["ATT"]]]
+    if ext == ".tlog":
+        from relalt.logs import mavlog
+        return [int(s) - 8 for s in mavlog.scan(data).start]
+    # ULog: walk [size u16][type u8] from the end of the header
+    out, o = [], 16
+    while o + 3 <= len(data):
+        size = int.from_bytes(data[o:o + 2], "little")
+        if data[o + 2] == ord("D"):
+            out.append(o)
+        o += 3 + size
+    return out
+
+
+@pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])
+@pytest.mark.parametrize("where", ["inside", "boundary"])
+def test_a_cut_log_reads_up_to_the_cut(tmp_path, logs_of, ext, where, capfd):
+    """Cut inside a message (a power-off: the last 17 bytes lost) or exactly at a message
+    boundary: read up to there, as the format's own reader does; a cut inside is said in one
+    note naming the byte."""
+    data = logs_of[ext]
+    if where == "inside":
+        n = len(data) - 17
+    else:
+        b = _boundaries(data, ext)
+        n = b[len(b) * 2 // 3]
+    path = _write(tmp_path, "cut" + ext, data[:n])
+    tel = relalt.logs.read(path)
+    oracle = _oracle_attitude_times(path, ext)
+    assert len(oracle) > 10
+    assert tel.t[-1] == pytest.approx(oracle[-1], abs=1e-9)
+    assert len(tel) == len(np.unique(oracle))
+    cut = [x for x in tel.notes if x.startswith("cut short")]
+    if where == "inside":
+        assert len(cut) == 1 and f"of {n}" in cut[0], tel.notes
+    else:
+        assert cut == []  # a cut at a boundary cannot be told from a complete log
+    capfd.readouterr()
+
+
+@pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])
+def test_a_damaged_message_mid_file_is_skipped_and_counted(tmp_path, logs_of, ext, capfd):
+    """A stretch of a log overwritten mid-file: the messages after it are read (resynchronised),
+    the damage is one note, and the attitude is what the format's own reader recovers."""
+    data = bytearray(logs_of[ext])
+    m = len(data) // 2
+    data[m:m + 80] = b"\xff" * 80 if ext == ".ulg" else b"\x00" * 80  # longer than any message: a header is hit
+    path = _write(tmp_path, "dmg" + ext, bytes(data))
+    tel = relalt.logs.read(path)
+    oracle = _oracle_attitude_times(path, ext)
+    capfd.readouterr()
+    assert any(n.startswith("damaged") for n in tel.notes), tel.notes
+    assert tel.t[-1] == pytest.approx(oracle[-1], abs=1e-9)  # read past the damage to the end
+    assert len(tel) >= len(np.unique(oracle)) - 2            # at most the damaged messages lost
+    assert len(tel) < len(_oracle_attitude_times(_write(tmp_path, "ok" + ext, logs_of[ext]), ext))
+    capfd.readouterr()
+
+
+@pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])
+def test_a_log_cut_before_any_attitude_is_an_error(tmp_path, logs_of, ext):
+    data = logs_of[ext]
+    n = {".ulg": _boundaries(data, ext)[0] + 2, ".bin": 400, ".tlog": 30}[ext]
+    with pytest.raises(LogError) as e:
+        relalt.logs.read(_write(tmp_path, "early" + ext, data[:n]))
+    assert "\n" not in str(e.value) and "early" + ext in str(e.value)
+
+
+# ---- speed ----------------------------------------------------------------------------------------
+
+def test_a_300_s_100_hz_log_reads_in_under_2_s(tmp_path):
+    """DataFlash and tlog: 300 s of attitude, position, altitude and gimbal at 100 Hz (four
+    message types, 120 000 messages). Generous bound for a busy CI machine: 2 s each."""
+    import time
+    n = 30_000
+    i = np.arange(n)
+    t_us = 100_000_000 + 10_000 * i
+    f = lw.Flight(t_us, lw.quat_from_euler(0.01 * np.sin(i / 50), 0.02 + 0 * i, (i * 1e-3) % 3),
+                  np.stack([0.01 * np.sin(i / 50), 0.02 + 0 * i, (i * 1e-3) % 3], 1), 0 * i + 0.1, 0 * i + 1.2,
+                  np.stack([i * 1e-2, 0 * i + 2.0, 0 * i - 30.0], 1), 0 * i + 500.0, t_us[::100])
+    paths = {".bin": _write(tmp_path, "long.bin", lw.dataflash_of(f, mount=True)[0]),
+             ".tlog": _write(tmp_path, "long.tlog", lw.tlog_of(lw.as_float32(f), gimbal="earth"))}
+    for ext, p in paths.items():
+        t0 = time.perf_counter()
+        tel = relalt.logs.read(p)
+        dt = time.perf_counter() - t0
+        assert len(tel) == n
+        assert dt < 2.0, f"{ext}: {dt:.2f} s"
