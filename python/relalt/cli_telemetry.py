@@ -17,7 +17,7 @@ import csv
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -186,7 +186,10 @@ def add_parser(sub: Any) -> None:
     t = sub.add_parser("telemetry", help="export a flight log's telemetry to the CSV `relalt run` reads (and plot it)",
                        description=__doc__, epilog=LOG_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("log", help="flight log: .ulg, .bin, .tlog (or a telemetry .csv)")
-    t.add_argument("-o", "--out", required=True, help="telemetry CSV to write")
+    t.add_argument("-o", "--out", help="telemetry CSV to write (required unless --info)")
+    t.add_argument("--info", action="store_true",
+                   help="say what the log holds (topics/messages, rates, time spans) and what relalt would use from "
+                        "it, with the position's validity over time; writes nothing")
     t.add_argument("--euler", action="store_true", help="attitude as roll, pitch, yaw [rad] instead of qw, qx, qy, qz")
     t.add_argument("--triggers", metavar="CSV", help="also write the camera's capture times: index, t [s]")
     t.add_argument("--plot", nargs="?", const="", metavar="PNG",
@@ -197,6 +200,10 @@ def add_parser(sub: Any) -> None:
 def cmd_telemetry(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np.ndarray]]) -> int:
     if not os.path.isfile(args.log):
         raise LogError(f"telemetry file not found: {args.log}")
+    if args.info:
+        return _info(args, read_csv)
+    if not args.out:
+        raise LogError("relalt telemetry: give -o CSV (or --info to only look at the log)")
     tel = load(args.log, args, read_csv)
     out_dir = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_dir):
@@ -215,6 +222,26 @@ def cmd_telemetry(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np
         print(f"  {note}")
     warn_gaps(tel)
     print(f"  -> {', '.join(written)}")
+    return 0
+
+
+def _info(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np.ndarray]]) -> int:
+    """--info: the log's contents, then what relalt would use (or the one line why it cannot)."""
+    from .logs import info
+    fmt = logs.format_of(args.log, args.telemetry_format)
+    if fmt != "csv":
+        try:
+            lines, _ = info.describe(args.log, fmt)
+        except ImportError as e:
+            raise LogError(str(e)) from None
+        print("\n".join(lines))
+    try:
+        tel = load(args.log, args, read_csv)
+    except (LogError, ValueError) as e:
+        print(f"relalt would refuse it: {str(e).splitlines()[0]}")
+        return 2
+    print(f"{describe(tel)}")
+    print("\n".join(info.usage_lines(tel)))
     return 0
 
 

@@ -104,11 +104,11 @@ def _fmt(data: bytes, o: int) -> Optional[Format]:
     return Format(t, length, name, fmt, cols) if length >= 3 else None
 
 
-def scan(raw: bytes, wanted: Iterable[str]) -> BinLog:
-    """Walks the messages of a DataFlash file, keeping the offsets of the `wanted` types."""
+def scan(raw: bytes, wanted: Optional[Iterable[str]]) -> BinLog:
+    """Walks the messages of a DataFlash file, keeping the offsets of the `wanted` types (None: all)."""
     formats: Dict[int, Format] = {FMT_TYPE: Format(FMT_TYPE, 89, "FMT", "BBnNZ", ["Type", "Length", "Name", "Format", "Columns"])}
     lengths = {FMT_TYPE: 89}
-    want = set(wanted)
+    want = None if wanted is None else set(wanted)
     log = BinLog(np.frombuffer(raw, dtype=np.uint8), formats)
     keep: Dict[int, List[int]] = {}
     counts: Dict[int, int] = {}
@@ -138,7 +138,7 @@ def scan(raw: bytes, wanted: Iterable[str]) -> BinLog:
             if f is not None and f.type != FMT_TYPE:
                 formats[f.type] = f
                 lengths[f.type] = f.length
-                if f.name in want:
+                if want is None or f.name in want:
                     keep.setdefault(f.type, [])
             seen_fmt = True
         else:
