@@ -140,9 +140,9 @@ def test_read_intrinsics(flight, tmp_path):
 
 @pytest.mark.parametrize("case, message", [
     ("missing_video", "not found"),
-    ("missing_telemetry", "telemetry file not found"),
-    ("missing_yaml", "intrinsics file not found"),
-    ("bad_column", "missing column 'north'"),
+    ("missing_telemetry", "--telemetry"),
+    ("missing_yaml", "--intrinsics"),
+    ("bad_column", "north, east, down come together: only east, down"),
     ("bad_value", "is not a number"),
     ("no_overlap", "do not overlap"),
     ("bad_points", "--points"),

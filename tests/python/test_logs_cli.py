@@ -168,8 +168,7 @@ def _bad(flight, tmp_path, name, data):
 
 
 @pytest.mark.parametrize("case, message", [
-    ("truncated", "truncated"),
-    ("corrupted", "corrupted"),
+    ("cut_before_attitude", "no attitude"),
     ("unknown_extension", "unknown telemetry file extension '.log'"),
     ("no_attitude", "no attitude: the log has no ATT message"),
     ("fewer_triggers", "12 frames but 10 trigger(s) from --first-trigger 3 on (13 in flight.bin)"),
@@ -181,12 +180,8 @@ def test_run_bad_input_is_one_line(flight, tmp_path, capsys, monkeypatch, case, 
     d = flight["dir"]
     over = {}
     data = (d / "flight.bin").read_bytes()
-    if case == "truncated":
-        over["telemetry"] = _bad(flight, tmp_path, "f.bin", data[:-7])
-    elif case == "corrupted":
-        b = bytearray(data)
-        b[len(b) // 2:len(b) // 2 + 80] = bytes(80)  # longer than any message: a header is hit
-        over["telemetry"] = _bad(flight, tmp_path, "f.bin", bytes(b))
+    if case == "cut_before_attitude":  # only the formats are left: nothing usable
+        over["telemetry"] = _bad(flight, tmp_path, "f.bin", data[:180])  # FMT of FMT and of ATT, 2 bytes of ATT
     elif case == "unknown_extension":
         over["telemetry"] = _bad(flight, tmp_path, "f.log", data)
     elif case == "no_attitude":
@@ -214,13 +209,13 @@ def test_run_bad_input_is_one_line(flight, tmp_path, capsys, monkeypatch, case, 
     assert not out.exists()  # nothing written
 
 
-@pytest.mark.parametrize("case", ["truncated", "unknown_format", "bad_mount"])
+@pytest.mark.parametrize("case", ["cut_before_attitude", "unknown_format", "bad_mount"])
 def test_telemetry_bad_input_writes_nothing(flight, tmp_path, capsys, case):
     d = flight["dir"]
     log = str(d / "flight.ulg")
     extra = []
-    if case == "truncated":
-        log = _bad(flight, tmp_path, "f.ulg", (d / "flight.ulg").read_bytes()[:-3])
+    if case == "cut_before_attitude":
+        log = _bad(flight, tmp_path, "f.ulg", (d / "flight.ulg").read_bytes()[:200])
     elif case == "unknown_format":
         log = _bad(flight, tmp_path, "f.dat", b"x")
     else:

@@ -125,7 +125,7 @@ def test_ulog_positions_not_valid_are_not_used(tmp_path, moving):
     tel = relalt.logs.read(_write(tmp_path, "f.ulg", lw.ulog_of(g, invalid=bad)))
     assert len(tel) == len(f.t_us)  # bridged: the valid samples around are 0.21 s apart (< 0.5 s)
     assert np.max(np.abs(tel.position_ned - f.position)) < 0.05  # interpolated, not the nonsense
-    assert any("not xy_valid" in n for n in tel.notes)
+    assert any("xy_valid/z_valid false in 20 of" in n for n in tel.notes)
 
 
 @pytest.mark.parametrize("frame", ["earth", "vehicle"])
@@ -266,29 +266,8 @@ def test_tlog_unix_trigger_times_need_system_time(tmp_path, moving):
 
 # ---- bad input ------------------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def logs_of(moving):
-    f32 = lw.as_float32(lw.flight(moving))
-    ms = lw.as_float32(lw.flight(moving, tick_us=1000))
-    return {".ulg": lw.ulog_of(f32), ".bin": lw.dataflash_of(lw.flight(moving))[0], ".tlog": lw.tlog_of(ms)}
-
-
-@pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])
-def test_a_truncated_log(tmp_path, logs_of, ext):
-    data = logs_of[ext]
-    with pytest.raises(LogError, match="truncated"):
-        relalt.logs.read(_write(tmp_path, "f" + ext, data[:-5]))
-
-
-@pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])
-def test_a_corrupted_log(tmp_path, logs_of, ext, capfd):
-    data = bytearray(logs_of[ext])
-    m = len(data) // 2
-    data[m:m + 80] = b"\xff" * 80 if ext == ".ulg" else b"\x00" * 80  # longer than any message: a header is hit
-    with pytest.raises(LogError, match="corrupted"):
-        relalt.logs.read(_write(tmp_path, "f" + ext, bytes(data)))
-    out, err = capfd.readouterr()
-    assert out == "" and err == ""  # what the readers print about it is not shown
+# A log cut short or damaged mid-file is read up to the cut / past the damage:
+# tests/python/test_logs_variants.py, with the formats' own readers as the oracle.
 
 
 @pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])

@@ -128,7 +128,7 @@ def read_dataflash(path: str, gimbal: str = "auto", mount: Tuple[float, float] =
 
     kind, a = _first_of(log, DF_ATTITUDE, ["Roll", "Pitch", "Yaw"])
     if a is None:
-        raise LogError(f"{name}: no attitude: the log has no ATT (or AHR2) message"
+        raise LogError(f"{name}: no attitude: the log has no ATT message (nor AHR2)"
                        + (" (it ends before any was logged)" if log.cut_at >= 0 else ""))
     attitude = Stream.of(_time(a), quat_from_euler(a["Roll"] * DEG, a["Pitch"] * DEG, a["Yaw"] * DEG),
                          f"{kind}.Roll/Pitch/Yaw")
