@@ -235,8 +235,10 @@ def test_ardupilot_variants_read_as_dfreader_reads_them(tmp_path, moving, varian
     assert np.allclose(tel.position_ned[i], ned, rtol=0, atol=1e-9)
     if pos in ("NKF1", "EKF1"):
         assert np.max(np.abs(tel.position_ned - f.position)) < 1e-5  # the flight's own positions, float32
-    else:  # a 10 Hz GPS, degrees to 1e-7 and cm: the flight's positions to ~2 cm where it fixed
-        assert np.max(np.abs(tel.position_ned[i] - f.position[np.isin(f.t_us / 1e6, tp)])) < 0.03
+    else:  # a 10 Hz GPS, degrees to 1e-7 and cm: the flight's positions to ~2 cm where it fixed,
+        # about ORGN (the flight's origin) or, without one, the first fix
+        want = f.position[np.isin(f.t_us / 1e6, tp)] - (0 if variant == "gps" else f.position[0])
+        assert np.max(np.abs(tel.position_ned[i] - want)) < 0.03
     capfd.readouterr()
 
 
@@ -324,19 +326,22 @@ def test_a_damaged_message_mid_file_is_skipped_and_counted(tmp_path, logs_of, ex
     data[m:m + 80] = b"\xff" * 80 if ext == ".ulg" else b"\x00" * 80  # longer than any message: a header is hit
     path = _write(tmp_path, "dmg" + ext, bytes(data))
     tel = relalt.logs.read(path)
-    oracle = _oracle_attitude_times(path, ext)
-    capfd.readouterr()
+    got = _oracle_attitude_times(path, ext)
+    intact = _oracle_attitude_times(_write(tmp_path, "ok" + ext, logs_of[ext]), ext)
     assert any(n.startswith("damaged") for n in tel.notes), tel.notes
-    assert tel.t[-1] == pytest.approx(oracle[-1], abs=1e-9)  # read past the damage to the end
-    assert len(tel) >= len(np.unique(oracle)) - 2            # at most the damaged messages lost
-    assert len(tel) < len(_oracle_attitude_times(_write(tmp_path, "ok" + ext, logs_of[ext]), ext))
+    assert tel.t[-1] == pytest.approx(intact[-1], abs=1e-9)  # read past the damage to the end
+    assert len(tel) >= len(intact) - 2                        # at most the damaged messages lost
+    if ext == ".ulg":  # pyulog stops at the damage: relalt has what it read, and the rest
+        assert len(got) < len(tel) and np.all(np.isin(got, tel.t))
+    else:  # DFReader and mavutil resynchronise too: the same samples
+        assert np.array_equal(tel.t, np.unique(got))
     capfd.readouterr()
 
 
 @pytest.mark.parametrize("ext", [".ulg", ".bin", ".tlog"])
 def test_a_log_cut_before_any_attitude_is_an_error(tmp_path, logs_of, ext):
     data = logs_of[ext]
-    n = {".ulg": _boundaries(data, ext)[0] + 2, ".bin": 400, ".tlog": 30}[ext]
+    n = {".ulg": _boundaries(data, ext)[0] + 2, ".bin": 180, ".tlog": 30}[ext]  # before the first attitude
     with pytest.raises(LogError) as e:
         relalt.logs.read(_write(tmp_path, "early" + ext, data[:n]))
     assert "\n" not in str(e.value) and "early" + ext in str(e.value)

@@ -153,7 +153,8 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def normalized(q: np.ndarray) -> np.ndarray:
     """Unit quaternions with w >= 0 (q and -q are the same rotation: one sign for comparisons)."""
     q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a zero quaternion becomes NaN: callers drop it
+        q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     return np.where(q[..., :1] < 0, -q, q)
 
 
@@ -338,12 +339,23 @@ def assemble(path: str, fmt: str, attitude: Optional[Stream], position: Optional
     position within max_gap keeps a NaN position instead of being dropped. Raises LogError when
     attitude is empty or nothing is left."""
     name = os.path.basename(path)
+    notes = list(notes)
+    if attitude is not None and len(attitude.t):
+        unit = np.linalg.norm(attitude.values, axis=1) > 1e-6  # a zero quaternion (a damaged sample) is no attitude
+        if not unit.all():
+            notes.append(f"{int((~unit).sum())} zero attitude quaternion(s) dropped")
+            attitude = Stream(attitude.t[unit], attitude.values[unit], attitude.name)
+    if gimbal is not None and len(gimbal.t):
+        unit = np.linalg.norm(gimbal.values, axis=1) > 1e-6
+        if not unit.all():
+            gimbal = Stream(gimbal.t[unit], gimbal.values[unit], gimbal.name)
+            if gimbal_vehicle_frame is not None:
+                gimbal_vehicle_frame = np.asarray(gimbal_vehicle_frame)[unit]
     if attitude is None or len(attitude.t) == 0:
         raise LogError(f"{name}: no attitude samples")
     t = attitude.t
     q = normalized(attitude.values)
     keep = np.ones(len(t), dtype=bool)
-    notes = list(notes)
     used = [f"attitude: {attitude.name} ({len(t)} samples, {t[0]:.3f}..{t[-1]:.3f} s)"]
     if position is not None and len(position.t):
         pos, ok_p = resample_linear(position.t, position.values, t, max_gap)

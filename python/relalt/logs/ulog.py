@@ -84,23 +84,88 @@ def _fields(d: Dict[str, np.ndarray], topic: str, names: List[str], path: str) -
     return [np.asarray(d[n]) for n in names]
 
 
+#: ULog message types (docs.px4.io, "ULog File Format"): a resynchronised stretch must be made of these.
+_KINDS = set(b"BFIMPQAROLCSD")
+
+
+def _data_sizes(raw: bytes, end: int) -> Dict[int, int]:
+    """msg_id → size of the data messages ('D') seen from the first message to `end`: what a
+    genuine data header after a damaged stretch must look like."""
+    sizes: Dict[int, int] = {}
+    o = 16
+    while o + 3 <= end:
+        size, kind = raw[o] | (raw[o + 1] << 8), raw[o + 2]
+        if kind == 0x44 and o + 5 <= end:
+            sizes.setdefault(raw[o + 3] | (raw[o + 4] << 8), size)
+        o += 3 + size
+    return sizes
+
+
+def _resync(raw: bytes, start: int, sizes: Dict[int, int], chain: int = 4) -> int:
+    """The first offset after `start` where `chain` messages in a row frame as genuine ones (data
+    messages of a known id and size, or other ULog kinds) or reach the end; -1 if none."""
+    n = len(raw)
+    pos = raw.find(b"D", start + 3)
+    while pos != -1:
+        o = pos - 2
+        ok, q = 0, o
+        while ok < chain and q + 3 <= n:
+            size, kind = raw[q] | (raw[q + 1] << 8), raw[q + 2]
+            if kind == 0x44:
+                if q + 5 > n or sizes.get(raw[q + 3] | (raw[q + 4] << 8)) != size:
+                    break
+            elif kind not in _KINDS or ok == 0:
+                break
+            q += 3 + size
+            ok += 1
+        if ok == chain or (ok and q == n):
+            return o
+        pos = raw.find(b"D", pos + 1)
+    return -1
+
+
+def _parse(pyulog: Any, raw: bytes, name: str) -> Tuple[Any, _Watched]:
+    out = io.StringIO()
+    w = _Watched(io.BytesIO(raw))
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+            ulog = pyulog.ULog(w, TOPICS)
+    except Exception as e:  # pyulog raises its own and struct/index errors on garbage
+        raise LogError(f"{name}: not a readable ULog file ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
+    return ulog, w
+
+
 def load(path: str) -> Tuple[Any, List[str]]:
     """The pyulog.ULog of `path` with the topics used here, and the notes on a cut or damage;
-    LogError for a file that is not a ULog."""
+    LogError for a file that is not a ULog.
+
+    pyulog stops quietly at a message that runs past the end of the file: a cut, or a damaged
+    size field mid-file. The file is searched past that point for messages that frame again; if
+    some do, the damaged stretch is left out and the rest parsed too, else it was a cut."""
     pyulog = require("pyulog", "PX4 ULog files")
     name = os.path.basename(path)
-    out = io.StringIO()
     with open(path, "rb") as f:
-        w = _Watched(f)
-        try:
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
-                ulog = pyulog.ULog(w, TOPICS)
-        except Exception as e:  # pyulog raises its own and struct/index errors on garbage
-            raise LogError(f"{name}: not a readable ULog file ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
+        raw = f.read()
+    size = len(raw)
+    skipped, runs, first = 0, 0, -1
+    ulog, w = _parse(pyulog, raw, name)
+    while w.short and runs < 100:
+        at = w.cut_at
+        o = _resync(raw, at, _data_sizes(raw, at))
+        if o < 0:
+            break
+        skipped, runs, first = skipped + o - at, runs + 1, first if first >= 0 else at + skipped
+        raw = raw[:at] + raw[o:]
+        ulog, w = _parse(pyulog, raw, name)
     notes = []
     if w.short:
-        notes.append(f"cut short: the file ends inside the message at byte {w.cut_at} of {os.path.getsize(path)} "
-                     f"(t = {ulog.last_timestamp / 1e6:.3f} s): read up to there")
+        last = [d.data["timestamp"][-1] for d in ulog.data_list if len(d.data["timestamp"])]
+        when = f" (t = {np.median(last) / 1e6:.3f} s)" if last else ""
+        notes.append(f"cut short: the file ends inside the message at byte {w.cut_at + skipped} of {size}{when}: "
+                     "read up to there")
+    if runs:
+        notes.append(f"damaged: {skipped} byte(s) that are not messages skipped in {runs} place(s), the first at byte "
+                     f"{first} (resynchronised on the next messages that frame)")
     if ulog.file_corruption:
         notes.append("damaged: pyulog skipped damaged messages (resynchronised on the next valid header)")
     return ulog, notes
