@@ -367,3 +367,58 @@ def test_a_300_s_100_hz_log_reads_in_under_2_s(tmp_path):
         dt = time.perf_counter() - t0
         assert len(tel) == n
         assert dt < 2.0, f"{ext}: {dt:.2f} s"
+
+
+def _mavutil(path, kinds):
+    os.environ["MAVLINK20"] = "1"
+    from pymavlink import mavutil
+    mavutil.set_dialect("all")
+    r = mavutil.mavlogfile(path, robust_parsing=True)
+    out = {k: [] for k in kinds}
+    while True:
+        m = r.recv_msg()
+        if m is None:
+            break
+        if m.get_type() in out:
+            out[m.get_type()].append(m)
+    r.close()
+    return out
+
+
+def test_tlog_ardupilot_variant_global_position_mount_status_camera_feedback(tmp_path, moving):
+    """An ArduPilot ground station's tlog: no LOCAL_POSITION_NED (GLOBAL_POSITION_INT and
+    GPS_GLOBAL_ORIGIN), the gimbal as MOUNT_STATUS (centidegrees, no time field), captures as
+    CAMERA_FEEDBACK; read as mavutil decodes them."""
+    f = lw.as_float32(lw.flight(moving, tick_us=1000))
+    w = lw.TlogWriter()
+    m = w.mav
+    lat, lon, alt = pymap3d.ned2geodetic(f.position[:, 0], f.position[:, 1], f.position[:, 2], *lw.ORIGIN)
+    recv = lambda us: 1_700_000_000_000_000 + int(us) + 20_000
+    w.write(recv(f.t_us[0]), m.gps_global_origin_encode(int(round(lw.ORIGIN[0] * 1e7)), int(round(lw.ORIGIN[1] * 1e7)),
+                                                        int(round(lw.ORIGIN[2] * 1000))))
+    for i in range(len(f.t_us)):
+        ms = int(f.t_us[i] // 1000)
+        r, p, y = (float(v) for v in f.euler[i])
+        w.write(recv(f.t_us[i]), m.attitude_encode(ms, r, p, y, 0.0, 0.0, 0.0))
+        w.write(recv(f.t_us[i]), m.global_position_int_encode(ms, int(round(lat[i] * 1e7)), int(round(lon[i] * 1e7)),
+                                                              int(round(alt[i] * 1000)), 0, 0, 0, 0, 0))
+        w.write(recv(f.t_us[i]), m.mount_status_encode(0, 0, -9000, 0, 1500), component=154)  # nadir, yaw 15 deg
+    for k, c in enumerate(f.capture_us):
+        w.write(recv(c), m.camera_feedback_encode(int(c), 0, 0, k, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0), component=100)
+    path = _write(tmp_path, "ap.tlog", w.bytes())
+    tel = relalt.logs.read(path)
+    ref = _mavutil(path, ["GLOBAL_POSITION_INT", "CAMERA_FEEDBACK", "MOUNT_STATUS"])
+    g = ref["GLOBAL_POSITION_INT"]
+    ned = np.stack(pymap3d.geodetic2ned(np.array([x.lat for x in g]) / 1e7, np.array([x.lon for x in g]) / 1e7,
+                                        np.array([x.alt for x in g]) / 1e3, *lw.ORIGIN), 1)
+    assert tel.origin == pytest.approx(lw.ORIGIN, abs=1e-6)
+    assert np.allclose(tel.position_ned, ned, rtol=0, atol=1e-6)
+    assert np.allclose(tel.triggers, [x.time_usec / 1e6 for x in ref["CAMERA_FEEDBACK"]], rtol=0, atol=1e-9)
+    # MOUNT_STATUS: pitch -90 deg (nadir), yaw 15 deg relative to the vehicle.
+    assert np.allclose(tel.elevation, np.pi / 2, atol=1e-6)
+    cam = np.array([relalt.gimbal_from_body(a, e) @ relalt.body_from_ned_quaternion(*q)
+                    for q, a, e in zip(tel.quaternion, tel.azimuth, tel.elevation)])
+    axis = cam[:, 0, :]  # the optical axis in NED: straight down
+    assert np.allclose(axis, [0, 0, 1], atol=1e-5)
+    assert any("MOUNT_STATUS" in n for n in tel.notes) and any("CAMERA_FEEDBACK" in n for n in tel.notes)
+    assert len(ref["MOUNT_STATUS"]) == len(f.t_us)
