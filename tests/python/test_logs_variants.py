@@ -138,7 +138,7 @@ def test_real_px4_log_cut_in_half_reads_up_to_the_cut(real, tmp_path):
     t, _ = _pyulog_attitude(cut)  # pyulog too reads up to the cut
     assert len(t) and tel.t[-1] == t[-1]
     note = [n for n in tel.notes if n.startswith("cut short")]
-    assert len(note) == 1 and f"of {len(data) // 2}" in note[0] and f"t = " in note[0]
+    assert len(note) == 1 and f"of {len(data) // 2}" in note[0] and "t = " in note[0]
 
 
 # ---- PX4 variants written here ---------------------------------------------------------------------

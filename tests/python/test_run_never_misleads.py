@@ -31,6 +31,7 @@ def _load(name):
 
 
 lw = _load("logwriters")
+GEO_ORIGIN = (47.3977419, 8.5455937, 488.0)  # PX4 SITL's home (pyulog's sample logs)
 
 
 @pytest.fixture(scope="module")
@@ -48,6 +49,17 @@ def flight(tmp_path_factory, write_camera_yaml):
     cap = f.capture_us / 1e6
     half = f.t < (cap[5] + cap[6]) / 2  # no position until between frames 5 and 6
     (d / "half.ulg").write_bytes(lw.ulog_of(f, invalid=half))
+    # With the NED frame's geodetic origin (PX4's ref_lat/ref_lon/ref_alt, xy_global).
+    w = lw.ULogWriter(start_us=int(f.t_us[0]) - 1000)
+    w.topic("vehicle_local_position", [("uint64_t", "timestamp"), ("uint64_t", "timestamp_sample"), ("float", "x"),
+                                       ("float", "y"), ("float", "z"), ("double", "ref_lat"), ("double", "ref_lon"),
+                                       ("float", "ref_alt"), ("bool", "xy_valid"), ("bool", "z_valid"),
+                                       ("bool", "xy_global"), ("bool", "z_global")])
+    for i in range(n):
+        ts = int(f.t_us[i])
+        w.write("vehicle_attitude", ts, ts, f.quaternion[i], [0.0] * 4, 0)
+        w.write("vehicle_local_position", ts, ts, *f.position[i], *GEO_ORIGIN, True, True, True, True)
+    (d / "geo.ulg").write_bytes(w.bytes())
     write_camera_yaml(d / "camera.yml", sc.camera.intrinsics)
     px = s.truth(0).pixels
     return dict(dir=d, sc=sc, sim=s, flight=f, points=",".join(repr(float(x)) for x in px.ravel()))
@@ -176,7 +188,6 @@ def test_bad_input_is_one_line_naming_it_and_nothing_is_written(flight, tmp_path
         (tmp_path / "v.mp4").write_text("this is not a video\n" * 50)
         over = {"video": str(tmp_path / "v.mp4")}
     if case == "calibration_size":
-        K = flight["sc"].camera.intrinsics
         (tmp_path / "small.yml").write_text((flight["dir"] / "camera.yml").read_text()
                                             .replace("image_width: 640", "image_width: 320")
                                             .replace("image_height: 480", "image_height: 240"))
@@ -263,6 +274,44 @@ def test_argparse_errors_are_one_line(flight, tmp_path, capsys):
     err = capsys.readouterr().err
     assert e.value.code == 2 and err.count("\n") == 1 and err.startswith("relalt: error:")
     assert "usage:" not in err
+
+
+# ---- latitude, longitude, GeoJSON -----------------------------------------------------------------
+
+def test_target_latitude_longitude_and_geojson(flight, valid_run, tmp_path, capsys):
+    """frames.csv's latitude/longitude are the NED estimate about the log's origin: checked against
+    the ellipsoid's local radii (WGS 84; an independent first-order formula, exact to ~1e-9 deg over
+    metres); target.geojson holds the same points, [lon, lat] as GeoJSON orders them."""
+    import json
+    import math
+    out = tmp_path / "out"
+    assert cli.main(_argv(flight, out, "geo.ulg") + ["--geojson"]) == 0
+    rows = _rows(out)
+    north, east = _col(rows, "north"), _col(rows, "east")
+    assert np.allclose(north, _col(valid_run, "north"), atol=1e-9)
+    a, e2 = 6378137.0, 6.69437999014e-3
+    phi = math.radians(GEO_ORIGIN[0])
+    m = a * (1 - e2) / (1 - e2 * math.sin(phi) ** 2) ** 1.5   # meridian radius
+    nr = a / math.sqrt(1 - e2 * math.sin(phi) ** 2)          # prime vertical radius
+    lat = GEO_ORIGIN[0] + np.degrees(north / m)
+    lon = GEO_ORIGIN[1] + np.degrees(east / (nr * math.cos(phi)))
+    assert np.allclose(_col(rows, "latitude"), lat, rtol=0, atol=1e-8)
+    assert np.allclose(_col(rows, "longitude"), lon, rtol=0, atol=1e-8)
+    assert np.allclose(_col(rows, "target_altitude"), GEO_ORIGIN[2] - _col(rows, "down"), atol=1e-3)
+    g = json.loads((out / "target.geojson").read_text())
+    pts = [x for x in g["features"] if x["geometry"]["type"] == "Point"]
+    assert len(pts) == len(rows)
+    assert np.allclose([p["geometry"]["coordinates"][:2] for p in pts], np.stack([lon, lat], 1), atol=1e-8)
+    assert any(x["geometry"]["type"] == "LineString" for x in g["features"])
+
+
+def test_geojson_without_an_origin_is_said(flight, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(_argv(flight, out, "valid.ulg") + ["--geojson"]) == 0
+    err = capsys.readouterr().err
+    assert "--geojson: no target track" in err and "no geodetic origin" in err
+    assert not (out / "target.geojson").exists()
+    assert "latitude" not in _rows(out)[0]
 
 
 # ---- telemetry --info -----------------------------------------------------------------------------
