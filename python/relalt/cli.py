@@ -179,8 +179,10 @@ def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> N
                 x = cols[name][i]
                 if name in ints:
                     row.append(str(int(x)))
-                else:
-                    row.append("" if not np.isfinite(x) else f"{x:.9g}")
+                elif not np.isfinite(x):
+                    row.append("")
+                else:  # degrees of latitude/longitude need 12 digits for a millimetre
+                    row.append(f"{x:.12g}" if name.endswith(("latitude", "longitude")) else f"{x:.9g}")
             w.writerow(row)
 
 
