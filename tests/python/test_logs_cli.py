@@ -197,9 +197,9 @@ def test_run_bad_input_is_one_line(flight, tmp_path, capsys, monkeypatch, case, 
         f = lw.as_float32(flight["flight"])
         f.capture_us = f.capture_us[:0]
         over.update(telemetry=_bad(flight, tmp_path, "f.ulg", lw.ulog_of(f)), frame_times="trigger")
-    elif case == "missing_extra":
-        monkeypatch.setitem(sys.modules, "pymavlink.DFReader", None)
-        over["telemetry"] = str(d / "flight.bin")
+    elif case == "missing_extra":  # (a .bin needs neither: relalt reads DataFlash itself)
+        monkeypatch.setitem(sys.modules, "pyulog", None)
+        over["telemetry"] = str(d / "flight.ulg")
     out = tmp_path / "out"
     rc = cli.main(_argv(flight, out, over.pop("telemetry", "flight.bin"), **over))
     err = capsys.readouterr().err

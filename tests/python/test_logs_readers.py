@@ -125,7 +125,7 @@ def test_ulog_positions_not_valid_are_not_used(tmp_path, moving):
     tel = relalt.logs.read(_write(tmp_path, "f.ulg", lw.ulog_of(g, invalid=bad)))
     assert len(tel) == len(f.t_us)  # bridged: the valid samples around are 0.21 s apart (< 0.5 s)
     assert np.max(np.abs(tel.position_ned - f.position)) < 0.05  # interpolated, not the nonsense
-    assert any("xy_valid/z_valid false in 20 of" in n for n in tel.notes)
+    assert any("20 vehicle_local_position sample(s) not xy_valid/z_valid dropped" in n for n in tel.notes)
 
 
 @pytest.mark.parametrize("frame", ["earth", "vehicle"])

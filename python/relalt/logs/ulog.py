@@ -235,6 +235,9 @@ def _position(ulog: Any, path: str, notes: List[str]) -> Tuple[Optional[Stream],
     if not valid.all():
         why = (f"{topic}.{'/'.join(flags)} false in {int((~valid).sum())} of {len(valid)} samples "
                "(no GPS fix or no position aiding)")
+        if valid.any():
+            notes.append(f"{int((~valid).sum())} {topic} sample(s) not {'/'.join(flags)} dropped (positions between "
+                         "valid ones at most 0.5 s apart are interpolated)")
     position = Stream.of(_times(d)[valid], np.stack([x, y, z], axis=1)[valid], f"{topic}.x/y/z")
     origin = None
     if all(f in d for f in ("ref_lat", "ref_lon", "ref_alt")):
