@@ -177,7 +177,7 @@ def test_bad_rows_are_one_error_each_exit_1(flights, client, tmp_path, capsys):
     assert len(table) == 7
     assert s["f1"]["state"] == "done" and s["f1"]["error"] == ""
     expect = {"unknown_option": "unrecognized arguments: --latnecy 0.1",
-              "no_video": "video not found:",
+              "no_video": "video.avi: not found",
               "bad_value": "invalid choice: 'sideways'",
               "no_target": "give --points and --length",
               "short_row": "line 8 has 2 cells, the header 12"}
