@@ -272,7 +272,7 @@ def plot(tel: Telemetry, path: str) -> bool:
     axes[0].set_ylabel("attitude [deg]")
     for i, name in enumerate(("north", "east", "down")):
         axes[1].plot(t, tel.position_ned[:, i], lw=1, label=name)
-    if tel.altitude is not None:
+    if tel.altitude is not None and np.isfinite(tel.altitude).any():
         axes[1].plot(t, tel.altitude - np.nanmedian(tel.altitude), lw=1, ls="--",
                      label=f"altitude − {np.nanmedian(tel.altitude):.1f} m")
     axes[1].set_ylabel("position NED [m]")

@@ -327,3 +327,22 @@ def test_telemetry_info_lists_the_log_and_what_is_used(flight, capsys):
         assert line and int(line[0].split()[1]) == len(d.data["timestamp"])
     assert "relalt would use:" in said and "attitude: vehicle_attitude.q" in said
     assert "position valid in" in said
+
+
+def test_a_run_on_a_real_px4_log_without_gps_gives_h_on_every_frame(flight, tmp_path, capsys):
+    """PX4's own ULog of a bench flight on an FMUv4-Pro (no GPS fix: xy_valid false throughout),
+    the simulated frames placed 1 s into it: h on every frame, the absolute columns empty and
+    the reason said."""
+    import lzma
+    src = os.path.join(os.path.dirname(__file__), "..", "data", "logs", "sample_appended_multiple.ulg.xz")
+    log = tmp_path / "real.ulg"
+    with lzma.open(src) as f:
+        log.write_bytes(f.read())
+    out = tmp_path / "out"
+    assert cli.main(_argv(flight, out, str(log), t0="14.0")) == 0
+    said = capsys.readouterr().out
+    rows = _rows(out)
+    assert len(rows) == len(flight["sim"])
+    assert np.all(np.isfinite(_col(rows, "altitude"))) and np.all(np.isfinite(_col(rows, "rel_north")))
+    assert np.all(np.isnan(_col(rows, "north")))
+    assert "xy_valid/z_valid false in 95 of 95 samples" in said
