@@ -530,7 +530,10 @@ qy, qz (Hamilton, body to NED); optional north, east, down [m, NED, the camera (
 --lever-body/--lever-gimbal); absent or empty cells: no position then, h is still measured];
 optional azimuth, elevation [rad, gimbal, +elevation down;
 default --mount, 0 and pi/2: a camera looking straight down]; optional altitude [m, up, absolute:
-gives the ground elevation; an empty cell: unknown]."""
+gives the ground elevation; an empty cell: unknown].
+
+exit status: 0 done; 2 a bad input (one line, nothing written); 3 the run finished but no frame
+got an estimate (frames.csv has each frame's status)."""
 
 
 def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2)) -> Dict[str, np.ndarray]:
