@@ -193,8 +193,9 @@ class RunPictures:
     stderr, and the rest is still written."""
 
     def __init__(self, out: str, fps: float, clicks: np.ndarray, total: Optional[int], contact: bool,
-                 overlay: bool, codecs: Optional[Sequence[str]] = None):
+                 overlay: bool, codecs: Optional[Sequence[str]] = None, shown_as: Optional[str] = None):
         self.out, self.fps, self.codecs = out, fps, codecs
+        self.shown_as = shown_as  # the folder `out` becomes (relalt run writes into a temporary one)
         self.clicks = None if clicks is None else np.asarray(clicks, dtype=float)
         self.keeper = _plots.FrameKeeper(total) if contact else None
         self.overlay = overlay
@@ -213,14 +214,17 @@ class RunPictures:
                 self.writer = _plots.open_overlay(os.path.join(self.out, "overlay"), self.fps,
                                                   (img.shape[1], img.shape[0]), self.codecs)
             except ValueError as e:
-                _warn(f"no overlay: {e}")
+                self._warn(f"no overlay: {e}")
                 self.overlay = False
                 return
         try:
             self.writer.write(_plots.draw_result(img, r, self.clicks if k == 0 else None))
         except ValueError as e:  # e.g. a folder whose images change size: keep what was written
-            _warn(f"the overlay stops at frame {k}: {e}")
+            self._warn(f"the overlay stops at frame {k}: {e}")
             self.overlay = False
+
+    def _warn(self, msg: str) -> None:
+        _warn(msg.replace(self.out.rstrip(os.sep), self.shown_as.rstrip(os.sep)) if self.shown_as else msg)
 
     def finish(self, cols: Dict[str, np.ndarray]) -> List[str]:
         """Closes the overlay, writes contact.png; returns the files written."""
@@ -228,7 +232,7 @@ class RunPictures:
             self.writer.close()
             msg = _plots.fallback_message(self.writer, self.codecs)
             if msg:
-                _warn(msg)
+                self._warn(msg)
             self.files.append(self.writer.path + (os.sep if self.writer.output == "png_folder" else ""))
         if self.keeper is not None and self.keeper.frames:
             path = os.path.join(self.out, "contact.png")
@@ -770,7 +774,8 @@ def _run_into(out: str, args: argparse.Namespace, log: Any, tel: Dict[str, np.nd
               points: Any, stamps: List[float], times: Any, fps: float, n: int, valid: np.ndarray,
               relative_frame: bool, src: Any) -> int:
     """The run proper, writing into `out` (the temporary folder cmd_run renames into place)."""
-    pics = RunPictures(out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay)
+    pics = RunPictures(out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay,
+                       shown_as=args.out)
     t0 = time.perf_counter()
     start: Dict[str, Any] = {}
 

@@ -59,8 +59,12 @@ def read_table(path: str) -> Dict[str, np.ndarray]:
     if not rows:
         raise ValueError(f"{path}: empty file")
     head = rows[0]
-    cols = {h: np.array([float(r[i]) if i < len(r) and r[i] != "" else math.nan for r in rows[1:]])
-            for i, h in enumerate(head)}
+    cols = {}
+    for i, h in enumerate(head):
+        try:
+            cols[h] = np.array([float(r[i]) if i < len(r) and r[i] != "" else math.nan for r in rows[1:]])
+        except ValueError:  # a text column (status_name): not a number to plot
+            continue
     _check_table(cols)
     return cols
 

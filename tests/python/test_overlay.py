@@ -180,8 +180,10 @@ def cube(tmp_path_factory):
         for k in range(len(files) + 2):
             w.writerow([k / fps - 0.04, 0, 0, 0, 0, 0, -1.0])
     (d / "camera.yml").write_text(
-        "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
-        "   data: [ 600., 0., 191.5, 0., 600., 143.5, 0., 0., 1. ]\n")
+        "%YAML:1.0\n---\nimage_width: 384\nimage_height: 288\n"
+        "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+        "   data: [ 600., 0., 191.5, 0., 600., 143.5, 0., 0., 1. ]\n"
+        "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n")
     return dict(dir=d, n=len(files), fps=fps, clicks=clicks, first=first)
 
 
