@@ -117,11 +117,15 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
   r.telemetry = tel_.at(r.capture_time);
   r.telemetry_status = r.telemetry.status;
   const bool have_tel = r.telemetry_status == Status::ok;
+  // Without a position (NaN: no fix) the estimate is made about the UAV at the origin: h and
+  // the target relative to the camera do not depend on where the UAV is; the rest is NaN.
+  const bool have_pos = have_tel && r.telemetry.p_ned.allFinite();
   if (have_tel) {
     const Mat3 C_bv = r.telemetry.C_bv();
     const Mat3 C_gb = r.telemetry.C_gb();
     r.C_cv = camera_from_gimbal(opt_.mount) * C_gb * C_bv;
-    r.camera_ned = camera_position(r.telemetry.p_ned, C_bv, opt_.lever_body, C_gb, opt_.lever_gimbal);
+    r.camera_ned = camera_position(have_pos ? r.telemetry.p_ned : Vec3::Zero(), C_bv, opt_.lever_body, C_gb,
+                                   opt_.lever_gimbal);
   }
   // Estimate with covariance.
   if (measured && have_tel) {
@@ -134,7 +138,7 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
                                                     r.telemetry.elevation, sig);
     }
     if (has_shape()) {
-      shape_estimate(r, noise);
+      shape_estimate(r, noise, have_pos);
     } else {
     const Vec2 uv1(r.points[0].position.x, r.points[0].position.y);
     const Vec2 uv2(r.points[1].position.x, r.points[1].position.y);
@@ -147,7 +151,8 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
       r.points_ned = e.points_ned;
       r.centroid_ned = e.centroid_ned;
       r.centroid_cov = e.centroid_cov;
-      r.filter_update = filter_.update(r.capture_time, e);
+      r.relative_ned = e.centroid_ned - r.camera_ned;
+      if (have_pos) r.filter_update = filter_.update(r.capture_time, e);
       if (std::isfinite(r.telemetry.altitude)) {
         r.ground_raw = ground_elevation(r.telemetry.altitude, e.altitude);
         filter_.update_ground(r.capture_time, r.telemetry.altitude, opt_.noise.altitude, e);
@@ -168,10 +173,17 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
     r.status = PipelineStatus::inconsistent;
   } else if (r.estimate_status != Status::ok) {
     r.status = PipelineStatus::estimate_failed;
-  } else if (!r.filter_update.accepted) {
+  } else if (have_pos && !r.filter_update.accepted) {
     r.status = PipelineStatus::rejected;
   } else {
     r.status = PipelineStatus::ok;
+  }
+  if (have_tel && !have_pos) {  // computed about the origin: not the target's position
+    r.points_ned.setConstant(PipelineResult::nan);
+    r.centroid_ned.setConstant(PipelineResult::nan);
+    r.centroid_cov.setConstant(PipelineResult::nan);
+    r.camera_ned.setConstant(PipelineResult::nan);
+    for (Eigen::Index i = 0; i < r.shape_points_ned.rows(); ++i) r.shape_points_ned.row(i).setConstant(PipelineResult::nan);
   }
   // Filter output.
   r.filter_valid = filter_.valid();
@@ -281,7 +293,7 @@ PipelineResult Pipeline::process_points(double t, const Vec2& uv1, const Vec2& u
 
 namespace relalt {
 
-void Pipeline::shape_estimate(PipelineResult& r, const NoiseModel& noise) noexcept {
+void Pipeline::shape_estimate(PipelineResult& r, const NoiseModel& noise, bool have_pos) noexcept {
   const int n = shape_.n_points;
   std::array<Vec2, kMaxShapePoints> uv;
   for (int i = 0; i < n; ++i) {
@@ -309,7 +321,8 @@ void Pipeline::shape_estimate(PipelineResult& r, const NoiseModel& noise) noexce
   r.points_ned = e.points_ned.topRows<2>();
   r.centroid_ned = e.centroid_ned;
   r.centroid_cov = e.centroid_cov;
-  r.filter_update = filter_.update(r.capture_time, e.centroid_ned, e.centroid_cov);
+  r.relative_ned = e.centroid_ned - r.camera_ned;
+  if (have_pos) r.filter_update = filter_.update(r.capture_time, e.centroid_ned, e.centroid_cov);
   if (std::isfinite(r.telemetry.altitude)) {
     r.ground_raw = ground_elevation(r.telemetry.altitude, e.altitude);
     const double s = opt_.noise.altitude;

@@ -45,8 +45,10 @@ double TelemetryBuffer::newest_time() const noexcept {
 }
 
 Status TelemetryBuffer::push(const TelemetrySample& s) noexcept {
+  // A position all NaN is an unknown one (no GNSS fix): h needs only the attitude and gimbal.
+  const bool position_ok = s.p_ned.allFinite() || s.p_ned.array().isNaN().all();
   if (!(std::isfinite(s.t) && s.q_vb.coeffs().allFinite() && std::isfinite(s.azimuth) &&
-        std::isfinite(s.elevation) && s.p_ned.allFinite() && !std::isinf(s.altitude)))
+        std::isfinite(s.elevation) && position_ok && !std::isinf(s.altitude)))
     return Status::non_finite_input;
   Eigen::Vector4d q = s.q_vb.coeffs();
   double n = q.norm();

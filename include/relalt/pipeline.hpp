@@ -127,8 +127,11 @@ struct PipelineResult {
   double altitude_sigma = nan;     ///< σ_h [m]
   Eigen::Matrix<double, 2, 3, Eigen::RowMajor> points_ned =
       Eigen::Matrix<double, 2, 3, Eigen::RowMajor>::Constant(nan);  ///< target points [m]
-  Vec3 centroid_ned = Vec3::Constant(nan);  ///< their midpoint [m]
+  Vec3 centroid_ned = Vec3::Constant(nan);  ///< their midpoint [m] (NaN without the camera's position)
   Mat3 centroid_cov = Mat3::Constant(nan);  ///< [m²]
+  /// The midpoint relative to the camera centre, NED [m]: known also when the telemetry has no
+  /// position (then the points, the centroid and the camera are NaN and the filter is not fed).
+  Vec3 relative_ned = Vec3::Constant(nan);
   double ground_raw = nan;         ///< A_c − h [m, up] (NaN without an absolute altitude)
 
   // Stage 5: filter
@@ -211,7 +214,7 @@ class Pipeline {
  private:
   PipelineResult begin(double t) const noexcept;
   void estimate_stage(PipelineResult& r, bool measured) noexcept;
-  void shape_estimate(PipelineResult& r, const NoiseModel& noise) noexcept;
+  void shape_estimate(PipelineResult& r, const NoiseModel& noise, bool have_pos) noexcept;
   Status init_trackers(const cv::Mat& frame, const Vec2* uv, PipelineResult& r) noexcept;
   bool track_shape(const cv::Mat& frame, PipelineResult& r) noexcept;
   bool detect(const cv::Mat& frame, PipelineResult& r) noexcept;

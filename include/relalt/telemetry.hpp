@@ -37,7 +37,8 @@ struct TelemetrySample {
   Eigen::Quaterniond q_vb = Eigen::Quaterniond::Identity();  ///< body → NED (Hamilton)
   double azimuth = 0.0;    ///< gimbal azimuth [rad]
   double elevation = 0.0;  ///< gimbal elevation [rad], +π/2 = nadir with a level body
-  Vec3 p_ned = Vec3::Zero();  ///< UAV (or camera) position, NED [m]
+  /// UAV (or camera) position, NED [m]; all three NaN: unknown (no fix; h needs none)
+  Vec3 p_ned = Vec3::Zero();
   double altitude = std::numeric_limits<double>::quiet_NaN();  ///< absolute altitude [m, up]; NaN: none
 
   /// A sample from 3-2-1 Euler angles [rad].

@@ -106,6 +106,9 @@ void bind_pipeline(py::module_& m) {
       .def_property_readonly("points_ned", [](const R& r) { return mat(r.points_ned); }, "(2, 3) [m]")
       .def_property_readonly("centroid_ned", [](const R& r) { return vec(r.centroid_ned); }, "(3,) [m]")
       .def_property_readonly("centroid_cov", [](const R& r) { return mat(r.centroid_cov); }, "(3, 3) [m²]")
+      .def_property_readonly("relative_ned", [](const R& r) { return vec(r.relative_ned); },
+                             "(3,) [m]: the centroid relative to the camera centre, NED; known also without a "
+                             "position in the telemetry (then centroid_ned, points_ned and camera_ned are NaN)")
       .def_readonly("ground_raw", &R::ground_raw, "A_c − h [m, up]")
       .def_readonly("filter_update", &R::filter_update)
       .def_readonly("filter_valid", &R::filter_valid)
@@ -231,7 +234,9 @@ void bind_pipeline(py::module_& m) {
           throw py::value_error("give exactly one of quaternion=(w, x, y, z) or euler=(roll, pitch, yaw)");
         TelemetrySample s;
         const double tt = finite_scalar(t, "t");
-        const Vec3 p = vec3(position, "position_ned");
+        // None: no position (no fix): h needs none; the absolute outputs are then NaN.
+        const Vec3 p = position.is_none() ? Vec3::Constant(std::numeric_limits<double>::quiet_NaN())
+                                          : vec3(position, "position_ned");
         const double a = finite_scalar(az, "azimuth"), e = finite_scalar(el, "elevation");
         const double alt = altitude.is_none() ? std::numeric_limits<double>::quiet_NaN() : finite_scalar(altitude, "altitude");
         if (!euler.is_none()) {
@@ -255,7 +260,8 @@ void bind_pipeline(py::module_& m) {
       py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0, py::arg("position_ned") = py::make_tuple(0, 0, 0),
       py::arg("altitude") = py::none(),
       "Push one sample: time [s], attitude as quaternion (w, x, y, z) body → NED or euler (roll, pitch, "
-      "yaw) [rad], gimbal azimuth/elevation [rad], position NED [m], absolute altitude [m, up] or None.")
+      "yaw) [rad], gimbal azimuth/elevation [rad], position NED [m] or None (no fix: h, altitude_sigma and "
+      "relative_ned are still estimated), absolute altitude [m, up] or None.")
       .def("add_telemetry_table", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle azimuth,
                                      py::handle elevation, py::handle position, py::handle altitude) {
         const DArray T = as_array(t, "t");
@@ -266,8 +272,11 @@ void bind_pipeline(py::module_& m) {
         const DArray A = as_array(azimuth, "azimuth"), E = as_array(elevation, "elevation");
         check_shape(A, "azimuth", {n});
         check_shape(E, "elevation", {n});
-        const DArray P = as_array(position, "position_ned");
-        check_shape(P, "position_ned", {n, 3});
+        DArray P;
+        if (!position.is_none()) {  // None: no positions (rows of NaN are unknown ones too)
+          P = as_array(position, "position_ned");
+          check_shape(P, "position_ned", {n, 3});
+        }
         DArray H;
         if (!altitude.is_none()) {
           H = as_array(altitude, "altitude");
@@ -280,7 +289,8 @@ void bind_pipeline(py::module_& m) {
           s.q_vb = Eigen::Quaterniond(Q.at(i, 0), Q.at(i, 1), Q.at(i, 2), Q.at(i, 3));
           s.azimuth = A.at(i);
           s.elevation = E.at(i);
-          s.p_ned = Vec3(P.at(i, 0), P.at(i, 1), P.at(i, 2));
+          s.p_ned = position.is_none() ? Vec3::Constant(std::numeric_limits<double>::quiet_NaN())
+                                       : Vec3(P.at(i, 0), P.at(i, 1), P.at(i, 2));
           s.altitude = altitude.is_none() ? std::numeric_limits<double>::quiet_NaN() : H.at(i);
           const Status st = self.p->add_telemetry(s);
           if (st == Status::bad_time)
@@ -293,7 +303,7 @@ void bind_pipeline(py::module_& m) {
       }, py::arg("t"), py::arg("quaternion"), py::arg("azimuth"), py::arg("elevation"), py::arg("position_ned"),
       py::arg("altitude") = py::none(),
       "Push N samples from arrays: t (N,), quaternion (N, 4) (w, x, y, z), azimuth (N,), elevation (N,), "
-      "position_ned (N, 3), altitude (N,) or None. Returns N.")
+      "position_ned (N, 3) (a row of NaN, or None for all: no position there), altitude (N,) or None. Returns N.")
       .def("start", [](PyPipeline& self, py::handle t, py::handle image, py::handle points) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);

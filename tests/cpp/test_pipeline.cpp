@@ -74,6 +74,42 @@ TEST(Pipeline, ProcessPointsIsExactWithExactTelemetry) {
   }
 }
 
+// A telemetry sample whose position is all NaN is one without a position (no GNSS fix): h, σ_h
+// and the target relative to the camera are those of the run with the position, exactly; the
+// target's absolute position, the camera's and the filter are not there; the status is ok.
+TEST(Pipeline, WithoutPositionHAndTheRelativeTargetAreUnchanged) {
+  sim::Scenario sc = sim::scenario("uav", 30, 3);
+  sc.ground.tile = 512;  // nothing is rendered here
+  const sim::Simulator s(sc);
+  const PipelineOptions o = options_for(sc);
+  Pipeline with(sc.camera.intrinsics, sc.target.length, o);
+  Pipeline without(sc.camera.intrinsics, sc.target.length, o);
+  for (double t = s.telemetry_start(); t < s.stamp(s.size() - 1) + 0.1; t += 0.02) {
+    TelemetrySample e = to_sample(s.telemetry_exact(t));
+    ASSERT_EQ(with.add_telemetry(e), Status::ok);
+    e.p_ned = Vec3::Constant(std::nan(""));
+    ASSERT_EQ(without.add_telemetry(e), Status::ok);
+  }
+  TelemetrySample partial = to_sample(s.telemetry_exact(s.stamp(s.size() - 1) + 0.2));
+  partial.p_ned.x() = std::nan("");  // one coordinate NaN is not "unknown": refused
+  EXPECT_EQ(without.add_telemetry(partial), Status::non_finite_input);
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Truth tr = s.truth(k);
+    const Vec2 a = tr.pixels.row(0).transpose(), b = tr.pixels.row(1).transpose();
+    const PipelineResult r = with.process_points(s.stamp(k), a, b);
+    const PipelineResult q = without.process_points(s.stamp(k), a, b);
+    ASSERT_EQ(q.status, PipelineStatus::ok) << k;
+    EXPECT_NEAR(q.altitude, r.altitude, 1e-12 * r.altitude) << k;  // h does not depend on where the UAV is
+    EXPECT_NEAR(q.altitude_sigma, r.altitude_sigma, 1e-12 * r.altitude_sigma) << k;
+    EXPECT_LT((q.relative_ned - r.relative_ned).norm(), 1e-9) << k;
+    EXPECT_LT((r.relative_ned - (r.centroid_ned - r.camera_ned)).norm(), 1e-12) << k;
+    EXPECT_NEAR(q.ground_raw, r.ground_raw, 1e-9) << k;
+    EXPECT_TRUE(q.centroid_ned.array().isNaN().all() && q.camera_ned.array().isNaN().all()) << k;
+    EXPECT_TRUE(q.points_ned.array().isNaN().all()) << k;
+    EXPECT_FALSE(q.filter_valid) << k;
+  }
+}
+
 // Clicks 2.2 px off the target's checker saddles, with corner refinement asked for (the paper's
 // recipe; the default would track the clicks as given).
 TEST(Pipeline, TracksThePaperStationaryTarget) {

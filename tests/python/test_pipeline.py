@@ -102,3 +102,32 @@ def test_start_raises_tracker_error_on_textureless_frame():
                        r"cannot be tracked: its patch is flat .* and point 1"):
         p.start(0.0, np.full((480, 640), 128, np.uint8), [[100, 100], [200, 200]])
     assert not p.started
+
+
+def test_pipeline_without_a_position_gives_h_and_the_target_relative_to_the_camera():
+    """Telemetry without a position (None, or rows of NaN: no GNSS fix): h, sigma_h and the target
+    relative to the camera are those of the same telemetry with its position; the absolute
+    centroid and camera position are NaN; a row only partly NaN is refused naming it."""
+    sc = relalt.sim.scenario("paper-moving", frames=10, seed=2)
+    s = relalt.sim.Simulator(sc)
+    tel = s.telemetry_table()
+    with_pos = relalt.Pipeline(sc.camera.intrinsics, sc.target.length, latency=sc.timing.camera_latency)
+    none = relalt.Pipeline(sc.camera.intrinsics, sc.target.length, latency=sc.timing.camera_latency)
+    rows = relalt.Pipeline(sc.camera.intrinsics, sc.target.length, latency=sc.timing.camera_latency)
+    args = (tel.stamp, tel.q_vb, tel.gimbal_azimuth, tel.gimbal_elevation)
+    with_pos.add_telemetry_table(*args, tel.uav_ned, tel.camera_altitude)
+    none.add_telemetry_table(*args, None, tel.camera_altitude)
+    rows.add_telemetry_table(*args, np.full((len(tel), 3), np.nan), tel.camera_altitude)
+    for k in range(len(s)):
+        px = s.truth(k).pixels
+        r, q, w = (p.process_points(s.stamp(k), px) for p in (with_pos, none, rows))
+        assert q.status == relalt.PipelineStatus.ok and w.status == relalt.PipelineStatus.ok
+        assert q.altitude == pytest.approx(r.altitude, rel=1e-12) and w.altitude == q.altitude
+        assert q.altitude_sigma == pytest.approx(r.altitude_sigma, rel=1e-12)
+        np.testing.assert_allclose(q.relative_ned, r.centroid_ned - r.camera_ned, atol=1e-9)
+        assert np.all(np.isnan(q.centroid_ned)) and np.all(np.isnan(q.camera_ned))
+    bad = np.array(tel.uav_ned, dtype=float)
+    bad[3, 1] = np.nan
+    p = relalt.Pipeline(sc.camera.intrinsics, sc.target.length)
+    with pytest.raises(ValueError, match="telemetry row 3"):
+        p.add_telemetry_table(*args, bad)
