@@ -426,3 +426,25 @@ def test_tlog_ardupilot_variant_global_position_mount_status_camera_feedback(tmp
     assert np.allclose(axis, [0, 0, 1], atol=1e-5)
     assert any("MOUNT_STATUS" in n for n in tel.notes) and any("CAMERA_FEEDBACK" in n for n in tel.notes)
     assert len(ref["MOUNT_STATUS"]) == len(f.t_us)
+
+
+def test_tlog_of_mavlink_1_packets(tmp_path, moving):
+    """An older ground station's tlog: MAVLink 1 packets (magic 0xFE, one-byte message id, no
+    payload truncation), read as mavutil reads them."""
+    from pymavlink.dialects.v10 import common as mavlink1
+    f = lw.as_float32(lw.flight(moving, tick_us=1000))
+    mav = mavlink1.MAVLink(None, srcSystem=1, srcComponent=1)
+    out = bytearray()
+    for i in range(len(f.t_us)):
+        ms = int(f.t_us[i] // 1000)
+        r, p, y = (float(v) for v in f.euler[i])
+        for msg in (mav.attitude_encode(ms, r, p, y, 0.0, 0.0, 0.0),
+                    mav.local_position_ned_encode(ms, *map(float, f.position[i]), 0.0, 0.0, 0.0)):
+            out += (1_700_000_000_000_000 + int(f.t_us[i])).to_bytes(8, "big") + msg.pack(mav)
+    path = _write(tmp_path, "v1.tlog", bytes(out))
+    tel = relalt.logs.read(path)
+    ref = _mavutil(path, ["ATTITUDE", "LOCAL_POSITION_NED"])
+    assert len(ref["ATTITUDE"]) == len(tel) == len(f.t_us)
+    q = C.quat_from_euler(*(np.array([getattr(m, k) for m in ref["ATTITUDE"]]) for k in ("roll", "pitch", "yaw")))
+    assert np.allclose(C.dcm_from_quat(tel.quaternion), C.dcm_from_quat(q), atol=1e-12)
+    assert np.allclose(tel.position_ned, [[m.x, m.y, m.z] for m in ref["LOCAL_POSITION_NED"]], rtol=0, atol=1e-12)
