@@ -161,6 +161,10 @@ def prepare_out(out: str) -> Tuple[str, bool]:
     parent = os.path.dirname(final)
     if not os.path.isdir(parent):
         raise RunError(f"--out {out}: no such folder {parent}")
+    if not os.path.exists(final) and os.path.basename(final).startswith(TMP_PREFIX):
+        # Already a temporary folder of a caller that publishes it itself (relalt batch).
+        os.mkdir(final)
+        return final, False
     tmp = os.path.join(parent, f"{TMP_PREFIX}{os.path.basename(final)}-{uuid.uuid4().hex[:8]}")
     try:
         os.mkdir(tmp)
@@ -173,6 +177,8 @@ def publish(tmp: str, out: str) -> None:
     """tmp becomes out; an older out is moved aside first (a rename cannot replace a folder) and
     removed after."""
     final = os.path.abspath(out)
+    if os.path.abspath(tmp) == final:
+        return
     old = None
     if os.path.exists(final):
         old = os.path.join(os.path.dirname(final), f"{TMP_PREFIX}old-{os.path.basename(final)}-{uuid.uuid4().hex[:8]}")
