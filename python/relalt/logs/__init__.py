@@ -1,13 +1,15 @@
-"""relalt.logs — flight logs as telemetry: PX4 ULog (pyulog), ArduPilot DataFlash and MAVLink
-tlog (pymavlink), in the project's conventions (relalt.logs.common; README "Telemetry from
+"""relalt.logs — flight logs as telemetry: PX4 ULog (pyulog), ArduPilot DataFlash (binlog: read
+here) and MAVLink tlog (mavlog: pymavlink's message definitions), in the project's conventions (relalt.logs.common; README "Telemetry from
 flight logs" has the table of messages, units, frames and time bases).
 
     tel = relalt.logs.read("flight.ulg")          # Telemetry: t, quaternion, azimuth, elevation,
     tel.t, tel.quaternion, tel.triggers           # position_ned, altitude, triggers (capture times)
     relalt.logs.write_csv("telemetry.csv", tel)   # what `relalt run --telemetry` reads
 
-pyulog and pymavlink are the optional extra ``relalt[logs]``; they are imported only when a log
-of theirs is read (ImportError naming the extra otherwise).
+pyulog, pymavlink and pymap3d are the optional extra ``relalt[logs]``; they are imported only
+when a log needs them (ImportError naming the extra otherwise). A log without a valid position
+still reads (NaN rows: h needs none); a log cut short or damaged mid-file reads up to the cut /
+past the damage, and its notes say where.
 """
 
 from __future__ import annotations
@@ -42,8 +44,7 @@ def read(path: str, format: Optional[str] = None, gimbal: str = "auto",
     gimbal: 'auto' (the log's gimbal attitude in the frame its flags say), 'vehicle'/'earth'
     (that frame, whatever the flags), 'fixed' (ignore it); mount: (azimuth, elevation) [rad] of
     the camera when the log has no gimbal attitude (default: looking straight down). LogError
-    (a ValueError) for a missing, unreadable, truncated or corrupted log, or one without
-    attitude or position."""
+    (a ValueError) for a missing or unreadable log, or one without attitude."""
     if gimbal not in GIMBAL_CHOICES:
         raise ValueError(f"gimbal must be one of {', '.join(GIMBAL_CHOICES)}, got {gimbal!r}")
     fmt = format_of(path, format)
