@@ -343,7 +343,8 @@ def dataflash_variant(f: Flight, variant: str) -> bytes:
     """A DataFlash log of `f` as an earlier ArduPilot writes it. variant: 'ekf2' (ATT, NKF1
     without C, POS, no XKF1: ArduPilot 3.5–3.7), 'ekf2c' (NKF1 with C, two cores, ArduPilot 4.0),
     'ekf1' (TimeMS, ATT and EKF1 only: ArduCopter 3.2), 'ahr2' (AHR2 for the attitude, POS and
-    GPS for the position: no EKF at all), 'gps' (ATT and GPS only, with an ORGN). Positions in the
+    GPS for the position: no EKF at all), 'gps' (ATT and GPS only, with an ORGN), 'pos' (ATT, POS
+    and ORGN: an EKF position logged only as latitude/longitude). Positions in the
     EKF messages are f's; POS/GPS carry f's position converted to latitude/longitude about
     ORIGIN by pymap3d (what the reader converts back)."""
     import pymap3d
@@ -359,7 +360,7 @@ def dataflash_variant(f: Flight, variant: str) -> bytes:
     yaw = [centi(math.degrees(x) % 360.0) % 36000 for x in f.euler[:, 2]]
     lat, lon, alt = pymap3d.ned2geodetic(f.position[:, 0], f.position[:, 1], f.position[:, 2], *ORIGIN)
     keys = {"ekf2": ["NKF1_35"], "ekf2c": ["NKF1"], "ekf1": ["ATT_MS", "EKF1"], "ahr2": ["AHR2", "GPS"],
-            "gps": ["GPS", "ORGN"]}[variant]
+            "gps": ["GPS", "ORGN"], "pos": ["ORGN"]}[variant]
     for k in keys:
         fmt(k)
     if "ORGN" in keys:
@@ -386,7 +387,7 @@ def dataflash_variant(f: Flight, variant: str) -> bytes:
         if variant in ("ahr2", "gps") and i % 10 == 0:  # a 10 Hz GPS with a 3D fix (Status 3)
             w.write("GPS", ts, 0, 3, 0, 0, 12, 80, int(round(lat[i] * 1e7)), int(round(lon[i] * 1e7)),
                     int(round(alt[i] * 100)), 0.0, 0.0, 0.0, 0.0, 1)
-        if variant in ("ekf2", "ekf2c"):
+        if variant in ("ekf2", "ekf2c", "pos"):
             w.write("POS", ts, int(round(lat[i] * 1e7)), int(round(lon[i] * 1e7)), float(alt[i]), 0.0, 0.0)
     return w.bytes()
 

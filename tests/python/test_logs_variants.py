@@ -204,7 +204,7 @@ def _df_time(m):
 
 @pytest.mark.parametrize("variant, att, pos", [
     ("ekf2", "ATT", "NKF1"), ("ekf2c", "ATT", "NKF1"), ("ekf1", "ATT", "EKF1"), ("ahr2", "AHR2", "GPS"),
-    ("gps", "ATT", "GPS")])
+    ("gps", "ATT", "GPS"), ("pos", "ATT", "POS")])
 def test_ardupilot_variants_read_as_dfreader_reads_them(tmp_path, moving, variant, att, pos, capfd):
     f = lw.flight(moving)
     path = _write(tmp_path, f"{variant}.bin", lw.dataflash_variant(f, variant))
@@ -217,10 +217,10 @@ def test_ardupilot_variants_read_as_dfreader_reads_them(tmp_path, moving, varian
     assert np.array_equal(tel.t, t)
     assert np.allclose(C.dcm_from_quat(tel.quaternion), C.dcm_from_quat(q), atol=1e-12)
     ps = _dfreader(path, pos)
-    if pos == "GPS":
-        ps = [m for m in ps if m["Status"] >= 3]
+    if pos in ("GPS", "POS"):
+        ps = [m for m in ps if m.get("Status", 3) >= 3]
         tp = np.array([_df_time(m) for m in ps])
-        if variant == "gps":
+        if variant in ("gps", "pos"):
             o = _dfreader(path, "ORGN")[0]
             origin = (o["Lat"], o["Lng"], o["Alt"])
         else:
@@ -239,7 +239,7 @@ def test_ardupilot_variants_read_as_dfreader_reads_them(tmp_path, moving, varian
         assert np.max(np.abs(tel.position_ned - f.position)) < 1e-5  # the flight's own positions, float32
     else:  # a 10 Hz GPS, degrees to 1e-7 and cm: the flight's positions to ~2 cm where it fixed,
         # about ORGN (the flight's origin) or, without one, the first fix
-        want = f.position[np.isin(f.t_us / 1e6, tp)] - (0 if variant == "gps" else f.position[0])
+        want = f.position[np.isin(f.t_us / 1e6, tp)] - (0 if variant in ("gps", "pos") else f.position[0])
         assert np.max(np.abs(tel.position_ned[i] - want)) < 0.03
     capfd.readouterr()
 
