@@ -709,7 +709,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     n = src.announced
     latency = args.latency
     # Frame k is stamped times.stamp(k) (t0 + k / fps, or its trigger); its capture time is that minus the latency.
-    times = _logs_cli.frame_times(args, log, n, args.fps if args.fps else src.fps)
+    times = _logs_cli.frame_times(args, log, n, args.fps if args.fps else src.fps, exact=src.src.is_folder)
     fps = times.fps
     for note in cal_notes:
         _warn(note)

@@ -114,10 +114,13 @@ class FrameTimes:
     untimed: int    #: frames 0..untimed-1 precede the first logged trigger: no capture time
 
 
-def frame_times(args: argparse.Namespace, tel: Telemetry, n: int, fps: Optional[float]) -> FrameTimes:
+def frame_times(args: argparse.Namespace, tel: Telemetry, n: int, fps: Optional[float],
+                exact: bool = True) -> FrameTimes:
     """--frame-times fps or trigger for a video of n frames (0: unknown) at `fps` (None: unknown).
     LogError for what cannot work (no overlap with the telemetry, fewer triggers than frames);
-    a warning line for what leaves some frames without telemetry."""
+    a warning line for what leaves some frames without telemetry. exact False: n is what a
+    video's header announces, which can be more than the file holds: fewer triggers than that is
+    a warning, and an error only at a frame that has none."""
     latency = args.latency
     if args.frame_times == "fps":
         if not (fps and fps > 0):
@@ -141,9 +144,14 @@ def frame_times(args: argparse.Namespace, tel: Telemetry, n: int, fps: Optional[
     if first >= len(trig):
         raise LogError(f"--first-trigger {first}: the log has {len(trig)} trigger(s)")
     have = len(trig) - first
-    if n > have:
+    if n > have and exact:
         raise LogError(f"{n} frames but {have} trigger(s) from --first-trigger {first} on ({len(trig)} in {name}): "
                        "check --first-trigger, or use --frame-times fps")
+    if n > have:
+        _warn(f"the video's header announces {n} frames, {name} has {have} trigger(s) from --first-trigger {first} on: "
+              "fine if the video holds no more (headers can overstate it), else the run stops at the first frame "
+              "without one")
+        n = have
     if n and n < have:
         _warn(f"{have - n} trigger(s) after the last frame are not used (frame k is trigger k + {first})")
     dt = float(np.median(np.diff(trig))) if len(trig) > 1 else 1.0 / (fps or 1.0)

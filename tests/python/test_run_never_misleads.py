@@ -346,3 +346,34 @@ def test_a_run_on_a_real_px4_log_without_gps_gives_h_on_every_frame(flight, tmp_
     assert np.all(np.isfinite(_col(rows, "altitude"))) and np.all(np.isfinite(_col(rows, "rel_north")))
     assert np.all(np.isnan(_col(rows, "north")))
     assert "xy_valid/z_valid false in 95 of 95 samples" in said
+
+
+def test_a_header_that_overstates_the_frames_does_not_refuse_a_trigger_run(flight, tmp_path, capfd):
+    """A cut MJPEG file whose header still announces all 12 frames, with exactly as many capture
+    messages left (from --first-trigger on) as it really holds: the run goes through, says the
+    header overstates, and gives every frame its trigger's time."""
+    s = flight["sim"]
+    path = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), flight["sc"].timing.fps, (640, 480), False)
+    if not w.isOpened():
+        pytest.skip("cv2 cannot write MJPG here")
+    for fr in s:
+        w.write(fr.image)
+    w.release()
+    data = path.read_bytes()
+    path.write_bytes(data[:len(data) * 6 // 10])
+    src = relalt.FrameSource(str(path))
+    announced, held = src.count, 0
+    while src.read() is not None:
+        held += 1
+    assert held < announced == len(s)
+    first = len(s) - held  # the triggers left from there on: exactly the frames the file holds
+    rc = cli.main(_argv(flight, tmp_path / "out", video=str(path), fps=None, t0=None, frame_times="trigger",
+                        first_trigger=str(first)))
+    _, err = capfd.readouterr()
+    assert rc == 0, err
+    assert f"announces {announced} frames" in err
+    rows = _rows(tmp_path / "out")
+    tel = relalt.logs.read(str(flight["dir"] / "valid.ulg"))
+    assert len(rows) == held
+    assert np.allclose(_col(rows, "time"), tel.triggers[first:first + held], rtol=0, atol=1e-6)
