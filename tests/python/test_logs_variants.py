@@ -180,6 +180,30 @@ def test_ulog_no_local_position_topic_still_gives_attitude(tmp_path, moving):
     assert "no vehicle_local_position topic" in tel.position_note
 
 
+def test_ulog_px4_1_14_sensor_gps_altitude_in_metres(tmp_path, moving):
+    """PX4 1.14+: no vehicle_global_position, the GPS as sensor_gps with altitude_msl_m [m]
+    (before: vehicle_gps_position.alt [mm]); only 3D fixes (fix_type >= 3) count."""
+    f = lw.as_float32(lw.flight(moving))
+    w = lw.ULogWriter(start_us=int(f.t_us[0]) - 1000)
+    w.topic("sensor_gps", [("uint64_t", "timestamp"), ("uint64_t", "timestamp_sample"), ("double", "altitude_msl_m"),
+                           ("uint8_t", "fix_type")])
+    for i in range(len(f.t_us)):
+        ts = int(f.t_us[i])
+        w.write("vehicle_attitude", ts, ts, f.quaternion[i], [0.0] * 4, 0)
+        w.write("vehicle_local_position", ts, ts, *f.position[i], 37.0, True, True)
+        if i % 10 == 0:
+            w.write("sensor_gps", ts, ts, 480.0 + i * 0.01, 3 if i >= 50 else 2)
+    path = _write(tmp_path, "gps.ulg", w.bytes())
+    tel = relalt.logs.read(path)
+    d = pyulog.ULog(path, ["sensor_gps"]).get_dataset("sensor_gps").data
+    fix = d["fix_type"] >= 3
+    assert any(n.startswith("altitude: sensor_gps.altitude_msl_m (3D fixes)") for n in tel.notes)
+    at = np.isin(tel.t, d["timestamp_sample"][fix] / 1e6)
+    assert at.sum() == fix.sum()
+    assert np.allclose(tel.altitude[at], d["altitude_msl_m"][fix], rtol=0, atol=1e-9)
+    assert np.all(np.isnan(tel.altitude[tel.t < d["timestamp_sample"][fix][0] / 1e6]))  # no 3D fix yet
+
+
 # ---- ArduPilot variants ---------------------------------------------------------------------------
 
 def _dfreader(path, kind):
