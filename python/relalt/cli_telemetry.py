@@ -17,7 +17,7 @@ import csv
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -71,9 +71,16 @@ def load(path: str, args: argparse.Namespace, read_csv: Callable[..., Dict[str, 
     fmt = logs.format_of(path, args.telemetry_format)
     if fmt == "csv":
         c = read_csv(path, mount=mount)
-        return Telemetry(t=c["t"], quaternion=c["quaternion"], azimuth=c["azimuth"], elevation=c["elevation"],
-                         position_ned=np.stack([c["north"], c["east"], c["down"]], axis=1),
-                         altitude=c.get("altitude"), source=path, format="csv")
+        tel = Telemetry(t=c["t"], quaternion=c["quaternion"], azimuth=c["azimuth"], elevation=c["elevation"],
+                        position_ned=np.stack([c["north"], c["east"], c["down"]], axis=1),
+                        altitude=c.get("altitude"), source=path, format="csv")
+        ok = tel.position_valid
+        if not ok.all():
+            tel.position_note = (f"no position: {os.path.basename(path)} has no north, east, down"
+                                 if not ok.any() else
+                                 f"position in {int(ok.sum())} of {len(ok)} rows of {os.path.basename(path)}")
+            tel.notes.append(tel.position_note)
+        return tel
     try:
         return logs.read(path, fmt, args.gimbal, mount)
     except ImportError as e:
@@ -107,10 +114,13 @@ class FrameTimes:
     untimed: int    #: frames 0..untimed-1 precede the first logged trigger: no capture time
 
 
-def frame_times(args: argparse.Namespace, tel: Telemetry, n: int, fps: Optional[float]) -> FrameTimes:
+def frame_times(args: argparse.Namespace, tel: Telemetry, n: int, fps: Optional[float],
+                exact: bool = True) -> FrameTimes:
     """--frame-times fps or trigger for a video of n frames (0: unknown) at `fps` (None: unknown).
     LogError for what cannot work (no overlap with the telemetry, fewer triggers than frames);
-    a warning line for what leaves some frames without telemetry."""
+    a warning line for what leaves some frames without telemetry. exact False: n is what a
+    video's header announces, which can be more than the file holds: fewer triggers than that is
+    a warning, and an error only at a frame that has none."""
     latency = args.latency
     if args.frame_times == "fps":
         if not (fps and fps > 0):
@@ -134,9 +144,14 @@ def frame_times(args: argparse.Namespace, tel: Telemetry, n: int, fps: Optional[
     if first >= len(trig):
         raise LogError(f"--first-trigger {first}: the log has {len(trig)} trigger(s)")
     have = len(trig) - first
-    if n > have:
+    if n > have and exact:
         raise LogError(f"{n} frames but {have} trigger(s) from --first-trigger {first} on ({len(trig)} in {name}): "
                        "check --first-trigger, or use --frame-times fps")
+    if n > have:
+        _warn(f"the video's header announces {n} frames, {name} has {have} trigger(s) from --first-trigger {first} on: "
+              "fine if the video holds no more (headers can overstate it), else the run stops at the first frame "
+              "without one")
+        n = have
     if n and n < have:
         _warn(f"{have - n} trigger(s) after the last frame are not used (frame k is trigger k + {first})")
     dt = float(np.median(np.diff(trig))) if len(trig) > 1 else 1.0 / (fps or 1.0)
@@ -179,7 +194,10 @@ def add_parser(sub: Any) -> None:
     t = sub.add_parser("telemetry", help="export a flight log's telemetry to the CSV `relalt run` reads (and plot it)",
                        description=__doc__, epilog=LOG_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("log", help="flight log: .ulg, .bin, .tlog (or a telemetry .csv)")
-    t.add_argument("-o", "--out", required=True, help="telemetry CSV to write")
+    t.add_argument("-o", "--out", help="telemetry CSV to write (required unless --info)")
+    t.add_argument("--info", action="store_true",
+                   help="say what the log holds (topics/messages, rates, time spans) and what relalt would use from "
+                        "it, with the position's validity over time; writes nothing")
     t.add_argument("--euler", action="store_true", help="attitude as roll, pitch, yaw [rad] instead of qw, qx, qy, qz")
     t.add_argument("--triggers", metavar="CSV", help="also write the camera's capture times: index, t [s]")
     t.add_argument("--plot", nargs="?", const="", metavar="PNG",
@@ -190,6 +208,10 @@ def add_parser(sub: Any) -> None:
 def cmd_telemetry(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np.ndarray]]) -> int:
     if not os.path.isfile(args.log):
         raise LogError(f"telemetry file not found: {args.log}")
+    if args.info:
+        return _info(args, read_csv)
+    if not args.out:
+        raise LogError("relalt telemetry: give -o CSV (or --info to only look at the log)")
     tel = load(args.log, args, read_csv)
     out_dir = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_dir):
@@ -208,6 +230,26 @@ def cmd_telemetry(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np
         print(f"  {note}")
     warn_gaps(tel)
     print(f"  -> {', '.join(written)}")
+    return 0
+
+
+def _info(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np.ndarray]]) -> int:
+    """--info: the log's contents, then what relalt would use (or the one line why it cannot)."""
+    from .logs import info
+    fmt = logs.format_of(args.log, args.telemetry_format)
+    if fmt != "csv":
+        try:
+            lines, _ = info.describe(args.log, fmt)
+        except ImportError as e:
+            raise LogError(str(e)) from None
+        print("\n".join(lines))
+    try:
+        tel = load(args.log, args, read_csv)
+    except (LogError, ValueError) as e:
+        print(f"relalt would refuse it: {str(e).splitlines()[0]}")
+        return 2
+    print(f"{describe(tel)}")
+    print("\n".join(info.usage_lines(tel)))
     return 0
 
 
@@ -238,7 +280,7 @@ def plot(tel: Telemetry, path: str) -> bool:
     axes[0].set_ylabel("attitude [deg]")
     for i, name in enumerate(("north", "east", "down")):
         axes[1].plot(t, tel.position_ned[:, i], lw=1, label=name)
-    if tel.altitude is not None:
+    if tel.altitude is not None and np.isfinite(tel.altitude).any():
         axes[1].plot(t, tel.altitude - np.nanmedian(tel.altitude), lw=1, ls="--",
                      label=f"altitude − {np.nanmedian(tel.altitude):.1f} m")
     axes[1].set_ylabel("position NED [m]")
