@@ -86,9 +86,13 @@ void trace(const TelemetryBuffer& buf) {
   std::fprintf(stderr, "  [size %zu, %.9g .. %.9g]\n", buf.size(), buf.oldest_time(), buf.newest_time());
 }
 
+/// A position all NaN is an unknown one (no fix: telemetry.hpp); any other NaN or an infinity is bad.
+bool unknown_position(const Vec3& p) { return p.array().isNaN().all(); }
+
 bool finite_sample(const TelemetrySample& s) {
   return std::isfinite(s.t) && s.q_vb.coeffs().allFinite() && std::isfinite(s.azimuth) &&
-         std::isfinite(s.elevation) && s.p_ned.allFinite() && !std::isinf(s.altitude);
+         std::isfinite(s.elevation) && (s.p_ned.allFinite() || unknown_position(s.p_ned)) &&
+         !std::isinf(s.altitude);
 }
 
 bool same_sample(const TelemetrySample& a, const TelemetrySample& b) {
@@ -190,9 +194,14 @@ void check_query(const TelemetryState& r, double t, const std::vector<TelemetryS
         const double ab = std::abs(a.q_vb.dot(b.q_vb));
         FUZZ_CHECK(std::abs(r.q_vb.dot(a.q_vb)) >= ab - 1e-9);
         FUZZ_CHECK(std::abs(r.q_vb.dot(b.q_vb)) >= ab - 1e-9);
-        FUZZ_CHECK(std::isfinite(r.azimuth) && std::isfinite(r.elevation) && r.p_ned.allFinite());
+        FUZZ_CHECK(std::isfinite(r.azimuth) && std::isfinite(r.elevation));
         FUZZ_CHECK(between(r.elevation, a.elevation, b.elevation));
-        for (int k = 0; k < 3; ++k) FUZZ_CHECK(between(r.p_ned[k], a.p_ned[k], b.p_ned[k]));
+        if (unknown_position(a.p_ned) || unknown_position(b.p_ned)) {
+          FUZZ_CHECK(unknown_position(r.p_ned));  // unknown at either end: unknown between
+        } else {
+          FUZZ_CHECK(r.p_ned.allFinite());
+          for (int k = 0; k < 3; ++k) FUZZ_CHECK(between(r.p_ned[k], a.p_ned[k], b.p_ned[k]));
+        }
         if (std::isnan(a.altitude) || std::isnan(b.altitude)) {
           FUZZ_CHECK(std::isnan(r.altitude));
         } else {
