@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -39,6 +40,12 @@ std::vector<std::string> backend_names(const std::vector<cv::VideoCaptureAPIs>& 
 std::string cannot_open_video(const std::string& path) {
   using cv::videoio_registry::hasBackend;
   if (hasBackend(cv::CAP_FFMPEG) || hasBackend(cv::CAP_GSTREAMER)) return "cannot open video " + path;
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext == ".avi")  // the one container this build reads: the file itself is the problem
+    return "cannot open video " + path + ": OpenCV's own MJPEG reader (this relalt build has no ffmpeg) cannot "
+           "read it: cut short or damaged (no AVI index), or not MJPEG inside; re-encode it, e.g. `ffmpeg -i " +
+           path + " -c:v mjpeg -q:v 2 video.avi`, or use a folder of PNGs";
   return "cannot open video " + path + ": this relalt build reads only MJPEG .avi videos and image folders "
          "(no ffmpeg); convert it, e.g. `ffmpeg -i " + path + " -c:v mjpeg -q:v 2 video.avi` or to a folder of PNGs";
 }

@@ -83,6 +83,22 @@ def _rows(out):
         return list(csv.DictReader(f))
 
 
+def _cut_avi_unreadable_here(path, flight, tmp_path, capfd):
+    """True (after checking what the user gets) where this build's OpenCV has no ffmpeg (the
+    wheel): its own MJPEG reader needs the AVI's index, which a file cut short has lost, so the
+    run must stop before its first frame with one line naming the file, and write nothing."""
+    if "FFMPEG" in relalt._core.opencv_info()["video_readers"]:
+        return False
+    rc = cli.main(_argv(flight, tmp_path / "out", video=str(path), fps=None))
+    _, err = capfd.readouterr()
+    assert rc != 0 and err.strip().count("\n") == 0, err
+    assert str(path) in err and "cut short or damaged" in err, err
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(ValueError, match="cut short or damaged"):
+        relalt.FrameSource(str(path))
+    return True
+
+
 def _col(rows, name):
     return np.array([float(r[name]) if r[name] else np.nan for r in rows])
 
@@ -259,6 +275,8 @@ def test_a_video_that_ends_early_is_said(flight, tmp_path, capfd):
     w.release()
     data = path.read_bytes()
     path.write_bytes(data[:len(data) * 6 // 10])
+    if _cut_avi_unreadable_here(path, flight, tmp_path, capfd):
+        return
     announced = relalt.FrameSource(str(path)).count
     rc = cli.main(_argv(flight, tmp_path / "out", video=str(path), fps=None))
     _, err = capfd.readouterr()
@@ -362,6 +380,8 @@ def test_a_header_that_overstates_the_frames_does_not_refuse_a_trigger_run(fligh
     w.release()
     data = path.read_bytes()
     path.write_bytes(data[:len(data) * 6 // 10])
+    if _cut_avi_unreadable_here(path, flight, tmp_path, capfd):
+        return
     src = relalt.FrameSource(str(path))
     announced, held = src.count, 0
     while src.read() is not None:
