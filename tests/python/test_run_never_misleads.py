@@ -83,6 +83,21 @@ def _rows(out):
         return list(csv.DictReader(f))
 
 
+def _cut_mjpeg_avi(flight, tmp_path):
+    """The flight's frames as an MJPEG AVI written by cv2, cut at 60 % of its bytes (as a power-off
+    leaves it: its header still announces every frame)."""
+    path = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), flight["sc"].timing.fps, (640, 480), False)
+    if not w.isOpened():
+        pytest.skip("cv2 cannot write MJPG here")
+    for fr in flight["sim"]:
+        w.write(fr.image)
+    w.release()
+    data = path.read_bytes()
+    path.write_bytes(data[:len(data) * 6 // 10])
+    return path
+
+
 def _cut_avi_unreadable_here(path, flight, tmp_path, capfd):
     """True (after checking what the user gets) where this build's OpenCV has no ffmpeg (the
     wheel): its own MJPEG reader needs the AVI's index, which a file cut short has lost, so the
@@ -266,15 +281,7 @@ def test_points_numbered_from_1_without_python_hints(flight, tmp_path, capsys):
 
 def test_a_video_that_ends_early_is_said(flight, tmp_path, capfd):
     s = flight["sim"]
-    path = tmp_path / "v.avi"
-    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), flight["sc"].timing.fps, (640, 480), False)
-    if not w.isOpened():
-        pytest.skip("cv2 cannot write MJPG here")
-    for fr in s:
-        w.write(fr.image)
-    w.release()
-    data = path.read_bytes()
-    path.write_bytes(data[:len(data) * 6 // 10])
+    path = _cut_mjpeg_avi(flight, tmp_path)
     if _cut_avi_unreadable_here(path, flight, tmp_path, capfd):
         return
     announced = relalt.FrameSource(str(path)).count
@@ -371,15 +378,7 @@ def test_a_header_that_overstates_the_frames_does_not_refuse_a_trigger_run(fligh
     messages left (from --first-trigger on) as it really holds: the run goes through, says the
     header overstates, and gives every frame its trigger's time."""
     s = flight["sim"]
-    path = tmp_path / "v.avi"
-    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), flight["sc"].timing.fps, (640, 480), False)
-    if not w.isOpened():
-        pytest.skip("cv2 cannot write MJPG here")
-    for fr in s:
-        w.write(fr.image)
-    w.release()
-    data = path.read_bytes()
-    path.write_bytes(data[:len(data) * 6 // 10])
+    path = _cut_mjpeg_avi(flight, tmp_path)
     if _cut_avi_unreadable_here(path, flight, tmp_path, capfd):
         return
     src = relalt.FrameSource(str(path))
