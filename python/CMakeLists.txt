@@ -29,6 +29,15 @@ target_link_libraries(relalt_core_objects PRIVATE pybind11::module relalt::relal
 # As pybind11_add_module compiles its own sources: hidden visibility, position-independent.
 set_target_properties(relalt_core_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
                       POSITION_INDEPENDENT_CODE ON)
+# Compiled as two unity sources: each binding file includes pybind11 and the header-only
+# estimator, whose Eigen instantiations cost GCC more than the file's own code (~10-20 s each);
+# merged, they are paid once per batch (a cold build of the bindings: ~2.5x less CPU). bind_sim
+# brings relalt::sim's names into scope, so it stays on its own.
+option(RELALT_UNITY_BINDINGS "Compile the Python bindings as unity sources (faster cold builds)" ON)
+if(RELALT_UNITY_BINDINGS)
+  set_target_properties(relalt_core_objects PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
+  set_source_files_properties(src/bind_sim.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
 
 # A module from those objects and linkage.cpp (which says how OpenCV is linked: opencv_info()).
 # NO_EXTRAS: no link-time optimization, which would compile every object again at each module's

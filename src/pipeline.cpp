@@ -39,6 +39,7 @@ const char* PipelineOptions::describe_invalid() const noexcept {
   if (t[0] != '\0') return t;
   if (!telemetry.valid()) return "telemetry: latency must be finite and max_gap > 0";
   if (telemetry_capacity < 2) return "telemetry_capacity must be >= 2";
+  if (!finite_nonneg(relative_accel_psd)) return "relative_accel_psd must be finite and >= 0";
   if (!filter.valid()) return "filter: options out of range (see FilterOptions::valid)";
   if (!(finite_nonneg(noise.pixel) && finite_nonneg(noise.attitude) && finite_nonneg(noise.gimbal) &&
         finite_nonneg(noise.length) && finite_nonneg(noise.position) && finite_nonneg(noise.altitude)))
@@ -53,13 +54,24 @@ const char* PipelineOptions::describe_invalid() const noexcept {
   return "";
 }
 
+namespace {
+
+FilterOptions relative_filter_options(const PipelineOptions& o) noexcept {
+  FilterOptions f = o.filter;
+  f.accel_psd = o.relative_accel_psd;
+  return f;
+}
+
+}  // namespace
+
 Pipeline::Pipeline(const Intrinsics& intrinsics, double length, const PipelineOptions& options)
     : K_(intrinsics),
       length_(length),
       opt_(options),
       tracker_(options.tracker),
       tel_(options.telemetry_capacity < 2 ? 2 : options.telemetry_capacity, options.telemetry),
-      filter_(options.filter) {
+      filter_(options.filter),
+      relative_filter_(relative_filter_options(options)) {
   if (!K_.valid()) throw std::invalid_argument("intrinsics: fx, fy must be > 0 and every value finite");
   if (!(std::isfinite(length) && length > 0.0)) throw std::invalid_argument("length must be > 0");
   const char* bad = opt_.describe_invalid();
@@ -94,10 +106,26 @@ void Pipeline::set_detector(PointDetector detector) { detector_ = std::move(dete
 
 Status Pipeline::add_telemetry(const TelemetrySample& sample) noexcept { return tel_.push(sample); }
 
+void Pipeline::reset_filters() noexcept {
+  filter_.reset();
+  relative_filter_.reset();
+}
+
+// With a position, the target's own track; without, the estimate was made about the UAV at the
+// origin, so a second filter tracks the target relative to the UAV (its velocity is the relative
+// one). Two filters, because a track that mixed both frames would jump when the fix comes or goes.
+void Pipeline::feed_filter(PipelineResult& r, const Vec3& centroid_ned, const Mat3& centroid_cov,
+                           bool have_pos) noexcept {
+  if (have_pos)
+    r.filter_update = filter_.update(r.capture_time, centroid_ned, centroid_cov);
+  else
+    relative_filter_.update(r.capture_time, centroid_ned, centroid_cov);
+}
+
 void Pipeline::reset() noexcept {
   tracker_.reset();
   for (auto& t : shape_trackers_) t.reset();
-  filter_.reset();
+  reset_filters();
   started_ = false;
 }
 
@@ -152,7 +180,7 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
       r.centroid_ned = e.centroid_ned;
       r.centroid_cov = e.centroid_cov;
       r.relative_ned = e.centroid_ned - r.camera_ned;
-      if (have_pos) r.filter_update = filter_.update(r.capture_time, e);
+      feed_filter(r, e.centroid_ned, e.centroid_cov, have_pos);
       if (std::isfinite(r.telemetry.altitude)) {
         r.ground_raw = ground_elevation(r.telemetry.altitude, e.altitude);
         filter_.update_ground(r.capture_time, r.telemetry.altitude, opt_.noise.altitude, e);
@@ -164,6 +192,7 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
     // No measurement this frame: propagate (invalidates on timeout).
     if (filter_.time() <= r.capture_time) filter_.predict(r.capture_time);
   }
+  if (relative_filter_.valid() && relative_filter_.time() < r.capture_time) relative_filter_.predict(r.capture_time);
   // Status.
   if (!measured) {
     r.status = r.track_status == TrackStatus::ok ? PipelineStatus::point_lost : PipelineStatus::track_failed;
@@ -193,6 +222,10 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
     r.position_cov = filter_.position_cov();
     r.velocity_cov = filter_.velocity_cov();
   }
+  if (have_tel && !have_pos && relative_filter_.valid()) {
+    r.relative_velocity_ned = relative_filter_.velocity();
+    r.relative_velocity_cov = relative_filter_.velocity_cov();
+  }
   if (filter_.ground_valid()) {
     r.ground_elevation = filter_.ground_elevation();
     r.ground_sigma = std::sqrt(filter_.ground_variance());
@@ -210,7 +243,7 @@ PipelineResult Pipeline::start(double t, const cv::Mat& frame, const cv::Point2d
     r.status = PipelineStatus::bad_input;
     return r;
   }
-  filter_.reset();
+  reset_filters();
   started_ = false;
   last_t_ = -std::numeric_limits<double>::infinity();
   const TrackResult tr = tracker_.init(frame, p1, p2);
@@ -322,7 +355,7 @@ void Pipeline::shape_estimate(PipelineResult& r, const NoiseModel& noise, bool h
   r.centroid_ned = e.centroid_ned;
   r.centroid_cov = e.centroid_cov;
   r.relative_ned = e.centroid_ned - r.camera_ned;
-  if (have_pos) r.filter_update = filter_.update(r.capture_time, e.centroid_ned, e.centroid_cov);
+  feed_filter(r, e.centroid_ned, e.centroid_cov, have_pos);
   if (std::isfinite(r.telemetry.altitude)) {
     r.ground_raw = ground_elevation(r.telemetry.altitude, e.altitude);
     const double s = opt_.noise.altitude;
@@ -425,7 +458,7 @@ PipelineResult Pipeline::start(double t, const cv::Mat& frame, const Vec2* seeds
       r.status = PipelineStatus::bad_input;
       return r;
     }
-  filter_.reset();
+  reset_filters();
   started_ = false;
   last_t_ = -std::numeric_limits<double>::infinity();
   if (init_trackers(frame, seeds, r) != Status::ok) {
@@ -447,7 +480,7 @@ PipelineResult Pipeline::start_detect(double t, const cv::Mat& frame) noexcept {
     return r;
   }
   r.n_points = shape_.n_points;
-  filter_.reset();
+  reset_filters();
   started_ = false;
   last_t_ = -std::numeric_limits<double>::infinity();
   if (!detect(frame, r)) {

@@ -88,6 +88,9 @@ struct PipelineOptions {
   TelemetryOptions telemetry{};    ///< latency: frame stamp − capture time [s]; max_gap
   std::size_t telemetry_capacity = 2048;  ///< samples kept (ring buffer)
   FilterOptions filter{};
+  /// q of the filter of the target relative to the UAV (telemetry without a position) [m²/s³]:
+  /// the UAV's own manoeuvres are in that motion, so it is far above a ground target's q.
+  double relative_accel_psd = 2.0;
   PipelineNoise noise{};
   Mount mount = Mount::opencv;     ///< camera mount on the gimbal (frames.hpp)
   Vec3 lever_body = Vec3::Zero();  ///< r_b: gimbal pivot from the telemetry position, body axes [m]
@@ -143,6 +146,12 @@ struct PipelineResult {
   Mat3 velocity_cov = Mat3::Constant(nan);
   double ground_elevation = nan;   ///< filtered ground elevation [m, up] (NaN while unknown)
   double ground_sigma = nan;       ///< its σ [m]
+  /// Without a position in the telemetry: the target's velocity relative to the UAV, NED axes
+  /// [m/s], and its covariance [m²/s²], from a second filter fed with the target relative to the
+  /// UAV (the frames' relative_ned). NaN on frames with a position (velocity_ned is then the
+  /// target's own).
+  Vec3 relative_velocity_ned = Vec3::Constant(nan);
+  Mat3 relative_velocity_cov = Mat3::Constant(nan);
 
   // Known shape (Pipeline made with a KnownShape; n_points = 2 and these unused otherwise)
   int n_points = 2;
@@ -215,6 +224,8 @@ class Pipeline {
   PipelineResult begin(double t) const noexcept;
   void estimate_stage(PipelineResult& r, bool measured) noexcept;
   void shape_estimate(PipelineResult& r, const NoiseModel& noise, bool have_pos) noexcept;
+  void feed_filter(PipelineResult& r, const Vec3& centroid_ned, const Mat3& centroid_cov, bool have_pos) noexcept;
+  void reset_filters() noexcept;
   Status init_trackers(const cv::Mat& frame, const Vec2* uv, PipelineResult& r) noexcept;
   bool track_shape(const cv::Mat& frame, PipelineResult& r) noexcept;
   bool detect(const cv::Mat& frame, PipelineResult& r) noexcept;
@@ -230,6 +241,7 @@ class Pipeline {
   bool redetect_ = false;
   TelemetryBuffer tel_;
   TargetFilter filter_;
+  TargetFilter relative_filter_;  ///< fed while the telemetry has no position (about the UAV)
   NoiseModel noise_base_;
   bool started_ = false;
   int frames_ = 0;

@@ -13,12 +13,6 @@ namespace {
 
 using RowMat23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
 
-Mount parse_mount(const std::string& mount) {
-  if (mount == "opencv") return Mount::opencv;
-  if (mount == "paper") return Mount::paper;
-  throw py::value_error("mount must be 'opencv' or 'paper', got '" + mount + "'");
-}
-
 Intrinsics make_intrinsics(py::handle fx, py::handle fy, py::handle cx, py::handle cy, py::handle dist) {
   Intrinsics K;
   K.fx = finite_scalar(fx, "fx");
@@ -133,7 +127,7 @@ void bind_estimator(py::module_& m) {
         py::array_t<double> out({a.shape(0), py::ssize_t(3)});
         auto o = out.mutable_unchecked<2>();
         for (py::ssize_t i = 0; i < a.shape(0); ++i) {
-          Vec3 b;
+          Vec3 b = Vec3::Zero();  // GCC cannot see that unproject writes it on success
           if (unproject(K, Vec2(a.at(i, 0), a.at(i, 1)), &b) != Status::ok)
             b.setConstant(std::numeric_limits<double>::quiet_NaN());
           for (int k = 0; k < 3; ++k) o(i, k) = b[k];

@@ -20,12 +20,6 @@ namespace relalt::bind {
 namespace {
 
 
-Mount parse_mount(const std::string& mount) {
-  if (mount == "opencv") return Mount::opencv;
-  if (mount == "paper") return Mount::paper;
-  throw py::value_error("mount must be 'opencv' or 'paper', got '" + mount + "'");
-}
-
 double nonneg(py::handle v, const char* name) {
   const double x = finite_scalar(v, name);
   if (x < 0) throw py::value_error(std::string(name) + " must be >= 0");
@@ -116,6 +110,10 @@ void bind_pipeline(py::module_& m) {
       .def_property_readonly("velocity_ned", [](const R& r) { return vec(r.velocity_ned); }, "filtered (3,) [m/s]")
       .def_property_readonly("position_cov", [](const R& r) { return mat(r.position_cov); })
       .def_property_readonly("velocity_cov", [](const R& r) { return mat(r.velocity_cov); })
+      .def_property_readonly("relative_velocity_ned", [](const R& r) { return vec(r.relative_velocity_ned); },
+                             "(3,) [m/s]: without a position in the telemetry, the target's velocity relative to "
+                             "the UAV, NED, from a second filter fed with relative_ned (NaN with a position)")
+      .def_property_readonly("relative_velocity_cov", [](const R& r) { return mat(r.relative_velocity_cov); })
       .def_readonly("ground_elevation", &R::ground_elevation, "filtered ground elevation [m, up]")
       .def_readonly("ground_sigma", &R::ground_sigma)
       .def_property_readonly("has_estimate", &R::has_estimate)
@@ -168,7 +166,7 @@ void bind_pipeline(py::module_& m) {
                        py::handle max_rejections, py::handle timeout, py::handle ground_psd, py::handle ground_gate,
                        const std::string& mount, py::handle lever_body, py::handle lever_gimbal,
                        py::handle plane_normal, py::handle shape, py::handle distances, py::handle scale_sigma,
-                       py::handle min_p_value, py::handle redetect_every) {
+                       py::handle min_p_value, py::handle redetect_every, py::handle relative_accel_psd) {
              PipelineOptions o;
              if (!tracker.is_none()) o.tracker = tracker.cast<TrackerOptions>();
              o.telemetry.latency = finite_scalar(latency, "latency");
@@ -184,6 +182,7 @@ void bind_pipeline(py::module_& m) {
              o.noise.position = nonneg(position_sigma, "position_sigma");
              o.noise.altitude = nonneg(altitude_sigma, "altitude_sigma");
              o.filter.accel_psd = nonneg(accel_psd, "accel_psd");
+             o.relative_accel_psd = nonneg(relative_accel_psd, "relative_accel_psd");
              o.filter.initial_velocity_sigma = finite_scalar(v0, "initial_velocity_sigma");
              o.filter.gate = finite_scalar(gate, "gate");
              o.filter.max_rejections = max_rejections.cast<int>();
@@ -227,7 +226,7 @@ void bind_pipeline(py::module_& m) {
            py::arg("lever_body") = py::make_tuple(0, 0, 0), py::arg("lever_gimbal") = py::make_tuple(0, 0, 0),
            py::arg("plane_normal") = py::make_tuple(0, 0, 1), py::arg("shape") = py::none(),
            py::arg("distances") = py::none(), py::arg("scale_sigma") = 0.0, py::arg("min_p_value") = 1e-3,
-           py::arg("redetect_every") = 30)
+           py::arg("redetect_every") = 30, py::arg("relative_accel_psd") = 2.0)
       .def("add_telemetry", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle euler,
                                py::handle az, py::handle el, py::handle position, py::handle altitude) {
         if (quaternion.is_none() == euler.is_none())

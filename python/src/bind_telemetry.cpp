@@ -8,12 +8,6 @@ namespace relalt::bind {
 
 namespace {
 
-Mount parse_mount(const std::string& mount) {
-  if (mount == "opencv") return Mount::opencv;
-  if (mount == "paper") return Mount::paper;
-  throw py::value_error("mount must be 'opencv' or 'paper', got '" + mount + "'");
-}
-
 Eigen::Vector4d wxyz(const Eigen::Quaterniond& q) { return Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()); }
 
 TelemetryOptions make_options(py::handle latency, py::handle max_gap) {

@@ -184,6 +184,12 @@ Vec2 vec2(py::handle obj, const char* name) { return fixed<2, 1>(obj, name); }
 Vec3 vec3(py::handle obj, const char* name) { return fixed<3, 1>(obj, name); }
 Mat3 mat3(py::handle obj, const char* name) { return fixed<3, 3>(obj, name); }
 
+Mount parse_mount(const std::string& mount) {
+  if (mount == "opencv") return Mount::opencv;
+  if (mount == "paper") return Mount::paper;
+  throw py::value_error("mount must be 'opencv' or 'paper', got '" + mount + "'");
+}
+
 Mat3 rotation(py::handle obj, const char* name, double tol) {
   const Mat3 R = mat3(obj, name);
   if (!is_rotation(R, tol)) {

@@ -53,6 +53,9 @@ double finite_scalar(py::handle obj, const char* name);
 Vec2 vec2(py::handle obj, const char* name);
 Vec3 vec3(py::handle obj, const char* name);
 Mat3 mat3(py::handle obj, const char* name);
+
+/// The mount named as in the Python API ('opencv' or 'paper').
+Mount parse_mount(const std::string& mount);
 /// A rotation matrix (orthonormal within tol, det +1), ValueError naming `name` otherwise.
 Mat3 rotation(py::handle obj, const char* name, double tol = 1e-6);
 

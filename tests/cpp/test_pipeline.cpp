@@ -107,7 +107,43 @@ TEST(Pipeline, WithoutPositionHAndTheRelativeTargetAreUnchanged) {
     EXPECT_TRUE(q.centroid_ned.array().isNaN().all() && q.camera_ned.array().isNaN().all()) << k;
     EXPECT_TRUE(q.points_ned.array().isNaN().all()) << k;
     EXPECT_FALSE(q.filter_valid) << k;
+    EXPECT_TRUE(r.relative_velocity_ned.array().isNaN().all()) << k;  // with a position: the target's own
   }
+}
+
+// Without a position, the target's velocity relative to the UAV comes from a second filter fed
+// with the relative positions: against the simulator's truth, d/dt of (target − UAV), where both
+// move (a car driving, the UAV following).
+TEST(Pipeline, WithoutPositionTheRelativeVelocityIsTheTruths) {
+  sim::Scenario sc = sim::scenario("uav", 120, 5);
+  sc.ground.tile = 512;
+  const sim::Simulator s(sc);
+  Pipeline p(sc.camera.intrinsics, sc.target.length, options_for(sc));
+  for (double t = s.telemetry_start(); t < s.stamp(s.size() - 1) + 0.1; t += 0.02) {
+    TelemetrySample e = to_sample(s.telemetry_exact(t));
+    e.p_ned = Vec3::Constant(std::nan(""));
+    ASSERT_EQ(p.add_telemetry(e), Status::ok);
+  }
+  int checked = 0;
+  double v_rel_max = 0.0;
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Truth tr = s.truth(k);
+    const PipelineResult r = p.process_points(s.stamp(k), tr.pixels.row(0).transpose(), tr.pixels.row(1).transpose());
+    ASSERT_EQ(r.status, PipelineStatus::ok) << k;
+    EXPECT_TRUE(r.velocity_ned.array().isNaN().all()) << k;  // no absolute track
+    if (k < s.size() / 2) continue;                          // converged after half the run
+    const double dt = 1e-3;
+    const Vec3 v_uav = (s.telemetry_exact(tr.time + dt).uav_ned - s.telemetry_exact(tr.time - dt).uav_ned) / (2 * dt);
+    const Vec3 v_rel = tr.velocity_ned - v_uav;
+    v_rel_max = std::max(v_rel_max, v_rel.norm());
+    ASSERT_TRUE(r.relative_velocity_ned.allFinite()) << k;
+    const double sigma = std::sqrt(r.relative_velocity_cov.trace());
+    EXPECT_LT((r.relative_velocity_ned - v_rel).norm(), std::max(3.0 * sigma, 0.05 * v_rel.norm() + 0.05))
+        << k << " truth " << v_rel.transpose() << " filter " << r.relative_velocity_ned.transpose();
+    ++checked;
+  }
+  EXPECT_EQ(checked, s.size() - s.size() / 2);
+  EXPECT_GT(v_rel_max, 0.5);  // the test means something only if the relative motion is not zero
 }
 
 // Clicks 2.2 px off the target's checker saddles, with corner refinement asked for (the paper's

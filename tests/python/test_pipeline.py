@@ -95,6 +95,34 @@ def test_tracks_simulated_moving_target():
     assert max(errs) < 0.02
 
 
+def test_pipeline_without_a_position_gives_the_velocity_relative_to_the_uav():
+    """Without a position, relative_velocity_ned is the target's velocity relative to the UAV:
+    against the simulator's truth, d/dt (target - UAV) with both moving (a car, the UAV following),
+    within 3 sigma of its own covariance once converged (the second half of the run)."""
+    sc = relalt.sim.scenario("uav", frames=120, seed=5)
+    s = relalt.sim.Simulator(sc)
+    tel = s.telemetry_table()
+    p = relalt.Pipeline(sc.camera.intrinsics, sc.target.length, latency=sc.timing.camera_latency,
+                        pixel_sigma=0.2, attitude_sigma=max(sc.noise.attitude, 1e-4))
+    p.add_telemetry_table(tel.stamp, tel.q_vb, tel.gimbal_azimuth, tel.gimbal_elevation, None, tel.camera_altitude)
+    errs, speeds = [], []
+    for k in range(len(s)):
+        tr = s.truth(k)
+        r = p.process_points(s.stamp(k), tr.pixels)
+        assert r.status == relalt.PipelineStatus.ok
+        assert np.all(np.isnan(r.velocity_ned))
+        if k < len(s) // 2:
+            continue
+        dt = 1e-3
+        v_uav = (s.truth_at(tr.time + dt).uav_ned - s.truth_at(tr.time - dt).uav_ned) / (2 * dt)
+        v_rel = tr.velocity_ned - v_uav
+        sigma = np.sqrt(np.trace(r.relative_velocity_cov))
+        errs.append(np.linalg.norm(r.relative_velocity_ned - v_rel) / max(3 * sigma, 0.05))
+        speeds.append(np.linalg.norm(v_rel))
+    assert max(errs) < 1.0, max(errs)
+    assert max(speeds) > 0.5  # relative motion to measure
+
+
 def test_start_raises_tracker_error_on_textureless_frame():
     sc = relalt.sim.scenario("paper-stationary", frames=2, seed=1)
     p = _pipe_for(sc)
@@ -126,6 +154,7 @@ def test_pipeline_without_a_position_gives_h_and_the_target_relative_to_the_came
         assert q.altitude_sigma == pytest.approx(r.altitude_sigma, rel=1e-12)
         np.testing.assert_allclose(q.relative_ned, r.centroid_ned - r.camera_ned, atol=1e-9)
         assert np.all(np.isnan(q.centroid_ned)) and np.all(np.isnan(q.camera_ned))
+    assert np.all(np.isnan(r.relative_velocity_ned))  # with a position: velocity_ned is the target's own
     bad = np.array(tel.uav_ned, dtype=float)
     bad[3, 1] = np.nan
     p = relalt.Pipeline(sc.camera.intrinsics, sc.target.length)
