@@ -10,7 +10,9 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 APT_BUILD=(build-essential cmake ninja-build ccache pkg-config curl ca-certificates)
-APT_DEMO=("${APT_BUILD[@]}" libeigen3-dev libopencv-dev libopencv-contrib-dev python3-venv python3-dev)
+APT_DEMO=("${APT_BUILD[@]}" libeigen3-dev libopencv-dev libopencv-contrib-dev)
+# Debian's venv and headers only for a Python without them (a pyenv or python.org build has both).
+APT_PYTHON=(python3-venv python3-dev)
 APT_QUICK=("${APT_DEMO[@]}" libgtest-dev libbenchmark-dev opencv-doc visp-images-data)
 APT_FULL=("${APT_QUICK[@]}" debootstrap clang libclang-rt-14-dev
           g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user-static
@@ -29,13 +31,22 @@ relalt_apt() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
+# True when PYTHON (default python3) can make a virtual environment with pip and has its C headers.
+relalt_python_complete() {
+  "${PYTHON:-python3}" -c 'import ensurepip, os, sysconfig, venv
+assert os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h"))' 2>/dev/null
+}
+
 relalt_setup() {
+  local pkgs=()
   case "$1" in
-    demo) relalt_apt "${APT_DEMO[@]}" ;;
-    quick) relalt_apt "${APT_QUICK[@]}" ;;
-    full) relalt_apt "${APT_FULL[@]}" ;;
+    demo) pkgs=("${APT_DEMO[@]}") ;;
+    quick) pkgs=("${APT_QUICK[@]}") ;;
+    full) pkgs=("${APT_FULL[@]}") ;;
     *) echo "relalt_setup: demo, quick or full, not '$1'" >&2; return 2 ;;
   esac
+  relalt_python_complete || pkgs+=("${APT_PYTHON[@]}")
+  relalt_apt "${pkgs[@]}"
   # A virtual environment keeps pip away from Debian's externally managed Python.
   local py="${PYTHON:-python3}"
   if [ ! -x "$ROOT/.venv/bin/python" ]; then
