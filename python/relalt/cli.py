@@ -723,18 +723,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     valid = log.position_valid
     relative_frame = not valid.all()  # cli_position: h on every frame, absolute where there is a position
 
-    def make_pipe() -> Any:
+    def make_pipe(relative: bool = False) -> Any:
+        # Made in the camera's frame, the filter follows the target relative to the UAV, whose own
+        # manoeuvres are in that motion: its q is --relative-accel-psd.
         pipe = _core.Pipeline(K, tracker=_core.TrackerOptions(refine=args.refine),
                               latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
                               pixel_sigma=args.pixel_sigma, attitude_sigma=args.attitude_sigma * DEG,
                               gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
-                              altitude_sigma=args.altitude_sigma, accel_psd=args.accel_psd,
+                              altitude_sigma=args.altitude_sigma,
+                              accel_psd=args.relative_accel_psd if relative else args.accel_psd,
+                              relative_accel_psd=args.relative_accel_psd,
                               telemetry_capacity=max(2, len(tel["t"])), **target)
         if marker is not None:
             pipe.set_marker(marker[0], marker[1])
         return pipe
 
-    pipe = make_pipe()
+    pipe = make_pipe(relative=relative_frame)
     ned = np.stack([tel["north"], tel["east"], tel["down"]], axis=1)
     pipe.add_telemetry_table(tel["t"], tel["quaternion"], tel["azimuth"], tel["elevation"],
                              np.zeros_like(ned) if relative_frame else ned, tel.get("altitude"))
@@ -940,6 +944,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m]")
     r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m]")
     r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³]")
+    r.add_argument("--relative-accel-psd", type=float, default=2.0,
+                   help="acceleration PSD of the filter of the target relative to the UAV, in a run without a "
+                        "position (it holds the UAV's own manoeuvres) [m²/s³]")
     r.add_argument("--no-plots", action="store_true", help="CSV only (no plots, no contact sheet)")
     r.add_argument("--scale-intrinsics", action="store_true",
                    help="the calibration was made at another image size of the same lens and field of view: scale it "
