@@ -26,6 +26,12 @@ constexpr int kRekeyAfterFailures = 3;
 // A frame whose energy (see Look) is below its key's / this factor in some direction counts as
 // blurrier than the key (Impl::track: its alignment failures keep the key).
 constexpr double kBlurMismatch = 1.25;
+// Re-acquisition gate near a measured partner (Impl::gate): px, plus this fraction of the two
+// points' offset per frame since the lost point was last confident.
+constexpr double kGateFloor = 3.0;
+constexpr double kGateRate = 0.02;
+// A re-acquired point's patch keeps at least this fraction of its seed's isotropy.
+constexpr double kIsotropyKept = 0.5;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -200,6 +206,13 @@ struct PointTrack {
   cv::Mat templ;                // template_size², CV_8U
   cv::Point2d templ_pt;         // the point inside the template (template pixel coordinates)
   cv::Mat search_grey, match;   // re-acquisition scratch
+  cv::Mat anchor;               // the template cut at init(), never refreshed ...
+  cv::Point2d anchor_pt;        // ... and the point inside it
+  // Last frame the point was tracked confidently (NCC ≥ template_update_quality): what a loss
+  // rolls back to, since the frames just before a loss may already have slid onto the occluder.
+  cv::Point2d good{kNaN, kNaN};
+  cv::Point2d good_vel{0, 0};
+  long good_frame = 0;
   Key key;
   detail::Blob blob;            // refine = blob: the blob re-centred on every frame
   int align_failures = 0;       // consecutive frames whose key alignment failed
@@ -217,6 +230,9 @@ struct Tracker::Impl {
   int S = 0;    // ROI core side
   int pad = 0;  // buffer margin = window side
   std::array<PointTrack, 2> pts;
+  // pts[1] − pts[0] at the last frame both were tracked confidently: where a lost point is
+  // looked for, relative to its measured partner (the two points are one rigid target).
+  cv::Point2d rel{kNaN, kNaN};
   TrackResult last;
   // LK scratch (one point per call)
   std::vector<cv::Point2f> p_in{1}, p_out{1};
@@ -479,16 +495,17 @@ struct Tracker::Impl {
     return true;
   }
 
-  /// NCC search for point p's template around `centre`. On success returns true and sets *x.
-  bool search(const cv::Mat& frame, PointTrack& p, const cv::Point2d& centre, cv::Point2d* x,
-              double* peak) {
+  /// NCC search for `templ` (the point at templ_pt in it) within ±gate px of `centre` (the
+  /// score map covers ±search_radius). On success returns true and sets *x.
+  bool search(const cv::Mat& frame, PointTrack& p, const cv::Mat& templ, const cv::Point2d& templ_pt,
+              const cv::Point2d& centre, double gate, cv::Point2d* x, double* peak) {
     *peak = kNaN;
     if (!finite(centre)) return false;
     const int n = opt.template_size;
     const int sr = static_cast<int>(std::ceil(opt.search_radius));
     // Template placements (top-left) whose point lands within ±sr of the centre.
-    const cv::Point c(static_cast<int>(std::lround(centre.x - p.templ_pt.x)),
-                      static_cast<int>(std::lround(centre.y - p.templ_pt.y)));
+    const cv::Point c(static_cast<int>(std::lround(centre.x - templ_pt.x)),
+                      static_cast<int>(std::lround(centre.y - templ_pt.y)));
     const cv::Rect want(c.x - sr, c.y - sr, 2 * sr + n, 2 * sr + n);
     const cv::Rect r = want & cv::Rect(0, 0, frame.cols, frame.rows);
     if (r.width < n || r.height < n) return false;
@@ -499,15 +516,21 @@ struct Tracker::Impl {
       cv::cvtColor(frame(r), p.search_grey, cv::COLOR_BGR2GRAY);
       src = p.search_grey;
     }
-    cv::matchTemplate(src, p.templ, p.match, cv::TM_CCOEFF_NORMED);
+    cv::matchTemplate(src, templ, p.match, cv::TM_CCOEFF_NORMED);
+    // The gate: placements whose point lies within ±gate of the centre.
+    const int g = static_cast<int>(std::ceil(gate));
+    const cv::Point cm(c.x - r.x, c.y - r.y);
+    const cv::Rect gated = cv::Rect(cm.x - g, cm.y - g, 2 * g + 1, 2 * g + 1) & cv::Rect(0, 0, p.match.cols, p.match.rows);
+    if (gated.width < 3 || gated.height < 3) return false;
     double best = 0;
     cv::Point loc;
-    cv::minMaxLoc(p.match, nullptr, &best, nullptr, &loc);
+    cv::minMaxLoc(p.match(gated), nullptr, &best, nullptr, &loc);
     *peak = best;
     if (!(best >= opt.reacquire_threshold)) return false;
-    // A maximum on the border of the score map is not a peak: the true one may lie beyond it
-    // (outside the search window or, near the frame edge, where the template does not fit).
-    if (loc.x == 0 || loc.y == 0 || loc.x == p.match.cols - 1 || loc.y == p.match.rows - 1) return false;
+    // A maximum on the border of the gated score map is not a peak: the true one may lie beyond
+    // it (outside the gate or, near the frame edge, where the template does not fit).
+    if (loc.x == 0 || loc.y == 0 || loc.x == gated.width - 1 || loc.y == gated.height - 1) return false;
+    loc += gated.tl();
     // Parabolic sub-pixel peak, per axis.
     auto sub = [](float m, float c0, float pl) {
       const double den = static_cast<double>(m) - 2.0 * c0 + pl;
@@ -517,7 +540,7 @@ struct Tracker::Impl {
     const cv::Mat& M = p.match;
     const double dx = sub(M.at<float>(loc.y, loc.x - 1), M.at<float>(loc.y, loc.x), M.at<float>(loc.y, loc.x + 1));
     const double dy = sub(M.at<float>(loc.y - 1, loc.x), M.at<float>(loc.y, loc.x), M.at<float>(loc.y + 1, loc.x));
-    *x = cv::Point2d(r.x + loc.x + dx + p.templ_pt.x, r.y + loc.y + dy + p.templ_pt.y);
+    *x = cv::Point2d(r.x + loc.x + dx + templ_pt.x, r.y + loc.y + dy + templ_pt.y);
     return true;
   }
 
@@ -588,7 +611,9 @@ struct Tracker::Impl {
     p.cause = LossCause::none;
     p.frames_lost = 0;
     p.prev = 1 - p.prev;
-    if (q >= opt.template_update_quality && fb <= opt.template_update_fb) store_template(p, cur, x);
+    const bool confident = q >= opt.template_update_quality;
+    if (confident && fb <= opt.template_update_fb) store_template(p, cur, x);
+    if (confident) p.good = x, p.good_vel = p.vel, p.good_frame = frame_no;
     // A new key where this frame's alignment converged and the key's appearance has changed by
     // more than rekey_deformation, or where the alignment failed on a frame as sharp as the key
     // (the point's appearance changed). Every new key carries that frame's error into all later
@@ -597,19 +622,40 @@ struct Tracker::Impl {
     // commonest cause — keeps the key (re-keying there would bake the blur and LK's error in),
     // unless kRekeyAfterFailures come in a row.
     if (!settled) p.align_failures = aligned ? 0 : p.align_failures + 1;
+    // A failure on a frame whose NCC has dropped is an occluder arriving, not a change of the
+    // point's appearance: that frame would make the occluder the key.
     if (opt.affine_refine && ((aligned && deformation(p.key) > opt.rekey_deformation) ||
-                              (!aligned && !settled && !blurrier) || p.align_failures >= kRekeyAfterFailures ||
+                              (confident && ((!aligned && !settled && !blurrier) ||
+                                             p.align_failures >= kRekeyAfterFailures)) ||
                               !p.key.valid)) {
       make_key(p, cur, x);
       p.align_failures = 0;
     }
   }
 
-  /// Re-acquisition attempt for a lost point whose prediction is p.pos.
-  void reacquire(const cv::Mat& frame, PointTrack& p) {
-    cv::Point2d x;
-    double peak = kNaN;
-    const bool found = search(frame, p, p.pos, &x, &peak);
+  /// How far from its prediction a lost point may be found: near its measured partner's
+  /// prediction, the change of their offset since both were confident (scale, rotation: a few
+  /// % of the offset per frame at most); on its own prediction, the whole search radius.
+  double gate(const PointTrack& p, const PointTrack& partner) const {
+    if (partner.state == PointState::lost || !finite(rel)) return opt.search_radius;
+    const double frames = static_cast<double>(std::max(1L, frame_no - p.good_frame));
+    return std::min(opt.search_radius, kGateFloor + kGateRate * cv::norm(rel) * frames);
+  }
+
+  /// Re-acquisition attempt for a lost point whose prediction is p.pos: the best NCC match of
+  /// its template or of its first appearance within the gate.
+  void reacquire(const cv::Mat& frame, PointTrack& p, const PointTrack& partner) {
+    cv::Point2d x, xa;
+    double peak = kNaN, peak_a = kNaN;
+    const double g = gate(p, partner);
+    bool found = search(frame, p, p.templ, p.templ_pt, p.pos, g, &x, &peak);
+    if (search(frame, p, p.anchor, p.anchor_pt, p.pos, g, &xa, &peak_a) && !(peak >= peak_a) ) {
+      found = true;
+      x = xa;
+      peak = peak_a;
+    } else if (!found && !(peak >= peak_a)) {
+      peak = peak_a;
+    }
     if (std::isnan(p.out.quality)) p.out.quality = peak;  // keep an NCC measured by track()
     if (!found || !inside(x, frame_size)) {
       if (p.cause != LossCause::none && p.frames_lost > 1) p.cause = LossCause::not_found;
@@ -629,6 +675,16 @@ struct Tracker::Impl {
     recentre_blob(p, cur, &x);
     const double eig = self_eigen(cur, x);
     if (!(eig >= opt.min_eigen)) return;
+    // The same kind of point: a corner found again as a straight edge (an occluder's outline
+    // over the point's surroundings) is not it. Measurable only with the window inside the
+    // frame (outside, the derivatives are zeroed).
+    const TrackedPoint& si = seed_info[static_cast<size_t>(&p - pts.data())];
+    const double hw = opt.window / 2 + 1;
+    detail::Tensor ten;
+    if (inside(x - cv::Point2d(hw, hw), frame_size) && inside(x + cv::Point2d(hw, hw), frame_size) &&
+        (!detail::structure_tensor(cur.pyramid[1], cv::Point2d(x.x - cur.origin.x, x.y - cur.origin.y), opt.window, &ten) ||
+         ten.isotropy() < std::max(opt.min_isotropy, kIsotropyKept * si.isotropy)))
+      return;
     p.out.quality = peak;
     p.out.min_eigen = eig;
     p.out.fb_error = kNaN;
@@ -642,6 +698,30 @@ struct Tracker::Impl {
     p.cause = LossCause::none;
     p.frames_lost = 0;
     p.prev = 1 - p.prev;
+    p.good = x, p.good_vel = p.vel, p.good_frame = frame_no;
+  }
+
+  /// A point lost in this very frame: the frames just before (measured, but no longer
+  /// confidently) may have slid onto the occluder, so its motion restarts from the last
+  /// confident frame.
+  void roll_back(PointTrack& p, const PointTrack& partner) {
+    if (!finite(p.good)) return;
+    p.measured = p.good;
+    p.measured_frame = p.good_frame;
+    p.vel = p.good_vel;
+    predict_lost(p, partner, static_cast<double>(frame_no - p.good_frame));
+  }
+
+  /// A lost point's prediction: its measured partner plus their offset from the last frame both
+  /// were confident; without a measured partner, its own last confident position moved on
+  /// `frames` times by its (damped) velocity.
+  void predict_lost(PointTrack& p, const PointTrack& partner, double frames) {
+    if (partner.state != PointState::lost && finite(rel)) {
+      p.pos = partner.pos + (&p == &pts[1] ? rel : -rel);
+      p.vel = partner.vel;
+    } else if (frames > 0) {
+      p.pos = p.measured + p.vel * frames;
+    }
   }
 
   /// refine = blob: move *x (full frame) to the blob's weighted centre measured in roi, when
@@ -659,12 +739,15 @@ struct Tracker::Impl {
   /// Prediction for a point that was already lost before this frame.
   void coast(PointTrack& p, const PointTrack& partner) {
     p.out = TrackedPoint{};
-    if (partner.state != PointState::lost) {
-      p.vel = partner.vel;  // the partner's motion in this frame: one rigid target
+    if (partner.state != PointState::lost && finite(rel)) {
+      predict_lost(p, partner, 0.0);  // one rigid target: where the partner says
+    } else if (partner.state != PointState::lost) {
+      p.vel = partner.vel;  // the partner's motion in this frame
+      p.pos += p.vel;
     } else {
       p.vel *= opt.coast_damping;
+      if (opt.predict) p.pos += p.vel;
     }
-    if (opt.predict || partner.state != PointState::lost) p.pos += p.vel;
     ++p.frames_lost;
   }
 };
@@ -752,6 +835,7 @@ void Tracker::reset() noexcept {
   impl_->initialized = false;
   impl_->last = TrackResult{};
   impl_->seed_info = {};
+  impl_->rel = cv::Point2d(kNaN, kNaN);
   for (PointTrack& p : impl_->pts) {
     p.state = PointState::lost;
     p.cause = LossCause::not_initialized;
@@ -869,8 +953,14 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
       return res;
     }
     m.seed_info = res.points;
+    m.rel = refined[1] - refined[0];
     for (int i = 0; i < 2; ++i) {
       PointTrack& p = m.pts[static_cast<size_t>(i)];
+      p.templ.copyTo(p.anchor);
+      p.anchor_pt = p.templ_pt;
+      p.good = refined[i];
+      p.good_vel = cv::Point2d(0, 0);
+      p.good_frame = 0;
       p.pos = refined[i];
       p.measured = refined[i];
       p.measured_frame = 0;
@@ -908,14 +998,21 @@ TrackResult Tracker::update(const cv::Mat& frame) noexcept {
     // Measured points first: a lost point's prediction uses its partner's motion in this frame.
     for (int i = 0; i < 2; ++i)
       if (!was_lost[i]) m.track(frame, m.pts[static_cast<size_t>(i)]);
-    for (int i = 0; i < 2; ++i)
-      if (was_lost[i]) m.coast(m.pts[static_cast<size_t>(i)], m.pts[static_cast<size_t>(1 - i)]);
     for (int i = 0; i < 2; ++i) {
       PointTrack& p = m.pts[static_cast<size_t>(i)];
-      if (p.state == PointState::lost) m.reacquire(frame, p);
+      const PointTrack& partner = m.pts[static_cast<size_t>(1 - i)];
+      if (was_lost[i])
+        m.coast(p, partner);
+      else if (p.state == PointState::lost)
+        m.roll_back(p, partner);
+    }
+    for (int i = 0; i < 2; ++i) {
+      PointTrack& p = m.pts[static_cast<size_t>(i)];
+      if (p.state == PointState::lost) m.reacquire(frame, p, m.pts[static_cast<size_t>(1 - i)]);
       m.publish(p);
       res.points[i] = p.out;
     }
+    if (m.pts[0].good_frame == m.frame_no && m.pts[1].good_frame == m.frame_no) m.rel = m.pts[1].pos - m.pts[0].pos;
     res.status = TrackStatus::ok;
     m.last = res;
     return res;

@@ -179,7 +179,7 @@ struct TrackerOptions {
 
   // --- appearance and re-acquisition ---
   int template_size = 25;                ///< side (odd) of the grey template around each point
-  double min_quality = 0.6;              ///< NCC with the template below this → lost
+  double min_quality = 0.75;             ///< NCC with the template below this → lost (an occluder arriving)
   double template_update_quality = 0.85; ///< refresh the template only when NCC ≥ this ...
   double template_update_fb = 0.25;      ///< ... and the forward–backward error ≤ this (px)
   double search_radius = 32.0;           ///< px: re-acquisition search, ± around the prediction
