@@ -32,6 +32,7 @@ import numpy as np
 
 from . import _core
 from . import batch_cli as _batch_cli
+from . import cli_frame as _frame_cli
 from . import cli_geodesy as _geodesy
 from . import cli_position as _position
 from . import cli_run_io as _run_io
@@ -953,6 +954,7 @@ def build_parser() -> argparse.ArgumentParser:
     _logs_cli.add_log_arguments(r, run=True)
     _logs_cli.add_parser(sub)
     _batch_cli.add_parser(sub)
+    _frame_cli.add_parser(sub)
     return p
 
 
@@ -970,6 +972,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return _logs_cli.cmd_telemetry(args, read_telemetry_csv)
         if args.command == "batch":
             return _batch_cli.cmd_batch(args)
+        if args.command == "frame":
+            try:
+                return _frame_cli.cmd_frame(args, _core, _run_io.Video, CliError)
+            except _run_io.RunError as e:
+                raise CliError(str(e)) from None
     except CliError as e:
         print(f"relalt: error: {e}", file=sys.stderr)
         return 2
