@@ -112,11 +112,13 @@ Observer = Callable[[int, np.ndarray, Any], None]
 
 
 def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: Optional[np.ndarray],
-               total: Optional[int], desc: str, observe: Optional[Observer] = None) -> Dict[str, np.ndarray]:
+               total: Optional[int], desc: str, observe: Optional[Observer] = None,
+               first_index: int = 0) -> Dict[str, np.ndarray]:
     """Feeds (stamp, image) pairs through the pipeline (the first starts the tracker at seeds;
     seeds None: the pipeline's detector finds the target, in the first frame that shows it);
     returns the per-frame columns (COLUMNS) as arrays. observe(k, image, result), if given, sees
-    every frame after the pipeline (it only reads: the numbers do not depend on it)."""
+    every frame after the pipeline (it only reads: the numbers do not depend on it). The
+    'frame' column counts from first_index (the video's frame number of the first frame)."""
     rows: List[List[float]] = []
     bar = _progress(total, desc)
     prev: Optional[Tuple[float, np.ndarray]] = None
@@ -128,7 +130,7 @@ def run_frames(pipe: Any, frames: Iterable[Tuple[float, np.ndarray]], seeds: Opt
                 r = pipe.start(t, img, seeds) if k == 0 else pipe.process(t, img)
             if observe is not None:
                 observe(k, img, r)
-            row, prev = result_row(k, r, prev)
+            row, prev = result_row(first_index + k, r, prev)
             rows.append(row)
             if bar is not None:
                 bar.update(1)
@@ -665,6 +667,26 @@ def _tracker_message(e: Exception) -> str:
     return re.sub(r"\bpoint (\d+) \(u=", lambda m: f"point {int(m.group(1)) + 1} (u=", msg)
 
 
+def _start_end(args: argparse.Namespace, src: Any) -> Tuple[int, Optional[int]]:
+    """--start/--end [s from the first frame] as frame numbers: the first frame processed and
+    the one after the last (None: to the end)."""
+    start, end = getattr(args, "start", None), getattr(args, "end", None)
+    if start is None and end is None:
+        return 0, None
+    for name, v in (("--start", start), ("--end", end)):
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise CliError(f"{name} {v}: must be a time >= 0 [s] from the first frame")
+    if start is not None and end is not None and not end > start:
+        raise CliError(f"--end {end:g} must be after --start {start:g}")
+    fps = args.fps or src.fps
+    if not (fps and fps > 0):
+        raise CliError("--start/--end: the frame rate is unknown (a folder of images): pass --fps")
+    skip = int(round((start or 0.0) * fps))
+    stop = None if end is None else max(skip + 1, int(round(end * fps)))
+    src.stop_at = stop
+    return skip, stop
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """relalt run (module docstring); everything is checked before a frame is processed and the
     output folder is written as a temporary one, renamed into place at the end (cli_run_io)."""
@@ -693,10 +715,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     tel = log.columns()
     try:
         src = _run_io.Video(_core, args.video)
+        skip, stop = _start_end(args, src)
         first = src.read()
+        for _ in range(skip):
+            first = src.read() if first is not None else None
     except _run_io.RunError as e:
         raise CliError(str(e)) from None
     if first is None:
+        if skip:
+            raise CliError(f"--start: frame {skip}, but {args.video} has only {src.read_count} frames")
         raise CliError(f"--video {args.video}: no frames (a damaged video, or one OpenCV cannot decode)")
     h, w = first.shape
     try:
@@ -743,10 +770,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     stamps: List[float] = []
 
     def all_frames() -> Iterator[Tuple[float, np.ndarray]]:
-        stamps.append(times.stamp(0))
+        stamps.append(times.stamp(skip))
         yield stamps[-1], first
-        k = 1
-        while True:
+        k = skip + 1
+        while stop is None or k < stop:
             img = src.read()
             if img is None:
                 return
@@ -759,8 +786,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     except _run_io.RunError as e:
         raise CliError(str(e)) from None
     try:
+        todo = max(0, (min(n, stop) if stop is not None and n > 0 else n) - skip)
         rc = _run_into(tmp, args, log, tel, marker, pts, pipe, make_pipe, all_frames, points, stamps, times, fps,
-                       n, valid, relative_frame, src)
+                       todo, valid, relative_frame, src, skip)
     except BaseException:
         _run_io.discard(tmp)
         raise
@@ -773,7 +801,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _run_into(out: str, args: argparse.Namespace, log: Any, tel: Dict[str, np.ndarray], marker: Any,
               pts: Optional[np.ndarray], pipe: Any, make_pipe: Callable[[], Any], all_frames: Callable[[], Any],
               points: Any, stamps: List[float], times: Any, fps: float, n: int, valid: np.ndarray,
-              relative_frame: bool, src: Any) -> int:
+              relative_frame: bool, src: Any, skip: int = 0) -> int:
     """The run proper, writing into `out` (the temporary folder cmd_run renames into place)."""
     pics = RunPictures(out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay,
                        shown_as=args.out)
@@ -791,7 +819,7 @@ def _run_into(out: str, args: argparse.Namespace, log: Any, tel: Dict[str, np.nd
         pics.observe(k, img, r)
 
     try:
-        cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video), observe)
+        cols = run_frames(pipe, all_frames(), pts, n if n > 0 else None, os.path.basename(args.video), observe, skip)
     except _core_tracker_error() as e:
         raise CliError(f"cannot start tracking at --points {args.points}: {_tracker_message(e)}") from None
     seconds = time.perf_counter() - t0
@@ -932,6 +960,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--fps", type=float, default=None, help="frame rate (needed for a folder of images)")
     r.add_argument("--t0", type=float, default=0.0, help="time stamp of the first frame on the telemetry clock [s] "
                    "(--frame-times fps)")
+    r.add_argument("--start", type=float, default=None,
+                   help="first frame to process, as a time from the video's first frame [s] (e.g. past black frames); "
+                        "--points are then in that frame, and frames.csv keeps the video's frame numbers")
+    r.add_argument("--end", type=float, default=None, help="stop before the frame at this time from the first frame [s]")
     r.add_argument("--out", default="relalt-run", help="output folder (default ./relalt-run)")
     r.add_argument("--lever-body", default="0,0,0", help="gimbal pivot from the telemetry position, body axes [m]")
     r.add_argument("--lever-gimbal", default="0,0,0", help="camera from the pivot, gimbal axes [m]")

@@ -68,6 +68,7 @@ class Video:
         self.announced = self.src.count
         self.fps = self.src.fps
         self.read_count = 0
+        self.stop_at: Optional[int] = None  # relalt run --end: frames after this are not read
         self.decoder_said: List[str] = []
 
     @staticmethod
@@ -92,7 +93,8 @@ class Video:
 
     def ended_early(self) -> Optional[str]:
         """One line when the video ended before the frame count its header announced."""
-        if self.src.is_folder or self.announced <= 0 or self.read_count >= self.announced:
+        expected = self.announced if self.stop_at is None else min(self.announced, self.stop_at)
+        if self.src.is_folder or self.announced <= 0 or self.read_count >= expected:
             return None
         return (f"the video ended after {self.read_count} of the {self.announced} frames its header announces "
                 f"(a truncated or damaged file?{' the decoder reported errors' if self.decoder_said else ''})")

@@ -181,3 +181,19 @@ def test_paper_relalt_run_default_options(paper, tmp_path):
     assert r.estimated == r.frames == rd.PAPER_FRAMES
     assert r.max <= 0.02 and r.median <= 0.005, f"relalt {r}"
     assert r.max <= lk.max and r.median <= lk.median, f"relalt {r} vs LK {lk}"
+
+
+def test_cube_relalt_run_start_end(cube, tmp_path):
+    """--start 1.0 --end 2.0 at 25 fps: frames 25..49 only, with the clicks given in frame 25 and
+    the video's frame numbers in frames.csv; h as accurate there as the whole run's bound says."""
+    pair = rd.CUBE_PAIRS["side-ends"]
+    ref = cube.centres[:, list(pair)]
+    out = str(tmp_path / "run")
+    run = rd.relalt_run(cube.folder, cube.telemetry, cube.intrinsics_yaml, cube.pair_length(pair), ref[25],
+                        cube.fps, out, ["--start", "1.0", "--end", "2.0"])
+    with open(os.path.join(out, "frames.csv")) as f:
+        frames = [int(float(row["frame"])) for row in csv.DictReader(f)]
+    assert frames == list(range(25, 50))
+    err = np.abs(run["altitude"] - cube.h[25:50]) / cube.h[25:50]
+    assert np.all(np.isfinite(err)) and err.max() < 0.01, err.max()
+    np.testing.assert_allclose(run["points"][0], ref[25], atol=1e-6)
