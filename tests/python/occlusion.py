@@ -5,12 +5,8 @@
   its click in every frame; whether it is visible is decided by matching its first-frame patch
   (21x21, cv2.matchTemplate, TM_CCOEFF_NORMED) within ±2 px in each frame: visible where the
   peak reaches 0.8 (~91 % of the frames for both cones).
-- ViSP ``mbt/cube`` (218 real frames, hand-held camera): the cube's corners; the cylinder hides
-  the left ones near the end. The visible span of each corner was read off the frames by hand
-  (MBT_HIDDEN) and each frame's corner is checked by matching the corner's patch from the last
-  frame before it is hidden.
 
-A plain module, imported by path by tests/python/test_occlusion.py and bench/tracker_footage.py.
+A plain module, imported by path by tests/python/test_occlusion.py.
 """
 
 from __future__ import annotations
@@ -113,10 +109,3 @@ def fixed_camera_figures(track: np.ndarray, truth: np.ndarray, vis: np.ndarray) 
             "lost_visible": int(np.sum(~measured & vis)),
             "worst_px": float(np.nanmax(np.where(measured, d, np.nan)))}
 
-
-# ---- ViSP mbt/cube --------------------------------------------------------------------------------
-
-def mbt_frames() -> List[np.ndarray]:
-    d = _need(os.path.join(VISP, "mbt", "cube"), "visp-images-data")
-    names = sorted(n for n in os.listdir(d) if n.endswith(".pgm"))
-    return [cv2.imread(os.path.join(d, n), cv2.IMREAD_GRAYSCALE) for n in names]

@@ -6,13 +6,27 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import sys
 
+import cv2
 import numpy as np
 import pytest
 
-_spec = importlib.util.spec_from_file_location("occlusion", os.path.join(os.path.dirname(__file__), "occlusion.py"))
-oc = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(oc)
+import relalt
+
+
+def _load(name: str):
+    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), f"{name}.py"))
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+oc = _load("occlusion")
+rd = _load("realdata")
 
 
 @pytest.fixture(scope="module")
@@ -37,3 +51,30 @@ def test_vtest_cones_behind_pedestrians(vtest):
     assert r["elsewhere"] == 0, r  # never measured on a pedestrian
     assert r["right"] >= 0.88, r
     assert r["right"] >= lk["right"] + 0.3, (r, lk)
+
+
+#: ViSP mbt/cube, the top face's edge 5–6 clicked at frame 0's corners (realdata.mbt_frame0):
+#: read off the frames by hand, corner 5 (the top face's left corner, a silhouette corner) is
+#: clear of the cylinder until frame 185 and has the cylinder's outline on it from frame 194 to
+#: the last (217); corner 6 is never hidden.
+MBT_CLEAR_UNTIL, MBT_HIDDEN_FROM = 185, 194
+
+
+def test_mbt_cube_corner_behind_the_cylinder():
+    folder = rd.data_path(rd.VISP, "mbt/cube", rd.VISP_PACKAGE)
+    frames = [rd.read_grey(os.path.join(folder, n)) for n in sorted(os.listdir(folder)) if n.endswith(".pgm")]
+    clicks = rd.mbt_frame0().image_corners[[5, 6]]
+    t = relalt.Tracker()
+    assert t.init(frames[0], clicks).status == relalt.TrackStatus.ok
+    states = np.array([t.update(f).states for f in frames[1:]]).astype(int)  # row k-1 = frame k
+    lost = states == int(relalt.PointState.lost)
+    assert not lost[:MBT_CLEAR_UNTIL - 1].any()  # both measured while clear
+    assert not lost[:, 1].any()
+    assert lost[MBT_HIDDEN_FROM - 1:, 0].all()  # never on the cylinder's outline
+    # Plain LK follows corner 5 onto the cylinder's outline and says it tracks it there.
+    p = np.asarray(clicks, np.float32).reshape(-1, 1, 2)
+    lk_ok = []
+    for k in range(1, len(frames)):
+        p, st, _ = cv2.calcOpticalFlowPyrLK(frames[k - 1], frames[k], p, None, winSize=(21, 21), maxLevel=3)
+        lk_ok.append(bool(st[0, 0]))
+    assert all(lk_ok[MBT_HIDDEN_FROM - 1:])
