@@ -350,7 +350,7 @@ class TrackerOptions:
                  window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
                  lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
                  predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
-                 rekey_deformation: float = 0.3, template_size: int = 25, min_quality: float = 0.6,
+                 rekey_deformation: float = 0.3, template_size: int = 25, min_quality: float = 0.75,
                  template_update_quality: float = 0.85, template_update_fb: float = 0.25,
                  search_radius: float = 32.0, reacquire_threshold: float = 0.85,
                  coast_damping: float = 0.8) -> None: ...
@@ -450,7 +450,7 @@ class Tracker:
                  window: int = 21, max_level: int = 2, max_motion: float = 20.0, lk_iterations: int = 30,
                  lk_epsilon: float = 0.01, min_eigen: float = 1e-3, fb_threshold: float = 0.5,
                  predict: bool = True, affine_refine: bool = True, affine_iterations: int = 10,
-                 rekey_deformation: float = 0.3, template_size: int = 25, min_quality: float = 0.6,
+                 rekey_deformation: float = 0.3, template_size: int = 25, min_quality: float = 0.75,
                  template_update_quality: float = 0.85, template_update_fb: float = 0.25,
                  search_radius: float = 32.0, reacquire_threshold: float = 0.85,
                  coast_damping: float = 0.8) -> None: ...
