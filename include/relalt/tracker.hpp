@@ -32,8 +32,10 @@
 //
 // What happens per frame, per point (cost independent of the frame size)
 //   1. Predict: last position + last frame-to-frame motion (constant velocity). A lost point
-//      moves with its partner when the partner is tracked (the two points belong to one rigid
-//      target), otherwise it coasts on its own velocity, damped.
+//      is predicted at its measured partner plus their offset in the last frame both were
+//      CONFIDENT (NCC ≥ template_update_quality): the two points belong to one rigid target.
+//      Without a measured partner it coasts on its own velocity, damped, from its last confident
+//      position (the frames just before a loss may already have slid onto the occluder).
 //   2. Crop a square region of interest (ROI) of side S around the prediction,
 //        S = 2·⌈max_motion + (window/2 + 2)·2^max_level⌉,
 //      so that the LK window fits inside the crop at every pyramid level wherever the point
@@ -69,16 +71,24 @@
 //      status 1 for points outside the image), and the normalized cross-correlation (NCC) of its
 //      neighbourhood with the
 //      point's template (template_size², grey) must reach min_quality: this catches drift onto
-//      an occluder or a look-alike that LK and the backward pass agree on.
+//      an occluder or a look-alike that LK and the backward pass agree on (a passer-by dragging
+//      the point scores 0.6–0.7; the point itself, partly covered, 0.85 and more). A point that is
+//      not sure of itself is lost, not measured: a frame gets h only from measured points.
 //   Any failing test makes the point LOST in this very frame.
 //   7. The template is refreshed from frames where the point tracked well (fb ≤
-//      template_update_fb and NCC ≥ template_update_quality, fully inside the frame).
+//      template_update_fb and NCC ≥ template_update_quality, fully inside the frame). The key
+//      is never replaced on a frame below template_update_quality: that is an occluder arriving.
 //   8. A lost point is searched for, in the frame it was lost and every frame after, by NCC
-//      matching (cv::matchTemplate) of its template within ±search_radius of its prediction; a
-//      peak ≥ reacquire_threshold that is a true peak (not on the border of the score map:
-//      near the frame edge the template must be fully back inside), refined by the key
-//      alignment and passing the minimum-eigenvalue test, re-acquires it (state reacquired for
-//      that frame, tracking afterwards, velocity from the motion since it was last measured).
+//      matching (cv::matchTemplate) of its template and of its first appearance (the template
+//      of init(), which an occluder that crept in slowly cannot have spoilt) around its
+//      prediction: within ±(3 px + 2 % of the two points' offset per frame since it was last
+//      confident) of a measured partner's prediction (the same physical point, not a look-alike
+//      farther away), ±search_radius without one. A peak ≥ reacquire_threshold that is a true
+//      peak (not on the border of that gate: near the frame edge the template must be fully back
+//      inside), refined by the key alignment, passing the minimum-eigenvalue test and keeping
+//      half its seed's isotropy at least (a corner that became an edge is an occluder's outline),
+//      re-acquires it (state reacquired for that frame, tracking afterwards, velocity from the
+//      motion since it was last measured).
 //
 // States: a point is TRACKING, LOST or REACQUIRED; lost is never reported as tracking, and a
 // measured (tracking or reacquired) position always lies inside the frame. Errors in the input
