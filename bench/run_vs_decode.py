@@ -88,7 +88,7 @@ def main() -> None:
     ap.add_argument("--sizes", default="1920x1080,3840x2160")
     ap.add_argument("--frames", type=int, default=300)
     a = ap.parse_args()
-    print(f"relalt {relalt.__version__}, OpenCV (relalt's) {_core.opencv_info().splitlines()[0] if hasattr(_core, 'opencv_info') else '?'}")
+    print(f"relalt {relalt.__version__}; OpenCV {cv2.__version__} writes the video, relalt's own reads it")
     for s in a.sizes.split(","):
         size = tuple(int(x) for x in s.split("x"))
         with tempfile.TemporaryDirectory() as work:
