@@ -683,7 +683,7 @@ struct Tracker::Impl {
     detail::Tensor ten;
     if (inside(x - cv::Point2d(hw, hw), frame_size) && inside(x + cv::Point2d(hw, hw), frame_size) &&
         (!detail::structure_tensor(cur.pyramid[1], cv::Point2d(x.x - cur.origin.x, x.y - cur.origin.y), opt.window, &ten) ||
-         ten.isotropy() < std::max(opt.min_isotropy, kIsotropyKept * si.isotropy)))
+         ten.isotropy() < kIsotropyKept * si.isotropy))
       return;
     p.out.quality = peak;
     p.out.min_eigen = eig;
