@@ -1,5 +1,5 @@
-# relalt_bench: one Google Benchmark binary for every room (-DRELALT_BUILD_BENCH=ON). A room adds
-# its bench_<room>.cpp to this list (no main() in it). bench_main.cpp holds main() and records
+# relalt_bench: one Google Benchmark binary for every part (-DRELALT_BUILD_BENCH=ON). A part adds
+# its bench_<part>.cpp to this list (no main() in it). bench_main.cpp holds main() and records
 # the build in the benchmark context; bench_scenes.hpp makes varied, realistic frames.
 find_package(benchmark REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video)
@@ -8,7 +8,7 @@ set(RELALT_BENCH_SOURCES
   bench_main.cpp
   bench_estimator.cpp
   bench_tracker.cpp
-  bench_rooms.cpp
+  bench_per_frame.cpp
   bench_sim.cpp
 )
 

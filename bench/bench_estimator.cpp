@@ -1,4 +1,4 @@
-// Benchmarks of the estimator rooms' per-frame cost (issue #6).
+// Benchmarks of the estimator's per-frame cost.
 //
 //   BM_estimate_from_C_cv        estimate() given C_cv, no distortion          target ≤ 60 ns
 //   BM_estimate_from_C_cv_distorted   the same through the Newton undistortion  (no target)
@@ -8,7 +8,7 @@
 //
 // Each per-frame benchmark cycles through 1024 different frames (bench_scenes.hpp), so neither
 // the branch predictor nor the optimizer sees one constant frame; "Time" is ns per frame.
-// Other rooms (uncertainty, filter update, tracker, pipeline) add their own bench_<room>.cpp to
+// Other parts (uncertainty, filter update, tracker, pipeline) add their own bench_<part>.cpp to
 // RELALT_BENCH_SOURCES in bench/CMakeLists.txt.
 #include <benchmark/benchmark.h>
 

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
-"""Python-side benchmark of relalt (issue #6).
+"""Python-side benchmark of relalt.
 
 1. relalt.estimate_batch against a plain-numpy vectorized implementation of the same equations
-   (DESIGN §2; pinhole, zero distortion), on the same 10^5 varied frames; checks that they agree
+   (docs/design.md, The math; pinhole, zero distortion), on the same 10^5 varied frames; checks that they agree
    to 1e-9 relative, prints both times and the ratio (target: estimate_batch >= 20x faster).
 2. The cost of one relalt.estimate call from Python (target: <= 2 us).
 
@@ -83,7 +83,7 @@ def make_frames(n: int, seed: int = 6):
 
 
 def numpy_estimate(pixels, fx, fy, cx, cy, C_cv, length, camera_ned, min_cos=1e-6, min_sep=1e-10):
-    """DESIGN §2 in plain numpy over N frames (pinhole, no distortion, level ground):
+    """The math of docs/design.md in plain numpy over N frames (pinhole, no distortion, level ground):
     h = l/|a - b|, a = s/(s.d), d = C_cv e3, points p_c + h C_vc a. Returns (ok, altitude (N,),
     depths (N,2), points (N,2,3), centroid (N,3)), NaN where not ok."""
     x = (pixels[..., 0] - cx) / fx

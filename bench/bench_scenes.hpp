@@ -1,4 +1,4 @@
-// bench_scenes.hpp — varied, realistic frames for the benchmarks (any room may use them).
+// bench_scenes.hpp — varied, realistic frames for the benchmarks (any benchmark may use them).
 //
 // Each frame is a UAV pose (roll, pitch within ±30°, any yaw), a gimbal (any azimuth, elevation
 // 30°…90° down), a camera centre, and a ground target of known length (0.5…20 m) lying on the

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""h from a square marker's corners: relalt vs PnP, against marker size and attitude noise (issue #11, part 3).
+"""h from a square marker's corners: relalt vs PnP, against marker size and attitude noise.
 
 Methods, all on the same detected corners (relalt.detect_markers, default refinement):
   shape     relalt.estimate_shape on the four corners (a square of side s), pixel σ PIXEL_SIGMA
             per coordinate and attitude_cov = σ_att² I (the σ the attitude was perturbed by)
-  shape_ls  the same without a noise model: plain least squares over the six distances (the issue's figure)
+  shape_ls  the same without a noise model: plain least squares over the six distances (the figure first quoted for it)
   ippe      cv2.solvePnP(SOLVEPNP_IPPE_SQUARE): h = the camera centre's distance to the marker plane
   iterative cv2.solvePnP(SOLVEPNP_ITERATIVE), h likewise
   two       relalt.estimate on corners 0 and 1 (one side), the same attitude
@@ -285,7 +285,7 @@ def tag_attitude(R_co: np.ndarray, t_co: np.ndarray) -> Tuple[np.ndarray, float]
 def photo_corners(source: str, img: np.ndarray) -> Dict[int, np.ndarray]:
     """The tags' corners by: relalt.detect_markers's default (OpenCV's pixel convention); cv2.aruco
     with CORNER_REFINE_APRILTAG as OpenCV gives them (AprilTag's convention, pixel centres at +0.5:
-    docs/markers.md; the issue's figures); or the published ones (ground_truth_detection.txt, rows
+    docs/markers.md; the figures first quoted for it); or the published ones (ground_truth_detection.txt, rows
     "v u", AprilTag's corner order), as published: in AprilTag's convention, like the published
     poses, which were computed from them (see docs/marker-comparison.md)."""
     if source == "published":

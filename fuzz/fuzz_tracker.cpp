@@ -91,7 +91,7 @@ TrackerOptions read_options(Input& in) {
   o.search_radius = in.scalar(0, 40, o.search_radius);
   o.reacquire_threshold = in.scalar(0, 1, o.reacquire_threshold);
   o.coast_damping = in.scalar(0, 1, o.coast_damping);
-  // Issue #10's options (read last, so the older seeds keep their meaning).
+  // The seed-refinement options (read last, so the older seeds keep their meaning).
   o.refine = static_cast<Refine>(static_cast<std::uint8_t>(int_option(in, 0, 2, 0)));
   o.corner_ambiguity = in.scalar(0, 1, o.corner_ambiguity);
   o.blob_max_radius = in.scalar(0, 20, o.blob_max_radius);

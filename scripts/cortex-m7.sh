@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/cortex-m7.sh — relalt's estimator on a Cortex-M7 (issue #15 item 4): cross-build
+# scripts/cortex-m7.sh — relalt's estimator on a Cortex-M7: cross-build
 # embedded/cortex-m7 with cmake/toolchains/cortex-m7.cmake into build/cortex-m7, report flash
 # and worst-case stack per entry point, run the self-test under QEMU (mps2-an500, semihosting),
 # check that a self-test with an injected fault fails, estimate cycles per call.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/cross.sh ARCH... — the estimator for ARM Linux (issue #15; docs/onboard.md), ARCH in
+# scripts/cross.sh ARCH... — the estimator for ARM Linux (docs/onboard.md), ARCH in
 # aarch64, armhf. For each: cross-compile the estimator suite with Debian's g++-<triplet> and
 # PX4's flags (RELALT_ESTIMATOR_ONLY, RELALT_WERROR: no OpenCV exists for the target here),
 # install it, build examples/onboard against the install with find_package(relalt COMPONENTS

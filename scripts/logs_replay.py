@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""`relalt run` on one simulated flight from each telemetry input (issue 12): the telemetry CSV,
+"""`relalt run` on one simulated flight from each telemetry input: the telemetry CSV,
 a PX4 ULog, an ArduPilot DataFlash log and a MAVLink tlog of the same flight (written by
 tests/python/logwriters.py), with --frame-times fps and trigger. Prints |Δh|/h against the
 simulator's truth and the largest difference from the CSV run.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Real-footage accuracy of `relalt run` (issue 10): a table of |Δh|/h per sequence and click
+"""Real-footage accuracy of `relalt run`: a table of |Δh|/h per sequence and click
 pair for relalt, a plain OpenCV LK baseline from the same clicks, and the floor (the reference
 image points through the same formula). The harness is tests/python/realdata.py; the tests
 that pin these figures are tests/python/test_real_footage.py.

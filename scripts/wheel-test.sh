@@ -36,7 +36,7 @@ PREPARE_ONLY=0
 [ "${1:-}" = --prepare-root ] && PREPARE_ONLY=1
 
 # --- the root: debootstrap once, then a fresh copy per run ---------------------------------------
-# Uncompressed: gzip alone took a minute of one core, and the disk has room.
+# Uncompressed: gzip alone took a minute of one core, and the disk has space.
 TARBALL="$CACHE/debian-$SUITE-minbase-$(echo "$SUITE $PACKAGES" | sha256sum | cut -c1-12).tar"
 make_root_tarball() {
   command -v debootstrap >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap >/dev/null

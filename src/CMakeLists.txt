@@ -55,7 +55,7 @@ set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME
 # its float compares without trapping math (FP exceptions are never enabled here).
 set_source_files_properties(sim.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")
 
-# The overlay room (pictures of what was tracked: overlay.hpp) writes PNGs and videos, so it needs
+# The overlay (pictures of what was tracked: overlay.hpp) writes PNGs and videos, so it needs
 # OpenCV's imgcodecs and videoio; the flight library above does not, so it is its own target.
 find_package(OpenCV REQUIRED COMPONENTS ${RELALT_OVERLAY_OPENCV_COMPONENTS})
 add_library(relalt_overlay STATIC overlay.cpp)
@@ -64,7 +64,7 @@ target_link_libraries(relalt_overlay PUBLIC relalt opencv_imgproc opencv_imgcode
                       PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
 set_target_properties(relalt_overlay PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME overlay)
 
-# The markers room (markers.hpp) detects ArUco/AprilTag markers with OpenCV's contrib module
+# The markers (markers.hpp) detects ArUco/AprilTag markers with OpenCV's contrib module
 # aruco; the flight library stays contrib-free (the sim takes marker cells from its caller).
 find_package(OpenCV REQUIRED COMPONENTS ${RELALT_MARKERS_OPENCV_COMPONENTS})
 add_library(relalt_markers STATIC markers.cpp)

@@ -1,4 +1,4 @@
-// Internal to the tracker room: what init() does with a seed (refinement, trackability) and the
+// Internal to the tracker: what init() does with a seed (refinement, trackability) and the
 // blob centre that refine = blob re-measures every frame. See include/relalt/tracker.hpp.
 //
 // Coordinates: every function works in the coordinates of the grey crop (or derivative image)

@@ -59,6 +59,6 @@ SECTIONS
   end = .;
   _end = .;
 
-  ASSERT(__bss_end__ + __stack_size <= __stack_top, "RAM: no room left for the stack")
+  ASSERT(__bss_end__ + __stack_size <= __stack_top, "RAM: no space left for the stack")
   __stack_limit = __stack_top - __stack_size;
 }

@@ -172,7 +172,7 @@ __attribute__((noinline)) static uint32_t stack_high_water(F&& f) {
 
 // ---------------------------------------------------------------------------------------------
 // Independent truth: the camera pose and the projection, written from the conventions
-// (DESIGN §1: NED; camera x right = u, y down = v, z along the optical axis) only.
+// (docs/design.md, Conventions: NED; camera x right = u, y down = v, z along the optical axis) only.
 
 struct V3 {
   double x, y, z;
@@ -339,7 +339,7 @@ static void test_scene(const Scene& s, bool inject_fault) {
 }
 
 static void test_sanity_nadir() {
-  // DESIGN §1's sanity fact: nadir, level, yaw 0 → north above the centre, east right of it.
+  // the sanity fact of docs/design.md, Conventions: nadir, level, yaw 0 → north above the centre, east right of it.
   const Scene s = scene_nadir();
   const Vec2 north = project(s.cam, s.K, {5, 0, 0}), east = project(s.cam, s.K, {0, 5, 0});
   check(north.y() < s.K.cy && std::abs(north.x() - s.K.cx) < 1e-9, "truth model: north point above the image centre");
@@ -356,7 +356,7 @@ static relalt::NoiseModel full_noise() {
 
 static void test_uncertainty() {
   {
-    // Nadir with pixel noise only: first order, σ_h = h·√2·σ/ℓ_px exactly (DESIGN §2).
+    // Nadir with pixel noise only: first order, σ_h = h·√2·σ/ℓ_px exactly (docs/design.md, The math).
     const Scene s = scene_nadir();
     const Vec2 uv1 = project(s.cam, s.K, s.P), uv2 = project(s.cam, s.K, s.Q);
     const double sigma = 0.5, l_px = (uv1 - uv2).norm();

@@ -35,7 +35,7 @@ struct CameraPositionTopic {  // camera centre (vehicle_local_position + lever a
 struct TrackedPixelsTopic {  // the tracker's output for this frame
   std::uint64_t timestamp_us = 0;
   bool valid = false;
-  double uv1[2] = {0, 0}, uv2[2] = {0, 0};  ///< [px], OpenCV convention (DESIGN §1)
+  double uv1[2] = {0, 0}, uv2[2] = {0, 0};  ///< [px], OpenCV convention (docs/design.md, Conventions)
 };
 
 struct TargetTopic {  // what the module publishes

@@ -1,6 +1,6 @@
 // relalt/altitude.hpp — relative altitude from two bearings and a known length (paper §IV).
 //
-// Geometry (DESIGN §2): unit bearings ŝ, t̂ of the target's two points in camera axes, and
+// Geometry (docs/design.md, The math): unit bearings ŝ, t̂ of the target's two points in camera axes, and
 // the plane normal d̂ in camera axes (d = C_cv·e3 for level ground). Scale each ray to unit
 // depth along d̂:  a = ŝ/(ŝ·d̂),  b = t̂/(t̂·d̂).  The points are P = h·a, Q = h·b, and
 // |P − Q| = l gives

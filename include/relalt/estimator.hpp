@@ -2,10 +2,10 @@
 // flight controller runs every frame, Eigen only (no OpenCV), no exceptions, no RTTI, no heap
 // allocation after construction, no iostream, no static initializers.
 //
-// Conventions (DESIGN §1): metres, radians, seconds; NED local frame; FRD body; gimbal x along
+// Conventions (docs/design.md, Conventions): metres, radians, seconds; NED local frame; FRD body; gimbal x along
 // the optical axis with positive elevation down; OpenCV camera axes and pixels. Model: the
 // target's two points at depths proportional to their unit-depth rays, h = l / ‖a − b‖ (the
-// paper's Eqs. 9–13; Eq. 14 replaced, DESIGN §2).
+// paper's Eqs. 9–13; Eq. 14 replaced: docs/design.md, The math).
 //
 // Header-only (target relalt::estimator): status, frames, camera, angles, altitude,
 // localization, symmetric_eigen, uncertainty, paper. Compiled, still Eigen only

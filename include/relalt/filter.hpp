@@ -2,7 +2,7 @@
 // and a random-walk filter of the ground elevation (the paper's future work: its raw velocity
 // "errors are on the order of the velocities themselves", Fig. 9).
 //
-// Frames and units (DESIGN §1): NED local frame (x north, y east, z down); metres, seconds.
+// Frames and units (docs/design.md, Conventions): NED local frame (x north, y east, z down); metres, seconds.
 // Elevation is up (above the datum of the camera's absolute altitude).
 //
 // Target model (white-noise acceleration, per NED axis, state x = [p; v]):

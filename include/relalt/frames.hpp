@@ -1,6 +1,6 @@
 // relalt/frames.hpp — rotation builders and the camera position (paper Eqs. 11–13, §II HTMs).
 //
-// Frames (DESIGN §1):
+// Frames (docs/design.md, Conventions):
 //   v  vehicle/local NED: x north, y east, z down.           altitude (up) = −z
 //   b  body FRD: x forward, y right, z down.
 //   g  gimbal: x along the optical axis. Azimuth about body z, then elevation;

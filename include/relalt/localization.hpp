@@ -97,7 +97,7 @@ inline Estimate estimate_from_bearings(const Vec3& s_c, const Vec3& t_c, const M
 
 namespace detail {
 
-/// estimate() by the reference path: the checks and the math exactly as DESIGN §2 states them,
+/// estimate() by the reference path: the checks and the math exactly as docs/design.md ("The math") states them,
 /// one status per degenerate case. estimate() takes the fast path below first and comes here
 /// only for a frame it cannot vouch for (a failing or near-threshold frame).
 inline Estimate estimate_reference(const Vec2& uv1, const Vec2& uv2, const Intrinsics& K,
@@ -154,7 +154,7 @@ inline bool rotation_ok(double c00, double c01, double c02, double c10, double c
 ///
 /// In: normalized undistorted coordinates (x1, y1), (x2, y2) of the two points, i.e. bearings
 /// s = (x1, y1, 1), t = (x2, y2, 1); C_cv row-major c00…c22; the unit plane normal (n0, n1, n2)
-/// in NED; the length l; the camera centre p. The DESIGN §2 math, rearranged so that only two
+/// in NED; the length l; the camera centre p. The math of docs/design.md, rearranged so that only two
 /// divisions and one square root lie on the dependency chain to the points. With g = C_cv n
 /// (unit to the rotation tolerance), ĝ = g/‖g‖, a = s/(s·ĝ), b = t/(t·ĝ):
 ///   a − b = ‖g‖ w / ((s·g)(t·g)),   w = (t·g) s − (s·g) t,

@@ -1,5 +1,5 @@
 // relalt/markers.hpp — ArUco and AprilTag markers found in a frame, each with its id and four
-// sub-pixel corners (room "markers", issue 11), so that a target is acquired without a click.
+// sub-pixel corners, so that a target is acquired without a click.
 //
 // OpenCV's aruco module (OpenCV 4.6, Debian's libopencv-contrib-dev) does the detection. Library
 // target relalt::markers (it links opencv_aruco, which the flight library relalt::relalt does
@@ -7,7 +7,7 @@
 // its cells, so the simulator itself stays free of the contrib module.
 //
 // Conventions
-//   Pixels (u, v): u right, v down, origin at the CENTRE of the top-left pixel (OpenCV, DESIGN §1).
+//   Pixels (u, v): u right, v down, origin at the CENTRE of the top-left pixel (OpenCV, docs/design.md, Conventions).
 //   Corners: the four OUTER corners of the marker's black border, in OpenCV's order: clockwise
 //     as seen in the image, starting at the top-left corner of the marker as printed (0 top-left,
 //     1 top-right, 2 bottom-right, 3 bottom-left of the printed marker, wherever the marker is

@@ -1,4 +1,4 @@
-// relalt/overlay.hpp — pictures of what was tracked (room "overlay", issue 16): one frame's
+// relalt/overlay.hpp — pictures of what was tracked: one frame's
 // annotation, zoomed crops, a contact sheet, and a video writer with a codec fallback chain.
 //
 // When h looks wrong the first question is "where were the two points?"; these pictures answer

@@ -1,7 +1,7 @@
 // relalt/pipeline.hpp — one call per frame: image + time → tracked points → telemetry at the
-// capture time → estimate → uncertainty → filter → a result record (DESIGN §3, room "pipeline").
+// capture time → estimate → uncertainty → filter → a result record (docs/design.md, Architecture: the pipeline).
 //
-// Conventions (DESIGN §1): metres, radians, seconds; NED local frame (x north, y east, z down);
+// Conventions (docs/design.md, Conventions): metres, radians, seconds; NED local frame (x north, y east, z down);
 // body FRD; gimbal azimuth/elevation with POSITIVE ELEVATION DOWN (+π/2 = nadir with a level
 // body); OpenCV camera axes and pixels (u, v), origin at the centre of the top-left pixel.
 // C_cv = C_cg(mount) · C_gb(azimuth, elevation) · C_bv(q_vb). A fixed-mount camera is a gimbal

@@ -1,6 +1,6 @@
 // relalt/relalt.hpp — umbrella header: everything relalt offers.
 //
-// Conventions (DESIGN §1): metres, radians, seconds; NED local frame; FRD body; gimbal x along
+// Conventions (docs/design.md, Conventions): metres, radians, seconds; NED local frame; FRD body; gimbal x along
 // the optical axis with positive elevation down; OpenCV camera axes and pixels.
 #pragma once
 

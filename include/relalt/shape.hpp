@@ -2,7 +2,7 @@
 // car's corners, a landing pad): every known distance is one more measurement of h (paper §IV,
 // Eq. 15, once per pair) and a check on the others.
 //
-// Frames (DESIGN §1): NED local; camera OpenCV axes; C_cv maps NED components to camera ones.
+// Frames (docs/design.md, Conventions): NED local; camera OpenCV axes; C_cv maps NED components to camera ones.
 // The target's points lie in the plane of normal n (NED); its rotation in that plane is unknown.
 //
 // Model: x_i the undistorted normalized coordinates of pixel i, s_i = (x_i, y_i, 1), d = C_cv·n̂,

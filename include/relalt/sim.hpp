@@ -2,9 +2,9 @@
 // known length (stationary or moving), a camera trajectory, telemetry noise and camera latency.
 //
 // The sim is the embedded default scene for the demo and the source of end-to-end tests. It
-// uses only frames.hpp and camera.hpp of the estimator (DESIGN §3).
+// uses only frames.hpp and camera.hpp of the estimator (docs/design.md, Architecture).
 //
-// Conventions (DESIGN §1):
+// Conventions (docs/design.md, Conventions):
 //   units    metres, radians, seconds; pixels for image coordinates.
 //   v / I    local NED: x north, y east, z down. The NED origin is at absolute altitude
 //            `ground.origin_altitude` above the datum, so a point's absolute altitude (up) is

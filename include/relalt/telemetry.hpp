@@ -2,7 +2,7 @@
 // capture time (ArduPilot's PLND_LAG, PX4's out-of-sequence fusion: the image is older than the
 // newest attitude).
 //
-// Frames (DESIGN §1): NED local (x north, y east, z down); body FRD; the attitude is the Hamilton
+// Frames (docs/design.md, Conventions): NED local (x north, y east, z down); body FRD; the attitude is the Hamilton
 // quaternion q_vb (w, x, y, z) rotating body vectors into NED, as PX4's vehicle_attitude.q, so
 // C_bv = R(q_vb)ᵀ (frames.hpp); or 3-2-1 Euler angles (roll φ, pitch θ, yaw ψ), converted here as
 // q_vb = q_z(ψ) ⊗ q_y(θ) ⊗ q_x(φ). Gimbal azimuth/elevation as frames.hpp (+elevation = down).
@@ -86,7 +86,7 @@ struct TelemetryState {
 
 class TelemetryBuffer {
  public:
-  /// Room for `capacity` samples (>= 2; smaller is raised to 2), allocated here and only here.
+  /// Space for `capacity` samples (>= 2; smaller is raised to 2), allocated here and only here.
   explicit TelemetryBuffer(std::size_t capacity = 512, const TelemetryOptions& options = {});
 
   /// Append a sample. Status::bad_time unless s.t is later than the newest sample;

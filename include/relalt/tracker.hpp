@@ -1,4 +1,4 @@
-// relalt/tracker.hpp — the two-point target tracker (DESIGN §3, room "tracker").
+// relalt/tracker.hpp — the two-point target tracker (docs/design.md, Architecture: the tracker).
 //
 // Conventions
 //   Pixels (u, v): u right, v down, origin at the CENTRE of the top-left pixel — OpenCV's
@@ -7,11 +7,11 @@
 //   Frames: 8-bit, 1 channel (grey) or 3 channels (BGR, OpenCV's order), any size; every frame
 //   of a track has the size of the frame given to init(). Only the regions around the two
 //   points are read (and, for BGR, converted to grey).
-//   This room uses nothing of the estimator: it knows pixels, not cameras.
+//   The tracker uses nothing of the estimator: it knows pixels, not cameras.
 //
 // init(): a seed is a PHYSICAL point — the end of a bar, a dot, a lamp, a marking — and the target's
 // length is the distance between those points: moving a seed by δ px biases h by ≈ δ/ℓ_px
-// (DESIGN §2). So the seed is tracked exactly where it was given, unless refinement is asked for
+// (docs/design.md, The math). So the seed is tracked exactly where it was given, unless refinement is asked for
 // (TrackerOptions::refine), which is bounded and reported (TrackedPoint::refine_offset):
 //   none    (default) the seed is the point, to sub-pixel: the patch centred on it is tracked.
 //   corner  the paper's Shi–Tomasi refinement (cv::goodFeaturesToTrack in a disc of seed_radius,

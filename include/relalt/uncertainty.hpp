@@ -1,10 +1,10 @@
 // relalt/uncertainty.hpp — first-order covariance of h, the depths, the target points and the
 // centroid (the paper's future work: "how sure is each estimate").
 //
-// Frames (DESIGN §1): NED local (x north, y east, z down); camera OpenCV axes (x right = u,
+// Frames (docs/design.md, Conventions): NED local (x north, y east, z down); camera OpenCV axes (x right = u,
 // y down = v, z optical axis); C_cv maps NED components to camera components.
 //
-// Model (DESIGN §2, paper Eqs. 2–8, 15): with x_i the undistorted normalized coordinates of
+// Model (docs/design.md, The math; paper Eqs. 2–8, 15): with x_i the undistorted normalized coordinates of
 // pixel i, s = (x1, y1, 1), t = (x2, y2, 1) (scale is irrelevant), d = C_cv·n̂,
 //   a = s/(s·d),  b = t/(t·d),  h = l/‖a − b‖,  λ1 = h‖a‖,  λ2 = h‖b‖,
 //   P = p_c + h·C_vc·a,  Q = p_c + h·C_vc·b,  centroid = (P + Q)/2.

@@ -1,4 +1,4 @@
-"""Pictures of what was tracked: a contact sheet and an overlay video (issue 16).
+"""Pictures of what was tracked: a contact sheet and an overlay video.
 
 When h looks wrong, the first question is "where were the two points?". These answer it:
 

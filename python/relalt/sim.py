@@ -1,4 +1,4 @@
-"""relalt.sim — a flight simulator with exact ground truth (the C++ ``relalt::sim`` room).
+"""relalt.sim — a flight simulator with exact ground truth (the C++ ``relalt::sim``).
 
 It renders what a UAV camera would see — a textured ground plane at real scale (procedural, or
 a photograph: the ``uav`` preset lays the real aerial photo aero1.jpg from opencv-doc when it is

@@ -1,4 +1,4 @@
-// Bindings of the filter room: relalt.TargetFilter (constant-velocity Kalman filter of the target
+// Bindings of the filter part: relalt.TargetFilter (constant-velocity Kalman filter of the target
 // and random-walk filter of the ground elevation) and its FilterUpdate.
 #include <Eigen/Cholesky>
 #include <sstream>

@@ -1,4 +1,4 @@
-// Bindings of the markers room: relalt.detect_markers, MarkerDetection, marker_bitmap and the
+// Bindings of the markers part: relalt.detect_markers, MarkerDetection, marker_bitmap and the
 // dictionary names (relalt::markers, OpenCV's aruco).
 #include <pybind11/stl.h>
 

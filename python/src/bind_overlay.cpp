@@ -1,4 +1,4 @@
-// Bindings of the overlay room (relalt/overlay.hpp): draw_frame, zoom_crop, contact_sheet,
+// Bindings of the overlay part (relalt/overlay.hpp): draw_frame, zoom_crop, contact_sheet,
 // OverlayWriter, status_text, write_image. Used by relalt.plots (the CLI's contact sheet and
 // overlay video), so the pictures need neither cv2 nor matplotlib.
 //

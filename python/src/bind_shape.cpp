@@ -1,4 +1,4 @@
-// Bindings of the known-shape room (shape.hpp): estimate_shape() for one frame, and
+// Bindings of the known-shape part (shape.hpp): estimate_shape() for one frame, and
 // estimate_shape_batch() over many frames in one C++ loop.
 #include <pybind11/stl.h>
 

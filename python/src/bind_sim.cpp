@@ -1,4 +1,4 @@
-// Bindings of the sim room: relalt._core.sim (re-exported as relalt.sim).
+// Bindings of the sim part: relalt._core.sim (re-exported as relalt.sim).
 #include <pybind11/stl.h>
 
 #include <opencv2/imgproc.hpp>

@@ -1,4 +1,4 @@
-// Bindings of the tracker room: relalt.Tracker, TrackResult, TrackerOptions and their enums.
+// Bindings of the tracker part: relalt.Tracker, TrackResult, TrackerOptions and their enums.
 //
 // Images are numpy uint8 arrays, (H, W) grey, (H, W, 1) grey or (H, W, 3) BGR, wrapped in a
 // cv::Mat header without copying: any row stride works (a view such as frame[10:200, 30:300]),

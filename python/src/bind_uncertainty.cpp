@@ -1,4 +1,4 @@
-// Bindings of the uncertainty room: estimate() with optional noise arguments, its covariance
+// Bindings of the uncertainty part: estimate() with optional noise arguments, its covariance
 // result, and the attitude-noise helpers.
 #include <pybind11/stl.h>
 

@@ -1,4 +1,4 @@
-// relalt._core: the compiled half of the relalt package. One bind_<room>() per room.
+// relalt._core: the compiled half of the relalt package. One bind_<part>() per header (docs/design.md, Architecture).
 #include <pybind11/pybind11.h>
 
 #include "relalt/version.hpp"

@@ -108,7 +108,7 @@ if(RELALT_ESTIMATOR_ONLY)
 endif()
 
 # --- everything else: OpenCV as the oracle (cv::projectPoints, cv::eigen, real photos) and the
-# vision rooms; Debian's GoogleTest.
+# vision parts; Debian's GoogleTest.
 find_package(GTest REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
 

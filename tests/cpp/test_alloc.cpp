@@ -1,5 +1,5 @@
-// No heap allocation in the per-frame paths (DESIGN §4; issue #6): estimate() with and without
-// distortion, on good and failing frames; estimate_batch(); the frame builders. Other rooms'
+// No heap allocation in the per-frame paths (docs/design.md, Interfaces): estimate() with and without
+// distortion, on good and failing frames; estimate_batch(); the frame builders. Other parts'
 // per-frame calls (uncertainty, filter update) add their TESTs here, or include
 // alloc_counter.hpp in their own test (once per executable).
 #include "alloc_counter.hpp"  // first: replaces operator new/delete for this executable

@@ -1,4 +1,4 @@
-// estimate()'s fast path and estimate_batch()'s vectorized loop (issue #6) against the reference
+// estimate()'s fast path and estimate_batch()'s vectorized loop against the reference
 // path detail::estimate_reference(): the same status for every frame, the same numbers to 1e-12
 // relative; and batch == single bit for bit, on varied frames that include every failure and
 // frames near each threshold.

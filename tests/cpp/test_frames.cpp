@@ -101,7 +101,7 @@ TEST(Frames, MountsAreProperRotations) {
 }
 
 TEST(Frames, NadirSanityNorthUpEastRight) {
-  // DESIGN §1: nadir camera, level body, yaw 0, default mount.
+  // docs/design.md, Conventions: nadir camera, level body, yaw 0, default mount.
   const Mat3 C_cv = camera_from_ned(0, 0, 0, 0, deg(90));
   const Vec3 north_c = C_cv * Vec3(1, 0, 10);  // a point north of and below the camera
   const Vec3 east_c = C_cv * Vec3(0, 1, 10);

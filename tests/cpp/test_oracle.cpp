@@ -1,5 +1,5 @@
 // The estimator against an independent oracle: known 3-D points projected with cv::projectPoints
-// at >= 10^4 seeded random poses (DESIGN §2; issue "Core estimator", item 7).
+// at >= 10^4 seeded random poses (docs/design.md, The math).
 #include "cv_oracle.hpp"
 #include "pinhole_oracle.hpp"
 #include "eigen_gtest.hpp"
@@ -44,7 +44,8 @@ bool in_image(const Scene& s, const Vec2& uv) {
   return uv.x() >= 0 && uv.y() >= 0 && uv.x() <= s.width - 1 && uv.y() <= s.height - 1;
 }
 
-// Draws a pose within the issue's ranges and two visible target points; false to redraw.
+// Draws a pose within the tested ranges (focal length, distortion, attitude, altitude, length) and
+// two visible target points; false to redraw.
 bool draw(std::mt19937_64& rng, bool distorted, Scene* s) {
   s->width = 1920;
   s->height = 1080;

@@ -1,4 +1,4 @@
-// Overlay room (issue 16): the marks land on the pixels they stand for, crops are exact
+// The overlay: the marks land on the pixels they stand for, crops are exact
 // nearest-neighbour magnifications, the contact sheet puts each mark where its point is, and the
 // video writer's files open with cv::VideoCapture (or fall back to PNGs) with every frame.
 // Frames are a real aerial photo (Debian opencv-doc: aero1.jpg); randomness is seeded.

@@ -4,7 +4,7 @@
 // H_k·H_0⁻¹·p_0 in frame k. Frames are rendered with cv::warpPerspective (bilinear), the photo
 // mirrored beyond its edges so every frame is textured everywhere.
 //
-// Bounds (issue #3): mean position error ≤ 0.1 px and no loss at up to 15 px of motion per
+// Bounds: mean position error ≤ 0.1 px and no loss at up to 15 px of motion per
 // frame; out of the frame or covered → lost in that very frame, re-acquired within a few frames
 // after reappearing; never "tracking" on constant colour; and, over every scenario, a point
 // reported as tracking is never more than 1 px off (no silent drift).

@@ -1,4 +1,4 @@
-// What the tracker does with the points it is given (issue #10): a seed is a physical point, so
+// What the tracker does with the points it is given: a seed is a physical point, so
 // by default it is tracked where it was given; corner and blob refinement are explicit, bounded
 // and reported; an untrackable patch (flat, straight edge) is refused, never moved.
 //
@@ -181,7 +181,7 @@ auto smooth_path(const Path& p, const cv::Size& frame, const cv::Size& photo) {
 
 // --- the default: the point as given ------------------------------------------------------------
 
-// The bug users hit (issue #10): a click on the centre of a white dot was moved ~10 px to the
+// The bug users hit: a click on the centre of a white dot was moved ~10 px to the
 // strongest corner at the dot's edge. Dots of radius 5 px painted on a real photograph, clicked at
 // their centres: the default keeps each click where it is (offset exactly 0) and follows the dot's
 // centre through rotation, scale and translation.
@@ -214,7 +214,7 @@ TEST(TrackerSeed, DefaultTracksTheClickedDotCentreNotANearbyCorner) {
 // Points that are not corners — random textured points, the ends of a painted bar, dot centres —
 // on four real photographs, warped by homographies (rotation ±2.9°, scale ±5 %, perspective,
 // up to 15 px/frame): every point init() accepts stays exactly where it was given and is
-// followed within 0.15 px on average (issue #10's bound).
+// followed within 0.15 px on average.
 TEST(TrackerSeed, NonCornerPointsOnRealTextureFollowTheHomography) {
   std::mt19937_64 rng(1010);
   Errors all;

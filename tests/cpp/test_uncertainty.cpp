@@ -281,7 +281,7 @@ TEST(Uncertainty, NoNoiseGivesZeroAndBadNoiseIsRejected) {
 }
 
 TEST(Uncertainty, NadirPixelNoiseMatchesTheRuleOfThumb) {
-  // DESIGN §2: near nadir σ_h/h ≈ √2·σ/ℓ_px with ℓ_px = f·l/h (points symmetric about the centre).
+  // docs/design.md, The math: near nadir σ_h/h ≈ √2·σ/ℓ_px with ℓ_px = f·l/h (points symmetric about the centre).
   const Intrinsics K{1000, 1000, 960, 540, {}};
   const Vec3 p_c(0, 0, -50);
   const Mat3 C = camera_from_ned(0, 0, 0, 0, deg(90));

@@ -1,4 +1,4 @@
-"""Real-footage accuracy harness (issue 10): `relalt run`, a plain OpenCV LK baseline and the
+"""Real-footage accuracy harness: `relalt run`, a plain OpenCV LK baseline and the
 floor (reference image points through the same formula), each against a reference h derived
 without relalt's tracker, on data no one here made.
 
@@ -37,7 +37,7 @@ VISP = os.environ.get("RELALT_VISP_DATA_DIR", "/usr/share/visp-images-data/ViSP-
 OPENCV_DATA = os.environ.get("RELALT_OPENCV_DATA_DIR", "/usr/share/doc/opencv-doc/examples/data")
 
 #: C_cb of a fixed camera looking straight down from a level body: `relalt run`'s default gimbal
-#: (azimuth 0, elevation π/2) with the default mount (DESIGN.md §1): image x = body y (east at
+#: (azimuth 0, elevation π/2) with the default mount (docs/design.md, Conventions): image x = body y (east at
 #: yaw 0), image y = −body x, optical axis = body z.
 C_CB_NADIR = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 

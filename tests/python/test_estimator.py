@@ -30,7 +30,7 @@ def before_fold(K, C, p_c, X):
 
 
 def draw_scene(rng, distorted):
-    """A pose within the issue's ranges and two target points that the camera sees."""
+    """A pose within the tested ranges (focal length, distortion, attitude, altitude) and two target points that the camera sees."""
     while True:
         f = rng.uniform(600, 3000)
         dist = (0, 0, 0, 0, 0)

@@ -1,4 +1,4 @@
-"""bench/marker_comparison.py --quick (issue #11, part 3): the comparison runs, prints its tables,
+"""bench/marker_comparison.py --quick: the comparison runs, prints its tables,
 and what docs/marker-comparison.md concludes holds on the quick run: with an exact attitude the
 corners' known shape beats PnP from 50 px, PnP beats it at 200 px with a 2° attitude error, the
 rendered truth is exact, and the real photo reproduces the measured figures."""
@@ -95,7 +95,7 @@ def test_real_photo_reproduces_the_measured_figures(quick):
     # docs/marker-comparison.md, relalt's corners: shape 0.165 % / 0.534 %, IPPE_SQUARE 0.509 % / 1.651 %
     assert abs(np.median(shape) - 0.00165) < 0.0002 and abs(shape.max() - 0.00534) < 0.0005
     assert abs(np.median(ippe) - 0.00509) < 0.0003 and abs(ippe.max() - 0.01651) < 0.0005
-    # the issue's figures, on OpenCV's own CORNER_REFINE_APRILTAG corners, plain least squares:
+    # the figures first quoted, on OpenCV's own CORNER_REFINE_APRILTAG corners, plain least squares:
     # shape 0.054 % / 0.32 %, IPPE_SQUARE 0.50 % / 1.66 %
     ls, raw = p[("cv2", 0.0, "shape_ls")], p[("cv2", 0.0, "ippe")]
     assert abs(np.median(ls) - 0.00054) < 0.0001 and abs(ls.max() - 0.0032) < 0.0003

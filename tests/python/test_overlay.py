@@ -1,4 +1,4 @@
-"""Issue 16: the contact sheet (by default) and the overlay video (--overlay) of `relalt demo` and
+"""The contact sheet (by default) and the overlay video (--overlay) of `relalt demo` and
 `relalt run`, on the demo scenarios and on a real image sequence (ViSP's cube/: a black cube face
 with 12 white dots, 80 frames 384×288); relalt.plots from Python draws the same pictures.
 

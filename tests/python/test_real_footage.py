@@ -1,4 +1,4 @@
-"""Real footage (issue 10): `relalt run` against references derived without relalt's tracker,
+"""Real footage: `relalt run` against references derived without relalt's tracker,
 beside a plain OpenCV LK baseline from the same clicks and the floor (the reference points
 through the same formula). Data: Debian's visp-images-data and opencv-doc; the harness is
 realdata.py (also behind scripts/real_footage.py, which prints the figures)."""

@@ -158,7 +158,7 @@ def test_angle_sigmas_equal_the_attitude_covariance():
 
 
 def test_pixel_noise_follows_the_rule_of_thumb():
-    # DESIGN §2: near nadir σ_h/h ≈ √2·σ/ℓ_px, ℓ_px = f·l/h.
+    # docs/design.md, The math: near nadir σ_h/h ≈ √2·σ/ℓ_px, ℓ_px = f·l/h.
     K0 = relalt.Intrinsics(1000, 1000, 960, 540)
     C = relalt.camera_from_ned(0, 0, 0, 0, math.pi / 2)
     p_c = np.array([0, 0, -50.0])

@@ -1,6 +1,6 @@
 """The telemetry table every log reader returns, the CSV writer, and the shared conversions.
 
-Conventions (DESIGN §1, README "Telemetry from flight logs"): seconds on the log's own clock
+Conventions (docs/design.md, Conventions; README "Telemetry from flight logs"): seconds on the log's own clock
 (time since the autopilot booted), metres, radians; NED position; the attitude as the Hamilton
 quaternion body → NED (w, x, y, z); the gimbal as azimuth/elevation relative to the body with
 positive elevation down (+π/2 = nadir with a level body); the absolute altitude up, above the

@@ -1,4 +1,4 @@
-// Per-frame cost of the rooms after the estimator: uncertainty, a known shape (4 and 8 points, with
+// Per-frame cost of the parts after the estimator: uncertainty, a known shape (4 and 8 points, with
 // a full noise model: the fit, the covariance and the χ² test), a filter update, one pipeline
 // frame (process_points: telemetry in, telemetry query, estimate, uncertainty, filter).
 #include <benchmark/benchmark.h>
