@@ -11,7 +11,6 @@ ULog; pymavlink's DFReader and mavlogfile, reading every message as relalt used 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import sys
 import tempfile
@@ -20,14 +19,7 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def _logwriters():
-    spec = importlib.util.spec_from_file_location("logwriters", os.path.join(HERE, "..", "tests", "python", "logwriters.py"))
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["logwriters"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+sys.path.insert(0, os.path.join(HERE, "..", "tests", "python"))  # the tests' helpers
 
 
 def _flight(lw, seconds: float, rate: float):
@@ -66,7 +58,7 @@ def main() -> int:
     ap.add_argument("--rate", type=float, default=100.0)
     a = ap.parse_args()
     import relalt.logs
-    lw = _logwriters()
+    import logwriters as lw  # tests/python (on sys.path above)
     f = _flight(lw, a.seconds, a.rate)
     with tempfile.TemporaryDirectory() as d:
         paths = {"ulog": os.path.join(d, "f.ulg"), "dataflash": os.path.join(d, "f.bin"), "tlog": os.path.join(d, "f.tlog")}

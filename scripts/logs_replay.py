@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
-import importlib.util
 import io
 import math
 import os
@@ -23,17 +22,8 @@ from typing import Dict, List, Optional
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "tests", "python", f"{name}.py"))
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-lw = _load("logwriters")
+sys.path.insert(0, os.path.join(ROOT, "tests", "python"))  # the tests' helpers
+import logwriters as lw  # noqa: E402
 
 import relalt  # noqa: E402
 from relalt import cli  # noqa: E402

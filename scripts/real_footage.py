@@ -12,7 +12,6 @@ that pin these figures are tests/python/test_real_footage.py.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import os
 import sys
@@ -21,17 +20,8 @@ import time
 from typing import Dict, List, Sequence
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def _load_realdata():
-    spec = importlib.util.spec_from_file_location("realdata", os.path.join(ROOT, "tests", "python", "realdata.py"))
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["realdata"] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-rd = _load_realdata()
+sys.path.insert(0, os.path.join(ROOT, "tests", "python"))  # the tests' helpers
+import realdata as rd  # noqa: E402
 
 HEADER = f"{'sequence':<9} {'pair':<13} {'click':<9} {'method':<7} {'frames':>7} {'max %':>8} {'median %':>9} {'track px max/med':>17}"
 

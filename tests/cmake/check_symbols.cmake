@@ -5,7 +5,7 @@
 # malloc/free: Eigen's blocked matrix product (GEMM) falls back to the heap for a workspace above
 # EIGEN_STACK_ALLOCATION_LIMIT (128 KB); the known-shape fit's products (at most 28 × 31) never get
 # there, but the fallback is compiled in. So malloc may be referenced from MALLOC_ALLOWED objects
-# only (shape.cpp's); the run-time checks (test_alloc, test_shape's NoHeapAllocation, the
+# only (shape.cpp's); the run-time checks (test_no_alloc_estimator, test_shape's NoHeapAllocation, the
 # Cortex-M7 heap guard) show it is never called.
 execute_process(COMMAND ${NM} -A -S ${FILES} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)

@@ -66,7 +66,9 @@ relalt_estimator_test(test_uncertainty)
 relalt_estimator_test(test_shape)
 relalt_estimator_test(test_filter)
 relalt_estimator_test(test_bad_input)
-relalt_estimator_test(test_alloc)
+# Two halves of one check, no allocation per frame: the estimator alone (PX4 flags, Eigen only),
+# and the rest of the per-frame calls in the whole library's build (test_no_alloc_library below).
+relalt_estimator_test(test_no_alloc_estimator)
 
 # PX4's rules at the symbol level, on the compiled estimator (and so on what it instantiates from
 # the headers): tests/cmake/check_symbols.cmake.
@@ -128,7 +130,7 @@ relalt_test(test_oracle)
 relalt_test(test_real_images)
 relalt_test(test_symmetric_eigen)
 relalt_test(test_telemetry)
-relalt_test(test_no_alloc)
+relalt_test(test_no_alloc_library)  # the other half of test_no_alloc_estimator
 relalt_test(test_sim)
 relalt_test(test_sim_image)
 relalt_test(test_tracker)

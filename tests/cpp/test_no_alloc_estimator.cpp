@@ -1,7 +1,9 @@
-// No heap allocation in the per-frame paths (docs/design.md, Interfaces): estimate() with and without
-// distortion, on good and failing frames; estimate_batch(); the frame builders. Other parts'
-// per-frame calls (uncertainty, filter update) add their TESTs here, or include
-// alloc_counter.hpp in their own test (once per executable).
+// No heap allocation per frame (docs/design.md, Interfaces), the estimator half: estimate() with
+// and without distortion, on good and failing frames; estimate_batch(); the frame builders; built
+// against relalt::estimator_full alone with PX4's flags. test_no_alloc_library.cpp is the other
+// half (uncertainty, filter, telemetry in the whole library's build). Other per-frame calls add
+// their TESTs to one of the two, or include alloc_counter.hpp in their own test (once per
+// executable).
 #include "alloc_counter.hpp"  // first: replaces operator new/delete for this executable
 
 #include <cmath>

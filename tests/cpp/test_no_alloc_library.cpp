@@ -1,6 +1,7 @@
-// The per-frame calls of the uncertainty, filter and telemetry code allocate nothing, in the whole
-// library's build (OpenCV linked; test_alloc checks the estimator alone, with PX4's flags): the
-// global operator new counts (alloc_counter.hpp), and the count must not move across the calls.
+// No heap allocation per frame, the library half: the uncertainty, filter and telemetry calls in
+// the whole library's build (OpenCV linked). test_no_alloc_estimator.cpp is the other half: the
+// estimator alone, built with PX4's flags. Two executables because each replaces the global
+// operator new to count (alloc_counter.hpp, once per executable) and each links another target.
 #include "alloc_counter.hpp"
 #include "eigen_gtest.hpp"
 #include "relalt/relalt.hpp"

@@ -10,8 +10,8 @@ without relalt's tracker, on data no one here made.
   the floor, cv2.warpPerspective with the exact homography, motion blur, noise, exposure drift,
   JPEG.
 
-A plain module, imported by path by tests/python/test_real_footage.py and
-scripts/real_footage.py (pytest runs with --import-mode=importlib).
+A plain module beside the tests (`import realdata`: pytest's pythonpath, pyproject.toml), used by
+tests/python/test_real_footage.py and scripts/real_footage.py.
 """
 
 from __future__ import annotations

@@ -4,9 +4,7 @@ same numbers, a DataFlash log with --frame-times trigger as accurately; a gap an
 starts after the video give per-frame statuses; bad input is one line, exit 2, nothing written."""
 
 import csv
-import importlib.util
 import math
-import os
 import sys
 
 import numpy as np
@@ -16,21 +14,12 @@ import relalt
 from relalt import cli
 from relalt.logs import common as C
 
+import logwriters as lw  # tests/python (pytest pythonpath)
+
 pytest.importorskip("pyulog")
 pytest.importorskip("pymavlink")
 
 
-def _load(name):
-    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), f"{name}.py"))
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-lw = _load("logwriters")
 OK = int(relalt.PipelineStatus.ok)
 NO_TELEMETRY = int(relalt.PipelineStatus.no_telemetry)
 

@@ -2,10 +2,7 @@
 exact truth: each gives the telemetry the CSV path gives for the same numbers (to 1e-9), and the
 simulator's within what the format can hold; each convention trap; each bad input."""
 
-import importlib.util
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
@@ -15,21 +12,10 @@ from relalt import cli
 from relalt.logs import LogError
 from relalt.logs import common as C
 
+import logwriters as lw  # tests/python (pytest pythonpath)
+
 pytest.importorskip("pyulog")
 pytest.importorskip("pymavlink")
-
-
-def _load(name):
-    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), f"{name}.py"))
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-lw = _load("logwriters")
 
 
 @pytest.fixture(scope="module")

@@ -5,11 +5,9 @@ the middle, in all three formats. The oracle is always the autopilot project's o
 pyulog, pymavlink's DFReader and mavutil — never relalt's writer alone."""
 
 import hashlib
-import importlib.util
 import lzma
 import math
 import os
-import sys
 
 import numpy as np
 import pytest
@@ -18,6 +16,8 @@ import relalt
 from relalt import cli
 from relalt.logs import LogError
 from relalt.logs import common as C
+
+import logwriters as lw  # tests/python (pytest pythonpath)
 
 pyulog = pytest.importorskip("pyulog")
 pytest.importorskip("pymavlink")
@@ -29,19 +29,6 @@ REAL = {  # the SHA-256 of each .ulg (tests/data/logs/README.md)
     "sample_logging_tagged_and_default_params.ulg": "32f564608d46caf5a4cbb1cb0cd0dc839fb9512b06c6d1384fb96ec3d6c9173d",
     "sample_appended_multiple.ulg": "daf30f3224303e39d5c97701e048e84ba04480797e369502331f45ab2e99a2b7",
 }
-
-
-def _load(name):
-    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), f"{name}.py"))
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-lw = _load("logwriters")
 
 
 @pytest.fixture(scope="module")

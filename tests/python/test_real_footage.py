@@ -6,10 +6,7 @@ realdata.py (also behind scripts/real_footage.py, which prints the figures)."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import math
-import os
-import sys
 
 import cv2
 import numpy as np
@@ -17,19 +14,8 @@ import pytest
 
 import relalt
 
+import realdata as rd  # tests/python (pytest pythonpath)
 
-def _load_realdata():
-    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
-    name = "realdata"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), "realdata.py"))
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-rd = _load_realdata()
 
 #: relalt may be this much worse than plain LK: both follow the same clicked patch, so what is
 #: left between them is sub-pixel interpolation and termination (a few 0.01 px), 5 % of LK's error.

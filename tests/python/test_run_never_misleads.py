@@ -5,9 +5,7 @@ the video's problems said in relalt's words, points numbered from 1 and every ba
 as typed — and nothing written when a run fails before its first frame."""
 
 import csv
-import importlib.util
 import os
-import sys
 
 import numpy as np
 import pytest
@@ -15,22 +13,13 @@ import pytest
 import relalt
 from relalt import cli
 
+import logwriters as lw  # tests/python (pytest pythonpath)
+
 pytest.importorskip("pyulog")
 pytest.importorskip("pymavlink")
 cv2 = pytest.importorskip("cv2")
 
 
-def _load(name):
-    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), f"{name}.py"))
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-lw = _load("logwriters")
 GEO_ORIGIN = (47.3977419, 8.5455937, 488.0)  # PX4 SITL's home (pyulog's sample logs)
 
 
