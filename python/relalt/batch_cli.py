@@ -8,11 +8,12 @@ from typing import Any
 
 def add_parser(sub: Any) -> None:
     from . import batch_manifest
+    from . import cli_help as _help
     b = sub.add_parser("batch", help="replay many flights (a manifest CSV) on Dask: one `relalt run` per flight",
                        description="Replays every flight of a manifest as `relalt run` does, on a local Dask "
                                    "cluster or on --scheduler's; prints a summary table; a rerun skips the flights "
                                    "whose outputs are complete and of the same inputs (content hash).",
-                       epilog=batch_manifest.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       epilog=_help.plain(batch_manifest.__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("manifest", help="manifest CSV: one row per flight (docs/batch.md)")
     b.add_argument("--out", required=True, help="output folder: DIR/NAME per flight, DIR/summary.csv")
     b.add_argument("--scheduler", default=None, metavar="ADDRESS",

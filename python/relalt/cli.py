@@ -2,7 +2,8 @@
 
 ``relalt demo``  runs simulated flights (relalt.sim) through relalt.Pipeline and writes, per
 scenario, a per-frame CSV (estimates beside truth), PNG plots like the paper's Figs. 5-9 and a
-summary table. With no arguments: the paper's two experiments into ./relalt-demo.
+summary table. With no arguments: the paper's two experiments (paper-stationary, paper-moving) and the
+moving one with an AprilTag for a target (paper-moving-marker), into ./relalt-demo.
 
 ``relalt run``   replays a real video (or a folder of images) with a telemetry CSV or a flight log
 (PX4 .ulg, ArduPilot .bin, MAVLink .tlog), the camera's OpenCV calibration YAML and the
@@ -33,6 +34,7 @@ import numpy as np
 from . import _core
 from . import batch_cli as _batch_cli
 from . import cli_geodesy as _geodesy
+from . import cli_help as _help
 from . import cli_position as _position
 from . import cli_run_io as _run_io
 from . import cli_telemetry as _logs_cli
@@ -893,7 +895,7 @@ def _negative_values(argv: Sequence[str]) -> List[str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="relalt", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="relalt", description=_help.plain(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"relalt {_core.__version__}")
     sub = p.add_subparsers(dest="command")
     d = sub.add_parser("demo", help="simulated flights through the pipeline: CSV, plots, summary")
@@ -934,12 +936,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="relalt-run", help="output folder (default ./relalt-run)")
     r.add_argument("--lever-body", default="0,0,0", help="gimbal pivot from the telemetry position, body axes [m]")
     r.add_argument("--lever-gimbal", default="0,0,0", help="camera from the pivot, gimbal axes [m]")
-    r.add_argument("--pixel-sigma", type=float, default=0.3, help="tracked pixel σ [px]")
-    r.add_argument("--attitude-sigma", type=float, default=0.3, help="attitude σ per axis [deg]")
-    r.add_argument("--gimbal-sigma", type=float, default=0.1, help="gimbal angle σ [deg]")
-    r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m]")
-    r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m]")
-    r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³]")
+    r.add_argument("--pixel-sigma", type=float, default=0.3, help="tracked pixel σ [px] (default: %(default)s)")
+    r.add_argument("--attitude-sigma", type=float, default=0.3, help="attitude σ per axis [deg] (default: %(default)s)")
+    r.add_argument("--gimbal-sigma", type=float, default=0.1, help="gimbal angle σ [deg] (default: %(default)s)")
+    r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m] (default: %(default)s)")
+    r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m] (default: %(default)s)")
+    r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³] (default: %(default)s)")
     r.add_argument("--no-plots", action="store_true", help="CSV only (no plots, no contact sheet)")
     r.add_argument("--scale-intrinsics", action="store_true",
                    help="the calibration was made at another image size of the same lens and field of view: scale it "

@@ -21,6 +21,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
+from . import cli_help as _help
 from . import logs
 from .logs import GIMBAL_CHOICES, MAX_GAP, LogError, Telemetry
 
@@ -192,7 +193,7 @@ def clear_untimed(cols: Dict[str, np.ndarray], times: FrameTimes) -> None:
 
 def add_parser(sub: Any) -> None:
     t = sub.add_parser("telemetry", help="export a flight log's telemetry to the CSV `relalt run` reads (and plot it)",
-                       description=__doc__, epilog=LOG_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=_help.plain(__doc__), epilog=LOG_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("log", help="flight log: .ulg, .bin, .tlog (or a telemetry .csv)")
     t.add_argument("-o", "--out", help="telemetry CSV to write (required unless --info)")
     t.add_argument("--info", action="store_true",

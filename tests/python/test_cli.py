@@ -18,6 +18,14 @@ def _demo(name, tmp_path, frames):
     return s
 
 
+def test_cli_demo_runs(capsys, tmp_path):
+    from relalt.cli import main
+
+    assert main(["demo", "--scenario", "paper-stationary", "--frames", "10", "--no-plots",
+                 "--out", str(tmp_path)]) == 0
+    assert "altitude error max" in capsys.readouterr().out
+
+
 def test_demo_paper_stationary(tmp_path):
     s = _demo("paper-stationary", tmp_path, 120)
     assert s.estimated == s.frames

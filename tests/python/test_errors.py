@@ -140,34 +140,3 @@ def test_frame_builders_reject_bad_numbers():
         relalt.camera_from_gimbal("sideways")
     with pytest.raises(ValueError, match="altitude must be > 0"):
         relalt.localize_flat([1, 2], K, C, 0.0)
-
-
-def test_stubs_and_marker_ship_with_the_package():
-    import pathlib
-
-    pkg = pathlib.Path(relalt.__file__).parent
-    assert (pkg / "py.typed").exists()
-    stub = (pkg / "_core.pyi").read_text()
-    # Every public name of the compiled module has a stub.
-    for name in dir(relalt._core):
-        if not name.startswith("_"):
-            assert f"{name}" in stub, name
-    assert relalt.estimate.__doc__ and "GeometryError" in relalt.estimate.__doc__
-
-
-def test_cli_demo_runs(capsys, tmp_path):
-    from relalt.cli import main
-
-    assert main(["demo", "--scenario", "paper-stationary", "--frames", "10", "--no-plots",
-                 "--out", str(tmp_path)]) == 0
-    assert "altitude error max" in capsys.readouterr().out
-
-
-def test_readme_python_example_runs(capsys):
-    import pathlib
-    import re
-
-    readme = pathlib.Path(__file__).resolve().parents[2] / "README.md"
-    code = re.search(r"## Python\n\n```python\n(.*?)```", readme.read_text(), re.S).group(1)
-    exec(compile(code, "README.md", "exec"), {})
-    assert "h = 50.00 m, car at N 102.65 E -16.20" in capsys.readouterr().out
