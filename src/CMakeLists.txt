@@ -42,7 +42,17 @@ endif()
 # pipeline (OpenCV).
 add_library(relalt STATIC
   telemetry.cpp
-  sim.cpp
+  # the simulator, by job (src/sim/simulator_impl.hpp lists them)
+  sim/presets.cpp
+  sim/validate.cpp
+  sim/ground_photo.cpp
+  sim/texture.cpp
+  sim/simulator.cpp
+  sim/trajectory.cpp
+  sim/telemetry.cpp
+  sim/scene.cpp
+  sim/render.cpp
+  sim/effects.cpp
   tracker.cpp
   tracker_seed.cpp
   pipeline.cpp
@@ -51,9 +61,9 @@ add_library(relalt::relalt ALIAS relalt)
 # C++17 and the include directories come with relalt::estimator (through estimator_full).
 target_link_libraries(relalt PUBLIC relalt_estimator_full ${OpenCV_LIBS} PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
 set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME relalt)
-# The sim's per-pixel ground mapping is written branch-free to vectorize; GCC only if-converts
-# its float compares without trapping math (FP exceptions are never enabled here).
-set_source_files_properties(sim.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")
+# The sim's per-pixel ground mapping (sim/render.cpp) is written branch-free to vectorize; GCC
+# only if-converts its float compares without trapping math (FP exceptions are never enabled here).
+set_source_files_properties(sim/render.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")
 
 # The overlay (pictures of what was tracked: overlay.hpp) writes PNGs and videos, so it needs
 # OpenCV's imgcodecs and videoio; the flight library above does not, so it is its own target.

@@ -43,7 +43,7 @@ from . import sim as _sim
 
 DEFAULT_OUT = "relalt-demo"
 PAPER_SCENARIOS = ("paper-stationary", "paper-moving")
-SCENARIOS = ("paper-stationary", "paper-moving", "uav")
+SCENARIOS = tuple(_sim.scenario_names())  # the presets, named once: in the C++ sim (src/sim/presets.cpp)
 # The same flights with an AprilTag (apriltag_36h11 id 0, side = the target length) for a target:
 # found without a click, its four corners tracked, h from all six distances (estimate_shape).
 MARKER = ("apriltag_36h11", 0)
