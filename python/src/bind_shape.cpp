@@ -135,6 +135,13 @@ constexpr std::array<const char*, 16> kShapeArgs = {
     "pixel_cov", "attitude_cov", "angle_sigmas", "angles", "length_sigma", "scale_sigma", "camera_cov",
     "min_p_value"};
 constexpr std::size_t kShapePositional = 4, kShapeRequired = 3;
+// The keyword-only noise parameters' part of both docstring signatures (tests/python/test_stubs.py
+// checks them against _core.pyi).
+#define RELALT_SHAPE_NOISE_SIGNATURE \
+  "pixel_sigma: ArrayLike | None = None, pixel_cov: ArrayLike | None = None, " \
+  "attitude_cov: ArrayLike | None = None, angle_sigmas: ArrayLike | None = None, " \
+  "angles: ArrayLike | None = None, length_sigma: float | None = None, " \
+  "scale_sigma: float | None = None, camera_cov: ArrayLike | None = None, min_p_value: float = 0.0)"
 
 ShapeArgs parse_shape_args(const std::array<py::handle, kShapeArgs.size()>& a, int n) {
   const py::handle none = py::none();
@@ -255,9 +262,9 @@ void bind_shape(py::module_& m) {
     if (!sa.noise) clear_covariances(&e);
     return e;
   },
-  "estimate_shape(pixels, intrinsics, C_cv, shape=None, *, distances=None, camera_ned=(0, 0, 0), "
-  "plane_normal_ned=(0, 0, 1), pixel_sigma=None, pixel_cov=None, attitude_cov=None, angle_sigmas=None, "
-  "angles=None, length_sigma=None, scale_sigma=None, camera_cov=None, min_p_value=0.0) -> ShapeEstimate\n\n"
+  "estimate_shape(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, shape: ArrayLike | None = None, *, "
+  "distances: ArrayLike | None = None, camera_ned: ArrayLike = (0, 0, 0), plane_normal_ned: ArrayLike = (0, 0, 1), "
+  RELALT_SHAPE_NOISE_SIGNATURE " -> ShapeEstimate\n\n"
   "Relative altitude from N (2..8) pixels (N, 2) of a target of known shape: `shape` (N, 2), its points "
   "in its own plane [m] (rotation unknown: every pairwise distance is used), or `distances` (M, 3), "
   "rows (i, j, length [m]). h is the generalized least-squares fit over all known distances; chi2/dof/"
@@ -349,8 +356,9 @@ void bind_shape(py::module_& m) {
     }
     return out;
   },
-  "estimate_shape_batch(pixels, intrinsics, C_cv, shape=None, *, distances=None, camera_ned=None, "
-  "plane_normal_ned=(0, 0, 1), <noise as estimate_shape>) -> ShapeBatch\n\n"
+  "estimate_shape_batch(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, shape: ArrayLike | None = None, "
+  "*, distances: ArrayLike | None = None, camera_ned: ArrayLike | None = None, "
+  "plane_normal_ned: ArrayLike = (0, 0, 1), " RELALT_SHAPE_NOISE_SIGNATURE " -> ShapeBatch\n\n"
   "estimate_shape() over F frames in one C++ loop: pixels (F, N, 2), C_cv (F, 3, 3) or (3, 3), camera_ned "
   "(F, 3), (3,) or None; one shape and noise model for all. A frame that fails gets its status and NaN "
   "(no exception); the arguments themselves are checked as estimate_shape() checks them.");

@@ -159,9 +159,11 @@ void bind_uncertainty(py::module_& m) {
     if (!noise.any) clear_covariances(&e);
     return e;
   },
-  "estimate(pixels, intrinsics, C_cv, length, camera_ned=(0, 0, 0), plane_normal_ned=(0, 0, 1), *, "
-  "pixel_sigma=None, pixel_cov=None, attitude_cov=None, angle_sigmas=None, angles=None, "
-  "length_sigma=None, camera_cov=None) -> EstimateWithCovariance\n\n"
+  "estimate(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, length: float, "
+  "camera_ned: ArrayLike = (0, 0, 0), plane_normal_ned: ArrayLike = (0, 0, 1), *, "
+  "pixel_sigma: float | ArrayLike | None = None, pixel_cov: ArrayLike | None = None, "
+  "attitude_cov: ArrayLike | None = None, angle_sigmas: ArrayLike | None = None, angles: ArrayLike | None = None, "
+  "length_sigma: float | None = None, camera_cov: ArrayLike | None = None) -> EstimateWithCovariance\n\n"
   "Relative altitude and target position from two pixels (2, 2) of a target of known length [m], "
   "with their first-order uncertainty.\n\n"
   "C_cv rotates NED into camera axes (see camera_from_ned). Raises ValueError naming a bad argument, "
