@@ -40,6 +40,7 @@ from . import cli_run_io as _run_io
 from . import cli_telemetry as _logs_cli
 from . import plots as _plots
 from . import sim as _sim
+from .logs.common import quat_from_euler
 
 DEFAULT_OUT = "relalt-demo"
 PAPER_SCENARIOS = ("paper-stationary", "paper-moving")
@@ -594,7 +595,7 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
         raise CliError(f"{path} line {i}: column 't' must increase")
     n = len(out["t"])
     if att[0] == "roll":
-        out["quaternion"] = np.array([_quat_from_euler(*e) for e in zip(out["roll"], out["pitch"], out["yaw"])])
+        out["quaternion"] = quat_from_euler(out["roll"], out["pitch"], out["yaw"])
     else:
         q = np.stack([out["qw"], out["qx"], out["qy"], out["qz"]], axis=1)
         norm = np.linalg.norm(q, axis=1)
@@ -606,15 +607,6 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
     out.setdefault("azimuth", np.full(n, float(mount[0])))
     out.setdefault("elevation", np.full(n, float(mount[1])))
     return out
-
-
-def _quat_from_euler(roll: float, pitch: float, yaw: float) -> Tuple[float, float, float, float]:
-    """q_vb = q_z(yaw) ⊗ q_y(pitch) ⊗ q_x(roll), (w, x, y, z)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
-            cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr)
 
 
 def _floats(text: str, n: int, what: str) -> List[float]:
