@@ -1,4 +1,4 @@
-// Bindings of the estimator rooms: status, frames, camera, altitude, localization, batch, paper.
+// Bindings of the estimator: status, frames, camera, altitude, localization, batch, paper.
 #include <pybind11/native_enum.h>
 #include <pybind11/stl.h>
 

@@ -1,4 +1,4 @@
-// Bindings of the pipeline room: relalt.Pipeline, PipelineResult, PipelineStatus.
+// Bindings of the pipeline part: relalt.Pipeline, PipelineResult, PipelineStatus.
 //
 // Images as in bind_tracker.cpp: numpy uint8 (H, W), (H, W, 1) or (H, W, 3) BGR, wrapped without
 // copying (rows may be strided, pixels within a row packed).

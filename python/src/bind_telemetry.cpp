@@ -1,4 +1,4 @@
-// Bindings of the telemetry room: relalt.TelemetryBuffer and relalt.TelemetryState.
+// Bindings of the telemetry part: relalt.TelemetryBuffer and relalt.TelemetryState.
 #include <sstream>
 
 #include "common.hpp"
