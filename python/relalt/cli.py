@@ -34,6 +34,7 @@ import numpy as np
 from . import _core
 from . import batch_cli as _batch_cli
 from . import cli_geodesy as _geodesy
+from .cli_common import CliError, _floats, _plt, _warn  # noqa: F401 (relalt.cli.CliError, as before)
 from . import cli_help as _help
 from . import cli_position as _position
 from . import cli_run_io as _run_io
@@ -51,10 +52,6 @@ MARKER = ("apriltag_36h11", 0)
 MARKER_SCENARIOS = tuple(f"{n}-marker" for n in SCENARIOS)
 DEMO_SCENARIOS = PAPER_SCENARIOS + ("paper-moving-marker",)
 DEG = math.pi / 180.0
-
-
-class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
 
 
 # ---- per-scenario pipeline options --------------------------------------------------------------
@@ -244,10 +241,6 @@ class RunPictures:
         return self.files
 
 
-def _warn(msg: str) -> None:
-    print(f"relalt: {msg}", file=sys.stderr)
-
-
 # ---- demo ---------------------------------------------------------------------------------------
 
 def _sim_frames(s: Any) -> Iterator[Tuple[float, np.ndarray]]:
@@ -401,16 +394,6 @@ def format_summary(s: Summary) -> str:
         val = "nan" if not np.isfinite(m.value) else f"{m.value:.3f}"
         lines.append(f"  {m.name:<{w}}{val:>10} {m.unit:<5}{verdict}")
     return "\n".join(lines)
-
-
-def _plt() -> Any:
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return None
-    return plt
 
 
 def write_plots(out: str, cols: Dict[str, np.ndarray], title: str, truth: bool) -> List[str]:
@@ -607,16 +590,6 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
     out.setdefault("azimuth", np.full(n, float(mount[0])))
     out.setdefault("elevation", np.full(n, float(mount[1])))
     return out
-
-
-def _floats(text: str, n: int, what: str) -> List[float]:
-    try:
-        v = [float(x) for x in text.replace(" ", "").split(",")]
-    except ValueError:
-        raise CliError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
-    if len(v) != n or not all(math.isfinite(x) for x in v):
-        raise CliError(f"{what} must be {n} comma-separated finite numbers, got {text!r}")
-    return v
 
 
 def parse_marker(text: str) -> Tuple[str, int, float]:

@@ -22,6 +22,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import cli_help as _help
+from .cli_common import _floats, _plt, _warn
 from . import logs
 from .logs import GIMBAL_CHOICES, MAX_GAP, LogError, Telemetry
 
@@ -33,11 +34,6 @@ vehicle_global_position or vehicle_air_data, gimbal_device_attitude_status, came
 camera_trigger), ArduPilot .bin (ATT, XKF1, POS, MNT, CAM or TRIG), MAVLink .tlog (ATTITUDE,
 LOCAL_POSITION_NED, GLOBAL_POSITION_INT, GIMBAL_DEVICE_ATTITUDE_STATUS, CAMERA_TRIGGER); times
 are the log's own (seconds since the autopilot booted). README: "Telemetry from flight logs"."""
-
-
-def _warn(msg: str) -> None:
-    from .cli import _warn as warn  # relalt.cli imports this module: by now it is complete
-    warn(msg)
 
 
 def add_log_arguments(p: argparse.ArgumentParser, run: bool) -> None:
@@ -60,7 +56,6 @@ def add_log_arguments(p: argparse.ArgumentParser, run: bool) -> None:
 
 
 def _mount(text: str) -> Tuple[float, float]:
-    from .cli import _floats
     az, el = _floats(text, 2, "--mount (azimuth,elevation [deg])")
     return az * DEG, el * DEG
 
@@ -267,7 +262,6 @@ def _write_triggers(path: str, tel: Telemetry) -> None:
 def plot(tel: Telemetry, path: str) -> bool:
     """Attitude, position (and altitude), gimbal over time; capture times as ticks. False (and a
     line on stderr) without matplotlib."""
-    from .cli import _plt
     plt = _plt()
     if plt is None:
         _warn("matplotlib is not installed (pip install 'relalt[cli]'): no plot")
