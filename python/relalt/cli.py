@@ -2,7 +2,8 @@
 
 ``relalt demo``  runs simulated flights (relalt.sim) through relalt.Pipeline and writes, per
 scenario, a per-frame CSV (estimates beside truth), PNG plots like the paper's Figs. 5-9 and a
-summary table. With no arguments: the paper's two experiments into ./relalt-demo.
+summary table. With no arguments: the paper's two experiments (paper-stationary, paper-moving) and the
+moving one with an AprilTag for a target (paper-moving-marker), into ./relalt-demo.
 
 ``relalt run``   replays a real video (or a folder of images) with a telemetry CSV or a flight log
 (PX4 .ulg, ArduPilot .bin, MAVLink .tlog), the camera's OpenCV calibration YAML and the
@@ -34,25 +35,24 @@ from . import _core
 from . import batch_cli as _batch_cli
 from . import cli_frame as _frame_cli
 from . import cli_geodesy as _geodesy
+from .cli_common import CliError, _floats, _plt, _warn  # noqa: F401 (relalt.cli.CliError, as before)
+from . import cli_help as _help
 from . import cli_position as _position
 from . import cli_run_io as _run_io
 from . import cli_telemetry as _logs_cli
 from . import plots as _plots
 from . import sim as _sim
+from .logs.common import quat_from_euler
 
 DEFAULT_OUT = "relalt-demo"
 PAPER_SCENARIOS = ("paper-stationary", "paper-moving")
-SCENARIOS = ("paper-stationary", "paper-moving", "uav")
+SCENARIOS = tuple(_sim.scenario_names())  # the presets, named once: in the C++ sim (src/sim/presets.cpp)
 # The same flights with an AprilTag (apriltag_36h11 id 0, side = the target length) for a target:
 # found without a click, its four corners tracked, h from all six distances (estimate_shape).
 MARKER = ("apriltag_36h11", 0)
 MARKER_SCENARIOS = tuple(f"{n}-marker" for n in SCENARIOS)
 DEMO_SCENARIOS = PAPER_SCENARIOS + ("paper-moving-marker",)
 DEG = math.pi / 180.0
-
-
-class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
 
 
 # ---- per-scenario pipeline options --------------------------------------------------------------
@@ -244,10 +244,6 @@ class RunPictures:
         return self.files
 
 
-def _warn(msg: str) -> None:
-    print(f"relalt: {msg}", file=sys.stderr)
-
-
 # ---- demo ---------------------------------------------------------------------------------------
 
 def _sim_frames(s: Any) -> Iterator[Tuple[float, np.ndarray]]:
@@ -401,16 +397,6 @@ def format_summary(s: Summary) -> str:
         val = "nan" if not np.isfinite(m.value) else f"{m.value:.3f}"
         lines.append(f"  {m.name:<{w}}{val:>10} {m.unit:<5}{verdict}")
     return "\n".join(lines)
-
-
-def _plt() -> Any:
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return None
-    return plt
 
 
 def write_plots(out: str, cols: Dict[str, np.ndarray], title: str, truth: bool) -> List[str]:
@@ -595,7 +581,7 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
         raise CliError(f"{path} line {i}: column 't' must increase")
     n = len(out["t"])
     if att[0] == "roll":
-        out["quaternion"] = np.array([_quat_from_euler(*e) for e in zip(out["roll"], out["pitch"], out["yaw"])])
+        out["quaternion"] = quat_from_euler(out["roll"], out["pitch"], out["yaw"])
     else:
         q = np.stack([out["qw"], out["qx"], out["qy"], out["qz"]], axis=1)
         norm = np.linalg.norm(q, axis=1)
@@ -607,25 +593,6 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
     out.setdefault("azimuth", np.full(n, float(mount[0])))
     out.setdefault("elevation", np.full(n, float(mount[1])))
     return out
-
-
-def _quat_from_euler(roll: float, pitch: float, yaw: float) -> Tuple[float, float, float, float]:
-    """q_vb = q_z(yaw) ⊗ q_y(pitch) ⊗ q_x(roll), (w, x, y, z)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
-            cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr)
-
-
-def _floats(text: str, n: int, what: str) -> List[float]:
-    try:
-        v = [float(x) for x in text.replace(" ", "").split(",")]
-    except ValueError:
-        raise CliError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
-    if len(v) != n or not all(math.isfinite(x) for x in v):
-        raise CliError(f"{what} must be {n} comma-separated finite numbers, got {text!r}")
-    return v
 
 
 def parse_marker(text: str) -> Tuple[str, int, float]:
@@ -926,7 +893,7 @@ def _negative_values(argv: Sequence[str]) -> List[str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="relalt", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="relalt", description=_help.plain(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"relalt {_core.__version__}")
     sub = p.add_subparsers(dest="command")
     d = sub.add_parser("demo", help="simulated flights through the pipeline: CSV, plots, summary")
@@ -971,15 +938,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="relalt-run", help="output folder (default ./relalt-run)")
     r.add_argument("--lever-body", default="0,0,0", help="gimbal pivot from the telemetry position, body axes [m]")
     r.add_argument("--lever-gimbal", default="0,0,0", help="camera from the pivot, gimbal axes [m]")
-    r.add_argument("--pixel-sigma", type=float, default=0.3, help="tracked pixel σ [px]")
-    r.add_argument("--attitude-sigma", type=float, default=0.3, help="attitude σ per axis [deg]")
-    r.add_argument("--gimbal-sigma", type=float, default=0.1, help="gimbal angle σ [deg]")
-    r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m]")
-    r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m]")
-    r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³]")
+    r.add_argument("--pixel-sigma", type=float, default=0.3, help="tracked pixel σ [px] (default: %(default)s)")
+    r.add_argument("--attitude-sigma", type=float, default=0.3, help="attitude σ per axis [deg] (default: %(default)s)")
+    r.add_argument("--gimbal-sigma", type=float, default=0.1, help="gimbal angle σ [deg] (default: %(default)s)")
+    r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m] (default: %(default)s)")
+    r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m] (default: %(default)s)")
+    r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³] (default: %(default)s)")
     r.add_argument("--relative-accel-psd", type=float, default=2.0,
                    help="acceleration PSD of the filter of the target relative to the UAV, in a run without a "
-                        "position (it holds the UAV's own manoeuvres) [m²/s³]")
+                        "position (it holds the UAV's own manoeuvres) [m²/s³] (default: %(default)s)")
     r.add_argument("--no-plots", action="store_true", help="CSV only (no plots, no contact sheet)")
     r.add_argument("--scale-intrinsics", action="store_true",
                    help="the calibration was made at another image size of the same lens and field of view: scale it "

@@ -21,6 +21,8 @@ from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
+from . import cli_help as _help
+from .cli_common import _floats, _plt, _warn
 from . import logs
 from .logs import GIMBAL_CHOICES, MAX_GAP, LogError, Telemetry
 
@@ -32,11 +34,6 @@ vehicle_global_position or vehicle_air_data, gimbal_device_attitude_status, came
 camera_trigger), ArduPilot .bin (ATT, XKF1, POS, MNT, CAM or TRIG), MAVLink .tlog (ATTITUDE,
 LOCAL_POSITION_NED, GLOBAL_POSITION_INT, GIMBAL_DEVICE_ATTITUDE_STATUS, CAMERA_TRIGGER); times
 are the log's own (seconds since the autopilot booted). README: "Telemetry from flight logs"."""
-
-
-def _warn(msg: str) -> None:
-    from .cli import _warn as warn  # relalt.cli imports this module: by now it is complete
-    warn(msg)
 
 
 def add_log_arguments(p: argparse.ArgumentParser, run: bool) -> None:
@@ -59,7 +56,6 @@ def add_log_arguments(p: argparse.ArgumentParser, run: bool) -> None:
 
 
 def _mount(text: str) -> Tuple[float, float]:
-    from .cli import _floats
     az, el = _floats(text, 2, "--mount (azimuth,elevation [deg])")
     return az * DEG, el * DEG
 
@@ -192,7 +188,7 @@ def clear_untimed(cols: Dict[str, np.ndarray], times: FrameTimes) -> None:
 
 def add_parser(sub: Any) -> None:
     t = sub.add_parser("telemetry", help="export a flight log's telemetry to the CSV `relalt run` reads (and plot it)",
-                       description=__doc__, epilog=LOG_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=_help.plain(__doc__), epilog=LOG_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("log", help="flight log: .ulg, .bin, .tlog (or a telemetry .csv)")
     t.add_argument("-o", "--out", help="telemetry CSV to write (required unless --info)")
     t.add_argument("--info", action="store_true",
@@ -266,7 +262,6 @@ def _write_triggers(path: str, tel: Telemetry) -> None:
 def plot(tel: Telemetry, path: str) -> bool:
     """Attitude, position (and altitude), gimbal over time; capture times as ticks. False (and a
     line on stderr) without matplotlib."""
-    from .cli import _plt
     plt = _plt()
     if plt is None:
         _warn("matplotlib is not installed (pip install 'relalt[cli]'): no plot")

@@ -6,7 +6,7 @@
   (21x21, cv2.matchTemplate, TM_CCOEFF_NORMED) within ±2 px in each frame: visible where the
   peak reaches 0.8 (~91 % of the frames for both cones).
 
-A plain module, imported by path by tests/python/test_occlusion.py.
+A plain module, imported by tests/python/test_occlusion.py (pytest pythonpath).
 """
 
 from __future__ import annotations

@@ -4,9 +4,7 @@ measured on the occluder."""
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import sys
 
 import cv2
 import numpy as np
@@ -14,19 +12,8 @@ import pytest
 
 import relalt
 
-
-def _load(name: str):
-    # pytest runs with --import-mode=importlib: a sibling module is not importable by name.
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(__file__), f"{name}.py"))
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-oc = _load("occlusion")
-rd = _load("realdata")
+import occlusion as oc  # tests/python (pytest pythonpath)
+import realdata as rd
 
 
 @pytest.fixture(scope="module")
