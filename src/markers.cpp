@@ -65,6 +65,8 @@ void detect_pass(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dictionary>& dict
   p->cornerRefinementMethod = opencv_method(method);
   p->cornerRefinementWinSize = o.subpix_window;
   p->detectInvertedMarker = o.detect_inverted;
+  p->useAruco3Detection = o.aruco3 && method != CornerRefinement::apriltag;
+  p->aprilTagQuadDecimate = static_cast<float>(o.apriltag_decimate);
   // OpenCV takes the smallest perimeter as a fraction of the frame's larger side.
   p->minMarkerPerimeterRate = std::min(4.0 * o.min_side / std::max(grey.cols, grey.rows), p->maxMarkerPerimeterRate);
   std::vector<std::vector<cv::Point2f>> corners;
@@ -84,6 +86,83 @@ void detect_pass(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dictionary>& dict
     }
     if (finite) out.push_back(m);
   }
+}
+
+/// Every pass of `o` on a grey image (the contour fallback included).
+void detect_grey(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dictionary>& dict, const MarkerOptions& o,
+                 std::vector<Marker>& out) {
+  detect_pass(grey, dict, o, o.refinement, out);
+  if (out.empty() && o.refinement == CornerRefinement::apriltag && o.contour_fallback)
+    detect_pass(grey, dict, o, CornerRefinement::contour, out);
+}
+
+/// The frame as grey, or why not (empty when it is fine).
+std::string grey_of(const cv::Mat& frame, cv::Mat& grey) {
+  if (frame.empty()) return "frame is empty";
+  if (frame.type() != CV_8UC1 && frame.type() != CV_8UC3)
+    return "frame must be 8-bit grey (CV_8UC1) or BGR (CV_8UC3), got " + cv::typeToString(frame.type());
+  grey = frame;
+  if (frame.channels() == 3) cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+  return "";
+}
+
+/// Marker `id` detected in `roi` of `grey` resampled by `scale`, in full-frame pixels.
+bool detect_in(const cv::Mat& grey, const cv::Rect& roi, double scale, const cv::Ptr<cv::aruco::Dictionary>& dict,
+               const MarkerOptions& o, int id, Marker& found) {
+  if (roi.width < 8 || roi.height < 8) return false;
+  const cv::Mat crop = grey(roi);
+  cv::Mat img = crop;
+  if (std::abs(scale - 1.0) > 1e-3)
+    cv::resize(crop, img, cv::Size(), scale, scale, scale < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
+  // cv::resize maps pixel centres as x' = (x + 0.5)·s − 0.5, with the scale it actually used.
+  const double sx = double(img.cols) / crop.cols, sy = double(img.rows) / crop.rows;
+  std::vector<Marker> ms;
+  detect_grey(img, dict, o, ms);
+  for (const Marker& m : ms) {
+    if (m.id != id) continue;
+    found = m;
+    for (Vec2& c : found.corners)
+      c = Vec2((c.x() + 0.5) / sx - 0.5 + roi.x, (c.y() + 0.5) / sy - 0.5 + roi.y);
+    return true;
+  }
+  return false;
+}
+
+/// The predicted corners' bounding box grown by the margins, clipped to the frame; their side.
+cv::Rect window_of(const Vec2* c, const cv::Size& size, const MarkerSearchOptions& o, double& side) {
+  Marker m;
+  for (std::size_t k = 0; k < 4; ++k) m.corners[k] = c[k];
+  side = m.side();
+  double u0 = c[0].x(), u1 = u0, v0 = c[0].y(), v1 = v0;
+  for (int k = 1; k < 4; ++k) {
+    u0 = std::min(u0, c[k].x()), u1 = std::max(u1, c[k].x());
+    v0 = std::min(v0, c[k].y()), v1 = std::max(v1, c[k].y());
+  }
+  const double g = o.margin * side + o.margin_px;
+  const cv::Rect r(cv::Point(int(std::floor(std::max(u0 - g, -1.0))), int(std::floor(std::max(v0 - g, -1.0)))),
+                   cv::Point(int(std::ceil(std::min(u1 + g, 1e7))) + 1, int(std::ceil(std::min(v1 + g, 1e7))) + 1));
+  return r & cv::Rect(0, 0, size.width, size.height);
+}
+
+/// The window search around `predicted`, the corners refined at full resolution if it was shrunk.
+bool window_search(const cv::Mat& grey, const Vec2* predicted, const cv::Ptr<cv::aruco::Dictionary>& dict,
+                   const MarkerSearchOptions& o, int id, Marker& found) {
+  double side = 0.0;
+  const cv::Rect roi = window_of(predicted, grey.size(), o, side);
+  if (!(side > 1.0) || roi.empty()) return false;
+  // Enlarging beyond 3× adds pixels, not detections.
+  const double scale = std::clamp(o.window_side / side, 1.0 / 64.0, 3.0);
+  if (!detect_in(grey, roi, scale, dict, o.detect, id, found)) return false;
+  const int cells = dict->markerSize + 2;
+  const int half = int(std::floor(o.refine_cell_fraction * found.side() / cells));
+  if (scale < 1.0 && half >= 1) {
+    std::vector<cv::Point2f> pts;
+    for (const Vec2& c : found.corners) pts.emplace_back(float(c.x()), float(c.y()));
+    cv::cornerSubPix(grey, pts, cv::Size(half, half), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
+    for (std::size_t k = 0; k < 4; ++k) found.corners[k] = Vec2(pts[k].x, pts[k].y);
+  }
+  return true;
 }
 
 MarkerDetection failure(Status s, std::string message) {
@@ -110,7 +189,28 @@ const char* describe_marker_options(const MarkerOptions& o) noexcept {
     return "refinement must be none, subpix, contour or apriltag";
   if (o.subpix_window < 1 || o.subpix_window > 64) return "subpix_window must be in [1, 64] px";
   if (!(o.min_side >= 4.0 && o.min_side <= 1e5)) return "min_side must be in [4, 100000] px";
+  if (!(o.apriltag_decimate >= 1.0 && o.apriltag_decimate <= 8.0)) return "apriltag_decimate must be in [1, 8]";
   return "";
+}
+
+const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcept {
+  if (const char* bad = describe_marker_options(o.detect); *bad) return bad;
+  if (const char* bad = describe_marker_options(o.full_frame); *bad) return bad;
+  if (!(o.margin >= 0.0 && o.margin <= 10.0)) return "margin must be in [0, 10]";
+  if (!(o.margin_px >= 0.0 && o.margin_px <= 1000.0)) return "margin_px must be in [0, 1000] px";
+  if (!(o.window_side >= 16.0 && o.window_side <= 1000.0)) return "window_side must be in [16, 1000] px";
+  if (!(o.refine_cell_fraction >= 0.0 && o.refine_cell_fraction <= 0.5)) return "refine_cell_fraction must be in [0, 0.5]";
+  if (o.full_frame_max_side < 0 || o.full_frame_max_side > 100000) return "full_frame_max_side must be in [0, 100000] px";
+  return "";
+}
+
+const char* to_string(MarkerSearch s) noexcept {
+  switch (s) {
+    case MarkerSearch::none: return "none";
+    case MarkerSearch::window: return "window";
+    case MarkerSearch::full_frame: return "full_frame";
+  }
+  return "unknown";
 }
 
 double Marker::side() const noexcept {
@@ -134,17 +234,11 @@ MarkerDetection detect_markers(const cv::Mat& frame, const std::string& dictiona
                      "unknown marker dictionary '" + dictionary + "' (known: " + known_names() + ")");
     if (const char* bad = describe_marker_options(options); *bad)
       return failure(Status::non_finite_input, std::string("options: ") + bad);
-    if (frame.empty()) return failure(Status::non_finite_input, "frame is empty");
-    if (frame.type() != CV_8UC1 && frame.type() != CV_8UC3)
-      return failure(Status::non_finite_input, "frame must be 8-bit grey (CV_8UC1) or BGR (CV_8UC3), got " +
-                                                   cv::typeToString(frame.type()));
-    cv::Mat grey = frame;
-    if (frame.channels() == 3) cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    cv::Mat grey;
+    if (std::string bad = grey_of(frame, grey); !bad.empty()) return failure(Status::non_finite_input, bad);
     const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(d->id);
     MarkerDetection out;
-    detect_pass(grey, dict, options, options.refinement, out.markers);
-    if (out.markers.empty() && options.refinement == CornerRefinement::apriltag && options.contour_fallback)
-      detect_pass(grey, dict, options, CornerRefinement::contour, out.markers);
+    detect_grey(grey, dict, options, out.markers);
     std::stable_sort(out.markers.begin(), out.markers.end(),
                      [](const Marker& a, const Marker& b) { return a.id < b.id; });
     if (out.markers.empty()) {
@@ -203,6 +297,69 @@ PointDetector marker_detector(const std::string& dictionary, int id, const Marke
     const Marker* m = d.find(id);
     if (m == nullptr) return Status::marker_not_found;
     for (int i = 0; i < 4; ++i) points[i] = m->corners[static_cast<std::size_t>(i)];
+    return Status::ok;
+  };
+}
+
+MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int id, const Vec2* predicted,
+                       const MarkerSearchOptions& options) noexcept {
+  MarkerFind out;
+  try {
+    const DictionaryName* d = lookup(dictionary);
+    if (d == nullptr) {
+      out.status = Status::unknown_dictionary;
+      out.message = "unknown marker dictionary '" + dictionary + "' (known: " + known_names() + ")";
+      return out;
+    }
+    if (const char* bad = describe_marker_search_options(options); *bad) {
+      out.status = Status::non_finite_input;
+      out.message = std::string("options: ") + bad;
+      return out;
+    }
+    cv::Mat grey;
+    if (std::string bad = grey_of(frame, grey); !bad.empty()) {
+      out.status = Status::non_finite_input;
+      out.message = bad;
+      return out;
+    }
+    const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(d->id);
+    bool have = predicted != nullptr;
+    for (int k = 0; have && k < 4; ++k) have = predicted[k].allFinite();
+    if (have && window_search(grey, predicted, dict, options, id, out.marker)) {
+      out.status = Status::ok;
+      out.search = MarkerSearch::window;
+      return out;
+    }
+    // The whole frame, only to locate the marker: the corners come from a window search there.
+    const int big = std::max(grey.cols, grey.rows);
+    const double f = options.full_frame_max_side > 0 && big > options.full_frame_max_side
+                         ? double(options.full_frame_max_side) / big : 1.0;
+    Marker located;
+    if (detect_in(grey, cv::Rect(0, 0, grey.cols, grey.rows), f, dict, options.full_frame, id, located)) {
+      out.status = Status::ok;
+      out.search = MarkerSearch::full_frame;
+      if (!window_search(grey, located.corners.data(), dict, options, id, out.marker)) out.marker = located;
+      return out;
+    }
+    out.message = "marker " + std::to_string(id) + " of " + d->name + " is not in the frame";
+    return out;
+  } catch (const std::exception& e) {
+    out = MarkerFind{};
+    out.message = std::string("marker search failed: ") + e.what();
+    return out;
+  } catch (...) {
+    out = MarkerFind{};
+    out.message = "marker search failed";
+    return out;
+  }
+}
+
+PointDetector marker_search_detector(const std::string& dictionary, int id, const MarkerSearchOptions& options) {
+  return [dictionary, id, options](const cv::Mat& frame, Vec2* points, int n) -> Status {
+    if (n != 4) return Status::bad_shape;
+    const MarkerFind f = find_marker(frame, dictionary, id, points, options);
+    if (f.status != Status::ok) return f.status;
+    for (int i = 0; i < 4; ++i) points[i] = f.marker.corners[static_cast<std::size_t>(i)];
     return Status::ok;
   };
 }

@@ -72,9 +72,12 @@ FrameAnnotation annotation(const PipelineResult& r) {
   FrameAnnotation a;
   a.frame = r.frame;
   a.time = r.time;
-  for (std::size_t i = 0; i < 2; ++i) {
-    a.points[i] = r.points[i].position;
-    a.states[i] = r.points[i].state;
+  // A known shape's N points, else the two.
+  a.n_points = r.n_points > 2 ? std::min(r.n_points, kMaxShapePoints) : 2;
+  for (std::size_t i = 0; i < std::size_t(a.n_points); ++i) {
+    const TrackedPoint& p = a.n_points > 2 ? r.shape_points[i] : r.points[i];
+    a.points[i] = p.position;
+    a.states[i] = p.state;
   }
   a.altitude = r.altitude;
   a.altitude_sigma = r.altitude_sigma;
@@ -207,9 +210,18 @@ std::string altitude_text(const FrameAnnotation& a) {
   return fmt("h %.3f +/- %.3f m", a.altitude, a.altitude_sigma);
 }
 
+/// The points drawn: 2, or a known shape's N.
+std::size_t count(const FrameAnnotation& a) {
+  return std::size_t(std::clamp(a.n_points, 2, kMaxShapePoints));
+}
+
 Line states_line(const FrameAnnotation& a) {
-  return {{"P1 ", kText}, {to_string(a.states[0]), state_colour(a.states[0])},
-          {"  P2 ", kText}, {to_string(a.states[1]), state_colour(a.states[1])}};
+  Line l;
+  for (std::size_t i = 0; i < count(a); ++i) {
+    l.push_back({(i ? "  P" : "P") + std::to_string(i + 1) + " ", kText});
+    l.push_back({to_string(a.states[i]), state_colour(a.states[i])});
+  }
+  return l;
 }
 
 bool has_click(const FrameAnnotation& a, std::size_t i) { return drawable(a.clicks[i]) && drawable(a.points[i]); }
@@ -227,22 +239,30 @@ std::string offset_text(const FrameAnnotation& a, std::size_t i) {
 template <class Map>
 void draw_marks(cv::Mat& img, const FrameAnnotation& a, const Map& map, double radius, int thickness,
                 bool segment = true) {
-  std::array<cv::Point2d, 2> p, c;
-  std::array<bool, 2> has_p{}, has_c{};
-  for (std::size_t i = 0; i < 2; ++i) {
+  const std::size_t np = count(a);
+  std::array<cv::Point2d, kMaxShapePoints> p;
+  std::array<cv::Point2d, 2> c;
+  std::array<bool, kMaxShapePoints> has_p{};
+  std::array<bool, 2> has_c{};
+  for (std::size_t i = 0; i < np; ++i) {
     has_p[i] = drawable(a.points[i]);
-    has_c[i] = drawable(a.clicks[i]);
     if (has_p[i]) p[i] = map(a.points[i]);
-    if (has_c[i]) c[i] = map(a.clicks[i]);
     has_p[i] = has_p[i] && drawable(p[i]);
+  }
+  for (std::size_t i = 0; i < 2; ++i) {
+    has_c[i] = drawable(a.clicks[i]);
+    if (has_c[i]) c[i] = map(a.clicks[i]);
     has_c[i] = has_c[i] && drawable(c[i]);
   }
-  if (segment && has_p[0] && has_p[1]) {
-    const cv::Point2d d = p[1] - p[0];
+  // Two points: their segment; N: the closed outline through them in order.
+  for (std::size_t i = 0; segment && i < (np == 2 ? 1 : np); ++i) {
+    const std::size_t j = (i + 1) % np;
+    if (!has_p[i] || !has_p[j]) continue;
+    const cv::Point2d d = p[j] - p[i];
     const double n = std::hypot(d.x, d.y);
     if (n > 2 * radius + 2) {  // from circle to circle, leaving the points themselves visible
       const cv::Point2d e = d * ((radius + 1) / n);
-      cv::line(img, fixed(p[0] + e), fixed(p[1] - e),
+      cv::line(img, fixed(p[i] + e), fixed(p[j] - e),
                a.has_estimate ? overlay_colour::segment : overlay_colour::segment_no_estimate, thickness,
                cv::LINE_AA, kShift);
     }
@@ -253,12 +273,12 @@ void draw_marks(cv::Mat& img, const FrameAnnotation& a, const Map& map, double r
     cv::line(img, fixed(c[i] - h), fixed(c[i] + h), overlay_colour::click, thickness, cv::LINE_AA, kShift);
     cv::line(img, fixed(c[i] - v), fixed(c[i] + v), overlay_colour::click, thickness, cv::LINE_AA, kShift);
   }
-  for (std::size_t i = 0; i < 2; ++i)
+  for (std::size_t i = 0; i < np; ++i)
     if (has_p[i])
       cv::circle(img, fixed(p[i]), cvRound(radius * kOne), state_colour(a.states[i]), thickness, cv::LINE_AA, kShift);
   for (std::size_t i = 0; i < 2; ++i)
     if (has_c[i]) set_pixel(img, c[i], overlay_colour::click);
-  for (std::size_t i = 0; i < 2; ++i)
+  for (std::size_t i = 0; i < np; ++i)
     if (has_p[i]) set_pixel(img, p[i], state_colour(a.states[i]));
 }
 
@@ -286,7 +306,7 @@ void draw_on(cv::Mat& img, const FrameAnnotation& a, double scale) {
   bw = std::min(bw + 10, img.cols);
   const int bh = std::min(static_cast<int>(lines.size()) * st.line_h + 8, img.rows);
   cv::Rect box(0, 0, bw, bh);
-  for (std::size_t i = 0; i < 2; ++i) {
+  for (std::size_t i = 0; i < count(a); ++i) {
     if (!drawable(a.points[i])) continue;
     const cv::Point2d q = map(a.points[i]);
     const double m = st.radius + 4;
@@ -297,12 +317,12 @@ void draw_on(cv::Mat& img, const FrameAnnotation& a, double scale) {
   roi.convertTo(roi, -1, 0.35);  // darkened, not opaque: the image stays faintly visible
   for (std::size_t k = 0; k < lines.size(); ++k)
     put_line(img, lines[k], {box.x + 5, box.y + 4 + static_cast<int>(k + 1) * st.line_h - 6}, st);
-  for (std::size_t i = 0; i < 2; ++i) {
+  for (std::size_t i = 0; i < count(a); ++i) {
     if (!drawable(a.points[i])) continue;
     const cv::Point2d q = map(a.points[i]);
     if (!drawable(q)) continue;
     std::string label(1, char('1' + i));
-    if (has_click(a, i)) label += " " + offset_text(a, i);
+    if (i < 2 && has_click(a, i)) label += " " + offset_text(a, i);
     const int w = text_width(label, st);
     const int off = static_cast<int>(st.radius) + 3;
     int x = cvRound(q.x) + off, y = cvRound(q.y) - off;
@@ -369,14 +389,14 @@ const char* describe_overlay_options(const ContactSheetOptions& o) noexcept {
 
 namespace {
 
-/// One grid panel: both points' crops and three lines of text.
-std::array<cv::Rect, 2> draw_panel(cv::Mat& sheet, cv::Point at, const cv::Mat& frame, const FrameAnnotation& a,
-                                   const ContactSheetOptions& o, const Style& st, int border, int gap, int pad,
-                                   int cell_w) {
-  std::array<cv::Rect, 2> where;
+/// One grid panel: each point's crop and three lines of text.
+std::vector<cv::Rect> draw_panel(cv::Mat& sheet, cv::Point at, const cv::Mat& frame, const FrameAnnotation& a,
+                                 const ContactSheetOptions& o, const Style& st, int border, int gap, int pad,
+                                 int cell_w) {
+  std::vector<cv::Rect> where(count(a));
   const int side = (2 * o.crop_radius + 1) * o.zoom;
   const double ring = std::max(6.0, 2.5 * o.zoom);
-  for (std::size_t j = 0; j < 2; ++j) {
+  for (std::size_t j = 0; j < count(a); ++j) {
     cv::Mat crop;
     zoom_crop(frame, a.points[j], o.crop_radius, o.zoom, crop);
     const cv::Point2d centre = a.points[j];
@@ -452,7 +472,9 @@ OverlayStatus contact_sheet(const std::vector<cv::Mat>& frames, const std::vecto
     legend.push_back({{"crops: " + side_px + "x" + side_px + " px around each tracked point, x" + std::to_string(o.zoom) +
                            " nearest-neighbour",
                        kText}});
-    legend.push_back({{"(P1 left, P2 right; border = state)", kText}});
+    legend.push_back({{count(a0) > 2 ? "(P1 .. P" + std::to_string(count(a0)) + " left to right; border = state)"
+                                     : std::string("(P1 left, P2 right; border = state)"),
+                       kText}});
     if (scale < 1.0) legend.push_back({{fmt("first frame shown at %.2fx", scale), kText}});
     int legend_w = 0;
     for (const Line& l : legend) legend_w = std::max(legend_w, line_width(l, st));
@@ -463,7 +485,9 @@ OverlayStatus contact_sheet(const std::vector<cv::Mat>& frames, const std::vecto
     const int n = static_cast<int>(frames.size());
     const int cols = std::min(o.columns, n);
     const int rows = (n + cols - 1) / cols;
-    const int cell_w = std::max(2 * (side + 2 * border) + gap + 2 * pad, 230);
+    std::size_t most = 2;  // points per panel: the crops side by side
+    for (const FrameAnnotation& a : annotations) most = std::max(most, count(a));
+    const int cell_w = std::max(int(most) * (side + 2 * border + gap) - gap + 2 * pad, 230);
     const int cell_h = 2 * pad + side + 2 * border + 4 * st.line_h + 4;
     const int width = std::max(cols * cell_w, head.cols + legend_w + 4 * pad);
     cv::Mat sheet(header_h + rows * cell_h, width, CV_8UC3, kBackground);

@@ -99,6 +99,9 @@ void Pipeline::reset() noexcept {
   for (auto& t : shape_trackers_) t.reset();
   filter_.reset();
   started_ = false;
+  have_last_ = false;
+  bridging_ = false;
+  key_frame_.release();
 }
 
 PipelineResult Pipeline::begin(double t) const noexcept {
@@ -238,6 +241,16 @@ PipelineResult Pipeline::process(double t, const cv::Mat& frame) noexcept {
   if (has_shape()) {
     r.n_points = shape_.n_points;
     ++since_detect_;
+    if (every_frame()) {
+      const bool measured = detect_or_bridge(frame, r);
+      if (r.detect_status == Status::non_finite_input && !measured) {
+        r.status = PipelineStatus::bad_input;  // a bad frame (empty, wrong type)
+        return r;
+      }
+      remember(r, measured);
+      estimate_stage(r, measured);
+      return r;
+    }
     const bool tracking = shape_trackers_[0].initialized();
     const bool due = detector_ && (!tracking || redetect_ ||
                                    (opt_.redetect_every > 0 && since_detect_ >= opt_.redetect_every));
@@ -251,6 +264,7 @@ PipelineResult Pipeline::process(double t, const cv::Mat& frame) noexcept {
       // A lost point: look for the target in this very frame.
       if (!measured && detector_ && !due) measured = detect(frame, r);
     }
+    remember(r, measured);
     estimate_stage(r, measured);
     return r;
   }
@@ -381,10 +395,16 @@ bool Pipeline::track_shape(const cv::Mat& frame, PipelineResult& r) noexcept {
 
 bool Pipeline::detect(const cv::Mat& frame, PipelineResult& r) noexcept {
   if (!detector_) return false;
+  const int n = shape_.n_points;
   std::array<Vec2, kMaxShapePoints> uv;
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    uv[k] = have_last_ ? Vec2(last_uv_[k] + double(since_measured_ + 1) * step_uv_[k])
+                       : Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
   Status s = Status::marker_not_found;
   try {
-    s = detector_(frame, uv.data(), shape_.n_points);
+    s = detector_(frame, uv.data(), n);
   } catch (...) {  // a user's detector that throws: not found
     s = Status::marker_not_found;
   }
@@ -396,6 +416,24 @@ bool Pipeline::detect(const cv::Mat& frame, PipelineResult& r) noexcept {
       r.detect_status = Status::non_finite_input;
       return false;
     }
+  // Every frame detected: no tracker until a frame needs a bridge (detect_or_bridge), so the
+  // frame is kept instead (a copy: the caller may reuse its buffer).
+  if (every_frame()) {
+    frame.copyTo(key_frame_);
+    key_uv_ = uv;
+    since_key_ = 0;
+    bridging_ = false;
+    for (int i = 0; i < n; ++i) {
+      auto& p = r.shape_points[static_cast<std::size_t>(i)];
+      p.position = cv::Point2d(uv[static_cast<std::size_t>(i)].x(), uv[static_cast<std::size_t>(i)].y());
+      p.state = PointState::tracking;
+      p.cause = LossCause::none;
+    }
+    copy_points(r, n);
+    r.track_status = TrackStatus::ok;
+    r.detected = true;
+    return true;
+  }
   // The trackers start from the detector's points; if they cannot (an untrackable corner), the
   // points still measure this frame and the next frame detects again.
   const bool tracked = init_trackers(frame, uv.data(), r) == Status::ok;
@@ -414,6 +452,36 @@ bool Pipeline::detect(const cv::Mat& frame, PipelineResult& r) noexcept {
   return true;
 }
 
+bool Pipeline::detect_or_bridge(const cv::Mat& frame, PipelineResult& r) noexcept {
+  ++since_key_;
+  if (detect(frame, r)) return true;
+  if (key_frame_.empty()) return false;
+  // Track from the last detected frame, then on from frame to frame while detection fails.
+  if (!bridging_) {
+    if (init_trackers(key_frame_, key_uv_.data(), r) != Status::ok) return false;
+    bridging_ = true;
+  }
+  const bool measured = track_shape(frame, r);
+  r.bridged = measured;
+  return measured;
+}
+
+void Pipeline::remember(const PipelineResult& r, bool measured) noexcept {
+  const int n = shape_.n_points;
+  if (!measured) {
+    ++since_measured_;
+    return;
+  }
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const Vec2 uv(r.shape_points[k].position.x, r.shape_points[k].position.y);
+    step_uv_[k] = have_last_ ? Vec2((uv - last_uv_[k]) / double(since_measured_ + 1)) : Vec2::Zero();
+    last_uv_[k] = uv;
+  }
+  have_last_ = true;
+  since_measured_ = 0;
+}
+
 PipelineResult Pipeline::start(double t, const cv::Mat& frame, const Vec2* seeds, int n) noexcept {
   PipelineResult r = begin(t);
   if (!has_shape() || n != shape_.n_points || seeds == nullptr || !std::isfinite(t)) {
@@ -427,6 +495,7 @@ PipelineResult Pipeline::start(double t, const cv::Mat& frame, const Vec2* seeds
     }
   filter_.reset();
   started_ = false;
+  have_last_ = bridging_ = false;
   last_t_ = -std::numeric_limits<double>::infinity();
   if (init_trackers(frame, seeds, r) != Status::ok) {
     r.status = PipelineStatus::track_failed;
@@ -436,6 +505,7 @@ PipelineResult Pipeline::start(double t, const cv::Mat& frame, const Vec2* seeds
   since_detect_ = 0;
   bool all = true;
   for (int i = 0; i < n; ++i) all = all && r.shape_points[static_cast<std::size_t>(i)].state != PointState::lost;
+  remember(r, all);
   estimate_stage(r, all);
   return r;
 }
@@ -449,12 +519,15 @@ PipelineResult Pipeline::start_detect(double t, const cv::Mat& frame) noexcept {
   r.n_points = shape_.n_points;
   filter_.reset();
   started_ = false;
+  have_last_ = bridging_ = false;
+  key_frame_.release();
   last_t_ = -std::numeric_limits<double>::infinity();
   if (!detect(frame, r)) {
     r.status = r.detect_status == Status::ok ? PipelineStatus::track_failed : PipelineStatus::not_detected;
     return r;
   }
   started_ = true;
+  remember(r, true);
   estimate_stage(r, true);
   return r;
 }

@@ -81,6 +81,11 @@ struct MarkerOptions {
   int subpix_window = 5;        ///< subpix: half-size of the window [px], [1, 64]
   double min_side = 10.0;       ///< smallest marker side looked for [px], [4, 100000]
   bool detect_inverted = false; ///< also find markers printed white-on-black
+  /// refinement != apriltag: OpenCV's ArUco3 candidate search (useAruco3Detection).
+  bool aruco3 = false;
+  /// refinement == apriltag: quads found on the frame decimated by this (aprilTagQuadDecimate),
+  /// [1, 8]; 1 = full resolution.
+  double apriltag_decimate = 1.0;
 };
 
 /// Empty when valid, else the first bad field and its range.
@@ -120,10 +125,68 @@ int marker_dictionary_size(const std::string& dictionary) noexcept;
 /// non_finite_input for an id outside [0, marker_dictionary_size()); `bits` is then empty.
 Status marker_bitmap(const std::string& dictionary, int id, cv::Mat& bits) noexcept;
 
+/// How find_marker() looks for one marker (see find_marker()).
+struct MarkerSearchOptions {
+  MarkerOptions detect{};         ///< the detection run in the window
+  /// The window: the predicted corners' bounding box grown by margin × their side + margin_px
+  /// each way (the prediction's error: motion the prediction did not foresee).
+  double margin = 0.5;            ///< [0, 10]
+  double margin_px = 12.0;        ///< [0, 1000] px
+  /// The window is resampled so that the marker is about this many px a side in it: the cost no
+  /// longer grows with the marker, and a small marker is enlarged for the quad detector, which
+  /// misses markers under ~25 px. [16, 1000] px
+  double window_side = 64.0;
+  /// When the window was shrunk (a marker larger than window_side), the corners are refined at
+  /// full resolution by cv::cornerSubPix in a window of ± this fraction of a cell
+  /// (the marker's side / (bits + 2)): within one cell, so the code cells do not pull it. [0, 0.5];
+  /// 0 = keep the shrunk window's corners.
+  double refine_cell_fraction = 0.4;
+  /// Full-frame search (no prediction, or the marker is not in the window): the frame scaled down
+  /// so that its larger side is at most this [px] (0 = full resolution), then the window search
+  /// at full resolution around what it found. [0, 100000]
+  int full_frame_max_side = 0;
+  /// The full-frame search's detection: it only locates the marker (the window search then gives
+  /// the corners), so the cheapest that finds it.
+  MarkerOptions full_frame = {CornerRefinement::none, false, 5, 10.0, false, true, 1.0};
+};
+
+/// Empty when valid, else the first bad field and its range.
+const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcept;
+
+/// Where find_marker() found the marker.
+enum class MarkerSearch : std::uint8_t {
+  none = 0,    ///< not found
+  window,      ///< in the window around the predicted corners
+  full_frame,  ///< by the full-frame search
+};
+
+/// Stable snake_case name, e.g. "window".
+const char* to_string(MarkerSearch s) noexcept;
+
+/// One marker looked for by find_marker().
+struct MarkerFind {
+  Status status = Status::marker_not_found;  ///< ok, marker_not_found, or as detect_markers()
+  std::string message;                       ///< empty when ok, else why not
+  Marker marker{};                           ///< the marker's corners when found
+  MarkerSearch search = MarkerSearch::none;  ///< where it was found
+};
+
+/// Marker `id` of `dictionary` in `frame`, looked for first in a window around `predicted` (its 4
+/// corners in the order above, e.g. the last ones moved by the tracker; nullptr or a non-finite
+/// corner: no prediction), then, when it is not there, in the whole frame at a reduced
+/// resolution. The corners always come from a detection at (or refined at) full resolution
+/// where it finds the marker; their accuracy and cost are measured in docs/markers.md.
+MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int id, const Vec2* predicted,
+                       const MarkerSearchOptions& options = {}) noexcept;
+
 /// A PointDetector for Pipeline (pipeline.hpp, known shape: KnownShape::square(side)): the four
 /// corners of marker `id` of `dictionary`, in the order above. It returns unknown_dictionary,
 /// marker_not_found (the marker is not in the frame), bad_shape (the pipeline's shape has not 4
 /// points), or detect_markers()'s status for a bad frame.
 PointDetector marker_detector(const std::string& dictionary, int id, const MarkerOptions& options = {});
+
+/// A PointDetector that runs find_marker(): the points the pipeline passes in are the prediction
+/// (pipeline.hpp), the points out the found corners.
+PointDetector marker_search_detector(const std::string& dictionary, int id, const MarkerSearchOptions& options = {});
 
 }  // namespace relalt

@@ -13,7 +13,9 @@
 //     tracked point   a circle with its centre pixel set, coloured by the point's state:
 //                     tracking green (0, 255, 0), reacquired orange (0, 165, 255), lost red (0, 0, 255);
 //     the segment     between the two circles (not over the points), cyan (255, 255, 0) when the
-//                     frame has an estimate, grey (160, 160, 160) otherwise.
+//                     frame has an estimate, grey (160, 160, 160) otherwise; a known shape's N
+//                     points (a marker's corners) are all drawn, joined by a closed outline of
+//                     such segments, and the contact sheet has a crop of each.
 //   The pixel nearest to a drawn position (cvRound of u, v) carries the mark's colour: a test
 //   that reads it there fails if a mark is drawn in the wrong place.
 //   Crops: the (2r+1)² source pixels centred on the pixel nearest to a point, magnified ×zoom by
@@ -76,8 +78,11 @@ struct FrameAnnotation {
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   int frame = -1;      ///< "frame k" when ≥ 0
   double time = nan;   ///< "t 1.234 s" when finite
-  std::array<cv::Point2d, 2> points{{{nan, nan}, {nan, nan}}};  ///< tracked positions [px]
-  std::array<PointState, 2> states{{PointState::lost, PointState::lost}};
+  /// Tracked positions [px] and states: the first n_points are drawn.
+  std::array<cv::Point2d, kMaxShapePoints> points{{{nan, nan}, {nan, nan}}};
+  std::array<PointState, kMaxShapePoints> states{{PointState::lost, PointState::lost}};
+  /// 2, or a known shape's N (a marker's four corners): all drawn, joined in order as a closed outline.
+  int n_points = 2;
   double altitude = nan;        ///< h [m]: "h 12.345 +/- 0.050 m" when finite, else "no estimate"
   double altitude_sigma = nan;  ///< σ_h [m]
   bool has_estimate = false;    ///< colours the segment
@@ -119,7 +124,7 @@ struct ContactSheetOptions {
 struct ContactSheetLayout {
   cv::Rect header;            ///< the first frame on the sheet
   double header_scale = 1.0;  ///< its scale (< 1 when shrunk to max_header_width)
-  std::vector<std::array<cv::Rect, 2>> crops;  ///< per panel, each point's zoomed crop (inside its border)
+  std::vector<std::vector<cv::Rect>> crops;  ///< per panel, each point's zoomed crop (inside its border)
 };
 
 /// Empty when valid, else the first bad field and its range.

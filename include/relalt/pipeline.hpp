@@ -97,6 +97,8 @@ struct PipelineOptions {
   /// Known shape: frames with a chi-square p-value below this are `inconsistent` (0: no gate).
   double min_p_value = 1e-3;
   /// With a detector: find the target again every this many frames (0: only when lost or inconsistent).
+  /// 1: detect in every frame; the tracker then runs only to bridge a frame where the detector
+  /// fails, from the last detected frame and corners (PipelineResult::bridged).
   int redetect_every = 30;
 
   /// Empty string when valid, else the first bad field and its constraint.
@@ -153,6 +155,8 @@ struct PipelineResult {
   double p_value = nan;
   Status detect_status = Status::not_initialized;  ///< the detector's, when it ran in this frame
   bool detected = false;           ///< the points of this frame come from the detector
+  /// redetect_every = 1: the detector failed in this frame and tracked points measure it.
+  bool bridged = false;
 
   /// An estimate was made in this frame (status ok or rejected).
   bool has_estimate() const noexcept { return estimate_status == Status::ok; }
@@ -160,6 +164,9 @@ struct PipelineResult {
 
 /// Finds a target's n points in a frame (Status::ok and `points` written, or why not), e.g. a
 /// marker's four corners (markers.hpp marker_detector()). May allocate; called only to (re)detect.
+/// On entry `points` holds where the pipeline predicts them (the last points moved by their
+/// per-frame motion between the last two detections), or NaN when it has no prediction: a
+/// detector may search only near them (markers.hpp marker_search_detector()).
 using PointDetector = std::function<Status(const cv::Mat& frame, Vec2* points, int n)>;
 
 class Pipeline {
@@ -218,6 +225,9 @@ class Pipeline {
   Status init_trackers(const cv::Mat& frame, const Vec2* uv, PipelineResult& r) noexcept;
   bool track_shape(const cv::Mat& frame, PipelineResult& r) noexcept;
   bool detect(const cv::Mat& frame, PipelineResult& r) noexcept;
+  bool detect_or_bridge(const cv::Mat& frame, PipelineResult& r) noexcept;
+  void remember(const PipelineResult& r, bool measured) noexcept;
+  bool every_frame() const noexcept { return opt_.redetect_every == 1 && detector_ != nullptr; }
 
   Intrinsics K_;
   double length_;
@@ -228,6 +238,16 @@ class Pipeline {
   PointDetector detector_;
   int since_detect_ = 0;
   bool redetect_ = false;
+  // The prediction given to the detector: the last measured points and their per-frame motion.
+  std::array<Vec2, kMaxShapePoints> last_uv_{};
+  std::array<Vec2, kMaxShapePoints> step_uv_{};
+  bool have_last_ = false;
+  int since_measured_ = 0;
+  // redetect_every = 1: the last detected frame and corners, where a bridge starts tracking.
+  cv::Mat key_frame_;
+  std::array<Vec2, kMaxShapePoints> key_uv_{};
+  int since_key_ = 0;
+  bool bridging_ = false;
   TelemetryBuffer tel_;
   TargetFilter filter_;
   NoiseModel noise_base_;

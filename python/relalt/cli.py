@@ -91,6 +91,9 @@ COLUMNS = [
     "raw_v_north", "raw_v_east", "filtered_v_north", "filtered_v_east", "filtered_v_down",
     "ground_raw", "ground_elevation", "ground_sigma", "camera_north", "camera_east", "camera_down",
     "chi2", "p_value", "detected",
+    # A marker's corners 3 and 4 (empty for two points), and whether tracked corners bridged a
+    # frame the detector missed (redetect_every 1).
+    "u3", "v3", "u4", "v4", "state3", "state4", "bridged",
 ]
 TRUTH_COLUMNS = [
     "true_altitude", "true_north", "true_east", "true_down", "true_v_north", "true_v_east",
@@ -159,13 +162,24 @@ def result_row(k: int, r: Any, prev: Optional[Tuple[float, np.ndarray]]) -> Tupl
         math.sqrt(cov[1, 1]) if r.has_estimate else math.nan,
         p[0], p[1], p[2], raw_v[0], raw_v[1], v[0], v[1], v[2],
         r.ground_raw, r.ground_elevation, r.ground_sigma, cam[0], cam[1], cam[2],
-        r.chi2, r.p_value, int(r.detected),
+        r.chi2, r.p_value, int(r.detected), *_more_points(r), int(r.bridged),
     ], prev
+
+
+def _more_points(r: Any) -> List[float]:
+    """u3, v3, u4, v4, state3, state4 of a known shape's points (NaN where it has fewer)."""
+    out = [math.nan] * 6
+    if r.n_points > 2:
+        sp, ss = r.shape_points, r.shape_states
+        for j in range(2, min(r.n_points, 4)):
+            out[2 * (j - 2)], out[2 * (j - 2) + 1] = sp[j, 0], sp[j, 1]
+            out[4 + j - 2] = int(ss[j])
+    return out
 
 
 def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> None:
     """The per-frame CSV; a 'status_name' column is the status' name (PipelineStatus) beside its number."""
-    ints = {"frame", "status", "state1", "state2", "detected"}
+    ints = {"frame", "status", "state1", "state2", "detected", "bridged"}
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(names)
@@ -917,9 +931,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--points", default=None, help="u1,v1,u2,v2: the two target points in the first frame [px]")
     r.add_argument("--marker", default=None,
                    help="DICT:ID:SIDE, e.g. apriltag_36h11:3:0.5: no clicks, the marker's four corners are found "
-                        "(first frame that shows it), tracked, found again every --redetect-every frames and "
-                        "whenever a corner is lost or the distances disagree; SIDE is its black square [m]")
-    r.add_argument("--redetect-every", type=int, default=10, help="--marker: find it again every N frames (0: only when lost)")
+                        "(first frame that shows it) and found again in every frame, in a window around where "
+                        "it is predicted (the whole frame when it is not there); SIDE is its black square [m]")
+    r.add_argument("--redetect-every", type=int, default=1,
+                   help="--marker: find it in every frame (1, the default: tracked corners only bridge a frame "
+                        "where it is not found: column 'bridged'), or every N frames, tracked between (0: only "
+                        "when lost)")
     r.add_argument("--min-p-value", type=float, default=1e-3,
                    help="--marker: frames whose chi-square p-value is below this are 'inconsistent' (no estimate)")
     r.add_argument("--refine", choices=("none", "corner", "blob"), default="none",

@@ -90,13 +90,27 @@ def _status_name(s: float) -> str:
     return _core.PipelineStatus(int(s)).name
 
 
+def _point_count(table: Table) -> int:
+    """2, or 4 when the table has a marker's corners 3 and 4 (u3 .. v4 not all empty)."""
+    return 4 if all(c in table for c in ("u3", "v3", "u4", "v4", "state3", "state4")) \
+        and np.isfinite(np.asarray(table["u3"], dtype=float)).any() else 2
+
+
+def _points_states(table: Table, i: int, n: int) -> Tuple[List[List[float]], List[float]]:
+    """Row i's n points [[u, v], ...] and states (a state never known, as in an empty cell: lost)."""
+    pts = [[table[f"u{j}"][i], table[f"v{j}"][i]] for j in range(1, n + 1)]
+    states = [table[f"state{j}"][i] for j in range(1, n + 1)]
+    return pts, [s if np.isfinite(s) else float(_core.PointState.lost) for s in states]
+
+
 def draw_row(image: np.ndarray, table: Table, k: int, clicks: Any = None) -> np.ndarray:
-    """Frame k's picture (BGR (H, W, 3) uint8) annotated from the table's row for it."""
+    """Frame k's picture (BGR (H, W, 3) uint8) annotated from the table's row for it: both points,
+    or a marker's four corners when the table has them."""
     _check_table(table)
     i = _row(table, k)
     t = table["time"][i] if "time" in table else math.nan
-    return _core.draw_frame(image, [[table["u1"][i], table["v1"][i]], [table["u2"][i], table["v2"][i]]],
-                            [table["state1"][i], table["state2"][i]], table["altitude"][i],
+    pts, states = _points_states(table, i, _point_count(table))
+    return _core.draw_frame(image, pts, states, table["altitude"][i],
                             table["altitude_sigma"][i], _status_name(table["status"][i]), frame=int(k),
                             time=float(t), clicks=clicks)
 
@@ -104,7 +118,10 @@ def draw_row(image: np.ndarray, table: Table, k: int, clicks: Any = None) -> np.
 def draw_result(image: np.ndarray, result: Any, clicks: Any = None) -> np.ndarray:
     """A frame's picture annotated from its PipelineResult, with the reason for no estimate
     (relalt.status_text) written in full."""
-    return _core.draw_frame(image, result.points, [int(s) for s in result.states], result.altitude,
+    shape = result.n_points > 2
+    pts = result.shape_points if shape else result.points
+    states = result.shape_states if shape else result.states
+    return _core.draw_frame(image, pts, [int(s) for s in states], result.altitude,
                             result.altitude_sigma, _core.status_text(result), frame=int(result.frame),
                             time=float(result.time), clicks=clicks, has_estimate=bool(result.has_estimate))
 
@@ -158,8 +175,10 @@ def contact_sheet(frames: Frames, table: Table, path: Optional[str] = None, clic
     if clicks is not None and chosen[0] != 0:
         raise ValueError(f"clicks belong to frame 0, but frames starts at frame {chosen[0]}")
     rows = [_row(table, k) for k in chosen]
-    pts = np.array([[[table["u1"][i], table["v1"][i]], [table["u2"][i], table["v2"][i]]] for i in rows], dtype=float)
-    states = np.array([[table["state1"][i], table["state2"][i]] for i in rows], dtype=float)
+    n = _point_count(table)
+    both = [_points_states(table, i, n) for i in rows]
+    pts = np.array([p for p, _ in both], dtype=float)
+    states = np.array([s for _, s in both], dtype=float)
     times = np.array([table["time"][i] for i in rows], dtype=float) if "time" in table else None
     sheet, layout = _core.contact_sheet(
         [frames[k] for k in chosen], np.array(chosen, dtype=float), pts, states,

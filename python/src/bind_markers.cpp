@@ -107,7 +107,7 @@ void bind_markers(py::module_& m) {
 
   m.def("detect_markers", [](py::handle image, py::handle dictionary, py::handle refinement,
                              py::handle contour_fallback, py::handle subpix_window, py::handle min_side,
-                             py::handle detect_inverted) {
+                             py::handle detect_inverted, py::handle aruco3, py::handle apriltag_decimate) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);
     const std::string dict = dictionary_arg(dictionary);
@@ -117,6 +117,8 @@ void bind_markers(py::module_& m) {
     o.subpix_window = int_arg(subpix_window, "subpix_window");
     o.min_side = finite_scalar(min_side, "min_side");
     o.detect_inverted = bool_arg(detect_inverted, "detect_inverted");
+    o.aruco3 = bool_arg(aruco3, "aruco3");
+    o.apriltag_decimate = finite_scalar(apriltag_decimate, "apriltag_decimate");
     if (const char* bad = describe_marker_options(o); *bad) throw py::value_error(bad);
     MarkerDetection d;
     {
@@ -128,7 +130,7 @@ void bind_markers(py::module_& m) {
     return d;
   }, py::arg("image"), py::arg("dictionary") = "apriltag_36h11", py::kw_only(), py::arg("refinement") = "apriltag",
   py::arg("contour_fallback") = true, py::arg("subpix_window") = 5, py::arg("min_side") = 10.0,
-  py::arg("detect_inverted") = false,
+  py::arg("detect_inverted") = false, py::arg("aruco3") = false, py::arg("apriltag_decimate") = 1.0,
   "ArUco / AprilTag markers of `dictionary` in a uint8 image ((H, W) grey or (H, W, 3) BGR): a\n"
   "MarkerDetection with ids (n,), corners (n, 4, 2) float64 and find(id). No marker is not an error\n"
   "(status marker_not_found, n = 0); bad arguments raise TypeError/ValueError naming them.\n\n"
@@ -136,7 +138,74 @@ void bind_markers(py::module_& m) {
   "to the pixel-centre convention), 'contour', 'subpix' or 'none'; contour_fallback: with 'apriltag',\n"
   "a contour pass when apriltag finds nothing (it misses markers under ~25 px); subpix_window: half\n"
   "window [px] of 'subpix'; min_side: smallest marker side looked for [px]; detect_inverted: also\n"
-  "white-on-black markers. See docs/markers.md for the measured accuracy of each.");
+  "white-on-black markers; aruco3: OpenCV's ArUco3 candidate search (not with 'apriltag');\n"
+  "apriltag_decimate: 'apriltag' finds quads on the image decimated by this [1, 8]. See docs/markers.md\n"
+  "for the measured accuracy and cost of each.");
+
+  py::class_<MarkerFind>(m, "MarkerFind", "One marker looked for by relalt.find_marker.")
+      .def_readonly("status", &MarkerFind::status, "relalt.Status: ok, or marker_not_found")
+      .def_readonly("message", &MarkerFind::message, "empty when ok, else why not")
+      .def_property_readonly("found", [](const MarkerFind& f) { return f.status == Status::ok; })
+      .def_property_readonly("corners", [](const MarkerFind& f) -> py::object {
+        if (f.status != Status::ok) return py::none();
+        return corners_array(f.marker);
+      }, "(4, 2) float64 corners (u, v) [px], or None when not found")
+      .def_property_readonly("search", [](const MarkerFind& f) { return std::string(to_string(f.search)); },
+                             "'window', 'full_frame' or 'none'")
+      .def_property_readonly("refinement", [](const MarkerFind& f) { return std::string(to_string(f.marker.refinement)); })
+      .def("__repr__", [](const MarkerFind& f) {
+        return "MarkerFind(" + std::string(to_string(f.status)) + ", search=" + to_string(f.search) + ")";
+      });
+
+  m.def("find_marker", [](py::handle image, py::handle dictionary, py::handle id, py::handle predicted,
+                          py::handle refinement, py::handle margin, py::handle margin_px, py::handle window_side,
+                          py::handle refine_cell_fraction, py::handle full_frame_max_side, py::handle full_frame_aruco3) {
+    py::array keep;
+    const cv::Mat frame = image_view(image, "image", &keep);
+    const std::string dict = dictionary_arg(dictionary);
+    const int i = int_arg(id, "id");
+    const int n = marker_dictionary_size(dict);
+    if (i < 0 || i >= n)
+      throw py::value_error("id must be in [0, " + std::to_string(n) + ") for " + dict + ", got " + std::to_string(i));
+    std::array<Vec2, 4> pred;
+    const bool have = !predicted.is_none();
+    if (have) {
+      const DArray p = as_array(predicted, "predicted");
+      check_shape(p, "predicted", {4, 2});
+      for (int k = 0; k < 4; ++k) {
+        pred[std::size_t(k)] = Vec2(p.at(k, 0), p.at(k, 1));
+        if (!pred[std::size_t(k)].allFinite()) throw py::value_error("predicted must be finite (or None)");
+      }
+    }
+    MarkerSearchOptions o;
+    o.detect.refinement = refinement_arg(refinement);
+    o.margin = finite_scalar(margin, "margin");
+    o.margin_px = finite_scalar(margin_px, "margin_px");
+    o.window_side = finite_scalar(window_side, "window_side");
+    o.refine_cell_fraction = finite_scalar(refine_cell_fraction, "refine_cell_fraction");
+    o.full_frame_max_side = int_arg(full_frame_max_side, "full_frame_max_side");
+    o.full_frame.aruco3 = bool_arg(full_frame_aruco3, "full_frame_aruco3");
+    if (const char* bad = describe_marker_search_options(o); *bad) throw py::value_error(bad);
+    MarkerFind f;
+    {
+      py::gil_scoped_release nogil;
+      f = find_marker(frame, dict, i, have ? pred.data() : nullptr, o);
+    }
+    if (f.status != Status::ok && f.status != Status::marker_not_found) throw py::value_error(f.message);
+    return f;
+  }, py::arg("image"), py::arg("dictionary"), py::arg("id"), py::arg("predicted") = py::none(), py::kw_only(),
+  py::arg("refinement") = "apriltag", py::arg("margin") = MarkerSearchOptions{}.margin,
+  py::arg("margin_px") = MarkerSearchOptions{}.margin_px, py::arg("window_side") = MarkerSearchOptions{}.window_side,
+  py::arg("refine_cell_fraction") = MarkerSearchOptions{}.refine_cell_fraction,
+  py::arg("full_frame_max_side") = MarkerSearchOptions{}.full_frame_max_side,
+  py::arg("full_frame_aruco3") = MarkerSearchOptions{}.full_frame.aruco3,
+  "Marker `id` of `dictionary` in a uint8 image, looked for in a window around `predicted` ((4, 2)\n"
+  "corners, e.g. the last ones moved by their motion; None: no prediction), then in the whole frame\n"
+  "(scaled so its larger side is at most full_frame_max_side, 0 = not scaled; ArUco3 candidate search\n"
+  "with full_frame_aruco3), the corners then from a window search there. The window is the predicted\n"
+  "bounding box grown by margin × side + margin_px, resampled so the marker is ~window_side px; when\n"
+  "shrunk, corners are refined at full resolution (cornerSubPix, ± refine_cell_fraction of a cell).\n"
+  "A MarkerFind: found, corners (4, 2) or None, search ('window', 'full_frame', 'none').");
 
   m.def("marker_bitmap", [](py::handle dictionary, py::handle id) {
     const std::string dict = dictionary_arg(dictionary);

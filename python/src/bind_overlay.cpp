@@ -109,12 +109,23 @@ std::array<cv::Point2d, 2> clicks_arg(py::handle obj) {
 py::dict layout_dict(const ContactSheetLayout& l) {
   const auto rect = [](const cv::Rect& r) { return py::make_tuple(r.x, r.y, r.width, r.height); };
   py::list crops;
-  for (const auto& c : l.crops) crops.append(py::make_tuple(rect(c[0]), rect(c[1])));
+  for (const auto& c : l.crops) {
+    py::tuple t(c.size());
+    for (std::size_t j = 0; j < c.size(); ++j) t[j] = rect(c[j]);
+    crops.append(t);
+  }
   py::dict d;
   d["header"] = rect(l.header);
   d["header_scale"] = l.header_scale;
   d["crops"] = crops;
   return d;
+}
+
+/// P of points (…, P, 2) with P in [2, kMaxShapePoints] (two points, or a known shape's corners).
+py::ssize_t point_count(const DArray& p, py::ssize_t axis) {
+  if (p.ndim() != axis + 2 || p.shape(axis + 1) != 2 || p.shape(axis) < 2 || p.shape(axis) > kMaxShapePoints)
+    shape_error(p, "points", axis == 0 ? "(P, 2), P in [2, 8]" : "(N, P, 2), P in [2, 8]");
+  return p.shape(axis);
 }
 
 py::tuple colour(const cv::Scalar& c) { return py::make_tuple(int(c[0]), int(c[1]), int(c[2])); }
@@ -150,12 +161,13 @@ void bind_overlay(py::module_& m) {
     py::array keep;
     const cv::Mat img = image_view(image, "image", &keep);
     const DArray p = as_array(points, "points");
-    check_shape(p, "points", {2, 2});
+    const py::ssize_t np = point_count(p, 0);
     no_inf(p, "points");
     const DArray s = as_array(states, "states");
-    check_shape(s, "states", {2});
+    check_shape(s, "states", {np});
     FrameAnnotation a;
-    for (std::size_t i = 0; i < 2; ++i) {
+    a.n_points = static_cast<int>(np);
+    for (std::size_t i = 0; i < std::size_t(np); ++i) {
       a.points[i] = {p.at(i, 0), p.at(i, 1)};
       a.states[i] = state_value(s.at(i), "states");
     }
@@ -182,7 +194,8 @@ void bind_overlay(py::module_& m) {
      "The image as BGR (H, W, 3) uint8 with both points (circles coloured by state: tracking green, "
      "reacquired orange, lost red), the segment between them, the clicks (magenta crosses, with the "
      "offset tracked - click beside each point) and a text box: frame, time, h +/- sigma or 'no "
-     "estimate', the status, the states. points (2, 2) px (NaN: not drawn); states (2,) PointState.");
+     "estimate', the status, the states. points (P, 2) px, P = 2, or a known shape's P <= 8 (a marker's "
+     "4 corners: all drawn, joined by a closed outline; NaN: not drawn); states (P,) PointState.");
 
   m.def("zoom_crop", [](py::handle image, py::handle centre, py::handle radius, py::handle zoom) {
     py::array keep;
@@ -221,10 +234,11 @@ void bind_overlay(py::module_& m) {
     const DArray f = as_array(frames, "frames");
     check_shape(f, "frames", {N});
     const DArray p = as_array(points, "points");
-    check_shape(p, "points", {N, 2, 2});
+    if (p.ndim() != 3 || p.shape(0) != N) shape_error(p, "points", "(N, P, 2), N = len(images), P in [2, 8]");
+    const py::ssize_t np = point_count(p, 1);
     no_inf(p, "points");
     const DArray s = as_array(states, "states");
-    check_shape(s, "states", {N, 2});
+    check_shape(s, "states", {N, np});
     const DArray h = as_array(altitude, "altitude");
     check_shape(h, "altitude", {N});
     no_inf(h, "altitude");
@@ -248,7 +262,8 @@ void bind_overlay(py::module_& m) {
       if (!(fi >= -1 && fi <= 2147483647.0 && fi == std::floor(fi)))
         throw py::value_error("frames must hold frame numbers (integers >= 0, -1: unknown), got " + num(fi));
       a.frame = static_cast<int>(fi);
-      for (py::ssize_t j = 0; j < 2; ++j) {
+      a.n_points = static_cast<int>(np);
+      for (py::ssize_t j = 0; j < np; ++j) {
         a.points[static_cast<std::size_t>(j)] = {p.at(k, j, 0), p.at(k, j, 1)};
         a.states[static_cast<std::size_t>(j)] = state_value(s.at(k, j), "states");
       }
@@ -280,9 +295,9 @@ void bind_overlay(py::module_& m) {
      "(sheet, layout): a contact sheet of N frames (images[0] is the first frame, drawn whole with "
      "the clicks (2, 2) and the click -> tracked offsets, a legend and notes), then one panel per "
      "frame with both points' crops x zoom (nearest neighbour) and frame, status, states, h, sigma. "
-     "frames (N,), points (N, 2, 2), states (N, 2), altitude and altitude_sigma (N,) (NaN: no "
+     "frames (N,), points (N, P, 2) (P = 2, or a known shape's P <= 8: a crop of each), states (N, P), altitude and altitude_sigma (N,) (NaN: no "
      "estimate), status: N strings. layout: {'header': (x, y, w, h), 'header_scale': s, 'crops': "
-     "[((x, y, w, h), (x, y, w, h)), ...]} in sheet pixels.");
+     "[((x, y, w, h) of each point), ...]} in sheet pixels.");
 
   m.def("write_image", [](py::handle path_obj, py::handle image) {
     const std::string path = text(path_obj, "path");

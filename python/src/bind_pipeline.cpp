@@ -148,6 +148,8 @@ void bind_pipeline(py::module_& m) {
       .def_readonly("p_value", &R::p_value)
       .def_readonly("detect_status", &R::detect_status, "the detector's status when it ran in this frame")
       .def_readonly("detected", &R::detected, "this frame's points come from the detector")
+      .def_readonly("bridged", &R::bridged,
+                    "redetect_every = 1: the detector failed in this frame and tracked points measure it")
       .def("__repr__", [](const R& r) {
         std::ostringstream os;
         os << "PipelineResult(frame=" << r.frame << ", time=" << r.time << ", status=" << to_string(r.status)
@@ -381,7 +383,8 @@ void bind_pipeline(py::module_& m) {
       }, py::arg("t"), py::arg("image"),
       "Find the target with the detector (set_marker) in image and start there. status not_detected "
       "(detect_status says why) when it is not in this image: try the next one.")
-      .def("set_marker", [](PyPipeline& self, py::handle dictionary, py::handle id, const std::string& refinement) {
+      .def("set_marker", [](PyPipeline& self, py::handle dictionary, py::handle id, const std::string& refinement,
+                            bool search) {
         if (!self.p->has_shape() || self.p->shape().n_points != 4)
           throw py::value_error("set_marker: the Pipeline's shape must be the marker's 4 corners (shape=[[0, 0], [s, 0], [s, s], [0, s]])");
         if (!py::isinstance<py::str>(dictionary)) throw py::type_error("dictionary must be a str");
@@ -398,12 +401,21 @@ void bind_pipeline(py::module_& m) {
         else if (refinement == "subpix") o.refinement = CornerRefinement::subpix;
         else if (refinement == "none") o.refinement = CornerRefinement::none;
         else throw py::value_error("refinement must be 'apriltag', 'contour', 'subpix' or 'none', got '" + refinement + "'");
-        self.p->set_detector(marker_detector(dict, static_cast<int>(i), o));
+        if (search) {
+          MarkerSearchOptions so;
+          so.detect = o;
+          self.p->set_detector(marker_search_detector(dict, static_cast<int>(i), so));
+        } else {
+          self.p->set_detector(marker_detector(dict, static_cast<int>(i), o));
+        }
         self.has_detector = true;
       }, py::arg("dictionary"), py::arg("id"), py::kw_only(), py::arg("refinement") = "apriltag",
+      py::arg("search") = true,
       "Find the target as marker `id` of `dictionary` (relalt.detect_markers): start_detect() starts on it, "
       "and process() finds it again every redetect_every frames, when a corner is lost and after an "
-      "inconsistent frame. Corner order: the shape's, top-left, top-right, bottom-right, bottom-left.")
+      "inconsistent frame. Corner order: the shape's, top-left, top-right, bottom-right, bottom-left. "
+      "search=True (relalt.find_marker): it looks in a window around the predicted corners first, then "
+      "in the whole frame; False: relalt.detect_markers on the whole frame each time.")
       .def_property_readonly("n_points", [](const PyPipeline& self) { return self.p->has_shape() ? self.p->shape().n_points : 2; })
       .def("reset", [](PyPipeline& self) { self.p->reset(); }, "Forget the track and the filter (telemetry is kept).")
       .def_property_readonly("started", [](const PyPipeline& self) { return self.p->started(); })

@@ -1,0 +1,501 @@
+#!/usr/bin/env python3
+"""Markers for precision landing: which detector, what it costs per frame, how h does on a descent.
+
+Three studies, every frame rendered with exact corners (the homography of the rendered texture)
+over a real aerial photo (opencv-doc aero1.jpg) as the ground:
+
+  choose   the detector configurations side by side on rendered apriltag_36h11 markers (16–200 px,
+           0–60° oblique, blur, noise, JPEG, exposure) and on ViSP's real AprilTag photo (published
+           corners): found, mean corner error, mean offset (du, dv), ms per call.
+  speed    per-frame ms at 640×480 and 1920×1080: relalt.find_marker with the marker in view
+           (a prediction: last corners moved by a few px) and without (full-frame search), beside
+           cv2.aruco's defaults (pip's opencv, ArucoDetector()) and relalt.detect_markers' default
+           on the same frames; mean corner error of each.
+  descent  a 1280×720 nadir camera descending from 30 m to 3 m over a 0.5 m tag (200 frames,
+           attitude wander, 0.3° attitude noise in the telemetry, blur, noise, JPEG): frames with
+           h and |Δh|/h of relalt.Pipeline detecting every frame (redetect_every=1, find_marker)
+           against detecting every 10th frame on the whole frame and tracking between.
+
+    python bench/marker_landing.py              # every table (a few minutes)
+    python bench/marker_landing.py --quick      # a smoke run (tests/python/test_marker_landing.py)
+    python bench/marker_landing.py descent      # one study
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import cv2
+import numpy as np
+
+import relalt
+
+OPENCV_DATA = os.environ.get("RELALT_OPENCV_DATA_DIR", "/usr/share/doc/opencv-doc/examples/data")
+VISP = os.environ.get("RELALT_VISP_DATA_DIR", "/usr/share/visp-images-data/ViSP-images")
+DICTIONARY, MARKER_ID = "apriltag_36h11", 7
+SIDE = 0.5  # [m]
+SS = 4      # supersampling of the marker's window
+
+
+# ---- the scene -------------------------------------------------------------------------------------
+
+@dataclass
+class Scene:
+    ground: np.ndarray        # aero1.jpg, grey, 1024 px square
+    patch: np.ndarray         # the marker on a one-cell white quiet zone
+    patch_corners: np.ndarray  # the marker's outer corners in patch pixels (pixel centres at integers)
+    m_per_px: float           # of the patch
+
+
+def scene() -> Scene:
+    path = os.path.join(OPENCV_DATA, "aero1.jpg")
+    photo = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
+    if photo is None:
+        raise FileNotFoundError(f"{path} is missing: install the Debian package opencv-doc")
+    bits = relalt.marker_bitmap(DICTIONARY, MARKER_ID)
+    cell = 16
+    n = bits.shape[0] * cell
+    patch = np.full((n + 2 * cell,) * 2, 235, np.uint8)  # white as paper, not 255
+    patch[cell:cell + n, cell:cell + n] = np.where(np.kron(bits, np.ones((cell, cell), np.uint8)) > 0, 235, 20)
+    a, b = cell - 0.5, cell + n - 0.5  # the black border's outer edge
+    return Scene(cv2.resize(photo, (1024, 1024), interpolation=cv2.INTER_AREA), patch,
+                 np.array([[a, a], [b, a], [b, b], [a, b]]), SIDE / n)
+
+
+def texture_to_ground(m_per_px: float, size: int) -> np.ndarray:
+    """Texture pixel (x, y) of a square texture centred on the origin -> ground (north, east, 1):
+    x east, y south, so a nadir camera at heading 0 sees the print as printed."""
+    c = (size - 1) / 2
+    return np.array([[0.0, -m_per_px, c * m_per_px], [m_per_px, 0.0, -c * m_per_px], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class Look:
+    """How a frame is spoiled after the exact render."""
+    blur: float = 0.8       # Gaussian σ [px]
+    noise: float = 2.0      # σ [grey levels]
+    jpeg: int = 0           # quality, 0 = none
+    gain: float = 1.0       # exposure
+    offset: float = 0.0
+
+
+def render(sc: Scene, K: np.ndarray, size: Tuple[int, int], C_cv: np.ndarray, p_c: np.ndarray, look: Look,
+           rng: np.random.Generator, ground_m_per_px: float = 0.05) -> Tuple[np.ndarray, np.ndarray]:
+    """A grey frame of the ground plane (down = 0) seen by camera C_cv at p_c (NED), with the marker
+    centred on the origin, and the marker's exact corners [px]. The marker's window is rendered
+    SS× supersampled, the rest of the frame (texture only, no truth) at 1×."""
+    W, H = size
+    Hg = K @ np.c_[C_cv[:, 0], C_cv[:, 1], -C_cv @ p_c]  # ground (n, e, 1) -> image
+    Ht = Hg @ texture_to_ground(ground_m_per_px, sc.ground.shape[0])
+    Hp = Hg @ texture_to_ground(sc.m_per_px, sc.patch.shape[0])
+    p = np.c_[sc.patch_corners, np.ones(4)] @ Hp.T
+    corners = p[:, :2] / p[:, 2:]
+    img = cv2.warpPerspective(sc.ground, Ht, (W, H), flags=cv2.INTER_LINEAR,
+                              borderMode=cv2.BORDER_REFLECT_101).astype(np.float32)
+    side = np.linalg.norm(corners - np.roll(corners, -1, axis=0), axis=1).mean()
+    lo = np.clip(np.floor(corners.min(0) - 0.5 * side - 8), 0, [W, H]).astype(int)
+    hi = np.clip(np.ceil(corners.max(0) + 0.5 * side + 8), 0, [W, H]).astype(int)
+    w, h = hi - lo
+    if w > 0 and h > 0:
+        up = np.array([[SS, 0, (SS - 1) / 2 - SS * lo[0]], [0, SS, (SS - 1) / 2 - SS * lo[1]], [0, 0, 1.0]])
+        big = cv2.warpPerspective(sc.ground, up @ Ht, (SS * w, SS * h), flags=cv2.INTER_LINEAR,
+                                  borderMode=cv2.BORDER_REFLECT_101)
+        cv2.warpPerspective(sc.patch, up @ Hp, (SS * w, SS * h), dst=big, flags=cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_TRANSPARENT)
+        img[lo[1]:hi[1], lo[0]:hi[0]] = cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA)
+    img = img * look.gain + look.offset
+    if look.blur > 0:
+        img = cv2.GaussianBlur(img, (0, 0), look.blur)
+    img = np.clip(img + rng.normal(0.0, look.noise, img.shape).astype(np.float32) + 0.5, 0, 255).astype(np.uint8)
+    if look.jpeg:
+        img = cv2.imdecode(cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, look.jpeg])[1], cv2.IMREAD_GRAYSCALE)
+    return img, corners
+
+
+def intrinsics(size: Tuple[int, int], hfov_deg: float) -> np.ndarray:
+    W, H = size
+    f = (W / 2) / math.tan(math.radians(hfov_deg) / 2)
+    return np.array([[f, 0, (W - 1) / 2], [0, f, (H - 1) / 2], [0, 0, 1.0]])
+
+
+def oblique_pose(rng: np.random.Generator, tilt_deg: float) -> np.ndarray:
+    """C_cv of a camera whose optical axis is tilted tilt_deg from the vertical, any heading and roll."""
+    tilt = math.radians(tilt_deg)
+    az = rng.uniform(0, 2 * math.pi)
+    z = np.array([math.sin(tilt) * math.cos(az), math.sin(tilt) * math.sin(az), math.cos(tilt)])
+    x = np.cross(z, rng.normal(size=3))
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z])
+
+
+def posed_frame(sc: Scene, K: np.ndarray, size: Tuple[int, int], side_px: float, tilt_deg: float,
+                look: Look, rng: np.random.Generator, spread: float = 0.3) -> Tuple[np.ndarray, np.ndarray]:
+    """A frame showing the marker ~side_px a side at a seeded pose, somewhere near the image centre."""
+    W, H = size
+    C_cv = oblique_pose(rng, tilt_deg)
+    uv0 = np.array([K[0, 2], K[1, 2]]) + rng.uniform(-spread, spread, 2) * np.maximum((W - 3 * side_px, H - 3 * side_px), 0)
+    ray = C_cv.T @ np.linalg.solve(K, np.r_[uv0, 1.0])
+    ray /= np.linalg.norm(ray)
+    rng_m = K[0, 0] * SIDE / side_px
+    for _ in range(4):  # scale the range until the mean projected side is side_px
+        p_c = -rng_m * ray
+        Hp = K @ np.c_[C_cv[:, 0], C_cv[:, 1], -C_cv @ p_c] @ texture_to_ground(sc.m_per_px, sc.patch.shape[0])
+        p = np.c_[sc.patch_corners, np.ones(4)] @ Hp.T
+        c = p[:, :2] / p[:, 2:]
+        rng_m *= np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1).mean() / side_px
+    p_c = -rng_m * ray
+    return render(sc, K, size, C_cv, p_c, look, rng, ground_m_per_px=1.5 * SIDE / side_px)
+
+
+def random_look(rng: np.random.Generator) -> Look:
+    return Look(blur=rng.uniform(0.5, 1.2), noise=rng.uniform(1.0, 3.0), jpeg=int(rng.choice([0, 80, 90])),
+                gain=rng.uniform(0.6, 1.2), offset=rng.uniform(-10, 20))
+
+
+# ---- detectors -------------------------------------------------------------------------------------
+
+def cv2_default() -> Callable[[np.ndarray], Optional[np.ndarray]]:
+    """cv2.aruco's defaults (pip's opencv: another OpenCV than relalt's), corners of MARKER_ID."""
+    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11),
+                                  cv2.aruco.DetectorParameters())
+
+    def run(img: np.ndarray, _pred: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
+        corners, ids, _ = det.detectMarkers(img)
+        if ids is None:
+            return None
+        for c, i in zip(corners, ids.ravel()):
+            if i == MARKER_ID:
+                return c.reshape(4, 2).astype(float)
+        return None
+    return run
+
+
+def relalt_detect(**kw) -> Callable[[np.ndarray, Optional[np.ndarray]], Optional[np.ndarray]]:
+    def run(img: np.ndarray, _pred: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
+        return relalt.detect_markers(img, DICTIONARY, **kw).find(MARKER_ID)
+    return run
+
+
+def relalt_find(**kw) -> Callable[[np.ndarray, Optional[np.ndarray]], Optional[np.ndarray]]:
+    def run(img: np.ndarray, pred: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
+        return relalt.find_marker(img, DICTIONARY, MARKER_ID, pred, **kw).corners
+    return run
+
+
+#: The configurations measured by `choose`: (name, detector, uses the prediction).
+CONFIGS: List[Tuple[str, Callable[..., Callable], dict, bool]] = [
+    ("cv2.aruco defaults (pip)", lambda: cv2_default(), {}, False),
+    ("detect_markers apriltag (full res)", relalt_detect, {}, False),
+    ("detect_markers apriltag, decimate 2", relalt_detect, dict(apriltag_decimate=2.0), False),
+    ("detect_markers classic + subpix", relalt_detect, dict(refinement="subpix"), False),
+    ("detect_markers classic + contour", relalt_detect, dict(refinement="contour"), False),
+    ("detect_markers ArUco3 + contour", relalt_detect, dict(refinement="contour", aruco3=True), False),
+    ("find_marker window, contour", relalt_find, dict(refinement="contour"), True),
+    ("find_marker window, subpix", relalt_find, dict(refinement="subpix"), True),
+    ("find_marker window 48 px, apriltag", relalt_find, dict(window_side=48.0), True),
+    ("find_marker window 64 px, apriltag (default)", relalt_find, {}, True),
+    ("find_marker window 96 px, apriltag", relalt_find, dict(window_side=96.0), True),
+    ("find_marker window 64 px, apriltag, no full-res refine", relalt_find, dict(refine_cell_fraction=0.0), True),
+]
+
+
+def predicted(corners: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A prediction as a tracker gives it: the truth moved by a few px (common) plus per-corner jitter."""
+    side = np.linalg.norm(corners - np.roll(corners, -1, axis=0), axis=1).mean()
+    return corners + rng.uniform(-1, 1, 2) * (0.1 * side + 3.0) + rng.normal(0, 0.5, (4, 2))
+
+
+@dataclass
+class Tally:
+    found: int = 0
+    tried: int = 0
+    errors: List[np.ndarray] = field(default_factory=list)  # (4, 2) corner offsets of the found
+    ms: List[float] = field(default_factory=list)
+
+    def add(self, got: Optional[np.ndarray], truth: np.ndarray, ms: float) -> None:
+        self.tried += 1
+        self.ms.append(ms)
+        if got is not None:
+            self.found += 1
+            self.errors.append(got - truth)
+
+    def mean_error(self) -> float:
+        return float(np.mean([np.linalg.norm(e, axis=1).mean() for e in self.errors])) if self.errors else math.nan
+
+    def offset(self) -> np.ndarray:
+        return np.mean(np.concatenate(self.errors), axis=0) if self.errors else np.full(2, math.nan)
+
+    def row(self) -> str:
+        du, dv = self.offset()
+        return (f"{self.found}/{self.tried} | {self.mean_error():.3f} | ({du:+.2f}, {dv:+.2f}) | "
+                f"{np.median(self.ms):.2f}")
+
+
+def timed(run: Callable, img: np.ndarray, pred: Optional[np.ndarray]) -> Tuple[Optional[np.ndarray], float]:
+    t0 = time.perf_counter()
+    got = run(img, pred)
+    return got, 1e3 * (time.perf_counter() - t0)
+
+
+# ---- choose ----------------------------------------------------------------------------------------
+
+CHOOSE_SIZES = (16, 20, 24, 30, 40, 60, 100, 200)
+CHOOSE_TILTS = (0.0, 30.0, 45.0, 60.0)
+
+
+def choose_study(poses: int, seed: int = 23) -> Dict[Tuple[str, str], Tally]:
+    """(config, size class) -> Tally on rendered 640×480 frames, and (config, 'photo') on ViSP's photo."""
+    rng = np.random.default_rng(seed)
+    sc = scene()
+    size = (640, 480)
+    K = intrinsics(size, 60.0)
+    runs = [(name, make(**kw) if kw else make(), pred) for name, make, kw, pred in CONFIGS]
+    out: Dict[Tuple[str, str], Tally] = {}
+    for s in CHOOSE_SIZES:
+        for k in range(poses):
+            img, truth = posed_frame(sc, K, size, s, CHOOSE_TILTS[k % len(CHOOSE_TILTS)], random_look(rng), rng)
+            pr = predicted(truth, rng)
+            cls = "16–24 px" if s < 30 else "≥ 30 px"
+            for name, run, use_pred in runs:
+                got, ms = timed(run, img, pr if use_pred else None)
+                out.setdefault((name, cls), Tally()).add(got, truth, ms)
+    photo = photo_truth()
+    if photo is not None:
+        img, tags = photo
+        for name, run, use_pred in runs:
+            for tag_id, truth in tags.items():
+                got, ms = timed(photo_run(run, tag_id), img, predicted(truth, rng) if use_pred else None)
+                out.setdefault((name, "photo"), Tally()).add(got, truth, ms)
+    return out
+
+
+def photo_truth() -> Optional[Tuple[np.ndarray, Dict[int, np.ndarray]]]:
+    """ViSP's AprilTag photo and its published corners, in relalt's order and pixel convention
+    (the published ones are the AprilTag library's: pixel centres at +0.5, counter-clockwise
+    from the print's top-right; docs/markers.md)."""
+    d = os.path.join(VISP, "AprilTag")
+    img = cv2.imread(os.path.join(d, "AprilTag.pgm"), cv2.IMREAD_GRAYSCALE)
+    path = os.path.join(d, "ground_truth_detection.txt")
+    if img is None or not os.path.exists(path):
+        return None
+    with open(path) as fh:
+        lines = [x for x in fh.read().split("\n") if x.strip()]
+    tags: Dict[int, np.ndarray] = {}
+    for i in range(0, len(lines), 5):  # "36h11_id:_8", then four rows "v u"
+        uv = np.array([[float(x) for x in lines[i + 1 + k].split()][::-1] for k in range(4)]) - 0.5
+        tags[int(lines[i].rsplit("_", 1)[1])] = uv[[(1 - k) % 4 for k in range(4)]]
+    return img, tags
+
+
+def photo_run(run: Callable, tag_id: int) -> Callable:
+    """A detector of one of the photo's tags: MARKER_ID swapped for tag_id."""
+    def go(img: np.ndarray, pred: Optional[np.ndarray]) -> Optional[np.ndarray]:
+        global MARKER_ID
+        keep, MARKER_ID = MARKER_ID, tag_id
+        try:
+            return run(img, pred)
+        finally:
+            MARKER_ID = keep
+    return go
+
+
+def print_choose(t: Dict[Tuple[str, str], Tally]) -> None:
+    print("\n## Detector configurations: found | mean corner error px | mean offset (du, dv) px | median ms per call\n")
+    classes = ("16–24 px", "≥ 30 px", "photo")
+    print("| configuration | " + " | ".join(f"{c}: found, err, offset, ms" for c in classes) + " |")
+    print("|---|" + "---|" * len(classes))
+    for name, *_ in CONFIGS:
+        print(f"| {name} | " + " | ".join(t[(name, c)].row() if (name, c) in t else "—" for c in classes) + " |")
+
+
+# ---- speed -----------------------------------------------------------------------------------------
+
+SPEED_SIZES = ((640, 480), (1920, 1080))
+SPEED_SIDES = (24, 40, 80, 160)
+
+
+def speed_study(frames: int, seed: int = 24) -> Dict[Tuple[str, Tuple[int, int]], Tally]:
+    rng = np.random.default_rng(seed)
+    sc = scene()
+    runs = [("find_marker, marker in view (predicted)", relalt_find(), True),
+            ("find_marker, full-frame search", relalt_find(), False),
+            ("detect_markers default", relalt_detect(), False),
+            ("cv2.aruco defaults (pip)", cv2_default(), False)]
+    out: Dict[Tuple[str, Tuple[int, int]], Tally] = {}
+    for size in SPEED_SIZES:
+        K = intrinsics(size, 70.0)
+        for k in range(frames):
+            img, truth = posed_frame(sc, K, size, SPEED_SIDES[k % len(SPEED_SIDES)], 20.0 * (k % 3), random_look(rng), rng)
+            pr = predicted(truth, rng)
+            for name, run, use_pred in runs:
+                if name.startswith("detect_markers") and size[0] > 1000 and k >= 3:
+                    continue  # ~0.5 s a frame: three are enough to show it
+                got, ms = timed(run, img, pr if use_pred else None)
+                out.setdefault((name, size), Tally()).add(got, truth, ms)
+    return out
+
+
+def print_speed(t: Dict[Tuple[str, Tuple[int, int]], Tally]) -> None:
+    print("\n## Per-frame detection: found | mean corner error px | mean offset px | median ms (p90 ms)\n")
+    print("| detector | " + " | ".join(f"{w}×{h}" for w, h in SPEED_SIZES) + " |")
+    print("|---|" + "---|" * len(SPEED_SIZES))
+    names = list(dict.fromkeys(n for n, _ in t))
+    for name in names:
+        cells = []
+        for size in SPEED_SIZES:
+            x = t.get((name, size))
+            cells.append("—" if x is None else f"{x.row()} ({np.percentile(x.ms, 90):.2f})")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+
+
+# ---- descent ---------------------------------------------------------------------------------------
+
+DESCENT_SIZE = (1280, 720)
+DESCENT_HFOV = 70.0
+DESCENT_FRAMES = 200
+DESCENT_FPS = 10.0
+DESCENT_ATTITUDE_NOISE = math.radians(0.3)
+
+
+@dataclass
+class Descent:
+    frames: List[np.ndarray]
+    h: np.ndarray               # true camera height above the pad [m]
+    side_px: np.ndarray         # the marker's mean side in each frame [px]
+    euler_true: np.ndarray      # (n, 3) roll, pitch, yaw [rad]
+    euler_told: np.ndarray      # what the telemetry says (the truth + noise)
+    p_ned: np.ndarray           # camera positions
+
+
+def descent(seed: int, frames: int = DESCENT_FRAMES) -> Descent:
+    """A nadir camera (fixed mount, looking down) descending 30 m → 3 m over the pad with a hand-held
+    wander of attitude (≤ ~3°) and position, mild blur, sensor noise, JPEG 85."""
+    rng = np.random.default_rng(seed)
+    sc = scene()
+    K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
+    t = np.arange(frames) / DESCENT_FPS
+    h = 30.0 * (3.0 / 30.0) ** (np.arange(frames) / (frames - 1))  # constant relative descent rate
+    ph = rng.uniform(0, 2 * math.pi, 6)
+    roll = math.radians(2.0) * np.sin(0.7 * t + ph[0]) + math.radians(0.5) * np.sin(2.3 * t + ph[1])
+    pitch = math.radians(2.0) * np.sin(0.5 * t + ph[2]) + math.radians(0.5) * np.sin(1.9 * t + ph[3])
+    yaw = 0.3 + 0.05 * t
+    north = 0.15 * h * np.sin(0.3 * t + ph[4])
+    east = 0.15 * h * np.cos(0.4 * t + ph[5])
+    out = Descent([], h, np.zeros(frames), np.c_[roll, pitch, yaw], np.zeros((frames, 3)), np.c_[north, east, -h])
+    out.euler_told = out.euler_true + rng.normal(0, DESCENT_ATTITUDE_NOISE, (frames, 3))
+    for k in range(frames):
+        C_cv = relalt.camera_from_ned(roll[k], pitch[k], yaw[k], 0.0, math.pi / 2)
+        img, c = render(sc, K, DESCENT_SIZE, C_cv, out.p_ned[k], Look(blur=0.7, noise=2.0, jpeg=85), rng,
+                        ground_m_per_px=0.03)
+        out.frames.append(img)
+        out.side_px[k] = np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1).mean()
+    return out
+
+
+def run_descent(d: Descent, redetect_every: int, search: bool) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """h of each frame from relalt.Pipeline (NaN where none), whether it was bridged, ms per frame."""
+    K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
+    s = SIDE
+    pipe = relalt.Pipeline(relalt.Intrinsics(K[0, 0], K[1, 1], K[0, 2], K[1, 2]),
+                           shape=[[0, 0], [s, 0], [s, s], [0, s]], redetect_every=redetect_every,
+                           pixel_sigma=0.15, attitude_sigma=DESCENT_ATTITUDE_NOISE)
+    pipe.set_marker(DICTIONARY, MARKER_ID, search=search)
+    n = len(d.frames)
+    for k in range(n):
+        pipe.add_telemetry(k / DESCENT_FPS, euler=d.euler_told[k], elevation=math.pi / 2, position_ned=d.p_ned[k])
+    pipe.add_telemetry(n / DESCENT_FPS, euler=d.euler_told[-1], elevation=math.pi / 2, position_ned=d.p_ned[-1])
+    h = np.full(n, math.nan)
+    bridged = np.zeros(n, bool)
+    ms = np.zeros(n)
+    for k in range(n):
+        t0 = time.perf_counter()
+        r = pipe.process(k / DESCENT_FPS, d.frames[k]) if pipe.started else pipe.start_detect(k / DESCENT_FPS, d.frames[k])
+        ms[k] = 1e3 * (time.perf_counter() - t0)
+        if r.has_estimate():
+            h[k] = r.altitude
+        bridged[k] = r.bridged
+    return h, bridged, ms
+
+
+@dataclass
+class DescentFigures:
+    with_h: int
+    frames: int
+    median: float
+    p95: float
+    max: float
+    small: float  # median while the marker is 16–30 px
+    bridged: int
+    ms: float
+
+    def row(self) -> str:
+        pct = lambda x: f"{100 * x:.2f} %"
+        return (f"{self.with_h}/{self.frames} | {pct(self.median)} | {pct(self.p95)} | {pct(self.max)} | "
+                f"{pct(self.small)} | {self.bridged} | {self.ms:.1f}")
+
+
+def descent_figures(d: Descent, h: np.ndarray, bridged: np.ndarray, ms: np.ndarray) -> DescentFigures:
+    ok = np.isfinite(h)
+    e = np.abs(h[ok] - d.h[ok]) / d.h[ok]
+    small = ok & (d.side_px >= 16) & (d.side_px <= 30)
+    es = np.abs(h[small] - d.h[small]) / d.h[small]
+    return DescentFigures(int(ok.sum()), len(h), float(np.median(e)), float(np.percentile(e, 95)), float(e.max()),
+                          float(np.median(es)) if es.size else math.nan, int(bridged.sum()), float(np.median(ms)))
+
+
+DESCENT_METHODS = (("relalt Pipeline, every frame (redetect_every=1, find_marker)", 1, True),
+                   ("relalt Pipeline, detect_markers every 10th frame, tracked between", 10, False))
+
+
+def descent_study(seeds: Sequence[int], frames: int = DESCENT_FRAMES) -> Dict[Tuple[str, int], DescentFigures]:
+    out = {}
+    for seed in seeds:
+        d = descent(seed, frames)
+        for name, every, search in DESCENT_METHODS:
+            out[(name, seed)] = descent_figures(d, *run_descent(d, every, search))
+    return out
+
+
+def print_descent(t: Dict[Tuple[str, int], DescentFigures]) -> None:
+    print("\n## Landing descent, 1280×720, 30 m → 3 m, 0.5 m tag: |Δh|/h\n")
+    print("| method | seed | frames with h | median | p95 | max | median, marker 16–30 px | bridged | ms/frame |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for (name, seed), f in t.items():
+        print(f"| {name} | {seed} | {f.row()} |")
+
+
+# ---- main ------------------------------------------------------------------------------------------
+
+def machine() -> str:
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    return f"{cpu}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}; OpenCV (relalt) {relalt.opencv_info().get('version', '?')}, cv2 (pip) {cv2.__version__}"
+
+
+def main(argv: Optional[Sequence[str]] = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("study", nargs="*", choices=("choose", "speed", "descent"), default=[])
+    ap.add_argument("--quick", action="store_true", help="a smoke run: few frames")
+    a = ap.parse_args(argv)
+    studies = a.study or ["choose", "speed", "descent"]
+    print(f"# marker_landing{' --quick' if a.quick else ''}: {machine()}")
+    out = {}
+    if "choose" in studies:
+        out["choose"] = choose_study(2 if a.quick else 12)
+        print_choose(out["choose"])
+    if "speed" in studies:
+        out["speed"] = speed_study(4 if a.quick else 24)
+        print_speed(out["speed"])
+    if "descent" in studies:
+        out["descent"] = descent_study((1,) if a.quick else (1, 2, 3), 60 if a.quick else DESCENT_FRAMES)
+        print_descent(out["descent"])
+    return out
+
+
+if __name__ == "__main__":
+    main()
