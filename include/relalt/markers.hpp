@@ -136,11 +136,13 @@ struct MarkerSearchOptions {
   /// longer grows with the marker, and a small marker is enlarged for the quad detector, which
   /// misses markers under ~25 px. [16, 1000] px
   double window_side = 64.0;
-  /// When the window was shrunk (a marker larger than window_side), the corners are refined at
-  /// full resolution by cv::cornerSubPix in a window of ± this fraction of a cell
-  /// (the marker's side / (bits + 2)): within one cell, so the code cells do not pull it. [0, 0.5];
-  /// 0 = keep the shrunk window's corners.
+  /// The corners are then refined at full resolution: the border's four outer edges found along
+  /// their normals within ± this fraction of a cell (the marker's side / (bits + 2): inside the
+  /// border cell and the quiet zone), a line fitted to each, the corners their intersections.
+  /// [0, 0.5]; 0 = the window detection's corners as they are.
   double refine_cell_fraction = 0.4;
+  /// ... for markers at least this large [px] (a smaller one's cells are too few pixels). [0, 100000]
+  double refine_min_side = 0.0;
   /// Full-frame search (no prediction, or the marker is not in the window): the frame scaled down
   /// so that its larger side is at most this [px] (0 = full resolution), then the window search
   /// at full resolution around what it found. [0, 100000]

@@ -159,7 +159,7 @@ void bind_markers(py::module_& m) {
 
   m.def("find_marker", [](py::handle image, py::handle dictionary, py::handle id, py::handle predicted,
                           py::handle refinement, py::handle margin, py::handle margin_px, py::handle window_side,
-                          py::handle refine_cell_fraction, py::handle full_frame_max_side, py::handle full_frame_aruco3) {
+                          py::handle refine_cell_fraction, py::handle refine_min_side, py::handle full_frame_max_side, py::handle full_frame_aruco3) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);
     const std::string dict = dictionary_arg(dictionary);
@@ -183,6 +183,7 @@ void bind_markers(py::module_& m) {
     o.margin_px = finite_scalar(margin_px, "margin_px");
     o.window_side = finite_scalar(window_side, "window_side");
     o.refine_cell_fraction = finite_scalar(refine_cell_fraction, "refine_cell_fraction");
+    o.refine_min_side = finite_scalar(refine_min_side, "refine_min_side");
     o.full_frame_max_side = int_arg(full_frame_max_side, "full_frame_max_side");
     o.full_frame.aruco3 = bool_arg(full_frame_aruco3, "full_frame_aruco3");
     if (const char* bad = describe_marker_search_options(o); *bad) throw py::value_error(bad);
@@ -197,6 +198,7 @@ void bind_markers(py::module_& m) {
   py::arg("refinement") = "apriltag", py::arg("margin") = MarkerSearchOptions{}.margin,
   py::arg("margin_px") = MarkerSearchOptions{}.margin_px, py::arg("window_side") = MarkerSearchOptions{}.window_side,
   py::arg("refine_cell_fraction") = MarkerSearchOptions{}.refine_cell_fraction,
+  py::arg("refine_min_side") = MarkerSearchOptions{}.refine_min_side,
   py::arg("full_frame_max_side") = MarkerSearchOptions{}.full_frame_max_side,
   py::arg("full_frame_aruco3") = MarkerSearchOptions{}.full_frame.aruco3,
   "Marker `id` of `dictionary` in a uint8 image, looked for in a window around `predicted` ((4, 2)\n"
@@ -204,7 +206,8 @@ void bind_markers(py::module_& m) {
   "(scaled so its larger side is at most full_frame_max_side, 0 = not scaled; ArUco3 candidate search\n"
   "with full_frame_aruco3), the corners then from a window search there. The window is the predicted\n"
   "bounding box grown by margin × side + margin_px, resampled so the marker is ~window_side px; when\n"
-  "shrunk, corners are refined at full resolution (cornerSubPix, ± refine_cell_fraction of a cell).\n"
+  "the corners are then refined at full resolution (the border's edges within ± refine_cell_fraction\n"
+  "of a cell, lines fitted, their intersections) for markers of at least refine_min_side px.\n"
   "A MarkerFind: found, corners (4, 2) or None, search ('window', 'full_frame', 'none').");
 
   m.def("marker_bitmap", [](py::handle dictionary, py::handle id) {

@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <set>
+
+#include <opencv2/imgproc.hpp>
 
 #include "relalt/markers.hpp"
 #include "relalt/pipeline.hpp"
@@ -97,6 +100,62 @@ TEST(MarkerPipeline, FindsTracksAndMeasuresTheSimMarkerWithoutAClick) {
   EXPECT_LT(m.max_rel, 0.02);  // the clicked two-point run: ~2.5 % (printed)
   // Four corners and six distances do better than one side (the same frames, the same tracker).
   EXPECT_LT(m.sum_rel / m.estimates, t.sum_rel / std::max(t.estimates, 1));
+}
+
+// redetect_every = 1 with marker_search_detector: every frame detected in a window around the
+// prediction; a frame where the code is hidden (the detector cannot decode it) is bridged by the
+// corners tracked from the last detected frame, and says so; the detector is handed the prediction.
+TEST(MarkerPipeline, EveryFrameDetectedAndAHiddenFrameBridgedByTracking) {
+  const double side = 0.125;
+  const sim::Scenario sc = marker_scenario("paper-moving", 42, side, 24);
+  const sim::Simulator s(sc);
+  PipelineOptions o = options_for(sc);
+  o.redetect_every = 1;
+  Pipeline p(sc.camera.intrinsics, KnownShape::square(side), o);
+  const PointDetector search = marker_search_detector("apriltag_36h11", 42);
+  int predicted = 0, windowed = 0;
+  double worst_prediction = 0.0;
+  sim::Frame f;
+  // Wraps the detector to see what the pipeline predicts (the truth is this frame's corners).
+  p.set_detector([&](const cv::Mat& frame, Vec2* pts, int n) {
+    if (pts[0].allFinite()) {
+      ++predicted;
+      for (int i = 0; i < 4; ++i)
+        worst_prediction = std::max(worst_prediction, (pts[i] - f.truth.corner_pixels.row(i).transpose()).norm());
+      const MarkerFind m = find_marker(frame, "apriltag_36h11", 42, pts);
+      windowed += m.search == MarkerSearch::window;
+    }
+    return search(frame, pts, n);
+  });
+  const std::set<int> hidden = {9, 10, 17};
+  for (int k = 0; k < s.size(); ++k) {
+    f = s.render(k);
+    for (const auto& ts : f.telemetry) ASSERT_EQ(p.add_telemetry(to_sample(ts)), Status::ok);
+    cv::Mat img = f.image.clone();
+    if (hidden.count(k)) {  // a grey disc over the code cells: the border stays trackable
+      Vec2 c = Vec2::Zero();
+      for (int i = 0; i < 4; ++i) c += f.truth.corner_pixels.row(i).transpose() / 4;
+      const double r = 0.25 * (f.truth.corner_pixels.row(0) - f.truth.corner_pixels.row(1)).norm();
+      cv::circle(img, cv::Point(int(c.x()), int(c.y())), int(r), cv::Scalar::all(128), cv::FILLED);
+    }
+    const PipelineResult r = k == 0 ? p.start_detect(f.stamp, img) : p.process(f.stamp, img);
+    ASSERT_TRUE(r.has_estimate()) << k << " " << to_string(r.status);
+    EXPECT_LT(std::abs(r.altitude - f.truth.altitude) / f.truth.altitude, hidden.count(k) ? 0.03 : 0.01) << k;
+    if (hidden.count(k)) {
+      EXPECT_FALSE(r.detected) << k;
+      EXPECT_TRUE(r.bridged) << k;
+      EXPECT_EQ(r.detect_status, Status::marker_not_found) << k;
+    } else {
+      EXPECT_TRUE(r.detected) << k;
+      EXPECT_FALSE(r.bridged) << k;
+      for (int i = 0; i < 4; ++i)  // the detected corners, not the tracked ones
+        EXPECT_LT((Vec2(r.shape_points[std::size_t(i)].position.x, r.shape_points[std::size_t(i)].position.y) -
+                   f.truth.corner_pixels.row(i).transpose()).norm(), 0.3) << k << " corner " << i;
+    }
+  }
+  EXPECT_EQ(predicted, s.size() - 1);  // every frame after the first has a prediction
+  EXPECT_GE(windowed, s.size() - 1 - int(hidden.size()));
+  EXPECT_LT(worst_prediction, 12.0);   // within the window's margin
 }
 
 TEST(MarkerPipeline, AbsentMarkerAndBadDictionary) {
