@@ -373,14 +373,14 @@ class Descent:
     p_ned: np.ndarray           # camera positions
 
 
-def descent(seed: int, frames: int = DESCENT_FRAMES) -> Descent:
-    """A nadir camera (fixed mount, looking down) descending 30 m → 3 m over the pad with a hand-held
-    wander of attitude (≤ ~3°) and position, mild blur, sensor noise, JPEG 85."""
+def descent(seed: int, frames: int = DESCENT_FRAMES, h_start: float = 30.0, h_end: float = 3.0) -> Descent:
+    """A nadir camera (fixed mount, looking down) descending h_start → h_end [m] over the pad with a
+    hand-held wander of attitude (≤ ~3°) and position, mild blur, sensor noise, JPEG 85."""
     rng = np.random.default_rng(seed)
     sc = scene()
     K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
     t = np.arange(frames) / DESCENT_FPS
-    h = 30.0 * (3.0 / 30.0) ** (np.arange(frames) / (frames - 1))  # constant relative descent rate
+    h = h_start * (h_end / h_start) ** (np.arange(frames) / (frames - 1))  # constant relative descent rate
     ph = rng.uniform(0, 2 * math.pi, 6)
     roll = math.radians(2.0) * np.sin(0.7 * t + ph[0]) + math.radians(0.5) * np.sin(2.3 * t + ph[1])
     pitch = math.radians(2.0) * np.sin(0.5 * t + ph[2]) + math.radians(0.5) * np.sin(1.9 * t + ph[3])
@@ -417,7 +417,7 @@ def run_descent(d: Descent, redetect_every: int, search: bool) -> Tuple[np.ndarr
         t0 = time.perf_counter()
         r = pipe.process(k / DESCENT_FPS, d.frames[k]) if pipe.started else pipe.start_detect(k / DESCENT_FPS, d.frames[k])
         ms[k] = 1e3 * (time.perf_counter() - t0)
-        if r.has_estimate():
+        if r.has_estimate:
             h[k] = r.altitude
         bridged[k] = r.bridged
     return h, bridged, ms
@@ -474,7 +474,7 @@ def print_descent(t: Dict[Tuple[str, int], DescentFigures]) -> None:
 
 def machine() -> str:
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-    return f"{cpu}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}; OpenCV (relalt) {relalt.opencv_info().get('version', '?')}, cv2 (pip) {cv2.__version__}"
+    return f"{cpu}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}; OpenCV (relalt) {relalt._core.opencv_info().get('version', '?')}, cv2 (pip) {cv2.__version__}"
 
 
 def main(argv: Optional[Sequence[str]] = None) -> dict:

@@ -40,11 +40,14 @@ def flight(ex):
 def read_back(path):
     log = mavutil.mavlink_connection(path, dialect="common")
     out = []
-    while True:
-        m = log.recv_match(type="LANDING_TARGET")
-        if m is None:
-            return out
-        out.append(m)
+    try:
+        while True:
+            m = log.recv_match(type="LANDING_TARGET")
+            if m is None:
+                return out
+            out.append(m)
+    finally:
+        log.close()
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])

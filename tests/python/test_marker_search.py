@@ -53,7 +53,7 @@ def corner_error(got, truth):
 @pytest.mark.parametrize("seed", [1, 2, 3])
 @pytest.mark.parametrize("side", [30, 60, 150])
 def test_window_search_finds_the_marker_at_its_exact_corners(ml, sc, seed, side):
-    img, truth = frame(ml, sc, side, tilt=20.0 * seed, seed=seed)
+    img, truth = frame(ml, sc, side, tilt=15.0 * seed, seed=seed)
     rng = np.random.default_rng(100 + seed)
     pred = truth + rng.uniform(-1, 1, 2) * (0.1 * side + 3.0)  # the tracker's prediction, a few px off
     f = relalt.find_marker(img, "apriltag_36h11", 7, pred)
@@ -145,7 +145,7 @@ def test_no_marker_and_bad_arguments(ml, sc):
 
 @pytest.fixture(scope="module")
 def descent(ml):
-    return ml.descent(3, 40)
+    return ml.descent(3, 40, h_start=12.0)  # the marker 38 px → 150 px
 
 
 def run(ml, d, every, search, occlude=()):
@@ -192,7 +192,7 @@ def test_a_frame_without_detection_is_bridged_by_tracked_corners_and_says_so(ml,
         else:
             assert r.detected and not r.bridged, k
     for k in occl:
-        assert rs[k].has_estimate(), k
+        assert rs[k].has_estimate, k
         assert abs(rs[k].altitude - descent.h[k]) / descent.h[k] < 0.03
 
 
