@@ -243,7 +243,11 @@ bool window_search(const cv::Mat& grey, const Vec2* predicted, const cv::Ptr<cv:
   if (!(side > 1.0) || roi.empty()) return false;
   // Enlarging beyond 3× adds pixels, not detections.
   const double scale = std::clamp(o.window_side / side, 1.0 / 64.0, 3.0);
-  if (!detect_in(grey, roi, scale, dict, o.detect, id, found)) return false;
+  // A marker the resampled window misses may still be found at its own scale (the smallest:
+  // interpolation softens their 2-px cells).
+  if (!detect_in(grey, roi, scale, dict, o.detect, id, found) &&
+      !(std::abs(scale - 1.0) > 1e-3 && detect_in(grey, roi, 1.0, dict, o.detect, id, found)))
+    return false;
   const double cell = found.side() / (dict->markerSize + 2);
   if (o.refine_cell_fraction > 0.0 && found.side() >= o.refine_min_side)
     refine_edges(grey, found.corners, std::max(1.0, o.refine_cell_fraction * cell));

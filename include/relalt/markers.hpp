@@ -148,8 +148,9 @@ struct MarkerSearchOptions {
   /// at full resolution around what it found. [0, 100000]
   int full_frame_max_side = 0;
   /// The full-frame search's detection: it only locates the marker (the window search then gives
-  /// the corners), so the cheapest that finds it.
-  MarkerOptions full_frame = {CornerRefinement::none, false, 5, 10.0, false, true, 1.0};
+  /// the corners), so the cheapest that finds small ones: the classic candidate search (ArUco3
+  /// mode missed every marker under 45 px at 640×480, docs/markers.md).
+  MarkerOptions full_frame = {CornerRefinement::none, false, 5, 10.0, false, false, 1.0};
 };
 
 /// Empty when valid, else the first bad field and its range.
