@@ -198,10 +198,10 @@ CONFIGS: List[Tuple[str, Callable[..., Callable], dict, bool]] = [
     ("detect_markers ArUco3 + contour", relalt_detect, dict(refinement="contour", aruco3=True), False),
     ("find_marker window, contour", relalt_find, dict(refinement="contour"), True),
     ("find_marker window, subpix", relalt_find, dict(refinement="subpix"), True),
-    ("find_marker window 48 px, apriltag", relalt_find, dict(window_side=48.0), True),
-    ("find_marker window 64 px, apriltag (default)", relalt_find, {}, True),
+    ("find_marker window 48 px, apriltag (default)", relalt_find, {}, True),
+    ("find_marker window 64 px, apriltag", relalt_find, dict(window_side=64.0), True),
     ("find_marker window 96 px, apriltag", relalt_find, dict(window_side=96.0), True),
-    ("find_marker window 64 px, apriltag, no full-res refine", relalt_find, dict(refine_cell_fraction=0.0), True),
+    ("find_marker window 48 px, apriltag, no full-res refine", relalt_find, dict(refine_cell_fraction=0.0), True),
 ]
 
 
@@ -325,6 +325,7 @@ def speed_study(frames: int, seed: int = 24) -> Dict[Tuple[str, Tuple[int, int]]
     sc = scene()
     runs = [("find_marker, marker in view (predicted)", relalt_find(), True),
             ("find_marker, full-frame search", relalt_find(), False),
+            ("find_marker, full-frame search scaled to ≤ 960 px", relalt_find(full_frame_max_side=960), False),
             ("detect_markers default", relalt_detect(), False),
             ("cv2.aruco defaults (pip)", cv2_default(), False)]
     out: Dict[Tuple[str, Tuple[int, int]], Tally] = {}
@@ -481,15 +482,17 @@ def main(argv: Optional[Sequence[str]] = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("study", nargs="*", choices=("choose", "speed", "descent"), default=[])
     ap.add_argument("--quick", action="store_true", help="a smoke run: few frames")
+    ap.add_argument("--frames", type=int, default=None, help="speed: frames per size (default 24; --quick 4)")
+    ap.add_argument("--poses", type=int, default=None, help="choose: poses per size (default 12; --quick 2)")
     a = ap.parse_args(argv)
     studies = a.study or ["choose", "speed", "descent"]
     print(f"# marker_landing{' --quick' if a.quick else ''}: {machine()}")
     out = {}
     if "choose" in studies:
-        out["choose"] = choose_study(2 if a.quick else 12)
+        out["choose"] = choose_study(a.poses or (2 if a.quick else 12))
         print_choose(out["choose"])
     if "speed" in studies:
-        out["speed"] = speed_study(4 if a.quick else 24)
+        out["speed"] = speed_study(a.frames or (4 if a.quick else 24))
         print_speed(out["speed"])
     if "descent" in studies:
         out["descent"] = descent_study((1,) if a.quick else (1, 2, 3), 60 if a.quick else DESCENT_FRAMES)

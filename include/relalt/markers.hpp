@@ -135,7 +135,7 @@ struct MarkerSearchOptions {
   /// The window is resampled so that the marker is about this many px a side in it: the cost no
   /// longer grows with the marker, and a small marker is enlarged for the quad detector, which
   /// misses markers under ~25 px. [16, 1000] px
-  double window_side = 64.0;
+  double window_side = 48.0;
   /// The corners are then refined at full resolution: the border's four outer edges found along
   /// their normals within ± this fraction of a cell (the marker's side / (bits + 2): inside the
   /// border cell and the quiet zone), a line fitted to each, the corners their intersections.

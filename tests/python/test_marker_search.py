@@ -92,7 +92,7 @@ def test_corners_have_no_offset_over_many_renders(ml, sc):
 
 def test_small_markers_are_found_in_the_enlarged_window(ml, sc):
     """16–24 px: the quad detector misses most at their own size (detect_markers' apriltag pass);
-    the window, enlarged so the marker is ~64 px, finds them, within 0.3 px."""
+    the window, enlarged so the marker is ~48 px, finds them, within 0.3 px."""
     found, errs, plain = 0, [], 0
     for seed in range(8):
         side = (16, 20, 24)[seed % 3]
