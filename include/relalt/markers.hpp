@@ -45,8 +45,9 @@
 // dictionary name OpenCV does not have, marker_not_found when no marker is in the frame (and for
 // find() of an absent id, which returns nullptr), non_finite_input for an empty frame, a frame
 // that is not CV_8UC1/CV_8UC3, or options out of range; `message` says what, in words.
-// Cost: detection allocates (OpenCV's candidate lists); it is not for every frame of a flight
-// program: detect once, then track the corners (tracker.hpp), re-detect every N frames.
+// Cost: detection allocates (OpenCV's candidate lists). detect_markers() on a whole frame is for
+// acquisition; find_marker() is for every frame: a window around the predicted corners (1–3 ms
+// whatever the frame size, docs/markers.md), the whole frame only when the marker is not there.
 #pragma once
 
 #include <opencv2/core.hpp>
