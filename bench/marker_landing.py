@@ -36,10 +36,12 @@ import numpy as np
 
 import relalt
 
-OPENCV_DATA = os.environ.get("RELALT_OPENCV_DATA_DIR", "/usr/share/doc/opencv-doc/examples/data")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import marker_comparison  # noqa: E402  (the same marker patch and ground mapping)
+from marker_comparison import texture_to_ground  # noqa: E402
+
 VISP = os.environ.get("RELALT_VISP_DATA_DIR", "/usr/share/visp-images-data/ViSP-images")
-DICTIONARY, MARKER_ID = "apriltag_36h11", 7
-SIDE = 0.5  # [m]
+DICTIONARY, MARKER_ID, SIDE = marker_comparison.DICTIONARY, marker_comparison.MARKER_ID, marker_comparison.SIDE
 SS = 4      # supersampling of the marker's window
 
 
@@ -54,25 +56,8 @@ class Scene:
 
 
 def scene() -> Scene:
-    path = os.path.join(OPENCV_DATA, "aero1.jpg")
-    photo = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
-    if photo is None:
-        raise FileNotFoundError(f"{path} is missing: install the Debian package opencv-doc")
-    bits = relalt.marker_bitmap(DICTIONARY, MARKER_ID)
-    cell = 16
-    n = bits.shape[0] * cell
-    patch = np.full((n + 2 * cell,) * 2, 235, np.uint8)  # white as paper, not 255
-    patch[cell:cell + n, cell:cell + n] = np.where(np.kron(bits, np.ones((cell, cell), np.uint8)) > 0, 235, 20)
-    a, b = cell - 0.5, cell + n - 0.5  # the black border's outer edge
-    return Scene(cv2.resize(photo, (1024, 1024), interpolation=cv2.INTER_AREA), patch,
-                 np.array([[a, a], [b, a], [b, b], [a, b]]), SIDE / n)
-
-
-def texture_to_ground(m_per_px: float, size: int) -> np.ndarray:
-    """Texture pixel (x, y) of a square texture centred on the origin -> ground (north, east, 1):
-    x east, y south, so a nadir camera at heading 0 sees the print as printed."""
-    c = (size - 1) / 2
-    return np.array([[0.0, -m_per_px, c * m_per_px], [m_per_px, 0.0, -c * m_per_px], [0.0, 0.0, 1.0]])
+    ground, patch, m_per_px, corners = marker_comparison.ground_texture()
+    return Scene(ground, patch, corners, m_per_px)
 
 
 @dataclass
@@ -474,7 +459,8 @@ def print_descent(t: Dict[Tuple[str, int], DescentFigures]) -> None:
 # ---- main ------------------------------------------------------------------------------------------
 
 def machine() -> str:
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    with open("/proc/cpuinfo") as f:
+        cpu = next((l.split(":", 1)[1].strip() for l in f if l.startswith("model name")), "?")
     return f"{cpu}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}; OpenCV (relalt) {relalt._core.opencv_info().get('version', '?')}, cv2 (pip) {cv2.__version__}"
 
 

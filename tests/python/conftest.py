@@ -1,5 +1,11 @@
+import importlib.util
+import os
+import sys
+
 import numpy as np
 import pytest
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 
 
 @pytest.fixture
@@ -22,3 +28,19 @@ def _write_camera_yaml(path, K):
 @pytest.fixture(scope="session")
 def write_camera_yaml():
     return _write_camera_yaml
+
+
+def _load_by_path(rel, name=None):
+    """The module at `rel` (relative to the repository: a bench script, an example), imported by
+    path: they are scripts, not packages. Registered in sys.modules (dataclasses look it up)."""
+    name = name or os.path.splitext(os.path.basename(rel))[0]
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, rel))
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="session")
+def load_by_path():
+    return _load_by_path

@@ -4,10 +4,8 @@ simulator's truth (the marker's corners in NED and in the image, the camera's po
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
-import sys
 
 import numpy as np
 import pytest
@@ -15,21 +13,12 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402  (the test extra has it)
 
-EXAMPLE = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "landing_target.py")
 FRAMES = 16
 
 
-def load_example():
-    spec = importlib.util.spec_from_file_location("landing_target", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="module")
-def ex():
-    return load_example()
+def ex(load_by_path):
+    return load_by_path("examples/landing_target.py")
 
 
 @pytest.fixture(scope="module")

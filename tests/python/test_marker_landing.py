@@ -6,21 +6,12 @@ frames. Speed is the benchmark's to print, not this test's."""
 
 from __future__ import annotations
 
-import importlib.util
-import os
-import sys
-
 import pytest
-
-BENCH = os.path.join(os.path.dirname(__file__), "..", "..", "bench", "marker_landing.py")
 
 
 @pytest.fixture(scope="module")
-def choose():
-    spec = importlib.util.spec_from_file_location("marker_landing_choose", BENCH)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
+def choose(load_by_path):
+    mod = load_by_path("bench/marker_landing.py", "marker_landing_choose")
     return mod, mod.main(["choose", "--poses", "2"])["choose"]
 
 
@@ -35,4 +26,6 @@ def test_the_default_search_is_the_most_accurate_from_30_px(choose, capsys):
     assert all(abs(x) < 0.1 for x in best.offset())  # no half-pixel convention left
     photo = t[("find_marker window 48 px, apriltag (default)", "photo")]
     assert photo.found == photo.tried == 12 and photo.mean_error() < 0.25
-    assert "## Detector configurations" in capsys.readouterr().out
+    mod.print_choose(t)
+    out = capsys.readouterr().out
+    assert "## Detector configurations" in out and "| find_marker window 48 px, apriltag (default) | " in out

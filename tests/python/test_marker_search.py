@@ -5,10 +5,7 @@ published corners. The renderer is bench/marker_landing.py's: the truth is the h
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import os
-import sys
 
 import cv2
 import numpy as np
@@ -16,20 +13,9 @@ import pytest
 
 import relalt
 
-BENCH = os.path.join(os.path.dirname(__file__), "..", "..", "bench", "marker_landing.py")
-
-
-def load_bench():
-    spec = importlib.util.spec_from_file_location("marker_landing", BENCH)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="module")
-def ml():
-    return load_bench()
+def ml(load_by_path):
+    return load_by_path("bench/marker_landing.py")
 
 
 @pytest.fixture(scope="module")
