@@ -181,12 +181,14 @@ CONFIGS: List[Tuple[str, Callable[..., Callable], dict, bool]] = [
     ("detect_markers classic + subpix", relalt_detect, dict(refinement="subpix"), False),
     ("detect_markers classic + contour", relalt_detect, dict(refinement="contour"), False),
     ("detect_markers ArUco3 + contour", relalt_detect, dict(refinement="contour", aruco3=True), False),
-    ("find_marker window, contour", relalt_find, dict(refinement="contour"), True),
-    ("find_marker window, subpix", relalt_find, dict(refinement="subpix"), True),
-    ("find_marker window 48 px, apriltag (default)", relalt_find, {}, True),
-    ("find_marker window 64 px, apriltag", relalt_find, dict(window_side=64.0), True),
-    ("find_marker window 96 px, apriltag", relalt_find, dict(window_side=96.0), True),
-    ("find_marker window 48 px, apriltag, no full-res refine", relalt_find, dict(refine_cell_fraction=0.0), True),
+    ("find_marker window, contour", relalt_find, dict(refinement="contour", large_side=1e5), True),
+    ("find_marker window, subpix", relalt_find, dict(refinement="subpix", large_side=1e5), True),
+    ("find_marker window 48 px, apriltag", relalt_find, dict(large_side=1e5), True),
+    ("find_marker window 64 px, apriltag", relalt_find, dict(window_side=64.0, large_side=1e5), True),
+    ("find_marker window 96 px, apriltag", relalt_find, dict(window_side=96.0, large_side=1e5), True),
+    ("find_marker window 48 px, apriltag, no full-res refine", relalt_find,
+     dict(refine_cell_fraction=0.0, large_side=1e5), True),
+    ("find_marker window 48 px, subpix from 30 px, else apriltag (default)", relalt_find, {}, True),
 ]
 
 
@@ -223,9 +225,11 @@ class Tally:
 
 
 def timed(run: Callable, img: np.ndarray, pred: Optional[np.ndarray]) -> Tuple[Optional[np.ndarray], float]:
-    t0 = time.perf_counter()
+    """The detector's result and its CPU time [ms] (all threads): the cost on one core, which the
+    wall time on a shared machine is not (other processes' load inflated it 2-5× between runs)."""
+    t0 = time.process_time()
     got = run(img, pred)
-    return got, 1e3 * (time.perf_counter() - t0)
+    return got, 1e3 * (time.process_time() - t0)
 
 
 # ---- choose ----------------------------------------------------------------------------------------
@@ -291,7 +295,7 @@ def photo_run(run: Callable, tag_id: int) -> Callable:
 
 
 def print_choose(t: Dict[Tuple[str, str], Tally]) -> None:
-    print("\n## Detector configurations: found | mean corner error px | mean offset (du, dv) px | median ms per call\n")
+    print("\n## Detector configurations: found | mean corner error px | mean offset (du, dv) px | median CPU ms per call\n")
     classes = ("16–24 px", "≥ 30 px", "photo")
     print("| configuration | " + " | ".join(f"{c}: found, err, offset, ms" for c in classes) + " |")
     print("|---|" + "---|" * len(classes))
@@ -328,7 +332,7 @@ def speed_study(frames: int, seed: int = 24) -> Dict[Tuple[str, Tuple[int, int]]
 
 
 def print_speed(t: Dict[Tuple[str, Tuple[int, int]], Tally]) -> None:
-    print("\n## Per-frame detection: found | mean corner error px | mean offset px | median ms (p90 ms)\n")
+    print("\n## Per-frame detection: found | mean corner error px | mean offset px | median CPU ms (p90)\n")
     print("| detector | " + " | ".join(f"{w}×{h}" for w, h in SPEED_SIZES) + " |")
     print("|---|" + "---|" * len(SPEED_SIZES))
     names = list(dict.fromkeys(n for n, _ in t))
@@ -400,9 +404,9 @@ def run_descent(d: Descent, redetect_every: int, search: bool) -> Tuple[np.ndarr
     bridged = np.zeros(n, bool)
     ms = np.zeros(n)
     for k in range(n):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         r = pipe.process(k / DESCENT_FPS, d.frames[k]) if pipe.started else pipe.start_detect(k / DESCENT_FPS, d.frames[k])
-        ms[k] = 1e3 * (time.perf_counter() - t0)
+        ms[k] = 1e3 * (time.process_time() - t0)
         if r.has_estimate:
             h[k] = r.altitude
         bridged[k] = r.bridged
@@ -450,7 +454,7 @@ def descent_study(seeds: Sequence[int], frames: int = DESCENT_FRAMES) -> Dict[Tu
 
 def print_descent(t: Dict[Tuple[str, int], DescentFigures]) -> None:
     print("\n## Landing descent, 1280×720, 30 m → 3 m, 0.5 m tag: |Δh|/h\n")
-    print("| method | seed | frames with h | median | p95 | max | median, marker 16–30 px | bridged | ms/frame |")
+    print("| method | seed | frames with h | median | p95 | max | median, marker 16–30 px | bridged | CPU ms/frame |")
     print("|---|---|---|---|---|---|---|---|---|")
     for (name, seed), f in t.items():
         print(f"| {name} | {seed} | {f.row()} |")

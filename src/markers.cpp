@@ -245,7 +245,9 @@ bool window_search(const cv::Mat& grey, const Vec2* predicted, const cv::Ptr<cv:
   const double scale = std::clamp(o.window_side / side, 1.0 / 64.0, 3.0);
   // A marker the resampled window misses may still be found at its own scale (the smallest:
   // interpolation softens their 2-px cells).
-  if (!detect_in(grey, roi, scale, dict, o.detect, id, found) &&
+  const bool large = side >= o.large_side;
+  if (!(large && detect_in(grey, roi, scale, dict, o.large, id, found)) &&
+      !detect_in(grey, roi, scale, dict, o.detect, id, found) &&
       !(std::abs(scale - 1.0) > 1e-3 && detect_in(grey, roi, 1.0, dict, o.detect, id, found)))
     return false;
   const double cell = found.side() / (dict->markerSize + 2);
@@ -285,6 +287,8 @@ const char* describe_marker_options(const MarkerOptions& o) noexcept {
 const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcept {
   if (const char* bad = describe_marker_options(o.detect); *bad) return bad;
   if (const char* bad = describe_marker_options(o.full_frame); *bad) return bad;
+  if (const char* bad = describe_marker_options(o.large); *bad) return bad;
+  if (!(o.large_side >= 0.0 && o.large_side <= 1e5)) return "large_side must be in [0, 100000] px";
   if (!(o.margin >= 0.0 && o.margin <= 10.0)) return "margin must be in [0, 10]";
   if (!(o.margin_px >= 0.0 && o.margin_px <= 1000.0)) return "margin_px must be in [0, 1000] px";
   if (!(o.window_side >= 16.0 && o.window_side <= 1000.0)) return "window_side must be in [16, 1000] px";

@@ -129,6 +129,11 @@ Status marker_bitmap(const std::string& dictionary, int id, cv::Mat& bits) noexc
 /// How find_marker() looks for one marker (see find_marker()).
 struct MarkerSearchOptions {
   MarkerOptions detect{};         ///< the detection run in the window
+  /// ... for a marker predicted at least large_side px a side: the classic candidate search is 4×
+  /// cheaper than the AprilTag quad detector and, the edges refined after, as accurate on such a
+  /// marker (docs/markers.md); `detect` runs when it misses.
+  MarkerOptions large = {CornerRefinement::subpix, false, 3, 10.0, false, false, 1.0};
+  double large_side = 30.0;       ///< [0, 100000] px; 100000: always `detect`
   /// The window: the predicted corners' bounding box grown by margin × their side + margin_px
   /// each way (the prediction's error: motion the prediction did not foresee).
   double margin = 0.5;            ///< [0, 10]

@@ -159,7 +159,8 @@ void bind_markers(py::module_& m) {
 
   m.def("find_marker", [](py::handle image, py::handle dictionary, py::handle id, py::handle predicted,
                           py::handle refinement, py::handle margin, py::handle margin_px, py::handle window_side,
-                          py::handle refine_cell_fraction, py::handle refine_min_side, py::handle full_frame_max_side, py::handle full_frame_aruco3) {
+                          py::handle refine_cell_fraction, py::handle refine_min_side, py::handle full_frame_max_side, py::handle full_frame_aruco3,
+                          py::handle large_refinement, py::handle large_side) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);
     const std::string dict = dictionary_arg(dictionary);
@@ -186,6 +187,8 @@ void bind_markers(py::module_& m) {
     o.refine_min_side = finite_scalar(refine_min_side, "refine_min_side");
     o.full_frame_max_side = int_arg(full_frame_max_side, "full_frame_max_side");
     o.full_frame.aruco3 = bool_arg(full_frame_aruco3, "full_frame_aruco3");
+    o.large.refinement = refinement_arg(large_refinement);
+    o.large_side = finite_scalar(large_side, "large_side");
     if (const char* bad = describe_marker_search_options(o); *bad) throw py::value_error(bad);
     MarkerFind f;
     {
@@ -201,6 +204,8 @@ void bind_markers(py::module_& m) {
   py::arg("refine_min_side") = MarkerSearchOptions{}.refine_min_side,
   py::arg("full_frame_max_side") = MarkerSearchOptions{}.full_frame_max_side,
   py::arg("full_frame_aruco3") = MarkerSearchOptions{}.full_frame.aruco3,
+  py::arg("large_refinement") = to_string(MarkerSearchOptions{}.large.refinement),
+  py::arg("large_side") = MarkerSearchOptions{}.large_side,
   "Marker `id` of `dictionary` in a uint8 image, looked for in a window around `predicted` ((4, 2)\n"
   "corners, e.g. the last ones moved by their motion; None: no prediction), then in the whole frame\n"
   "(scaled so its larger side is at most full_frame_max_side, 0 = not scaled; ArUco3 candidate search\n"
@@ -208,6 +213,8 @@ void bind_markers(py::module_& m) {
   "bounding box grown by margin × side + margin_px, resampled so the marker is ~window_side px; when\n"
   "the corners are then refined at full resolution (the border's edges within ± refine_cell_fraction\n"
   "of a cell, lines fitted, their intersections) for markers of at least refine_min_side px.\n"
+  "A marker predicted at least large_side px a side is detected in the window with large_refinement\n"
+  "first (the classic search, 4x cheaper), `refinement` when that misses.\n"
   "A MarkerFind: found, corners (4, 2) or None, search ('window', 'full_frame', 'none').");
 
   m.def("marker_bitmap", [](py::handle dictionary, py::handle id) {

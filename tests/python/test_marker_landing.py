@@ -17,14 +17,14 @@ def choose(load_by_path):
 
 def test_the_default_search_is_the_most_accurate_from_30_px(choose, capsys):
     mod, t = choose
-    best = t[("find_marker window 48 px, apriltag (default)", "≥ 30 px")]
+    best = t[("find_marker window 48 px, subpix from 30 px, else apriltag (default)", "≥ 30 px")]
     whole = t[("detect_markers apriltag (full res)", "≥ 30 px")]
     cv2_ = t[("cv2.aruco defaults (pip)", "≥ 30 px")]
     assert best.found == best.tried
     assert best.mean_error() < 0.15
     assert best.mean_error() < whole.mean_error() and best.mean_error() < cv2_.mean_error()
     assert all(abs(x) < 0.1 for x in best.offset())  # no half-pixel convention left
-    photo = t[("find_marker window 48 px, apriltag (default)", "photo")]
+    photo = t[("find_marker window 48 px, subpix from 30 px, else apriltag (default)", "photo")]
     assert photo.found == photo.tried == 12 and photo.mean_error() < 0.25
     mod.print_choose(t)
     out = capsys.readouterr().out
