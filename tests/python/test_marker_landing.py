@@ -28,4 +28,4 @@ def test_the_default_search_is_the_most_accurate_from_30_px(choose, capsys):
     assert photo.found == photo.tried == 12 and photo.mean_error() < 0.25
     mod.print_choose(t)
     out = capsys.readouterr().out
-    assert "## Detector configurations" in out and "| find_marker window 48 px, apriltag (default) | " in out
+    assert "## Detector configurations" in out and "| find_marker window 48 px, subpix from 30 px, else apriltag (default) | " in out
