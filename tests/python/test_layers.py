@@ -12,7 +12,7 @@ import relalt
 
 PKG = pathlib.Path(relalt.__file__).parent
 #: Modules that must not import relalt.cli, even lazily (the library, and the commands' helpers).
-BELOW_THE_CLI = ["__init__", "_errors", "sim", "plots", "batch_sim", "cli_common", "cli_help", "cli_telemetry",
+BELOW_THE_CLI = ["__init__", "_errors", "sim", "plots", "batch_sim", "replay", "replay_loop", "replay_io", "figures", "cli_common", "cli_help", "cli_telemetry",
                  "cli_position", "cli_geodesy", "cli_run_io", "logs/__init__", "logs/common", "logs/binlog",
                  "logs/dataflash", "logs/info", "logs/mavlog", "logs/ulog"]
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import relalt
-from relalt import cli, plots
+from relalt import cli, figures, plots
 
 cv2 = pytest.importorskip("cv2")
 
@@ -220,7 +220,7 @@ def test_run_real_folder_writes_contact_sheet_by_default_and_overlay_on_request(
 
 
 def test_run_without_matplotlib_or_encoder_writes_what_it_can(cube, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cli, "_plt", lambda: None)  # as if matplotlib were not installed
+    monkeypatch.setattr(figures, "_plt", lambda: None)  # as if matplotlib were not installed (relalt.figures)
     monkeypatch.setattr(plots, "VIDEO_CODECS", ("ZZZZ",))  # a codec no build has
     assert _cube_run(cube, tmp_path, "--overlay") == 0
     err = capsys.readouterr().err.splitlines()
