@@ -17,9 +17,9 @@ import shutil
 import sys
 from typing import Any, Dict, List, Optional
 
-from . import cli as _cli
 from .batch_manifest import Flight, ManifestError, read as read_manifest
 from .batch_task import TMP_PREFIX, record, run_flight
+from .replay_loop import _progress
 
 SUMMARY = "summary.csv"
 #: set in each local worker before it imports anything: one thread per worker process, so that N
@@ -62,7 +62,7 @@ def _collect(client: Any, flights: List[Flight], out: str, progress: bool) -> Di
     todo = [f for f in flights if not f.error]
     futures = {client.submit(run_flight, f.name, f.argv, out, key=f"relalt-flight-{f.name}-{os.urandom(4).hex()}",
                              pure=False): f.name for f in todo}
-    bar = _cli._progress(len(futures), "flights", unit="flight") if progress else None
+    bar = _progress(len(futures), "flights", unit="flight") if progress else None
     done: Dict[str, Dict[str, Any]] = {}
     try:
         for fut in d.as_completed(list(futures)):
@@ -183,5 +183,6 @@ def main(args: Any) -> int:
     return 1 if failed else 0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(_cli.main(["batch"] + sys.argv[1:]))
+if __name__ == "__main__":  # pragma: no cover - python -m relalt.batch: the command line's entry point
+    from .cli import main as _cli_main
+    sys.exit(_cli_main(["batch"] + sys.argv[1:]))

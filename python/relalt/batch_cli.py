@@ -24,7 +24,7 @@ def add_parser(sub: Any) -> None:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     from . import batch
-    from .cli import CliError
+    from .cli_common import CliError
     try:
         return batch.main(args)
     except batch.ManifestError as e:

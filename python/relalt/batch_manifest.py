@@ -23,7 +23,7 @@ import shlex
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
-from . import cli as _cli
+from . import replay_args as _run_args
 
 REQUIRED = ("video", "telemetry", "intrinsics")  #: paths, resolved against the manifest's folder
 NAME, OPTIONS = "name", "options"
@@ -47,21 +47,8 @@ class Flight:
 
 
 def run_parser() -> argparse.ArgumentParser:
-    """The `relalt run` subparser itself, so that a row is checked by exactly what `relalt run` checks."""
-    p = _cli.build_parser()
-    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
-    return sub.choices["run"]
-
-
-def _options(parser: argparse.ArgumentParser) -> Dict[str, argparse.Action]:
-    """run's long options by column name (--pixel-sigma: pixel_sigma and pixel-sigma)."""
-    out: Dict[str, argparse.Action] = {}
-    for a in parser._actions:
-        for s in a.option_strings:
-            if s.startswith("--") and s != "--help":
-                out[s[2:]] = a
-                out[s[2:].replace("-", "_")] = a
-    return out
+    """The `relalt run` parser (relalt.replay_args), so that a row is checked by exactly what `relalt run` checks."""
+    return _run_args.parser()
 
 
 def parse_args(parser: argparse.ArgumentParser, argv: List[str]) -> Tuple[Optional[argparse.Namespace], str]:
@@ -88,7 +75,7 @@ def read(path: str) -> List[Flight]:
     except (UnicodeDecodeError, csv.Error) as e:
         raise ManifestError(f"{path}: not a CSV manifest ({e})") from None
     parser = run_parser()
-    known = _options(parser)
+    known = _run_args.columns()
     _check_header(path, header, known)
     flights = [_flight(line, dict(zip(header, r)), len(r), len(header), base, parser, known) for line, r in rows]
     if not flights:
@@ -101,7 +88,7 @@ def read(path: str) -> List[Flight]:
     return flights
 
 
-def _check_header(path: str, header: List[str], known: Dict[str, argparse.Action]) -> None:
+def _check_header(path: str, header: List[str], known: Dict[str, Tuple[str, bool]]) -> None:
     if not any(header):
         raise ManifestError(f"{path}: empty manifest")
     missing = [c for c in REQUIRED if c not in header]
@@ -119,7 +106,7 @@ def _check_header(path: str, header: List[str], known: Dict[str, argparse.Action
 
 
 def _flight(line: int, row: Dict[str, str], cells: int, width: int, base: str,
-            parser: argparse.ArgumentParser, known: Dict[str, argparse.Action]) -> Flight:
+            parser: argparse.ArgumentParser, known: Dict[str, Tuple[str, bool]]) -> Flight:
     video = row.get("video", "").strip()
     name = row.get(NAME, "").strip() or os.path.splitext(os.path.basename(os.path.normpath(video)))[0]
     fl = Flight(line, name)
@@ -136,9 +123,8 @@ def _flight(line: int, row: Dict[str, str], cells: int, width: int, base: str,
             value = os.path.join(base, os.path.expanduser(value))  # an absolute path stays as it is
         if col in (NAME, OPTIONS):
             continue
-        action = known[col]
-        flag = action.option_strings[-1]
-        if action.nargs == 0:  # a flag: --no-plots, --overlay
+        flag, is_flag = known[col]
+        if is_flag:  # a flag: --no-plots, --overlay
             if value.lower() not in TRUE + FALSE:
                 fl.error = f"column {col!r}: {value!r} is not a yes/no value (1/0, true/false, yes/no)"
                 return fl

@@ -1,4 +1,4 @@
-"""One flight of a batch, as a worker runs it: `relalt run`'s own code (cli.cmd_run) into a temporary
+"""One flight of a batch, as a worker runs it: `relalt run`'s own code (relalt.replay) into a temporary
 folder, then renamed to DIR/NAME, so that DIR/NAME is either absent, an older complete result, or the
 new complete result — never half written. DIR/NAME/batch.json, written last into the temporary
 folder, holds the content key of what made it (inputs, options, relalt version): a rerun whose key
@@ -23,8 +23,10 @@ from typing import Any, Dict, List
 import numpy as np
 
 from . import _core
-from . import cli as _cli
 from .batch_manifest import parse_args, run_parser
+from .cli_common import CliError
+from .replay import replay
+from .replay_args import options as run_options
 
 DONE = "batch.json"
 TMP_PREFIX = ".tmp-"
@@ -104,7 +106,7 @@ def _publish(tmp: str, final: str) -> None:
 
 def _first_line(e: BaseException) -> str:
     msg = str(e).splitlines()[0] if str(e) else ""
-    user = isinstance(e, (_cli.CliError, ValueError, OSError))
+    user = isinstance(e, (CliError, ValueError, OSError))
     return msg if user and msg else f"{type(e).__name__}: {msg}".rstrip(": ")
 
 
@@ -126,12 +128,13 @@ def run_flight(name: str, argv: List[str], out: str) -> Dict[str, Any]:
     except (OSError, ValueError, KeyError, TypeError):
         pass  # no complete result of these inputs: compute it
     tmp = os.path.join(out, f"{TMP_PREFIX}{name}-{uuid.uuid4().hex[:8]}")
-    args.out = tmp
+    options = run_options(args)
+    options.out = tmp
     log = io.StringIO()
     try:
         # One flight per process at a time (threads_per_worker=1): swapping sys.stdout is safe.
         with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-            _cli.cmd_run(args)
+            replay(options)
         rec = record(name, "done", **summarize(os.path.join(tmp, "frames.csv")), key=key)
         rec.update(seconds=time.perf_counter() - t0, worker=worker)
         with open(os.path.join(tmp, DONE), "w") as f:

@@ -33,10 +33,11 @@ import numpy as np
 from . import _core
 from . import batch_cli as _batch_cli
 from . import cli_frame as _frame_cli
-from .cli_common import CliError, _floats, _plt, _warn  # noqa: F401 (relalt.cli.CliError, as before)
+from .cli_common import CliError, OneLineParser, _floats, _plt, _warn  # noqa: F401 (relalt.cli.CliError, as before)
 from . import cli_help as _help
 from . import cli_run_io as _run_io
 from . import cli_telemetry as _logs_cli
+from . import replay_args as _replay_args
 from . import sim as _sim
 # relalt run is relalt.replay's; these names stay importable from relalt.cli, as before.
 from .figures import write_plots
@@ -292,15 +293,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 # ---- main -----------------------------------------------------------------------------------------
 
-class OneLineParser(argparse.ArgumentParser):
-    """argparse whose complaints are one line (`relalt: error: …`, exit 2) naming the option,
-    not a usage dump; the subcommands' parsers are of this class too."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        print(f"relalt: error: {message} (see {self.prog} --help)", file=sys.stderr)
-        sys.exit(2)
-
-
 def _negative_values(argv: Sequence[str]) -> List[str]:
     """`--points -5,10,20,30` as `--points=-5,10,20,30`: argparse takes a value starting with '-'
     that is not a plain number for an option, and refuses."""
@@ -327,58 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--no-plots", action="store_true", help="CSV and summary only (no plots, no contact sheet)")
     d.add_argument("--overlay", action="store_true",
                    help="also write overlay.mp4: every frame with the points, their states, h and the status")
-    r = sub.add_parser("run", help="replay a real video with a telemetry CSV or a flight log",
-                       epilog=TELEMETRY_DOC + "\n\n" + _logs_cli.LOG_DOC,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    r.add_argument("--video", required=True, help="video file (anything OpenCV reads) or a folder of images")
-    r.add_argument("--telemetry", required=True,
-                   help="telemetry CSV (columns below) or flight log (.ulg, .bin, .tlog)")
-    r.add_argument("--intrinsics", required=True, help="OpenCV calibration YAML (camera_matrix, distortion_coefficients)")
-    r.add_argument("--length", type=float, default=None, help="target length [m] (with --points)")
-    r.add_argument("--points", default=None, help="u1,v1,u2,v2: the two target points in the first frame [px]")
-    r.add_argument("--marker", default=None,
-                   help="DICT:ID:SIDE, e.g. apriltag_36h11:3:0.5: no clicks, the marker's four corners are found "
-                        "(first frame that shows it), tracked, found again every --redetect-every frames and "
-                        "whenever a corner is lost or the distances disagree; SIDE is its black square [m]")
-    r.add_argument("--redetect-every", type=int, default=10, help="--marker: find it again every N frames (0: only when lost)")
-    r.add_argument("--min-p-value", type=float, default=1e-3,
-                   help="--marker: frames whose chi-square p-value is below this are 'inconsistent' (no estimate)")
-    r.add_argument("--refine", choices=("none", "corner", "blob"), default="none",
-                   help="what the tracker does to --points: none (default: track them as given), corner (snap to a "
-                        "Shi-Tomasi corner within 2 px, if unambiguous), blob (the centre of the dot or light under each)")
-    r.add_argument("--latency", type=float, default=0.0,
-                   help="camera latency: frame time − capture time [s] (with --frame-times trigger the frame time is "
-                        "the trigger's: -0.03 for a camera exposing 30 ms after it)")
-    r.add_argument("--fps", type=float, default=None, help="frame rate (needed for a folder of images)")
-    r.add_argument("--t0", type=float, default=0.0, help="time stamp of the first frame on the telemetry clock [s] "
-                   "(--frame-times fps)")
-    r.add_argument("--start", type=float, default=None,
-                   help="first frame to process, as a time from the video's first frame [s] (e.g. past black frames); "
-                        "--points are then in that frame, and frames.csv keeps the video's frame numbers")
-    r.add_argument("--end", type=float, default=None, help="stop before the frame at this time from the first frame [s]")
-    r.add_argument("--out", default="relalt-run", help="output folder (default ./relalt-run)")
-    r.add_argument("--lever-body", default="0,0,0", help="gimbal pivot from the telemetry position, body axes [m]")
-    r.add_argument("--lever-gimbal", default="0,0,0", help="camera from the pivot, gimbal axes [m]")
-    r.add_argument("--pixel-sigma", type=float, default=0.3, help="tracked pixel σ [px] (default: %(default)s)")
-    r.add_argument("--attitude-sigma", type=float, default=0.3, help="attitude σ per axis [deg] (default: %(default)s)")
-    r.add_argument("--gimbal-sigma", type=float, default=0.1, help="gimbal angle σ [deg] (default: %(default)s)")
-    r.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m] (default: %(default)s)")
-    r.add_argument("--altitude-sigma", type=float, default=0.5, help="absolute altitude σ [m] (default: %(default)s)")
-    r.add_argument("--accel-psd", type=float, default=0.05, help="target acceleration PSD of the filter [m²/s³] (default: %(default)s)")
-    r.add_argument("--relative-accel-psd", type=float, default=2.0,
-                   help="acceleration PSD of the filter of the target relative to the UAV, in a run without a "
-                        "position (it holds the UAV's own manoeuvres) [m²/s³] (default: %(default)s)")
-    r.add_argument("--no-plots", action="store_true", help="CSV only (no plots, no contact sheet)")
-    r.add_argument("--scale-intrinsics", action="store_true",
-                   help="the calibration was made at another image size of the same lens and field of view: scale it "
-                        "to the video's (without this a size mismatch is an error)")
-    r.add_argument("--geojson", action="store_true",
-                   help="also write target.geojson: the target's track (latitude, longitude) for a map; needs a log "
-                        "with a geodetic origin (PX4 ref_lat/ref_lon, ArduPilot ORGN/POS, MAVLink GPS_GLOBAL_ORIGIN)")
-    r.add_argument("--overlay", action="store_true",
-                   help="also write overlay.mp4 (MJPG .avi or PNG frames if that encoder is missing): every "
-                        "frame with the points, their states, h +/- sigma and the status, at the input's frame rate")
-    _logs_cli.add_log_arguments(r, run=True)
+    r = sub.add_parser("run", help=_replay_args.HELP, **_replay_args.PARSER)
+    _replay_args.add_arguments(r)
     _logs_cli.add_parser(sub)
     _batch_cli.add_parser(sub)
     _frame_cli.add_parser(sub)

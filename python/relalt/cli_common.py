@@ -1,9 +1,11 @@
 """What every command of the command line shares: the user error (one line, exit status 2), a
-warning line, a list of numbers from an option, matplotlib if installed. A leaf: it imports no
-other relalt module, so the commands' modules import it and not relalt.cli."""
+warning line, a list of numbers from an option, matplotlib if installed, the parser whose
+complaints are one line (OneLineParser). A leaf: it imports no other relalt module, so the
+commands' modules import it and not relalt.cli."""
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from typing import Any, List
@@ -35,3 +37,12 @@ def _plt() -> Any:
     except ImportError:
         return None
     return plt
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose complaints are one line (`relalt: error: …`, exit 2) naming the option,
+    not a usage dump; the subcommands' parsers are of this class too."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"relalt: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        sys.exit(2)
