@@ -14,7 +14,8 @@ import relalt
 PKG = pathlib.Path(relalt.__file__).parent
 #: Modules that must not import relalt.cli, even lazily (the library, and the commands' helpers).
 BELOW_THE_CLI = ["__init__", "_errors", "sim", "plots", "batch_sim", "replay", "replay_loop", "replay_io", "figures",
-                 "replay_args", "batch", "batch_task", "batch_manifest", "batch_cli", "cli_common", "cli_help", "cli_telemetry",
+                 "replay_args", "demo", "batch", "batch_task", "batch_manifest", "batch_cli", "cli_demo", "cli_run",
+                 "cli_frame", "cli_common", "cli_help", "cli_telemetry",
                  "cli_position", "cli_geodesy", "cli_run_io", "logs/__init__", "logs/common", "logs/binlog",
                  "logs/dataflash", "logs/info", "logs/mavlog", "logs/ulog"]
 
@@ -112,3 +113,17 @@ def test_the_check_sees_argparse_internals(tmp_path):
         assert argparse_internals(p), text
     p.write_text("p = argparse.ArgumentParser()\np.add_argument('--x')\n")
     assert not argparse_internals(p)
+
+
+#: The library: what a Python program replays a flight, runs the demo or a batch with.
+LIBRARY = ["__init__", "_errors", "sim", "plots", "batch_sim", "replay", "replay_loop", "replay_io", "figures",
+           "replay_args", "demo", "batch", "batch_task", "batch_manifest"]
+#: The command line: relalt.cli and one module per command (each adds its arguments, calls the library).
+COMMANDS = {"relalt.cli", "relalt.__main__", "relalt.cli_demo", "relalt.cli_run", "relalt.cli_frame",
+            "relalt.batch_cli"}
+
+
+@pytest.mark.parametrize("name", LIBRARY)
+def test_the_library_imports_no_command(name):
+    found = imports_of(PKG / f"{name}.py", "relalt") & COMMANDS
+    assert not found, f"{name}.py imports the command line: {sorted(found)}"
