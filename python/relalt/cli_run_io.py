@@ -12,14 +12,17 @@
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
+import io
 import os
 import re
 import shutil
 import sys
 import tempfile
 import uuid
+import weakref
 from typing import Any, Iterator, List, Optional, Tuple
 
 #: What a relalt run writes into its folder (and only that is replaced by a new run).
@@ -52,13 +55,90 @@ def quiet_stderr() -> Iterator[List[str]]:
             said.extend(x for x in tmp.read().decode("utf-8", "replace").splitlines() if x.strip())
 
 
+class _Fd2Session:
+    """fd 2 sent to a temporary file for as long as a Video is open: its frames are decoded ahead
+    on a thread of relalt._core, so what FFmpeg/GStreamer print comes at any time, not only
+    inside a read(). Python's own sys.stderr is given a stream on the original fd meanwhile, so
+    relalt's messages (and tracebacks, progress bars) still reach the terminal."""
+
+    def __init__(self) -> None:
+        self.users = 0
+        self.tmp: Any = None
+        self.saved = -1
+        self.ours: Any = None  # the sys.stderr given to Python meanwhile
+        self.theirs: Any = None  # the sys.stderr it replaced
+
+    def hold(self) -> int:
+        """Starts (or joins) the session; returns where the caller's messages start in the file."""
+        if self.users == 0:
+            _flush_stderr()
+            self.tmp = tempfile.TemporaryFile()
+            self.saved = os.dup(2)
+            os.dup2(self.tmp.fileno(), 2)
+            self.ours = self.theirs = None
+            try:
+                real = sys.stderr is not None and sys.stderr.fileno() == 2
+            except (AttributeError, OSError, ValueError):  # pytest's capsys, io.StringIO, a closed stream
+                real = False
+            if real:
+                self.theirs = sys.stderr
+                raw = io.FileIO(os.dup(self.saved), "w")
+                self.ours = io.TextIOWrapper(raw, encoding=sys.stderr.encoding, errors=sys.stderr.errors,
+                                             line_buffering=True, write_through=True)
+                sys.stderr = self.ours
+        self.users += 1
+        return self.tmp.seek(0, os.SEEK_END)
+
+    def said(self, since: int) -> List[str]:
+        """The lines written on fd 2 since `since`."""
+        _flush_stderr()
+        size = os.fstat(self.tmp.fileno()).st_size
+        text = os.pread(self.tmp.fileno(), max(0, size - since), since) if size > since else b""
+        return [x for x in text.decode("utf-8", "replace").splitlines() if x.strip()]
+
+    def release(self) -> None:
+        self.users -= 1
+        if self.users > 0:
+            return
+        _flush_stderr()
+        if self.ours is not None:
+            self.ours.flush()
+            if sys.stderr is self.ours:  # else someone replaced it meanwhile: theirs to restore
+                sys.stderr = self.theirs
+                self.ours.close()
+        os.dup2(self.saved, 2)
+        os.close(self.saved)
+        self.tmp.close()
+        self.tmp = self.ours = self.theirs = None
+        self.saved = -1
+
+
+def _flush_stderr() -> None:
+    with contextlib.suppress(Exception):
+        sys.stderr.flush()
+    ctypes.CDLL(None).fflush(None)
+
+
+_FD2 = _Fd2Session()
+_OPEN: "weakref.WeakSet[Video]" = weakref.WeakSet()
+
+
+@atexit.register
+def _close_all() -> None:
+    for v in list(_OPEN):
+        v.close()
+
+
 class Video:
-    """A FrameSource read quietly; counts the frames read against the header's count."""
+    """A FrameSource read quietly; counts the frames read against the header's count. fd 2 is kept
+    off the terminal from the opening until close() (at the end of the frames, at ended_early(), or
+    when the Video goes away); the decoder's lines meanwhile are in decoder_said."""
 
     def __init__(self, core: Any, path: str):
         if os.path.isfile(path) and os.path.getsize(path) == 0:
             raise RunError(f"--video {path}: an empty file")
         os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
+        self._since: Optional[int] = None
         try:
             with quiet_stderr() as said:
                 self.src = core.FrameSource(path)
@@ -70,6 +150,21 @@ class Video:
         self.read_count = 0
         self.stop_at: Optional[int] = None  # relalt run --end: frames after this are not read
         self.decoder_said: List[str] = []
+        self._since = _FD2.hold()
+        _OPEN.add(self)
+
+    def close(self) -> None:
+        """Stops the decoding thread, keeps what the decoder said, gives fd 2 back. Idempotent."""
+        if self._since is None:
+            return
+        self.src.close()  # joined first: nothing more can come from it
+        self.decoder_said.extend(_FD2.said(self._since))
+        self._since = None
+        _FD2.release()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            self.close()
 
     @staticmethod
     def _why(msg: str, said: List[str], path: str) -> str:
@@ -84,15 +179,17 @@ class Video:
         return first[first.index(path) + len(path):].lstrip(": ") or "not a video OpenCV can open" if path in first else first
 
     def read(self) -> Any:
-        with quiet_stderr() as said:
-            img = self.src.read()
-        self.decoder_said.extend(said)
+        img = self.src.read()
         if img is not None:
             self.read_count += 1
+        else:
+            self.close()
         return img
 
     def ended_early(self) -> Optional[str]:
-        """One line when the video ended before the frame count its header announced."""
+        """One line when the video ended before the frame count its header announced (the reading
+        is over: the Video is closed)."""
+        self.close()
         expected = self.announced if self.stop_at is None else min(self.announced, self.stop_at)
         if self.src.is_folder or self.announced <= 0 or self.read_count >= expected:
             return None

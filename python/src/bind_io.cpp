@@ -6,8 +6,13 @@
 
 #include <algorithm>
 #include <cctype>
+#include <condition_variable>
+#include <deque>
+#include <exception>
 #include <filesystem>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -50,6 +55,10 @@ std::string cannot_open_video(const std::string& path) {
          "(no ffmpeg); convert it, e.g. `ffmpeg -i " + path + " -c:v mjpeg -q:v 2 video.avi` or to a folder of PNGs";
 }
 
+// Decoding runs on one worker thread, a frame or two ahead of the caller, so that decoding frame
+// k+1 overlaps the caller's work on frame k (the decoder is most of a run's time at 1080p and 4K).
+// The worker never touches Python; what it hands over is the grey frame itself (no copy): the
+// numpy array owns it.
 class FrameSource {
  public:
   explicit FrameSource(const std::string& path) : path_(path) {
@@ -74,35 +83,60 @@ class FrameSource {
     }
   }
 
+  FrameSource(const FrameSource&) = delete;
+  FrameSource& operator=(const FrameSource&) = delete;
+  ~FrameSource() { close(); }
+
   /// Next frame as grey uint8 (H, W), or None at the end.
   py::object next() {
     cv::Mat img;
+    std::exception_ptr err;
     {
       py::gil_scoped_release nogil;
-      if (folder_) {
-        if (index_ < static_cast<long>(files_.size())) {
-          img = cv::imread(files_[static_cast<std::size_t>(index_)], cv::IMREAD_GRAYSCALE);
-          if (img.empty()) {
-            py::gil_scoped_acquire g;
-            throw py::value_error("cannot read image " + files_[static_cast<std::size_t>(index_)]);
-          }
-        }
+      std::unique_lock<std::mutex> lock(m_);
+      if (!started_ && !closed_) {
+        started_ = true;
+        worker_ = std::thread([this] { work(); });
+      }
+      ready_.wait(lock, [this] { return !queue_.empty() || ended_ || closed_; });
+      if (!queue_.empty()) {
+        img = std::move(queue_.front());
+        queue_.pop_front();
+        room_.notify_one();
       } else {
-        cv::Mat raw;
-        if (cap_.read(raw) && !raw.empty()) {
-          if (raw.channels() == 3) cv::cvtColor(raw, img, cv::COLOR_BGR2GRAY);
-          else if (raw.channels() == 4) cv::cvtColor(raw, img, cv::COLOR_BGRA2GRAY);
-          else img = raw;
-          if (img.depth() != CV_8U) img.convertTo(img, CV_8U);
-        }
+        err = error_;  // raised at every read after it, as the frame it concerns is never passed
       }
     }
+    if (err) std::rethrow_exception(err);
     if (img.empty()) return py::none();
     ++index_;
-    if (!img.isContinuous()) img = img.clone();
-    py::array_t<std::uint8_t> a({img.rows, img.cols});
-    std::memcpy(a.mutable_data(), img.data, static_cast<std::size_t>(img.rows) * img.cols);
-    return a;
+    // The array owns the Mat (its reference keeps the pixels alive): no copy of the frame.
+    auto* owner = new cv::Mat(std::move(img));
+    py::capsule base(owner, [](void* p) { delete static_cast<cv::Mat*>(p); });
+    return py::array_t<std::uint8_t>({owner->rows, owner->cols}, {static_cast<py::ssize_t>(owner->step[0]), py::ssize_t{1}},
+                                     owner->data, base);
+  }
+
+  /// Stops the worker and releases the file; read() is None afterwards. Idempotent.
+  void close() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      closed_ = true;
+      queue_.clear();
+    }
+    room_.notify_all();
+    ready_.notify_all();
+    if (worker_.joinable()) {
+      // The worker takes no GIL, but its current decode may take a while: let other Python
+      // threads run meanwhile (when called from Python, where a GIL is held).
+      if (PyGILState_Check()) {
+        py::gil_scoped_release nogil;
+        worker_.join();
+      } else {
+        worker_.join();
+      }
+    }
+    if (cap_.isOpened()) cap_.release();
   }
 
   bool folder() const { return folder_; }
@@ -112,13 +146,79 @@ class FrameSource {
   const std::vector<std::string>& files() const { return files_; }
 
  private:
+  // Two frames ahead at most: enough to keep the decoder busy while the caller works, and at 4K
+  // grey 8 MB each.
+  static constexpr std::size_t kAhead = 2;
+
+  void work() {
+    cv::Mat raw;  // the decoder's buffer, reused from frame to frame
+    std::size_t next_file = 0;
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(m_);
+        room_.wait(lock, [this] { return queue_.size() < kAhead || closed_; });
+        if (closed_) return;
+      }
+      cv::Mat img;
+      std::exception_ptr err;
+      try {
+        img = decode(raw, next_file);
+      } catch (...) {
+        err = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(m_);
+      if (closed_) return;
+      if (img.empty()) {
+        ended_ = true;
+        error_ = err;
+        ready_.notify_all();
+        return;
+      }
+      queue_.push_back(std::move(img));
+      ready_.notify_all();
+    }
+  }
+
+  // One frame, grey, continuous, in a buffer of its own (it leaves with the numpy array);
+  // empty at the end. One colour conversion, straight from the decoder's BGR.
+  cv::Mat decode(cv::Mat& raw, std::size_t& next_file) {
+    cv::Mat img;
+    if (folder_) {
+      if (next_file >= files_.size()) return img;
+      img = cv::imread(files_[next_file], cv::IMREAD_GRAYSCALE);
+      if (img.empty()) throw py::value_error("cannot read image " + files_[next_file]);
+      ++next_file;
+    } else {
+      if (!cap_.read(raw) || raw.empty()) return img;
+      if (raw.channels() == 3) cv::cvtColor(raw, img, cv::COLOR_BGR2GRAY);
+      else if (raw.channels() == 4) cv::cvtColor(raw, img, cv::COLOR_BGRA2GRAY);
+      else img = raw.clone();
+    }
+    if (img.depth() != CV_8U) img.convertTo(img, CV_8U);
+    if (img.channels() != 1) {  // an image whose decoder ignored IMREAD_GRAYSCALE: never a wrong shape
+      cv::Mat g;
+      cv::cvtColor(img, g, img.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+      img = g;
+    }
+    if (!img.isContinuous()) img = img.clone();
+    return img;
+  }
+
   std::string path_;
   bool folder_ = false;
   std::vector<std::string> files_;
-  cv::VideoCapture cap_;
+  cv::VideoCapture cap_;  // used by the worker only, once it has started
   double fps_ = 0.0;
   long count_ = -1;
-  long index_ = 0;
+  long index_ = 0;  // frames handed to the caller
+
+  std::mutex m_;
+  std::condition_variable ready_;  // a frame, the end or close
+  std::condition_variable room_;   // room in the queue, or close
+  std::deque<cv::Mat> queue_;
+  std::thread worker_;
+  bool started_ = false, ended_ = false, closed_ = false;
+  std::exception_ptr error_;
 };
 
 Intrinsics read_intrinsics(const std::string& path) {
@@ -167,7 +267,8 @@ void bind_io(py::module_& m) {
                           "Frames of a video file (cv::VideoCapture) or of a folder of images (sorted by "
                           "name), as grey uint8 (H, W) arrays. ValueError when it cannot be opened.")
       .def(py::init<const std::string&>(), py::arg("path"))
-      .def("read", &FrameSource::next, "The next frame, or None at the end.")
+      .def("read", &FrameSource::next, "The next frame, or None at the end (decoded ahead on a thread of its own).")
+      .def("close", &FrameSource::close, "Stops decoding and releases the file (read() is None afterwards).")
       .def_property_readonly("is_folder", &FrameSource::folder)
       .def_property_readonly("fps", &FrameSource::fps, "the video's frame rate (0 for a folder or unknown)")
       .def_property_readonly("count", &FrameSource::count, "number of frames (-1 when the video does not say)")
