@@ -48,7 +48,7 @@ def _mjpeg(path, frames=40, size=(320, 240)):
 
 
 @pytest.mark.skipif(not os.path.isfile(VTEST), reason="needs Debian's opencv-doc (vtest.avi)")
-def test_frames_are_opencvs_own_bytewise_and_in_order():
+def test_frames_are_opencvs_own_and_in_order():
     src = _open_or_skip(VTEST)
     mine = []
     while (img := src.read()) is not None:
@@ -57,14 +57,30 @@ def test_frames_are_opencvs_own_bytewise_and_in_order():
     assert src.index == len(mine) and src.read() is None
     ref = _cv2_frames(VTEST)
     assert len(mine) == len(ref) > 100
-    same = sum(np.array_equal(a, b) for a, b in zip(mine, ref))
-    if same != len(ref):
-        # cv2 here is another OpenCV, with another FFmpeg: the same decoder, but bytewise only where
-        # both builds agree. Order at least must be the same: each frame closest to its own.
-        assert relalt._core.opencv_info()["version"] != cv2.__version__, f"{same} of {len(ref)} frames identical"
-        for k in range(0, len(ref), 37):
-            d = [np.abs(mine[k].astype(int) - ref[j].astype(int)).mean() for j in range(max(0, k - 2), min(len(ref), k + 3))]
-            assert int(np.argmin(d)) == k - max(0, k - 2) and min(d) < 1.0
+    if relalt._core.opencv_info()["version"] == cv2.__version__:
+        assert all(np.array_equal(a, b) for a, b in zip(mine, ref))
+        return
+    # cv2 here is another OpenCV with another FFmpeg: the same decoder, equal up to rounding (a
+    # grey level on < 0.1 % of pixels), while consecutive frames differ by > 0.5 on average:
+    # a frame dropped, repeated or swapped fails.
+    for k, (a, b) in enumerate(zip(mine, ref)):
+        assert np.abs(a.astype(int) - b).mean() < 0.05, k
+
+
+@pytest.mark.skipif(not os.path.isfile(VTEST), reason="needs Debian's opencv-doc (vtest.avi)")
+def test_a_folder_of_real_frames_bytewise_and_in_order(tmp_path):
+    cap = cv2.VideoCapture(VTEST)
+    want = []
+    for k in range(60):
+        ok, img = cap.read()
+        assert ok
+        want.append(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY))
+        cv2.imwrite(str(tmp_path / f"{k:04d}.png"), want[-1])  # grey PNG: lossless, any libpng
+    src = relalt.FrameSource(str(tmp_path))
+    got = []
+    while (img := src.read()) is not None:
+        got.append(img)
+    assert len(got) == 60 and all(np.array_equal(a, b) for a, b in zip(got, want))
 
 
 def test_mjpeg_frames_bytewise_and_in_order(tmp_path):
