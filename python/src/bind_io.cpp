@@ -102,7 +102,7 @@ class FrameSource {
       if (!queue_.empty()) {
         img = std::move(queue_.front());
         queue_.pop_front();
-        room_.notify_one();
+        space_.notify_one();
       } else {
         err = error_;  // raised at every read after it, as the frame it concerns is never passed
       }
@@ -124,7 +124,7 @@ class FrameSource {
       closed_ = true;
       queue_.clear();
     }
-    room_.notify_all();
+    space_.notify_all();
     ready_.notify_all();
     if (worker_.joinable()) {
       // The worker takes no GIL, but its current decode may take a while: let other Python
@@ -156,7 +156,7 @@ class FrameSource {
     for (;;) {
       {
         std::unique_lock<std::mutex> lock(m_);
-        room_.wait(lock, [this] { return queue_.size() < kAhead || closed_; });
+        space_.wait(lock, [this] { return queue_.size() < kAhead || closed_; });
         if (closed_) return;
       }
       cv::Mat img;
@@ -214,7 +214,7 @@ class FrameSource {
 
   std::mutex m_;
   std::condition_variable ready_;  // a frame, the end or close
-  std::condition_variable room_;   // room in the queue, or close
+  std::condition_variable space_;   // space in the queue, or close
   std::deque<cv::Mat> queue_;
   std::thread worker_;
   bool started_ = false, ended_ = false, closed_ = false;
