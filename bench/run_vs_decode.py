@@ -1,10 +1,12 @@
 """relalt run against decoding alone, on the same file: frames per second of relalt's own reader
 (FrameSource, read and dropped) and of a whole `relalt run` (--no-plots), after its start-up.
+Each is measured --repeat times, alternately, and the best of each is printed (on a machine shared
+with other work the best is the run least disturbed), with every ratio run / decode beside it.
 
 The video: a real aerial photograph (opencv-doc aero3.jpg) resized to the frame size and panned
 2 px per frame, MJPG in an .avi (what OpenCV writes everywhere), written to a temporary folder.
 
-    .venv/bin/python bench/run_vs_decode.py                  # 1080p and 4K, 300 frames each
+    .venv/bin/python bench/run_vs_decode.py                  # 1080p and 4K, 300 frames, best of 3
     .venv/bin/python bench/run_vs_decode.py --sizes 1920x1080 --frames 120
 """
 
@@ -87,6 +89,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default="1920x1080,3840x2160")
     ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
     print(f"relalt {relalt.__version__}; OpenCV {cv2.__version__} writes the video, relalt's own reads it")
     for s in a.sizes.split(","):
@@ -94,10 +97,15 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as work:
             path = os.path.join(work, "v.avi")
             clicks = write_video(path, size, a.frames)
-            n, dec = decode_rate(path)
-            run = run_rate(path, clicks, n, size, work)
+            decs, runs = [], []
+            for _ in range(max(1, a.repeat)):
+                n, dec = decode_rate(path)
+                decs.append(dec)
+                runs.append(run_rate(path, clicks, n, size, work))
+            dec, run = max(decs), max(runs)
+            each = ", ".join(f"{r / d:.2f}" for r, d in zip(runs, decs))
             print(f"{s} MJPG, {n} frames: decode alone {dec:.1f} frames/s, relalt run {run:.1f} frames/s "
-                  f"({run / dec:.2f}x decode)")
+                  f"({run / dec:.2f}x decode; best of {len(decs)}; each pair: {each})")
 
 
 if __name__ == "__main__":
