@@ -64,6 +64,13 @@ set_target_properties(relalt PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME
 # The sim's per-pixel ground mapping (sim/render.cpp) is written branch-free to vectorize; GCC
 # only if-converts its float compares without trapping math (FP exceptions are never enabled here).
 set_source_files_properties(sim/render.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>")
+# The simulator's files, split by job for the reader, compile as one unity source (render.cpp,
+# with its own flag, apart): each includes the estimator's headers, whose instantiations cost
+# more than the file's own code, so nine compiles of them cost a cold build ~1.5 min of CPU.
+set_target_properties(relalt PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_source_files_properties(sim/presets.cpp sim/validate.cpp sim/ground_photo.cpp sim/texture.cpp sim/simulator.cpp
+                            sim/trajectory.cpp sim/telemetry.cpp sim/scene.cpp sim/effects.cpp
+                            PROPERTIES UNITY_GROUP sim)
 
 # The overlay (pictures of what was tracked: overlay.hpp) writes PNGs and videos, so it needs
 # OpenCV's imgcodecs and videoio; the flight library above does not, so it is its own target.
