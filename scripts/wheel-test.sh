@@ -114,7 +114,7 @@ mkdir -p "$PIP_CACHE"
 bind "$PIP_CACHE" /root/.cache/pip
 bind "$(dirname "$WHL")" /wheels ro
 [ ! -f "$HOST_CA" ] || bind "$HOST_CA" /etc/ssl/host-ca.crt ro
-for p in tests bench README.md pyproject.toml; do bind "$ROOT/$p" "/src/$p" ro; done
+for p in tests bench examples README.md pyproject.toml; do bind "$ROOT/$p" "/src/$p" ro; done
 for d in "${DATA[@]}"; do [ -d "$d" ] && bind "$d" "$d" ro; done
 
 install_wheel() {
