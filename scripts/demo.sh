@@ -4,7 +4,7 @@
 # The package is rebuilt only when a source file changed since the last install (build/demo.stamp).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
-relalt_setup demo
+relalt_setup demo cli
 cd "$ROOT"
 # ccache keeps the objects outside the clone, so a new clone or a cleaned tree builds in seconds.
 export CCACHE_DIR="${CCACHE_DIR:-${RELALT_CACHE:-$HOME/.cache/relalt}/ccache}" CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=1
@@ -21,9 +21,8 @@ if [ -x .venv/bin/relalt ] && [ "$(cat build/demo.stamp 2>/dev/null)" = "$want" 
   echo "[demo] relalt is installed from these sources (build/demo.stamp)"
 else
   echo "[demo] building and installing relalt into .venv (the C++ library and its Python module; log: build/demo-install.log)"
-  # The build requirements live in the venv (no isolated build env each time), and the build
-  # directory is kept (build/python-*), so a rebuild compiles only what changed.
-  "$VENV_PY" -m pip install -q --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=3.0"
+  # The build requirements are in the venv (relalt_setup: no isolated build env each time), and
+  # the build directory is kept (build/python-*), so a rebuild compiles only what changed.
   # Progress: scikit-build-core's steps (***) and ninja's [done/total] lines; the rest to the log.
   set +e
   "$VENV_PY" -m pip install -v --disable-pip-version-check --no-build-isolation ".[cli]" 2>&1 |

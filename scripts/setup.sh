@@ -5,7 +5,7 @@
 #   relalt_setup quick   + GoogleTest, Google Benchmark and the real test data (opencv-doc, ViSP's images)
 #   relalt_setup full    + Clang (ASan, libFuzzer), the ARM cross compilers and qemu, debootstrap
 # relalt_apt PKG... installs just those (test.sh starts the static OpenCV build after the compilers).
-# Exports ROOT and VENV_PY.
+# Exports ROOT and VENV_PY. Needs Python >= 3.11 (Debian 12's) for tomllib.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
@@ -37,23 +37,53 @@ relalt_python_complete() {
 assert os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h"))' 2>/dev/null
 }
 
+# The Python packages the build and EXTRAS (a comma list of pyproject's extras) need, read from
+# pyproject.toml so that the versions are said in one place.
+relalt_requirements() {
+  "${VENV_PY:-$ROOT/.venv/bin/python}" - "$ROOT/pyproject.toml" "${1:-}" <<'PY'
+import sys, tomllib
+project = tomllib.load(open(sys.argv[1], "rb"))
+reqs = project["build-system"]["requires"] + project["project"]["dependencies"]
+for extra in filter(None, sys.argv[2].split(",")):
+    reqs += project["project"]["optional-dependencies"][extra]
+print("\n".join(reqs))
+PY
+}
+
+# .venv with pip up to date and the requirements of EXTRAS installed.
+relalt_venv() {
+  local py="${PYTHON:-python3}"
+  if [ ! -x "$ROOT/.venv/bin/python" ]; then
+    "$py" -m venv "$ROOT/.venv"
+    "$ROOT/.venv/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip
+  fi
+  mapfile -t reqs < <(relalt_requirements "$1")
+  "$ROOT/.venv/bin/python" -m pip install -q --disable-pip-version-check "${reqs[@]}"
+}
+
+# relalt_setup demo|quick|full [EXTRAS]: the Debian packages, then .venv with the Python packages
+# the build and EXTRAS need. With a complete Python, the venv's downloads and installs run beside
+# apt's (on a fresh machine each takes tens of seconds, and they need different resources).
 relalt_setup() {
-  local pkgs=()
+  local pkgs=() bg=""
   case "$1" in
     demo) pkgs=("${APT_DEMO[@]}") ;;
     quick) pkgs=("${APT_QUICK[@]}") ;;
     full) pkgs=("${APT_FULL[@]}") ;;
     *) echo "relalt_setup: demo, quick or full, not '$1'" >&2; return 2 ;;
   esac
-  relalt_python_complete || pkgs+=("${APT_PYTHON[@]}")
-  relalt_apt "${pkgs[@]}"
-  # A virtual environment keeps pip away from Debian's externally managed Python.
-  local py="${PYTHON:-python3}"
-  if [ ! -x "$ROOT/.venv/bin/python" ]; then
-    echo "[setup] creating $ROOT/.venv"
-    "$py" -m venv "$ROOT/.venv"
-    "$ROOT/.venv/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip >/dev/null
-  fi
   VENV_PY="$ROOT/.venv/bin/python"
   export VENV_PY ROOT
+  mkdir -p "$ROOT/build"
+  [ -x "$VENV_PY" ] || echo "[setup] creating $ROOT/.venv"
+  if relalt_python_complete; then
+    # A virtual environment keeps pip away from Debian's externally managed Python.
+    relalt_venv "${2:-}" >"$ROOT/build/venv-setup.log" 2>&1 &
+    bg=$!
+  else
+    pkgs+=("${APT_PYTHON[@]}")
+  fi
+  relalt_apt "${pkgs[@]}"
+  if [ -n "$bg" ]; then wait "$bg"; else relalt_venv "${2:-}" >"$ROOT/build/venv-setup.log" 2>&1; fi ||
+    { echo "[setup] .venv failed; the end of build/venv-setup.log:" >&2; tail -n 30 "$ROOT/build/venv-setup.log" >&2; return 1; }
 }

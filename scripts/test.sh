@@ -110,13 +110,12 @@ if [ "$QUICK" = 0 ]; then
   # The static OpenCV needs only the compilers: it starts before the other packages are installed.
   relalt_apt "${APT_BUILD[@]}"
   start_bg opencv bash "$ROOT/scripts/opencv-static.sh"
-  relalt_setup full
+  relalt_setup full test,cli,logs
   start_bg root bash "$ROOT/scripts/wheel-test.sh" --prepare-root
 else
-  relalt_setup quick
+  relalt_setup quick test,cli,logs
 fi
-# The extension's build requirements, so that pip can reuse build/test (--no-build-isolation).
-"$VENV_PY" -m pip install -q --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=3.0"
+# relalt_setup installed the extension's build requirements: pip reuses build/test (--no-build-isolation).
 PYBIND11_DIR="$("$VENV_PY" -c 'import pybind11; print(pybind11.get_cmake_dir())')"
 ccache --zero-stats >/dev/null
 

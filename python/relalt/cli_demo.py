@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import time
-from typing import Any
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, Iterator, List
 
 from .cli_common import CliError
 from .demo import DEFAULT_OUT, DEMO_SCENARIOS, MARKER_SCENARIOS, SCENARIOS, demo_scenario, format_summary
@@ -30,8 +32,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise CliError("--frames must be >= 2")
     t0 = time.perf_counter()
     ok = True
-    for name in names:
-        s = demo_scenario(name, args.out, args.frames, args.seed, plots=not args.no_plots, overlay=args.overlay)
+    for name, s in zip(names, _scenarios(names, args)):
         print(format_summary(s))
         extra = ", overlay" if args.overlay else ""
         print(f"  -> {os.path.join(args.out, name)}/ (frames.csv, *.png, contact.png{extra}, summary.txt)"
@@ -40,3 +41,22 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"relalt demo: {len(names)} scenario(s) in {time.perf_counter() - t0:.1f} s; "
           f"targets {'all met' if ok else 'NOT all met'}")
     return 0 if ok else 1
+
+
+def _scenarios(names: List[str], args: argparse.Namespace) -> Iterator[Any]:
+    """Each scenario's Summary, in the order of `names`. Scenarios are independent (own folder,
+    own seed): with several cores they run in worker processes, one per core, and are still
+    printed in order."""
+    kw = dict(frames=args.frames, seed=args.seed, plots=not args.no_plots, overlay=args.overlay)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    workers = min(len(names), cores)
+    if workers < 2:
+        for name in names:
+            yield demo_scenario(name, args.out, **kw)
+        return
+    # fork: the workers start with relalt imported (spawn would import it again in each).
+    ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else None)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = [pool.submit(demo_scenario, name, args.out, **kw) for name in names]
+        for f in futures:
+            yield f.result()
