@@ -28,7 +28,11 @@ relalt_apt() {
   echo "[setup] installing Debian packages: ${missing[*]}"
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   if [ "$_RELALT_APT_UPDATED" = 0 ]; then $sudo apt-get update -qq; _RELALT_APT_UPDATED=1; fi
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  # --force-unsafe-io: dpkg skips an fsync per unpacked file (as Debian's container images do);
+  # a fifth of the demo's install time on these machines. A crash mid-install is repaired by
+  # running the command again.
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+    -o Dpkg::Options::=--force-unsafe-io "${missing[@]}" >/dev/null
 }
 
 # True when PYTHON (default python3) can make a virtual environment with pip and has its C headers.
