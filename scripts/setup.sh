@@ -29,8 +29,8 @@ relalt_apt() {
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   if [ "$_RELALT_APT_UPDATED" = 0 ]; then $sudo apt-get update -qq; _RELALT_APT_UPDATED=1; fi
   # --force-unsafe-io: dpkg skips an fsync per unpacked file (as Debian's container images do);
-  # a fifth of the demo's install time on these machines. A crash mid-install is repaired by
-  # running the command again.
+  # a fifth of the demo's install time on these machines. After a power loss during the install,
+  # `apt-get install --reinstall` of the packages named above repairs it.
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
     -o Dpkg::Options::=--force-unsafe-io "${missing[@]}" >/dev/null
 }
