@@ -28,7 +28,7 @@ relalt_apt() {
   echo "[setup] installing Debian packages: ${missing[*]}"
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   if [ "$_RELALT_APT_UPDATED" = 0 ]; then $sudo apt-get update -qq; _RELALT_APT_UPDATED=1; fi
-  # --force-unsafe-io: dpkg skips an fsync per unpacked file (as Debian's container images do);
+  # --force-unsafe-io: dpkg skips an fsync per unpacked file (as Docker's Debian images do);
   # a fifth of the demo's install time on these machines. After a power loss during the install,
   # `apt-get install --reinstall` of the packages named above repairs it.
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
