@@ -37,6 +37,7 @@ import numpy as np
 import relalt
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import apriltag3  # noqa: E402  (the AprilTag 3 C library, when installed)
 import marker_comparison  # noqa: E402  (the same marker patch and ground mapping)
 from marker_comparison import texture_to_ground  # noqa: E402
 
@@ -173,6 +174,30 @@ def relalt_find(**kw) -> Callable[[np.ndarray, Optional[np.ndarray]], Optional[n
     return run
 
 
+def apriltag3_find(decimate: float = 2.0, refine: bool = False) -> Callable[[np.ndarray, Optional[np.ndarray]], Optional[np.ndarray]]:
+    """The AprilTag 3 library on the whole frame (one thread); with `refine`, its corners are
+    find_marker's prediction (the window search and edge refinement at full resolution), kept
+    where the window search misses (as find_marker does after its own full-frame search)."""
+    det = apriltag3.AprilTag3(APRILTAG3, decimate=decimate)
+    window = relalt_find()
+
+    def run(img: np.ndarray, _pred: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
+        got = det.detect(img).get(MARKER_ID)
+        if not refine or got is None:
+            return got
+        refined = window(img, got)
+        return got if refined is None else refined
+    return run
+
+
+APRILTAG3 = apriltag3.load()
+#: Measured only where the library is installed (Debian's libapriltag3).
+APRILTAG3_CONFIGS = [
+    ("AprilTag 3 library, decimate 1 (whole frame)", apriltag3_find, dict(decimate=1.0), False),
+    ("AprilTag 3 library, decimate 2 (whole frame)", apriltag3_find, dict(decimate=2.0), False),
+    ("AprilTag 3 library decimate 2, then find_marker's window", apriltag3_find, dict(refine=True), False),
+] if APRILTAG3 is not None else []
+
 #: The configurations measured by `choose`: (name, detector, uses the prediction).
 CONFIGS: List[Tuple[str, Callable[..., Callable], dict, bool]] = [
     ("cv2.aruco defaults (pip)", lambda: cv2_default(), {}, False),
@@ -189,7 +214,7 @@ CONFIGS: List[Tuple[str, Callable[..., Callable], dict, bool]] = [
     ("find_marker window 48 px, apriltag, no full-res refine", relalt_find,
      dict(refine_cell_fraction=0.0, large_side=1e5), True),
     ("find_marker window 48 px, subpix from 30 px, else apriltag (default)", relalt_find, {}, True),
-]
+] + APRILTAG3_CONFIGS
 
 
 def predicted(corners: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -317,6 +342,7 @@ def speed_study(frames: int, seed: int = 24) -> Dict[Tuple[str, Tuple[int, int]]
             ("find_marker, full-frame search scaled to ≤ 960 px", relalt_find(full_frame_max_side=960), False),
             ("detect_markers default", relalt_detect(), False),
             ("cv2.aruco defaults (pip)", cv2_default(), False)]
+    runs += [(name, make(**kw), pred) for name, make, kw, pred in APRILTAG3_CONFIGS]
     out: Dict[Tuple[str, Tuple[int, int]], Tally] = {}
     for size in SPEED_SIZES:
         K = intrinsics(size, 70.0)

@@ -13,7 +13,8 @@ APT_BUILD=(build-essential cmake ninja-build ccache pkg-config curl ca-certifica
 APT_DEMO=("${APT_BUILD[@]}" libeigen3-dev libopencv-dev libopencv-contrib-dev)
 # Debian's venv and headers only for a Python without them (a pyenv or python.org build has both).
 APT_PYTHON=(python3-venv python3-dev)
-APT_QUICK=("${APT_DEMO[@]}" libgtest-dev libbenchmark-dev opencv-doc visp-images-data)
+# libapriltag3: the AprilTag 3 library the marker benchmark measures beside OpenCV's detectors.
+APT_QUICK=("${APT_DEMO[@]}" libgtest-dev libbenchmark-dev opencv-doc visp-images-data libapriltag3)
 APT_FULL=("${APT_QUICK[@]}" debootstrap clang libclang-rt-14-dev
           g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user-static
           gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)

@@ -6,6 +6,7 @@ frames. Speed is the benchmark's to print, not this test's."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 
@@ -29,3 +30,18 @@ def test_the_default_search_is_the_most_accurate_from_30_px(choose, capsys):
     mod.print_choose(t)
     out = capsys.readouterr().out
     assert "## Detector configurations" in out and "| find_marker window 48 px, subpix from 30 px, else apriltag (default) | " in out
+
+
+def test_the_apriltag3_wrapper_gives_the_photos_published_corners(load_by_path):
+    """bench/apriltag3.py's corner order and half-pixel offset, checked on ViSP's AprilTag photo
+    against the corners published with it (not on our renders): every tag found, in OpenCV's
+    order, within 0.1 px."""
+    mod = load_by_path("bench/marker_landing.py", "marker_landing_apriltag3")
+    if mod.APRILTAG3 is None:
+        pytest.skip("libapriltag3 is not installed (scripts/setup.sh quick installs it)")
+    img, tags = mod.photo_truth()
+    got = mod.apriltag3.AprilTag3(mod.APRILTAG3, decimate=1.0).detect(img)
+    assert set(tags) <= set(got)
+    for tag_id, truth in tags.items():
+        err = np.linalg.norm(got[tag_id] - truth, axis=1)
+        assert err.max() < 0.1, (tag_id, err)
