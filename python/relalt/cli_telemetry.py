@@ -203,7 +203,8 @@ def add_parser(sub: Any) -> None:
 
 def cmd_telemetry(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np.ndarray]]) -> int:
     if not os.path.isfile(args.log):
-        raise LogError(f"telemetry file not found: {args.log}")
+        raise LogError(f"{args.log}: a folder, not a telemetry file" if os.path.isdir(args.log)
+                       else f"telemetry file not found: {args.log}")
     if args.info:
         return _info(args, read_csv)
     if not args.out:
@@ -212,11 +213,18 @@ def cmd_telemetry(args: argparse.Namespace, read_csv: Callable[..., Dict[str, np
     out_dir = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_dir):
         raise LogError(f"-o {args.out}: no such folder {out_dir}")
-    logs.write_csv(args.out, tel, euler=args.euler)
-    written = [args.out]
-    if args.triggers:
-        _write_triggers(args.triggers, tel)
-        written.append(args.triggers)
+    for opt, path in (("-o", args.out), ("--triggers", args.triggers)):
+        if path and os.path.isdir(path):
+            raise LogError(f"{opt} {path}: a folder, not a CSV file")
+    try:
+        logs.write_csv(args.out, tel, euler=args.euler)
+        written = [args.out]
+        if args.triggers:
+            _write_triggers(args.triggers, tel)
+            written.append(args.triggers)
+    except OSError as e:
+        where = str(e.filename or args.out).rsplit(".tmp", 1)[0]  # (the CSVs are written to PATH.tmpPID, then renamed)
+        raise LogError(f"{where}: cannot be written ({e.strerror or 'an I/O error'})") from None
     if args.plot is not None:
         png = args.plot or os.path.splitext(args.out)[0] + ".png"
         if plot(tel, png):

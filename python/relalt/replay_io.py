@@ -54,7 +54,8 @@ def read_telemetry_csv(path: str, mount: Tuple[float, float] = (0.0, math.pi / 2
     """The telemetry CSV's columns (TELEMETRY_DOC); `mount` (azimuth, elevation) [rad] where it has no
     gimbal columns."""
     if not os.path.isfile(path):
-        raise CliError(f"telemetry file not found: {path}")
+        raise CliError(f"{path}: a folder, not a telemetry file" if os.path.isdir(path)
+                       else f"telemetry file not found: {path}")
     with open(path, newline="") as f:
         reader = csv.reader(f)
         try:

@@ -296,17 +296,24 @@ def ulog_of(f: Flight, gimbal: Optional[str] = None, publish_delay_us: int = 0,
     return w.bytes()
 
 
-def dataflash_of(f: Flight, mount: bool = False, triggers: str = "CAM") -> Tuple[bytes, Flight]:
-    """An ArduPilot DataFlash log of `f` and the flight as it holds it (attitude in centidegrees,
-    yaw in [0, 360), positions float32). mount: MNT messages (earth-frame roll/pitch, YawB and
-    YawE) from the gimbal's attitude."""
-    w = DataFlashWriter()
+def _dataflash_held(f: Flight) -> Tuple[np.ndarray, np.ndarray, np.ndarray, Flight]:
+    """ATT's stored roll, pitch, yaw (centidegrees; yaw in [0, 36000)) of `f`, and the flight as
+    a DataFlash log holds it (that attitude, positions and altitude float32)."""
     roll = np.array([centi(math.degrees(x)) for x in f.euler[:, 0]])
     pitch = np.array([centi(math.degrees(x)) for x in f.euler[:, 1]])
     yaw = np.array([centi(math.degrees(x) % 360.0) % 36000 for x in f.euler[:, 2]])
     held_euler = np.radians(np.stack([roll * 0.01, pitch * 0.01, yaw * 0.01], axis=1))
     held = Flight(f.t_us, quat_from_euler(*held_euler.T), held_euler, f.azimuth, f.elevation, f32(f.position),
                   f32(f.altitude), f.capture_us)
+    return roll, pitch, yaw, held
+
+
+def dataflash_of(f: Flight, mount: bool = False, triggers: str = "CAM") -> Tuple[bytes, Flight]:
+    """An ArduPilot DataFlash log of `f` and the flight as it holds it (attitude in centidegrees,
+    yaw in [0, 360), positions float32). mount: MNT messages (earth-frame roll/pitch, YawB and
+    YawE) from the gimbal's attitude."""
+    w = DataFlashWriter()
+    roll, pitch, yaw, held = _dataflash_held(f)
     mnt = _gimbal_euler(held) if mount else None
     for i in range(len(f.t_us)):
         ts = int(f.t_us[i])
@@ -437,3 +444,66 @@ def tlog_of(f: Flight, gimbal: Optional[str] = None, unix_triggers: bool = False
         t = unix0_us + int(c) if unix_triggers else int(c)
         w.write(recv(c), m.camera_trigger_encode(t, k), component=100)
     return w.bytes()
+
+
+# ---- ArduPilot's mount log ------------------------------------------------------------------------
+
+#: MNT as AP_Mount/LogStructure.h has had it (format, columns, units, multipliers): the first
+#: layout (Des* desired angles) and the later one (D* desired angles and the rangefinder's Dist).
+#: One message per mount and time, I = 0 for the first mount (MNT1_* parameters), 1 for the
+#: second; ArduPilot never wrote a separate MNT2 message. Roll and pitch are earth-frame (from
+#: the horizon), YawB relative to the vehicle's heading, YawE = YawB + the vehicle's yaw wrapped to
+#: ±180°, degrees; all NaN while the mount reports no attitude; desired yaw in the frame it is not
+#: in, NaN. The units string's '#' marks the instance field, which pymavlink's DFReader reads
+#: from FMTU (so it names the instances MNT[0], MNT[1]).
+MNT_LAYOUTS = {
+    "Des": ("QBffffffff", "TimeUS,I,DesRoll,Roll,DesPitch,Pitch,DesYawB,YawB,DesYawE,YawE", "s#dddddddd", "F---------"),
+    "D": ("QBfffffffff", "TimeUS,I,DRoll,Roll,DPitch,Pitch,DYawB,YawB,DYawE,YawE,Dist", "s#ddddddddm", "F---------0"),
+}
+FMTU_FORMAT = (0x4C, "QBNN", "TimeUS,FmtType,UnitIds,MultIds")
+PARM_FORMAT = (0x4D, "QNfB", "TimeUS,Name,Value,Default")
+
+
+def dataflash_mounts(f: Flight, layout: str = "D", second: Optional[str] = None, dead_first: int = 0,
+                     every: int = 1, mount_types: Tuple[int, ...] = (6,)) -> Tuple[bytes, Flight]:
+    """A DataFlash log of `f` (ATT, XKF1, POS, CAM as dataflash_of) with ArduPilot's mount
+    messages in `layout` (MNT_LAYOUTS) every `every` attitude samples: the gimbal carrying the
+    camera is the first mount (I = 0), reporting no attitude (NaN) for its first `dead_first`
+    messages. second: None, 'forward' (a second mount, I = 1, holding a camera level and straight
+    ahead) or 'swap' (the gimbal is the second mount; the first, I = 0, never reports an
+    attitude). mount_types: the MNTn_TYPE parameters logged (PARM; 6 = Gremsy, 1 = servo)."""
+    fmt, cols, units, mults = MNT_LAYOUTS[layout]
+    w = DataFlashWriter()
+    tid = ARDUPILOT_FORMATS["MNT"][0]
+    w.fmt(*FMTU_FORMAT[:1], "FMTU", *FMTU_FORMAT[1:])
+    w.fmt(*PARM_FORMAT[:1], "PARM", *PARM_FORMAT[1:])
+    w.fmt(tid, "MNT", fmt, cols)
+    w.write("FMTU", 0, tid, units.encode(), mults.encode())
+    for k, typ in enumerate(mount_types):
+        w.write("PARM", 0, f"MNT{k + 1}_TYPE".encode(), float(typ), 0)
+    roll, pitch, yaw, held = _dataflash_held(f)
+    e = _gimbal_euler(held)
+    nan = float("nan")
+    n_mnt = 0
+    for i in range(len(f.t_us)):
+        ts = int(f.t_us[i])
+        w.write("ATT", ts, 0, int(roll[i]), 0, int(pitch[i]), 0, int(yaw[i]), 0, 0, 3)
+        w.write("XKF1", ts, 0, int(roll[i]), int(pitch[i]), int(yaw[i]), 0.0, 0.0, 0.0, 0.0,
+                *held.position[i], 0, 0, 0, 0)
+        w.write("POS", ts, 473977418, 85455939, held.altitude[i], 0.0, 0.0)
+        if i % every:
+            continue
+        r, p, ye, yb = (float(v) for v in e[i])
+        if n_mnt < dead_first:
+            r = p = ye = yb = nan
+        gimbal = [0.0, r, p, p, nan, yb, ye, ye]        # desired: the angles reached, yaw earth-frame
+        vehicle_yaw = ((yaw[i] * 0.01 + 180.0) % 360.0) - 180.0
+        forward = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nan, vehicle_yaw]  # level, straight ahead
+        dead = [nan] * 8
+        mounts = {None: [gimbal], "forward": [gimbal, forward], "swap": [dead, gimbal]}[second]
+        for inst, v in enumerate(mounts):
+            w.write("MNT", ts, inst, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], *([nan] if layout == "D" else []))
+        n_mnt += 1
+    for k, c in enumerate(f.capture_us):
+        w.write("CAM", int(c), 0, k + 1, 0, 0, 473977418, 85455939, 0, 0, 0, 0.0, 0.0, 0.0)
+    return w.bytes(), held

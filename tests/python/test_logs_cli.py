@@ -228,3 +228,51 @@ def test_first_trigger_before_the_log(flight):
     assert times.untimed == 2 and np.all(np.diff(stamps) > 0)
     assert stamps[0] < stamps[1] < tel.t[0] and stamps[2:] == tel.triggers[:10].tolist()
     assert times.fps == pytest.approx(1 / np.median(np.diff(tel.triggers)))
+
+
+@pytest.fixture(scope="module")
+def gimbal_flight(tmp_path_factory):
+    """A UAV whose gimbal tracks a car (azimuth and elevation varying), logged by ArduPilot with
+    its mount messages (MNT, two mounts, the camera's the first) and the camera's CAM."""
+    cv2 = pytest.importorskip("cv2")
+    d = tmp_path_factory.mktemp("gimbalflight")
+    sc = relalt.sim.scenario("uav", frames=12, seed=3)
+    sc.trajectory.yaw = 1.0
+    s = relalt.sim.Simulator(sc)
+    (d / "frames").mkdir()
+    for fr in s:
+        cv2.imwrite(str(d / "frames" / f"{fr.index:05d}.png"), fr.image)
+        h, w = fr.image.shape[:2]
+    f = lw.flight(s)
+    data, held = lw.dataflash_mounts(f, "D", second="forward", mount_types=(6, 1))
+    (d / "flight.bin").write_bytes(data)
+    with open(d / "camera.yml", "w") as out:
+        K = sc.camera.intrinsics
+        out.write(f"%YAML:1.0\n---\nimage_width: {w}\nimage_height: {h}\n"
+                  "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                  f"   data: [ {K.fx!r}, 0., {K.cx!r}, 0., {K.fy!r}, {K.cy!r}, 0., 0., 1. ]\n"
+                  "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+                  "   data: [ 0., 0., 0., 0., 0. ]\n")
+    px = s.truth(0).pixels
+    return dict(dir=d, sc=sc, sim=s, flight=f, points=",".join(repr(float(x)) for x in px.ravel()))
+
+
+def test_a_run_through_an_ardupilot_log_uses_its_gimbal(gimbal_flight, tmp_path, capsys):
+    """relalt run on the DataFlash log: the camera's attitude from MNT (the first mount), so h
+    is right on every frame; the same run ignoring the gimbal (--gimbal fixed: a nadir camera)
+    is not, which shows the gimbal was used."""
+    fl = gimbal_flight
+    args = dict(frame_times="trigger", latency="0", fps=None, t0=None)
+    rc = cli.main(_argv(fl, tmp_path / "mnt", "flight.bin", **args))
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    assert "gimbal: MNT.Roll/Pitch/YawE" in out.out + out.err
+    tt = fl["sim"].truths()
+    rows = _rows(tmp_path / "mnt")
+    assert np.all(_col(rows, "status") == OK)
+    err = np.abs(_col(rows, "altitude") - tt.altitude) / tt.altitude
+    assert err.max() < 0.02, err
+    rc = cli.main(_argv(fl, tmp_path / "fixed", "flight.bin", gimbal="fixed", **args))
+    capsys.readouterr()
+    assert rc == 0
+    assert np.all(np.abs(_col(_rows(tmp_path / "fixed"), "altitude") - tt.altitude) / tt.altitude > 0.05)

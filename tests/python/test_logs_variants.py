@@ -459,3 +459,119 @@ def test_tlog_of_mavlink_1_packets(tmp_path, moving):
     q = C.quat_from_euler(*(np.array([getattr(m, k) for m in ref["ATTITUDE"]]) for k in ("roll", "pitch", "yaw")))
     assert np.allclose(C.dcm_from_quat(tel.quaternion), C.dcm_from_quat(q), atol=1e-12)
     assert np.allclose(tel.position_ned, [[m.x, m.y, m.z] for m in ref["LOCAL_POSITION_NED"]], rtol=0, atol=1e-12)
+
+
+# ---- ArduPilot's mount log (MNT) ------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def uav():
+    """A UAV heading 57° east of north with a gimbal tracking the car: azimuth and elevation vary."""
+    sc = relalt.sim.scenario("uav", frames=12, seed=3)
+    sc.trajectory.yaw = 1.0
+    return relalt.sim.Simulator(sc)
+
+
+def _cameras(q, az, el):
+    """C_cv of each row (relalt's core builders)."""
+    return np.array([relalt.camera_from_gimbal() @ relalt.gimbal_from_body(a, e) @ relalt.body_from_ned_quaternion(*x)
+                     for x, a, e in zip(q, az, el)])
+
+
+def _mnt_oracle(path, instance, yaw="YawE"):
+    """DFReader's MNT of one mount with an attitude: times [s] and the camera's C_cv from
+    Roll/Pitch (earth frame) and YawE, or YawB turned by DFReader's ATT.Yaw at the same time."""
+    ms = [m for m in _dfreader(path, "MNT") if m["I"] == instance and math.isfinite(m["Roll"])]
+    t = np.array([m["TimeUS"] / 1e6 for m in ms])
+    r, p, y = (np.radians([m[k] for m in ms]) for k in ("Roll", "Pitch", yaw))
+    q = lw.quat_from_euler(r, p, y)
+    if yaw == "YawB":
+        att = {m["TimeUS"]: m["Yaw"] for m in _dfreader(path, "ATT")}
+        heading = np.radians([att[m["TimeUS"]] for m in ms])
+        q = lw.quat_mul(lw.quat_from_euler(0 * heading, 0 * heading, heading), q)
+    return t, np.array([relalt.camera_from_gimbal() @ relalt.body_from_ned_quaternion(*x) for x in q])
+
+
+@pytest.mark.parametrize("layout", ["Des", "D"])
+@pytest.mark.parametrize("second", [None, "forward", "swap"])
+def test_ardupilot_mnt_gives_the_cameras_attitude_as_dfreader_reads_it(tmp_path, uav, layout, second, capfd):
+    """MNT in both of ArduPilot's layouts, one mount or two (I = 0, 1; pymavlink's MNT[0],
+    MNT[1]), the gimbal reporting NaN until it has an attitude: the camera's attitude at every
+    MNT time is DFReader's Roll/Pitch/YawE (or YawB turned by ATT.Yaw), of the mount that carries
+    the camera; rows before the gimbal reports are left out; the choice is said."""
+    f = lw.flight(uav)
+    data, _ = lw.dataflash_mounts(f, layout, second=second, dead_first=4, every=2,
+                                  mount_types=(6,) if second is None else (6, 6))
+    path = _write(tmp_path, "mnt.bin", data)
+    used = 1 if second == "swap" else 0
+    if second is not None:
+        assert {m["I"] for m in _dfreader(path, "MNT")} == {0, 1}
+    for gimbal, yaw in (("auto", "YawE"), ("vehicle", "YawB")):
+        tel = relalt.logs.read(path, gimbal=gimbal)
+        t, want = _mnt_oracle(path, used, yaw)
+        i = np.searchsorted(tel.t, t)
+        assert np.array_equal(tel.t[i], t)  # a row at every MNT time of that mount
+        assert np.max(np.abs(_cameras(tel.quaternion[i], tel.azimuth[i], tel.elevation[i]) - want)) < 1e-9
+        assert tel.t[0] == t[0]  # nothing before the gimbal reports its attitude
+        assert any(n.startswith(f"gimbal: MNT.Roll/Pitch/{yaw} ") for n in tel.notes), tel.notes
+    said = [n for n in tel.notes if n.startswith("MNT:")]
+    if second is None:
+        assert said == []
+    else:
+        assert len(said) == 1 and f"the mount I = {used} (MNT{used + 1}_*) of I = 0, 1" in said[0]
+        assert ("I = 0 reports no attitude" in said[0]) == (second == "swap")
+    # At the MNT times the camera points where the simulator's gimbal pointed (ATT's centidegrees).
+    cam = _cameras(tel.quaternion[i], tel.azimuth[i], tel.elevation[i])
+    k = np.searchsorted(f.t, t)
+    truth = _cameras(f.quaternion[k], f.azimuth[k], f.elevation[k])
+    assert np.max(np.abs(cam - truth)) < 2e-4
+    capfd.readouterr()
+
+
+def test_ardupilot_mnt_of_a_servo_mount_is_said_to_be_a_demand(tmp_path, uav):
+    """MNT1_TYPE 1 (servo; PARM): no feedback, MNT's angles are what the servos were sent."""
+    data, _ = lw.dataflash_mounts(lw.flight(uav), mount_types=(1,))
+    tel = relalt.logs.read(_write(tmp_path, "servo.bin", data))
+    assert any(n.startswith("MNT1_TYPE = 1 (servo): MNT's angles are the demand") for n in tel.notes)
+    data, _ = lw.dataflash_mounts(lw.flight(uav), mount_types=(6,))
+    assert not any("_TYPE" in n for n in relalt.logs.read(_write(tmp_path, "gremsy.bin", data)).notes)
+
+
+def test_ardupilot_mnt_without_any_attitude_is_said(tmp_path, uav):
+    """Every MNT NaN (a mount configured that never answered): the fixed mount, and why."""
+    f = lw.flight(uav)
+    data, _ = lw.dataflash_mounts(f, dead_first=10 ** 6)
+    tel = relalt.logs.read(_write(tmp_path, "dead.bin", data))
+    assert len(tel) == len(f.t_us)
+    assert any(n.startswith("MNT: no mount reports an attitude") for n in tel.notes)
+    assert any(n.startswith("gimbal: none in the log: fixed mount") for n in tel.notes)
+
+
+def test_tlog_two_gimbals_are_not_mixed(tmp_path, uav):
+    """Two mounts on one ArduPilot autopilot: GIMBAL_DEVICE_ATTITUDE_STATUS from the same
+    component with gimbal_device_id 1 and 2, interleaved. The first gimbal is used (as mavutil
+    decodes its messages), the other not mixed in, and the choice said."""
+    f = lw.as_float32(lw.flight(uav, tick_us=1000))
+    w = lw.TlogWriter()
+    m = w.mav
+    qg = lw.quat_mul(lw.quat_from_euler(0 * f.euler[:, 2], 0 * f.euler[:, 2], -f.euler[:, 2]), f.gimbal_quaternion())
+    recv = lambda us: 1_700_000_000_000_000 + int(us) + 20_000
+    for i in range(len(f.t_us)):
+        ms = int(f.t_us[i] // 1000)
+        w.write(recv(f.t_us[i]), m.attitude_encode(ms, *(float(v) for v in f.euler[i]), 0.0, 0.0, 0.0))
+        for dev, q in ((1, qg[i]), (2, [1.0, 0.0, 0.0, 0.0])):  # ArduPilot: YAW_IN_VEHICLE_FRAME, ROLL/PITCH_LOCK
+            w.write(recv(f.t_us[i]), m.gimbal_device_attitude_status_encode(
+                0, 0, ms, 32 | 4 | 8, [float(v) for v in q], float("nan"), float("nan"), float("nan"), 0,
+                float("nan"), float("nan"), dev))
+    path = _write(tmp_path, "two.tlog", w.bytes())
+    tel = relalt.logs.read(path)
+    ref = [x for x in _mavutil(path, ["GIMBAL_DEVICE_ATTITUDE_STATUS"])["GIMBAL_DEVICE_ATTITUDE_STATUS"]
+           if x.gimbal_device_id == 1]
+    att = {x.time_boot_ms: x for x in _mavutil(path, ["ATTITUDE"])["ATTITUDE"]}
+    want = []
+    for x in ref:
+        yaw = att[x.time_boot_ms].yaw
+        q = lw.quat_mul(lw.quat_from_euler(0.0, 0.0, yaw), np.array(x.q, dtype=float))
+        want.append(relalt.camera_from_gimbal() @ relalt.body_from_ned_quaternion(*q))
+    assert len(tel) == len(ref) == len(f.t_us)
+    assert np.max(np.abs(_cameras(tel.quaternion, tel.azimuth, tel.elevation) - np.array(want))) < 1e-6
+    assert any("from 2 gimbals" in n and "1/1 used" in n for n in tel.notes), tel.notes

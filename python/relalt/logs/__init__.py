@@ -49,7 +49,8 @@ def read(path: str, format: Optional[str] = None, gimbal: str = "auto",
         raise ValueError(f"gimbal must be one of {', '.join(GIMBAL_CHOICES)}, got {gimbal!r}")
     fmt = format_of(path, format)
     if not os.path.isfile(path):
-        raise LogError(f"telemetry file not found: {path}")
+        raise LogError(f"{path}: a folder, not a telemetry file" if os.path.isdir(path)
+                       else f"telemetry file not found: {path}")
     if os.path.getsize(path) == 0:
         raise LogError(f"{os.path.basename(path)}: an empty file")
     if fmt == "ulog":

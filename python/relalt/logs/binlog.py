@@ -70,9 +70,8 @@ class BinLog:
     def names(self) -> Dict[str, int]:
         return {f.name: t for t, f in self.formats.items()}
 
-    def columns(self, name: str, wanted: Optional[Iterable[str]] = None) -> Optional[Dict[str, np.ndarray]]:
-        """The messages `name` as {column: float64 array} (scaled as DFReader does; only
-        `wanted` columns, those present); None if the log has none of them."""
+    def _records(self, name: str) -> Optional[np.ndarray]:
+        """The messages `name` as a numpy record array (stored values); None if none."""
         t = self.names().get(name)
         if t is None or not self.offsets.get(t):
             return None
@@ -82,7 +81,23 @@ class BinLog:
             return None
         offs = np.asarray(self.offsets[t], dtype=np.int64)
         raw = self.data[offs[:, None] + 3 + np.arange(f.length - 3)]
-        rec = raw.view(dt).reshape(-1)
+        return raw.view(dt).reshape(-1)
+
+    def strings(self, name: str, column: str) -> Optional[List[str]]:
+        """A text column (``n N Z``) of the messages `name`, NUL padding removed; None if absent."""
+        rec = self._records(name)
+        if rec is None or column not in rec.dtype.names or rec.dtype[column].kind != "S":
+            return None
+        return [v.rstrip(b"\0").decode("ascii", "replace") for v in rec[column].tolist()]
+
+    def columns(self, name: str, wanted: Optional[Iterable[str]] = None) -> Optional[Dict[str, np.ndarray]]:
+        """The messages `name` as {column: float64 array} (scaled as DFReader does; only
+        `wanted` columns, those present); None if the log has none of them."""
+        rec = self._records(name)
+        if rec is None:
+            return None
+        dt = rec.dtype
+        f = self.formats[self.names()[name]]
         scale = {col: DTYPES[c][2] for c, col in zip(f.fmt, f.columns)}
         out: Dict[str, np.ndarray] = {}
         for col in (f.columns if wanted is None else [w for w in wanted if w in dt.names]):

@@ -12,7 +12,7 @@ first message the log has is used, and the choice is in the notes:
 | position | XKF1.PN/PE/PD (EKF3), else NKF1 (EKF2), else EKF1 (the first EKF), else POS/GPS Lat/Lng/Alt | NED [m]; the lowest core ``C`` (the primary); geodetic fixes converted to NED (pymap3d) about the origin |
 | NED origin | ORGN (Type 0: the EKF origin), else the first POS/GPS fix | lat, lon [deg], alt AMSL [m] |
 | absolute altitude | POS.Alt, else GPS.Alt (3D fixes) | AMSL [m, up] |
-| gimbal | MNT (else MNT2).Roll/Pitch (earth frame) and YawE (earth) or YawB / Yaw (body) | degrees; instance 0 |
+| gimbal | MNT.Roll/Pitch (earth frame) and YawE (earth) or YawB (relative to the heading) | degrees; the first mount (I) that reports an attitude; MNTn_TYPE (PARM) said |
 | capture times | CAM (the camera's feedback), else TRIG | .TimeUS |
 
 tlog, times ``time_boot_ms`` [ms since boot] → s (the autopilot's clock, not the ground
@@ -28,6 +28,12 @@ station's receive time that precedes each message in the file):
 | capture times | CAMERA_FEEDBACK, else CAMERA_TRIGGER .time_usec | µs since boot, or UNIX time (then mapped through SYSTEM_TIME) |
 
 Only the messages of the vehicle that sends the most ATTITUDE are used (a tlog may hold several).
+
+ArduPilot logs every mount as MNT (AP_Mount/LogStructure.h), the instance in its ``I`` field (0
+for the MNT1_* parameters, 1 for MNT2_*; pymavlink shows them as MNT[0], MNT[1]); there is no
+MNT2 message. Both of its layouts read: DesRoll/DesPitch/DesYawB/DesYawE, and the later
+DRoll/.../Dist. Roll, pitch and both yaws are NaN while a mount reports no attitude; a mount
+without one in the whole log is passed over for the next.
 """
 
 from __future__ import annotations
@@ -62,7 +68,11 @@ def _first_instance(instance: np.ndarray) -> np.ndarray:
 DF_ATTITUDE = ("ATT", "AHR2")
 DF_EKF = ("XKF1", "NKF1", "EKF1")
 DF_GEODETIC = ("POS", "GPS")
-DF_TYPES = list(DF_ATTITUDE + DF_EKF + DF_GEODETIC) + ["ORGN", "MNT", "MNT2", "CAM", "TRIG"]
+DF_TYPES = list(DF_ATTITUDE + DF_EKF + DF_GEODETIC) + ["ORGN", "MNT", "PARM", "CAM", "TRIG"]
+
+#: MNTn_TYPE values whose MNT angles are the demand sent to the mount, not a measurement
+#: (AP_Mount: servo and brushless PWM mounts have no attitude feedback).
+MOUNT_WITHOUT_FEEDBACK = {1: "servo", 7: "brushless PWM"}
 
 
 def _time(c: Dict[str, np.ndarray]) -> Optional[np.ndarray]:
@@ -173,24 +183,7 @@ def read_dataflash(path: str, gimbal: str = "auto", mount: Tuple[float, float] =
         if ok.any():
             altitude = Stream.of(_time(h)[ok], h["Alt"][ok], f"{geo}.Alt")
 
-    g, vehicle_frame = None, None
-    mk, m = _first_of(log, ("MNT", "MNT2"), ["Roll", "Pitch"])
-    if gimbal != "fixed" and m is not None:
-        nn = len(m["Roll"])
-        inst = _first_instance(m["I"]) if "I" in m else np.ones(nn, dtype=bool)
-        yaw_e = m.get("YawE", np.full(nn, np.nan))
-        yaw_b = m.get("YawB", m.get("Yaw", np.full(nn, np.nan)))  # older mounts log one Yaw, body-relative
-        earth = np.isfinite(yaw_e) if gimbal == "auto" else np.full(nn, gimbal == "earth")
-        yaw = np.where(earth, yaw_e, yaw_b)
-        q = quat_from_euler(m["Roll"] * DEG, m["Pitch"] * DEG, yaw * DEG)
-        t = _time(m)
-        keep = usable(t, q) & inst
-        if keep.any():
-            g = Stream(t[keep], q[keep], f"{mk}.Roll/Pitch/" + ("YawE" if earth[keep].all() else
-                                                               "YawB" if not earth[keep].any() else "YawE|YawB"))
-            vehicle_frame = ~earth[keep]
-        else:
-            notes.append(f"{mk} has no finite attitude: no gimbal")
+    g, vehicle_frame = (None, None) if gimbal == "fixed" else _mount(log, gimbal, notes)
 
     triggers = None
     for kind in ("CAM", "TRIG"):
@@ -201,6 +194,55 @@ def read_dataflash(path: str, gimbal: str = "auto", mount: Tuple[float, float] =
             break
     return assemble(path, "dataflash", attitude, position, altitude, g, vehicle_frame, mount, triggers, notes,
                     no_position=why, origin=origin)
+
+
+def _mount(log: Any, gimbal: str, notes: List[str]) -> Tuple[Optional[Stream], Optional[np.ndarray]]:
+    """The camera gimbal's attitude from ArduPilot's MNT messages (module docstring): the first
+    mount instance that reports one; None when none does (the fixed mount is used then)."""
+    m = log.columns("MNT")
+    if m is None or _time(m) is None or not all(k in m for k in ("Roll", "Pitch")):
+        return None, None
+    t = _time(m)
+    nn = len(t)
+    inst = m["I"] if "I" in m else np.zeros(nn)
+    yaw_e = m.get("YawE", np.full(nn, np.nan))
+    yaw_b = m.get("YawB", np.full(nn, np.nan))
+    reported = np.isfinite(m["Roll"]) & np.isfinite(m["Pitch"]) & (np.isfinite(yaw_e) | np.isfinite(yaw_b))
+    every = sorted({int(i) for i in inst[np.isfinite(inst)]})
+    having = sorted({int(i) for i in inst[reported]})
+    if not having:
+        notes.append(f"MNT: no mount reports an attitude (Roll/Pitch NaN in all {nn} messages): no gimbal")
+        return None, None
+    use = having[0]
+    if len(every) > 1:
+        silent = [i for i in every if i not in having]
+        notes.append(f"MNT: the mount I = {use} (MNT{use + 1}_*) of I = {', '.join(map(str, every))}"
+                     + (f"; I = {', '.join(map(str, silent))} reports no attitude" if silent else ""))
+    mtype = _param(log, f"MNT{use + 1}_TYPE")
+    if mtype is not None and int(mtype) in MOUNT_WITHOUT_FEEDBACK:
+        notes.append(f"MNT{use + 1}_TYPE = {int(mtype)} ({MOUNT_WITHOUT_FEEDBACK[int(mtype)]}): MNT's angles are the "
+                     "demand sent to the mount, not a measurement of where it points")
+    sel = inst == use  # (before usable(): the instances share time stamps)
+    t, yaw_e, yaw_b = t[sel], yaw_e[sel], yaw_b[sel]
+    earth = np.isfinite(yaw_e) if gimbal == "auto" else np.full(len(t), gimbal == "earth")
+    yaw = np.where(earth, yaw_e, yaw_b)
+    q = quat_from_euler(m["Roll"][sel] * DEG, m["Pitch"][sel] * DEG, yaw * DEG)
+    keep = usable(t, q)
+    if not keep.any():
+        notes.append(f"MNT: the mount I = {use} has no {'YawE' if gimbal == 'earth' else 'YawB'}: no gimbal")
+        return None, None
+    name = "MNT.Roll/Pitch/" + ("YawE" if earth[keep].all() else "YawB" if not earth[keep].any() else "YawE|YawB")
+    return Stream(t[keep], q[keep], name), ~earth[keep]
+
+
+def _param(log: Any, name: str) -> Optional[float]:
+    """The last value of parameter `name` in the log's PARM messages; None if not logged."""
+    names = log.strings("PARM", "Name")
+    if not names:
+        return None
+    vals = log.columns("PARM", ["Value"])
+    hits = [i for i, n in enumerate(names) if n == name]
+    return float(vals["Value"][hits[-1]]) if hits and vals is not None else None
 
 
 # ---- tlog -----------------------------------------------------------------------------------------
@@ -231,14 +273,36 @@ def _boot_of_receive(att: Dict[str, np.ndarray]) -> float:
     return float(np.median(att["recv_us"] - 1000.0 * att["time_boot_ms"]))
 
 
+def _one_gimbal(gd: Dict[str, np.ndarray], notes: List[str]) -> Dict[str, np.ndarray]:
+    """GIMBAL_DEVICE_ATTITUDE_STATUS of one gimbal: a vehicle with two mounts sends both, from
+    the same component (ArduPilot: gimbal_device_id 1 and 2) or from two. The gimbal with the
+    most messages (ties: the lowest gimbal_device_id, then component) is used, and said."""
+    dev = np.asarray(gd.get("gimbal_device_id", np.zeros(len(gd["compid"]))), dtype=np.int64)
+    count = Counter(zip(gd["compid"].tolist(), dev.tolist()))
+    if len(count) == 1:
+        return gd
+    (comp, d), _ = min(count.items(), key=lambda kv: (-kv[1], kv[0][1], kv[0][0]))
+    sel = (gd["compid"] == comp) & (dev == d)
+    notes.append(f"GIMBAL_DEVICE_ATTITUDE_STATUS from {len(count)} gimbals (component/gimbal_device_id "
+                 f"{', '.join(f'{c}/{i}' for c, i in sorted(count))}): {comp}/{d} used")
+    return {k: v[sel] for k, v in gd.items()}
+
+
 def read_tlog(path: str, gimbal: str = "auto", mount: Tuple[float, float] = NADIR) -> Telemetry:
     """The Telemetry of a MAVLink tlog (module docstring); gimbal and mount as relalt.logs.ulog.read."""
     name = os.path.basename(path)
     log, mav, notes = scan_tlog(path)
     all_att = log.messages("ATTITUDE", mav)
     if all_att is None:
+        framed = 1.0 - log.skipped_bytes / max(os.path.getsize(path), 1)
+        if framed < 0.5:
+            raise LogError(f"{name}: not a tlog: {100 * (1 - framed):.0f} % of it does not frame as MAVLink packets")
         raise LogError(f"{name}: no attitude: the log has no ATTITUDE message"
                        + (" (it ends before any was logged)" if log.cut_at >= 0 else ""))
+    if log.cut_at >= 0:  # the cut's note says when, as the other formats' do
+        last = float(all_att["time_boot_ms"].max()) / 1e3
+        notes[:] = [n.replace(": read up to there", f" (t = {last:.3f} s): read up to there", 1)
+                    if n.startswith("cut short") else n for n in notes]
     src = Counter(zip(all_att["sysid"].tolist(), all_att["compid"].tolist()))
     (sysid, compid), _ = src.most_common(1)[0]
     if len({s for s, _ in src}) > 1:
@@ -282,6 +346,7 @@ def read_tlog(path: str, gimbal: str = "auto", mount: Tuple[float, float] = NADI
     gd = get("GIMBAL_DEVICE_ATTITUDE_STATUS", any_component=True) if gimbal != "fixed" else None
     ms = get("MOUNT_STATUS", any_component=True) if gimbal != "fixed" else None
     if gd is not None:
+        gd = _one_gimbal(gd, notes)
         t = gd["time_boot_ms"] / 1e3
         q = np.asarray(gd["q"], dtype=float)
         keep = usable(t, q)

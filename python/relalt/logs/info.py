@@ -13,7 +13,7 @@ from .common import LogError, valid_spans
 
 
 def _row(name: str, t: np.ndarray, n: int) -> Tuple[str, int, float, float, float]:
-    t = t[np.isfinite(t)] if t is not None else np.zeros(0)
+    t = t[np.isfinite(t) & (t > 0)] if t is not None else np.zeros(0)  # a zero time stamp is one never set
     if t.size >= 2 and t[-1] > t[0]:
         return name, n, (t.size - 1) / (t[-1] - t[0]), float(t[0]), float(t[-1])
     return name, n, float("nan"), float(t[0]) if t.size else float("nan"), float(t[-1]) if t.size else float("nan")
