@@ -5,6 +5,7 @@ starts after the video give per-frame statuses; bad input is one line, exit 2, n
 
 import csv
 import math
+import os
 import sys
 
 import numpy as np
@@ -198,12 +199,22 @@ def test_run_bad_input_is_one_line(flight, tmp_path, capsys, monkeypatch, case, 
     assert not out.exists()  # nothing written
 
 
-@pytest.mark.parametrize("case", ["cut_before_attitude", "unknown_format", "bad_mount"])
-def test_telemetry_bad_input_writes_nothing(flight, tmp_path, capsys, case):
+@pytest.mark.parametrize("case, message", [
+    ("cut_before_attitude", "f.ulg"), ("unknown_format", "unknown telemetry file extension"), ("bad_mount", "--mount (azimuth,elevation [deg]) must be 2"),
+    ("log_is_a_folder", "a folder, not a telemetry file"), ("out_is_a_folder", "a folder, not a CSV file"),
+    ("ulog_as_tlog", "f.tlog: not a tlog")])
+def test_telemetry_bad_input_writes_nothing(flight, tmp_path, capsys, case, message):
     d = flight["dir"]
     log = str(d / "flight.ulg")
     extra = []
-    if case == "cut_before_attitude":
+    if case == "log_is_a_folder":
+        log = str(tmp_path / "dir.ulg")
+        os.mkdir(log)
+    elif case == "out_is_a_folder":
+        os.mkdir(tmp_path / "tel.csv")
+    elif case == "ulog_as_tlog":
+        log = _bad(flight, tmp_path, "f.tlog", (d / "flight.ulg").read_bytes())
+    elif case == "cut_before_attitude":
         log = _bad(flight, tmp_path, "f.ulg", (d / "flight.ulg").read_bytes()[:200])
     elif case == "unknown_format":
         log = _bad(flight, tmp_path, "f.dat", b"x")
@@ -212,7 +223,9 @@ def test_telemetry_bad_input_writes_nothing(flight, tmp_path, capsys, case):
     rc = cli.main(["telemetry", log, "-o", str(tmp_path / "tel.csv"), "--plot"] + extra)
     err = capsys.readouterr().err
     assert rc == 2 and err.startswith("relalt: error:") and err.count("\n") == 1
-    assert not (tmp_path / "tel.csv").exists() and not (tmp_path / "tel.png").exists()
+    assert message in err and "Errno" not in err, err
+    assert (tmp_path / "tel.csv").is_dir() if case == "out_is_a_folder" else not (tmp_path / "tel.csv").exists()
+    assert not (tmp_path / "tel.png").exists()
 
 
 def test_first_trigger_before_the_log(flight):

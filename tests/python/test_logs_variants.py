@@ -8,6 +8,7 @@ import hashlib
 import lzma
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -117,6 +118,19 @@ def test_real_px4_log_altitude_from_the_gps_when_no_global_position(real):
     alt = d["alt"][fix] / 1e3
     h = tel.altitude[np.isfinite(tel.altitude)]
     assert h.size and alt.min() - 1e-6 <= h.min() and h.max() <= alt.max() + 1e-6
+
+
+def test_info_rates_and_spans_leave_out_unset_time_stamps(real):
+    """A topic with a sample whose timestamp is 0 (never set: sample_px4_events'
+    rtl_time_estimate) is listed with its count, its rate and span from the others."""
+    from relalt.logs import info
+    lines, _ = info.describe(real["sample_px4_events.ulg"], "ulog")
+    row = [x for x in lines if x.split()[:1] == ["rtl_time_estimate"]][0].split()
+    ts = pyulog.ULog(real["sample_px4_events.ulg"], ["rtl_time_estimate"]).get_dataset("rtl_time_estimate").data["timestamp"]
+    set_ = ts[ts > 0] / 1e6
+    assert (ts == 0).any() and int(row[1]) == len(ts)
+    assert float(row[2]) == pytest.approx((len(set_) - 1) / (set_[-1] - set_[0]), abs=0.05)
+    assert row[3] == f"{set_[0]:.3f}..{set_[-1]:.3f}"
 
 
 def test_real_px4_log_cut_in_half_reads_up_to_the_cut(real, tmp_path):
@@ -323,8 +337,10 @@ def test_a_cut_log_reads_up_to_the_cut(tmp_path, logs_of, ext, where, capfd):
     assert tel.t[-1] == pytest.approx(oracle[-1], abs=1e-9)
     assert len(tel) == len(np.unique(oracle))
     cut = [x for x in tel.notes if x.startswith("cut short")]
-    if where == "inside":
+    if where == "inside":  # the byte and the time, in each format
         assert len(cut) == 1 and f"of {n}" in cut[0], tel.notes
+        t_said = float(re.search(r"\(t = ([0-9.]+) s\)", cut[0]).group(1))  # the last message's time
+        assert abs(t_said - oracle[-1]) < 0.05
     else:
         assert cut == []  # a cut at a boundary cannot be told from a complete log
     capfd.readouterr()
