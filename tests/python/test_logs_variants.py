@@ -535,6 +535,12 @@ def test_ardupilot_mnt_gives_the_cameras_attitude_as_dfreader_reads_it(tmp_path,
     else:
         assert len(said) == 1 and f"the mount I = {used} (MNT{used + 1}_*) of I = 0, 1" in said[0]
         assert ("I = 0 reports no attitude" in said[0]) == (second == "swap")
+        # --info lists each mount as a row of its own, as DFReader counts them.
+        from relalt.logs import info
+        lines, _ = info.describe(path, "dataflash")
+        for k in (0, 1):
+            row = [x for x in lines if x.strip().startswith(f"MNT (I = {k})")]
+            assert len(row) == 1 and int(row[0].split()[4]) == sum(m["I"] == k for m in _dfreader(path, "MNT"))
     # At the MNT times the camera points where the simulator's gimbal pointed (ATT's centidegrees).
     cam = _cameras(tel.quaternion[i], tel.azimuth[i], tel.elevation[i])
     k = np.searchsorted(f.t, t)

@@ -47,9 +47,15 @@ def _dataflash_rows(path: str) -> List[Tuple[str, int, float, float, float]]:
     for t, fm in sorted(log.formats.items(), key=lambda x: x[1].name):
         if not log.counts.get(t) or fm.name == "FMT":
             continue
-        c = log.columns(fm.name, ["TimeUS", "TimeMS"]) if t in log.offsets else None
+        c = log.columns(fm.name, ["TimeUS", "TimeMS", "I", "C"]) if t in log.offsets else None
         tt = _time(c) if c else None
-        rows.append(_row(fm.name, tt, log.counts[t]))
+        inst = None if not c else c.get("I", c.get("C"))  # a mount's, a sensor's instance; an EKF core
+        kinds = np.unique(inst[np.isfinite(inst)]) if inst is not None and tt is not None else []
+        if len(kinds) > 1:  # each instance its own row, as a ULog's multi_id
+            col = "I" if "I" in c else "C"
+            rows.extend(_row(f"{fm.name} ({col} = {int(k)})", tt[inst == k], int((inst == k).sum())) for k in kinds)
+        else:
+            rows.append(_row(fm.name, tt, log.counts[t]))
     return rows
 
 
@@ -73,7 +79,8 @@ def describe(path: str, fmt: str) -> Tuple[List[str], Dict[str, int]]:
     rows = {"ulog": _ulog_rows, "dataflash": _dataflash_rows, "tlog": _tlog_rows}[fmt](path)
     total = sum(r[1] for r in rows)
     what = "topics" if fmt == "ulog" else "message types"
-    lines = [f"{os.path.basename(path)} ({fmt}, {os.path.getsize(path)} bytes): {len(rows)} {what}, {total} messages"]
+    kinds = len({r[0].split(" (")[0] for r in rows})  # (instances are rows of their own)
+    lines = [f"{os.path.basename(path)} ({fmt}, {os.path.getsize(path)} bytes): {kinds} {what}, {total} messages"]
     w = max([len(r[0]) for r in rows] + [10])
     lines.append(f"  {'name':<{w}} {'count':>8} {'rate [Hz]':>10}  time span [s]")
     for name, n, rate, t0, t1 in rows:
