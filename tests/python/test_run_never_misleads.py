@@ -221,6 +221,27 @@ def test_bad_input_is_one_line_naming_it_and_nothing_is_written(flight, tmp_path
     assert [x for x in os.listdir(tmp_path) if x.startswith(".tmp")] == []
 
 
+def test_a_video_whose_codec_has_no_decoder_is_said(flight, tmp_path, capfd):
+    """An AVI whose FourCC no decoder knows (as a camera's own codec on a build without it):
+    OpenCV's FFmpeg backend logs that it found no decoder; the run says that in its one line,
+    OpenCV's own lines silenced, and writes nothing."""
+    if "FFMPEG" not in relalt._core.opencv_info()["video_readers"]:
+        pytest.skip("this OpenCV has no FFmpeg backend (its own MJPEG reader tells no codecs apart)")
+    path = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), flight["sc"].timing.fps, (640, 480), False)
+    if not w.isOpened():
+        pytest.skip("cv2 cannot write MJPG here")
+    for fr in flight["sim"]:
+        w.write(fr.image)
+    w.release()
+    path.write_bytes(path.read_bytes().replace(b"MJPG", b"ZZZZ"))  # the stream header's and the format's FourCC
+    rc = cli.main(_argv(flight, tmp_path / "out", video=str(path), fps=None))
+    _, err = capfd.readouterr()
+    assert rc == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"relalt: error: --video {path}: no decoder for its codec"), err
+    assert not (tmp_path / "out").exists()
+
+
 def test_scale_intrinsics_and_missing_distortion(flight, valid_run, tmp_path, capsys):
     """A calibration of the same camera at 320x240 (focal length and centre halved), scaled to
     the 640x480 video, gives the h of the 640x480 calibration; a YAML without distortion is said."""
