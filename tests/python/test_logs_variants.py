@@ -597,3 +597,27 @@ def test_tlog_two_gimbals_are_not_mixed(tmp_path, uav):
     assert len(tel) == len(ref) == len(f.t_us)
     assert np.max(np.abs(_cameras(tel.quaternion, tel.azimuth, tel.elevation) - np.array(want))) < 1e-6
     assert any("from 2 gimbals" in n and "1/1 used" in n for n in tel.notes), tel.notes
+
+
+def test_ardupilot_both_ekfs_the_one_att_aekf_names(tmp_path, moving):
+    """EKF2 and EKF3 both running (NKF1 and XKF1 logged, XKF1 5 m off here): ATT.AEKF = 2 says
+    the AHRS flies on EKF2, so NKF1 is the position, as DFReader reads it, and that is said;
+    with AEKF = 3, XKF1."""
+    f = lw.flight(moving)
+    for aekf, want in ((2, "NKF1"), (3, "XKF1")):
+        w = lw.DataFlashWriter()
+        tid, form, cols = lw.ARDUPILOT_VARIANT_FORMATS["NKF1"]
+        w.fmt(tid, "NKF1", form, cols)
+        for i, ts in enumerate(f.t_us):
+            r, p = (lw.centi(math.degrees(x)) for x in f.euler[i, :2])
+            yaw = lw.centi(math.degrees(f.euler[i, 2]) % 360.0) % 36000
+            pn, pe, pd = (float(v) for v in f.position[i])
+            w.write("ATT", int(ts), 0, r, 0, p, 0, yaw, 0, 0, aekf)
+            w.write("XKF1", int(ts), 0, r, p, yaw, 0.0, 0.0, 0.0, 0.0, pn + 5.0, pe, pd, 0, 0, 0, 0)
+            w.write("NKF1", int(ts), 0, r, p, yaw, 0.0, 0.0, 0.0, 0.0, pn, pe, pd, 0, 0, 0, 0)
+        path = _write(tmp_path, f"aekf{aekf}.bin", w.bytes())
+        tel = relalt.logs.read(path)
+        ref = np.array([[m["PN"], m["PE"], m["PD"]] for m in _dfreader(path, want)])
+        assert np.allclose(tel.position_ned, ref, rtol=0, atol=1e-9)
+        assert any(n.startswith(f"position: {want}.") for n in tel.notes)
+        assert any("ATT.AEKF = 2" in n for n in tel.notes) == (aekf == 2)

@@ -9,7 +9,7 @@ first message the log has is used, and the choice is in the notes:
 | quantity | message.field | notes |
 |---|---|---|
 | attitude | ATT.Roll/Pitch/Yaw, else AHR2 | degrees, 3-2-1 Euler |
-| position | XKF1.PN/PE/PD (EKF3), else NKF1 (EKF2), else EKF1 (the first EKF), else POS/GPS Lat/Lng/Alt | NED [m]; the lowest core ``C`` (the primary); geodetic fixes converted to NED (pymap3d) about the origin |
+| position | XKF1.PN/PE/PD (EKF3), else NKF1 (EKF2; first when ATT.AEKF says EKF2 is flown on), else EKF1 (the first EKF), else POS/GPS Lat/Lng/Alt | NED [m]; the lowest core ``C`` (the primary); geodetic fixes converted to NED (pymap3d) about the origin |
 | NED origin | ORGN (Type 0: the EKF origin), else the first POS/GPS fix | lat, lon [deg], alt AMSL [m] |
 | absolute altitude | POS.Alt, else GPS.Alt (3D fixes) | AMSL [m, up] |
 | gimbal | MNT.Roll/Pitch (earth frame) and YawE (earth) or YawB (relative to the heading) | degrees; the first mount (I) that reports an attitude; MNTn_TYPE (PARM) said |
@@ -152,7 +152,14 @@ def read_dataflash(path: str, gimbal: str = "auto", mount: Tuple[float, float] =
             origin = (float(o["Lat"][i]), float(o["Lng"][i]), float(o["Alt"][i]))
 
     position, why = None, ""
-    kf, p = _first_of(log, DF_EKF, ["PN", "PE", "PD"])
+    order = DF_EKF
+    if "AEKF" in a and len(a["AEKF"]):  # ATT.AEKF: the EKF the AHRS flies on (2: EKF2, 3: EKF3)
+        kinds, counts = np.unique(a["AEKF"], return_counts=True)
+        if int(kinds[np.argmax(counts)]) == 2 and log.columns("NKF1", ["TimeUS"]) is not None:
+            order = ("NKF1", "XKF1", "EKF1")
+            if log.columns("XKF1", ["TimeUS"]) is not None:
+                notes.append("ATT.AEKF = 2: the position of EKF2 (NKF1), the one flown on, not EKF3's XKF1")
+    kf, p = _first_of(log, order, ["PN", "PE", "PD"])
     if p is not None:
         core = _first_instance(p["C"]) if "C" in p else np.ones(len(p["PN"]), dtype=bool)
         if "C" in p:
