@@ -621,3 +621,41 @@ def test_ardupilot_both_ekfs_the_one_att_aekf_names(tmp_path, moving):
         assert np.allclose(tel.position_ned, ref, rtol=0, atol=1e-9)
         assert any(n.startswith(f"position: {want}.") for n in tel.notes)
         assert any("ATT.AEKF = 2" in n for n in tel.notes) == (aekf == 2)
+
+
+def test_ardupilot_ekf_lane_switch_follows_the_primary_core(tmp_path, moving):
+    """EKF3 with two cores (core 1's position 5 m off) switching lanes halfway: XKF4.PI (the
+    primary core's index, logged by each core) says which core the vehicle used; the position is
+    that core's at each time, as DFReader's XKF1 and XKF4 give it, and the switch is said."""
+    f = lw.flight(moving)
+    n = len(f.t_us)
+    w = lw.DataFlashWriter()
+    w.fmt(0x59, "XKF4", "QBcccccfffHBIHb", "TimeUS,C,SV,SP,SH,SM,SVT,errRP,OFN,OFE,FS,TS,SS,GPS,PI")
+    for i, ts in enumerate(f.t_us):
+        r, p = (lw.centi(math.degrees(x)) for x in f.euler[i, :2])
+        yaw = lw.centi(math.degrees(f.euler[i, 2]) % 360.0) % 36000
+        pn, pe, pd = (float(v) for v in f.position[i])
+        w.write("ATT", int(ts), 0, r, 0, p, 0, yaw, 0, 0, 3)
+        primary = 0 if i < n // 2 else 1
+        for core in (0, 1):
+            w.write("XKF1", int(ts) + core, core, r, p, yaw, 0.0, 0.0, 0.0, 0.0, pn + 5.0 * core, pe, pd, 0, 0, 0, 0)
+            if i % 5 == 0:
+                w.write("XKF4", int(ts) + core, core, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0, 0, 0, 0, primary)
+    path = _write(tmp_path, "lanes.bin", w.bytes())
+    tel = relalt.logs.read(path)
+    status = _dfreader(path, "XKF4")
+    t4 = np.array([m["TimeUS"] for m in status])
+    pi = np.array([m["PI"] for m in status])
+    want = []
+    for m in _dfreader(path, "XKF1"):
+        j = np.searchsorted(t4, m["TimeUS"], side="right") - 1
+        if m["C"] == pi[max(j, 0)]:
+            want.append((m["TimeUS"] / 1e6, m["PN"], m["PE"], m["PD"]))
+    want = np.array(want)
+    got = np.stack([np.interp(want[:, 0], tel.t, tel.position_ned[:, k]) for k in range(3)], 1)
+    inside = (want[:, 0] >= tel.t[0]) & (want[:, 0] <= tel.t[-1])
+    # at the oracle's own sample times (1 µs off the attitude's): its positions, both sides of the switch
+    assert np.allclose(got[inside], want[inside, 1:], rtol=0, atol=0.05)
+    assert tel.position_ned[0, 0] == pytest.approx(f.position[0, 0], abs=1e-4)
+    assert tel.position_ned[-1, 0] == pytest.approx(f.position[-1, 0] + 5.0, abs=1e-4)
+    assert any("primary core by XKF4.PI (C = 0, 1 of 2; 1 lane switch(es))" in x for x in tel.notes), tel.notes

@@ -9,7 +9,7 @@ first message the log has is used, and the choice is in the notes:
 | quantity | message.field | notes |
 |---|---|---|
 | attitude | ATT.Roll/Pitch/Yaw, else AHR2 | degrees, 3-2-1 Euler |
-| position | XKF1.PN/PE/PD (EKF3), else NKF1 (EKF2; first when ATT.AEKF says EKF2 is flown on), else EKF1 (the first EKF), else POS/GPS Lat/Lng/Alt | NED [m]; the lowest core ``C`` (the primary); geodetic fixes converted to NED (pymap3d) about the origin |
+| position | XKF1.PN/PE/PD (EKF3), else NKF1 (EKF2; first when ATT.AEKF says EKF2 is flown on), else EKF1 (the first EKF), else POS/GPS Lat/Lng/Alt | NED [m]; the primary core ``C`` (XKF4/NKF4.PI, else the lowest); geodetic fixes converted to NED (pymap3d) about the origin |
 | NED origin | ORGN (Type 0: the EKF origin), else the first POS/GPS fix | lat, lon [deg], alt AMSL [m] |
 | absolute altitude | POS.Alt, else GPS.Alt (3D fixes) | AMSL [m, up] |
 | gimbal | MNT.Roll/Pitch (earth frame) and YawE (earth) or YawB (relative to the heading) | degrees; the first mount (I) that reports an attitude; MNTn_TYPE (PARM) said |
@@ -68,7 +68,7 @@ def _first_instance(instance: np.ndarray) -> np.ndarray:
 DF_ATTITUDE = ("ATT", "AHR2")
 DF_EKF = ("XKF1", "NKF1", "EKF1")
 DF_GEODETIC = ("POS", "GPS")
-DF_TYPES = list(DF_ATTITUDE + DF_EKF + DF_GEODETIC) + ["ORGN", "MNT", "PARM", "CAM", "TRIG"]
+DF_TYPES = list(DF_ATTITUDE + DF_EKF + DF_GEODETIC) + ["XKF4", "NKF4", "ORGN", "MNT", "PARM", "CAM", "TRIG"]
 
 #: MNTn_TYPE values whose MNT angles are the demand sent to the mount, not a measurement
 #: (AP_Mount: servo and brushless PWM mounts have no attitude feedback).
@@ -161,11 +161,7 @@ def read_dataflash(path: str, gimbal: str = "auto", mount: Tuple[float, float] =
                 notes.append("ATT.AEKF = 2: the position of EKF2 (NKF1), the one flown on, not EKF3's XKF1")
     kf, p = _first_of(log, order, ["PN", "PE", "PD"])
     if p is not None:
-        core = _first_instance(p["C"]) if "C" in p else np.ones(len(p["PN"]), dtype=bool)
-        if "C" in p:
-            cores = len(set(p["C"][np.isfinite(p["C"])]))
-            if cores > 1:
-                notes.append(f"{kf}: the primary core (C = {int(p['C'][core][0])}) of {cores}")
+        core = _primary_core(log, kf, p, notes)
         position = Stream.of(_time(p)[core], np.stack([p["PN"], p["PE"], p["PD"]], axis=1)[core], f"{kf}.PN/PE/PD")
     else:
         geo, g = _first_of(log, DF_GEODETIC, ["Lat", "Lng", "Alt"])
@@ -201,6 +197,31 @@ def read_dataflash(path: str, gimbal: str = "auto", mount: Tuple[float, float] =
             break
     return assemble(path, "dataflash", attitude, position, altitude, g, vehicle_frame, mount, triggers, notes,
                     no_position=why, origin=origin)
+
+
+def _primary_core(log: Any, kf: str, p: Dict[str, np.ndarray], notes: List[str]) -> np.ndarray:
+    """Mask of the EKF messages `p` (XKF1, NKF1) of the core the EKF used at each time: its
+    XKF4/NKF4 PI (the primary core's index, logged by every core) when logged, else the lowest
+    core (the primary unless the EKF switched lanes)."""
+    if "C" not in p:
+        return np.ones(len(p["PN"]), dtype=bool)
+    c = p["C"]
+    cores = sorted({int(x) for x in c[np.isfinite(c)]})
+    status = log.columns({"XKF1": "XKF4", "NKF1": "NKF4"}.get(kf, ""), ["TimeUS", "PI"])
+    if len(cores) > 1 and status is not None and "PI" in status and "TimeUS" in status and len(status["PI"]):
+        t4 = seconds(status["TimeUS"])
+        order = np.argsort(t4, kind="stable")
+        t4, pi = t4[order], status["PI"][order]
+        j = np.searchsorted(t4, _time(p), side="right") - 1
+        primary = pi[np.maximum(j, 0)]  # (before the first status message: its primary)
+        changes = int(np.count_nonzero(np.diff(pi) != 0))
+        used = sorted({int(x) for x in primary if x in cores})
+        notes.append(f"{kf}: the primary core by {kf[:3]}4.PI (C = {', '.join(map(str, used))} of {len(cores)}"
+                     + (f"; {changes} lane switch(es))" if changes else ")"))
+        return c == primary
+    if len(cores) > 1:
+        notes.append(f"{kf}: the primary core (C = {cores[0]}) of {len(cores)}")
+    return _first_instance(c)
 
 
 def _mount(log: Any, gimbal: str, notes: List[str]) -> Tuple[Optional[Stream], Optional[np.ndarray]]:
