@@ -5,6 +5,7 @@ starts after the video give per-frame statuses; bad input is one line, exit 2, n
 
 import csv
 import math
+import os
 import sys
 
 import numpy as np
@@ -198,12 +199,22 @@ def test_run_bad_input_is_one_line(flight, tmp_path, capsys, monkeypatch, case, 
     assert not out.exists()  # nothing written
 
 
-@pytest.mark.parametrize("case", ["cut_before_attitude", "unknown_format", "bad_mount"])
-def test_telemetry_bad_input_writes_nothing(flight, tmp_path, capsys, case):
+@pytest.mark.parametrize("case, message", [
+    ("cut_before_attitude", "f.ulg"), ("unknown_format", "unknown telemetry file extension"), ("bad_mount", "--mount (azimuth,elevation [deg]) must be 2"),
+    ("log_is_a_folder", "a folder, not a telemetry file"), ("out_is_a_folder", "a folder, not a CSV file"),
+    ("ulog_as_tlog", "f.tlog: not a tlog")])
+def test_telemetry_bad_input_writes_nothing(flight, tmp_path, capsys, case, message):
     d = flight["dir"]
     log = str(d / "flight.ulg")
     extra = []
-    if case == "cut_before_attitude":
+    if case == "log_is_a_folder":
+        log = str(tmp_path / "dir.ulg")
+        os.mkdir(log)
+    elif case == "out_is_a_folder":
+        os.mkdir(tmp_path / "tel.csv")
+    elif case == "ulog_as_tlog":
+        log = _bad(flight, tmp_path, "f.tlog", (d / "flight.ulg").read_bytes())
+    elif case == "cut_before_attitude":
         log = _bad(flight, tmp_path, "f.ulg", (d / "flight.ulg").read_bytes()[:200])
     elif case == "unknown_format":
         log = _bad(flight, tmp_path, "f.dat", b"x")
@@ -212,7 +223,9 @@ def test_telemetry_bad_input_writes_nothing(flight, tmp_path, capsys, case):
     rc = cli.main(["telemetry", log, "-o", str(tmp_path / "tel.csv"), "--plot"] + extra)
     err = capsys.readouterr().err
     assert rc == 2 and err.startswith("relalt: error:") and err.count("\n") == 1
-    assert not (tmp_path / "tel.csv").exists() and not (tmp_path / "tel.png").exists()
+    assert message in err and "Errno" not in err, err
+    assert (tmp_path / "tel.csv").is_dir() if case == "out_is_a_folder" else not (tmp_path / "tel.csv").exists()
+    assert not (tmp_path / "tel.png").exists()
 
 
 def test_first_trigger_before_the_log(flight):
@@ -228,3 +241,51 @@ def test_first_trigger_before_the_log(flight):
     assert times.untimed == 2 and np.all(np.diff(stamps) > 0)
     assert stamps[0] < stamps[1] < tel.t[0] and stamps[2:] == tel.triggers[:10].tolist()
     assert times.fps == pytest.approx(1 / np.median(np.diff(tel.triggers)))
+
+
+@pytest.fixture(scope="module")
+def gimbal_flight(tmp_path_factory):
+    """A UAV whose gimbal tracks a car (azimuth and elevation varying), logged by ArduPilot with
+    its mount messages (MNT, two mounts, the camera's the first) and the camera's CAM."""
+    cv2 = pytest.importorskip("cv2")
+    d = tmp_path_factory.mktemp("gimbalflight")
+    sc = relalt.sim.scenario("uav", frames=12, seed=3)
+    sc.trajectory.yaw = 1.0
+    s = relalt.sim.Simulator(sc)
+    (d / "frames").mkdir()
+    for fr in s:
+        cv2.imwrite(str(d / "frames" / f"{fr.index:05d}.png"), fr.image)
+        h, w = fr.image.shape[:2]
+    f = lw.flight(s)
+    data, held = lw.dataflash_mounts(f, "D", second="forward", mount_types=(6, 1))
+    (d / "flight.bin").write_bytes(data)
+    with open(d / "camera.yml", "w") as out:
+        K = sc.camera.intrinsics
+        out.write(f"%YAML:1.0\n---\nimage_width: {w}\nimage_height: {h}\n"
+                  "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                  f"   data: [ {K.fx!r}, 0., {K.cx!r}, 0., {K.fy!r}, {K.cy!r}, 0., 0., 1. ]\n"
+                  "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+                  "   data: [ 0., 0., 0., 0., 0. ]\n")
+    px = s.truth(0).pixels
+    return dict(dir=d, sc=sc, sim=s, flight=f, points=",".join(repr(float(x)) for x in px.ravel()))
+
+
+def test_a_run_through_an_ardupilot_log_uses_its_gimbal(gimbal_flight, tmp_path, capsys):
+    """relalt run on the DataFlash log: the camera's attitude from MNT (the first mount), so h
+    is right on every frame; the same run ignoring the gimbal (--gimbal fixed: a nadir camera)
+    is not, which shows the gimbal was used."""
+    fl = gimbal_flight
+    args = dict(frame_times="trigger", latency="0", fps=None, t0=None)
+    rc = cli.main(_argv(fl, tmp_path / "mnt", "flight.bin", **args))
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    assert "gimbal: MNT.Roll/Pitch/YawE" in out.out + out.err
+    tt = fl["sim"].truths()
+    rows = _rows(tmp_path / "mnt")
+    assert np.all(_col(rows, "status") == OK)
+    err = np.abs(_col(rows, "altitude") - tt.altitude) / tt.altitude
+    assert err.max() < 0.02, err
+    rc = cli.main(_argv(fl, tmp_path / "fixed", "flight.bin", gimbal="fixed", **args))
+    capsys.readouterr()
+    assert rc == 0
+    assert np.all(np.abs(_col(_rows(tmp_path / "fixed"), "altitude") - tt.altitude) / tt.altitude > 0.05)

@@ -8,6 +8,7 @@ import hashlib
 import lzma
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -117,6 +118,19 @@ def test_real_px4_log_altitude_from_the_gps_when_no_global_position(real):
     alt = d["alt"][fix] / 1e3
     h = tel.altitude[np.isfinite(tel.altitude)]
     assert h.size and alt.min() - 1e-6 <= h.min() and h.max() <= alt.max() + 1e-6
+
+
+def test_info_rates_and_spans_leave_out_unset_time_stamps(real):
+    """A topic with a sample whose timestamp is 0 (never set: sample_px4_events'
+    rtl_time_estimate) is listed with its count, its rate and span from the others."""
+    from relalt.logs import info
+    lines, _ = info.describe(real["sample_px4_events.ulg"], "ulog")
+    row = [x for x in lines if x.split()[:1] == ["rtl_time_estimate"]][0].split()
+    ts = pyulog.ULog(real["sample_px4_events.ulg"], ["rtl_time_estimate"]).get_dataset("rtl_time_estimate").data["timestamp"]
+    set_ = ts[ts > 0] / 1e6
+    assert (ts == 0).any() and int(row[1]) == len(ts)
+    assert float(row[2]) == pytest.approx((len(set_) - 1) / (set_[-1] - set_[0]), abs=0.05)
+    assert row[3] == f"{set_[0]:.3f}..{set_[-1]:.3f}"
 
 
 def test_real_px4_log_cut_in_half_reads_up_to_the_cut(real, tmp_path):
@@ -323,8 +337,10 @@ def test_a_cut_log_reads_up_to_the_cut(tmp_path, logs_of, ext, where, capfd):
     assert tel.t[-1] == pytest.approx(oracle[-1], abs=1e-9)
     assert len(tel) == len(np.unique(oracle))
     cut = [x for x in tel.notes if x.startswith("cut short")]
-    if where == "inside":
+    if where == "inside":  # the byte and the time, in each format
         assert len(cut) == 1 and f"of {n}" in cut[0], tel.notes
+        t_said = float(re.search(r"\(t = ([0-9.]+) s\)", cut[0]).group(1))  # the last message's time
+        assert abs(t_said - oracle[-1]) < 0.05
     else:
         assert cut == []  # a cut at a boundary cannot be told from a complete log
     capfd.readouterr()
@@ -459,3 +475,187 @@ def test_tlog_of_mavlink_1_packets(tmp_path, moving):
     q = C.quat_from_euler(*(np.array([getattr(m, k) for m in ref["ATTITUDE"]]) for k in ("roll", "pitch", "yaw")))
     assert np.allclose(C.dcm_from_quat(tel.quaternion), C.dcm_from_quat(q), atol=1e-12)
     assert np.allclose(tel.position_ned, [[m.x, m.y, m.z] for m in ref["LOCAL_POSITION_NED"]], rtol=0, atol=1e-12)
+
+
+# ---- ArduPilot's mount log (MNT) ------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def uav():
+    """A UAV heading 57° east of north with a gimbal tracking the car: azimuth and elevation vary."""
+    sc = relalt.sim.scenario("uav", frames=12, seed=3)
+    sc.trajectory.yaw = 1.0
+    return relalt.sim.Simulator(sc)
+
+
+def _cameras(q, az, el):
+    """C_cv of each row (relalt's core builders)."""
+    return np.array([relalt.camera_from_gimbal() @ relalt.gimbal_from_body(a, e) @ relalt.body_from_ned_quaternion(*x)
+                     for x, a, e in zip(q, az, el)])
+
+
+def _mnt_oracle(path, instance, yaw="YawE"):
+    """DFReader's MNT of one mount with an attitude: times [s] and the camera's C_cv from
+    Roll/Pitch (earth frame) and YawE, or YawB turned by DFReader's ATT.Yaw at the same time."""
+    ms = [m for m in _dfreader(path, "MNT") if m["I"] == instance and math.isfinite(m["Roll"])]
+    t = np.array([m["TimeUS"] / 1e6 for m in ms])
+    r, p, y = (np.radians([m[k] for m in ms]) for k in ("Roll", "Pitch", yaw))
+    q = lw.quat_from_euler(r, p, y)
+    if yaw == "YawB":
+        att = {m["TimeUS"]: m["Yaw"] for m in _dfreader(path, "ATT")}
+        heading = np.radians([att[m["TimeUS"]] for m in ms])
+        q = lw.quat_mul(lw.quat_from_euler(0 * heading, 0 * heading, heading), q)
+    return t, np.array([relalt.camera_from_gimbal() @ relalt.body_from_ned_quaternion(*x) for x in q])
+
+
+@pytest.mark.parametrize("layout", ["Des", "D"])
+@pytest.mark.parametrize("second", [None, "forward", "swap"])
+def test_ardupilot_mnt_gives_the_cameras_attitude_as_dfreader_reads_it(tmp_path, uav, layout, second, capfd):
+    """MNT in both of ArduPilot's layouts, one mount or two (I = 0, 1; pymavlink's MNT[0],
+    MNT[1]), the gimbal reporting NaN until it has an attitude: the camera's attitude at every
+    MNT time is DFReader's Roll/Pitch/YawE (or YawB turned by ATT.Yaw), of the mount that carries
+    the camera; rows before the gimbal reports are left out; the choice is said."""
+    f = lw.flight(uav)
+    data, _ = lw.dataflash_mounts(f, layout, second=second, dead_first=4, every=2,
+                                  mount_types=(6,) if second is None else (6, 6))
+    path = _write(tmp_path, "mnt.bin", data)
+    used = 1 if second == "swap" else 0
+    if second is not None:
+        assert {m["I"] for m in _dfreader(path, "MNT")} == {0, 1}
+    for gimbal, yaw in (("auto", "YawE"), ("vehicle", "YawB")):
+        tel = relalt.logs.read(path, gimbal=gimbal)
+        t, want = _mnt_oracle(path, used, yaw)
+        i = np.searchsorted(tel.t, t)
+        assert np.array_equal(tel.t[i], t)  # a row at every MNT time of that mount
+        assert np.max(np.abs(_cameras(tel.quaternion[i], tel.azimuth[i], tel.elevation[i]) - want)) < 1e-9
+        assert tel.t[0] == t[0]  # nothing before the gimbal reports its attitude
+        assert any(n.startswith(f"gimbal: MNT.Roll/Pitch/{yaw} ") for n in tel.notes), tel.notes
+    said = [n for n in tel.notes if n.startswith("MNT:")]
+    if second is None:
+        assert said == []
+    else:
+        assert len(said) == 1 and f"the mount I = {used} (MNT{used + 1}_*) of I = 0, 1" in said[0]
+        assert ("I = 0 reports no attitude" in said[0]) == (second == "swap")
+        # --info lists each mount as a row of its own, as DFReader counts them.
+        from relalt.logs import info
+        lines, _ = info.describe(path, "dataflash")
+        for k in (0, 1):
+            row = [x for x in lines if x.strip().startswith(f"MNT (I = {k})")]
+            assert len(row) == 1 and int(row[0].split()[4]) == sum(m["I"] == k for m in _dfreader(path, "MNT"))
+    # At the MNT times the camera points where the simulator's gimbal pointed (ATT's centidegrees).
+    cam = _cameras(tel.quaternion[i], tel.azimuth[i], tel.elevation[i])
+    k = np.searchsorted(f.t, t)
+    truth = _cameras(f.quaternion[k], f.azimuth[k], f.elevation[k])
+    assert np.max(np.abs(cam - truth)) < 2e-4
+    capfd.readouterr()
+
+
+def test_ardupilot_mnt_of_a_servo_mount_is_said_to_be_a_demand(tmp_path, uav):
+    """MNT1_TYPE 1 (servo; PARM): no feedback, MNT's angles are what the servos were sent."""
+    data, _ = lw.dataflash_mounts(lw.flight(uav), mount_types=(1,))
+    tel = relalt.logs.read(_write(tmp_path, "servo.bin", data))
+    assert any(n.startswith("MNT1_TYPE = 1 (servo): MNT's angles are the demand") for n in tel.notes)
+    data, _ = lw.dataflash_mounts(lw.flight(uav), mount_types=(6,))
+    assert not any("_TYPE" in n for n in relalt.logs.read(_write(tmp_path, "gremsy.bin", data)).notes)
+
+
+def test_ardupilot_mnt_without_any_attitude_is_said(tmp_path, uav):
+    """Every MNT NaN (a mount configured that never answered): the fixed mount, and why."""
+    f = lw.flight(uav)
+    data, _ = lw.dataflash_mounts(f, dead_first=10 ** 6)
+    tel = relalt.logs.read(_write(tmp_path, "dead.bin", data))
+    assert len(tel) == len(f.t_us)
+    assert any(n.startswith("MNT: no mount reports an attitude") for n in tel.notes)
+    assert any(n.startswith("gimbal: none in the log: fixed mount") for n in tel.notes)
+
+
+def test_tlog_two_gimbals_are_not_mixed(tmp_path, uav):
+    """Two mounts on one ArduPilot autopilot: GIMBAL_DEVICE_ATTITUDE_STATUS from the same
+    component with gimbal_device_id 1 and 2, interleaved. The first gimbal is used (as mavutil
+    decodes its messages), the other not mixed in, and the choice said."""
+    f = lw.as_float32(lw.flight(uav, tick_us=1000))
+    w = lw.TlogWriter()
+    m = w.mav
+    qg = lw.quat_mul(lw.quat_from_euler(0 * f.euler[:, 2], 0 * f.euler[:, 2], -f.euler[:, 2]), f.gimbal_quaternion())
+    recv = lambda us: 1_700_000_000_000_000 + int(us) + 20_000
+    for i in range(len(f.t_us)):
+        ms = int(f.t_us[i] // 1000)
+        w.write(recv(f.t_us[i]), m.attitude_encode(ms, *(float(v) for v in f.euler[i]), 0.0, 0.0, 0.0))
+        for dev, q in ((1, qg[i]), (2, [1.0, 0.0, 0.0, 0.0])):  # ArduPilot: YAW_IN_VEHICLE_FRAME, ROLL/PITCH_LOCK
+            w.write(recv(f.t_us[i]), m.gimbal_device_attitude_status_encode(
+                0, 0, ms, 32 | 4 | 8, [float(v) for v in q], float("nan"), float("nan"), float("nan"), 0,
+                float("nan"), float("nan"), dev))
+    path = _write(tmp_path, "two.tlog", w.bytes())
+    tel = relalt.logs.read(path)
+    ref = [x for x in _mavutil(path, ["GIMBAL_DEVICE_ATTITUDE_STATUS"])["GIMBAL_DEVICE_ATTITUDE_STATUS"]
+           if x.gimbal_device_id == 1]
+    att = {x.time_boot_ms: x for x in _mavutil(path, ["ATTITUDE"])["ATTITUDE"]}
+    want = []
+    for x in ref:
+        yaw = att[x.time_boot_ms].yaw
+        q = lw.quat_mul(lw.quat_from_euler(0.0, 0.0, yaw), np.array(x.q, dtype=float))
+        want.append(relalt.camera_from_gimbal() @ relalt.body_from_ned_quaternion(*q))
+    assert len(tel) == len(ref) == len(f.t_us)
+    assert np.max(np.abs(_cameras(tel.quaternion, tel.azimuth, tel.elevation) - np.array(want))) < 1e-6
+    assert any("from 2 gimbals" in n and "1/1 used" in n for n in tel.notes), tel.notes
+
+
+def test_ardupilot_both_ekfs_the_one_att_aekf_names(tmp_path, moving):
+    """EKF2 and EKF3 both running (NKF1 and XKF1 logged, XKF1 5 m off here): ATT.AEKF = 2 says
+    the AHRS flies on EKF2, so NKF1 is the position, as DFReader reads it, and that is said;
+    with AEKF = 3, XKF1."""
+    f = lw.flight(moving)
+    for aekf, want in ((2, "NKF1"), (3, "XKF1")):
+        w = lw.DataFlashWriter()
+        tid, form, cols = lw.ARDUPILOT_VARIANT_FORMATS["NKF1"]
+        w.fmt(tid, "NKF1", form, cols)
+        for i, ts in enumerate(f.t_us):
+            r, p = (lw.centi(math.degrees(x)) for x in f.euler[i, :2])
+            yaw = lw.centi(math.degrees(f.euler[i, 2]) % 360.0) % 36000
+            pn, pe, pd = (float(v) for v in f.position[i])
+            w.write("ATT", int(ts), 0, r, 0, p, 0, yaw, 0, 0, aekf)
+            w.write("XKF1", int(ts), 0, r, p, yaw, 0.0, 0.0, 0.0, 0.0, pn + 5.0, pe, pd, 0, 0, 0, 0)
+            w.write("NKF1", int(ts), 0, r, p, yaw, 0.0, 0.0, 0.0, 0.0, pn, pe, pd, 0, 0, 0, 0)
+        path = _write(tmp_path, f"aekf{aekf}.bin", w.bytes())
+        tel = relalt.logs.read(path)
+        ref = np.array([[m["PN"], m["PE"], m["PD"]] for m in _dfreader(path, want)])
+        assert np.allclose(tel.position_ned, ref, rtol=0, atol=1e-9)
+        assert any(n.startswith(f"position: {want}.") for n in tel.notes)
+        assert any("ATT.AEKF = 2" in n for n in tel.notes) == (aekf == 2)
+
+
+def test_ardupilot_ekf_lane_switch_follows_the_primary_core(tmp_path, moving):
+    """EKF3 with two cores (core 1's position 5 m off) switching lanes halfway: XKF4.PI (the
+    primary core's index, logged by each core) says which core the vehicle used; the position is
+    that core's at each time, as DFReader's XKF1 and XKF4 give it, and the switch is said."""
+    f = lw.flight(moving)
+    n = len(f.t_us)
+    w = lw.DataFlashWriter()
+    w.fmt(0x59, "XKF4", "QBcccccfffHBIHb", "TimeUS,C,SV,SP,SH,SM,SVT,errRP,OFN,OFE,FS,TS,SS,GPS,PI")
+    for i, ts in enumerate(f.t_us):
+        r, p = (lw.centi(math.degrees(x)) for x in f.euler[i, :2])
+        yaw = lw.centi(math.degrees(f.euler[i, 2]) % 360.0) % 36000
+        pn, pe, pd = (float(v) for v in f.position[i])
+        w.write("ATT", int(ts), 0, r, 0, p, 0, yaw, 0, 0, 3)
+        primary = 0 if i < n // 2 else 1
+        for core in (0, 1):
+            w.write("XKF1", int(ts) + core, core, r, p, yaw, 0.0, 0.0, 0.0, 0.0, pn + 5.0 * core, pe, pd, 0, 0, 0, 0)
+            if i % 5 == 0:
+                w.write("XKF4", int(ts) + core, core, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0, 0, 0, 0, primary)
+    path = _write(tmp_path, "lanes.bin", w.bytes())
+    tel = relalt.logs.read(path)
+    status = _dfreader(path, "XKF4")
+    t4 = np.array([m["TimeUS"] for m in status])
+    pi = np.array([m["PI"] for m in status])
+    want = []
+    for m in _dfreader(path, "XKF1"):
+        j = np.searchsorted(t4, m["TimeUS"], side="right") - 1
+        if m["C"] == pi[max(j, 0)]:
+            want.append((m["TimeUS"] / 1e6, m["PN"], m["PE"], m["PD"]))
+    want = np.array(want)
+    got = np.stack([np.interp(want[:, 0], tel.t, tel.position_ned[:, k]) for k in range(3)], 1)
+    inside = (want[:, 0] >= tel.t[0]) & (want[:, 0] <= tel.t[-1])
+    # at the oracle's own sample times (1 µs off the attitude's): its positions, both sides of the switch
+    assert np.allclose(got[inside], want[inside, 1:], rtol=0, atol=0.05)
+    assert tel.position_ned[0, 0] == pytest.approx(f.position[0, 0], abs=1e-4)
+    assert tel.position_ned[-1, 0] == pytest.approx(f.position[-1, 0] + 5.0, abs=1e-4)
+    assert any("primary core by XKF4.PI (C = 0, 1 of 2; 1 lane switch(es))" in x for x in tel.notes), tel.notes
