@@ -2,7 +2,9 @@
 flight, a log without a position topic).
 
 h needs only the attitude, the gimbal and the pixels; the target's absolute position needs the
-camera's. So such a run is made in the camera's frame: the main pass (tracker and filter) gets a
+camera's, and so does the ground elevation here: an elevation is of a place, and without the
+camera's horizontal position the run cannot say of which (the camera's altitude alone would give
+a number, A_c − h, placed nowhere). So such a run is made in the camera's frame: the main pass (tracker and filter) gets a
 zero position for every telemetry row, which gives h, σ_h, the target relative to the camera
 and its velocity relative to the UAV on every frame. A second pass, points only (no images:
 the tracked points of the main pass), gets the rows that have a position and fills the absolute
@@ -18,7 +20,8 @@ import numpy as np
 #: The per-frame columns that need the camera's position (frames.csv).
 ABSOLUTE = ["north", "east", "down", "north_sigma", "east_sigma", "filtered_north", "filtered_east",
             "filtered_down", "raw_v_north", "raw_v_east", "filtered_v_north", "filtered_v_east",
-            "filtered_v_down", "camera_north", "camera_east", "camera_down"]
+            "filtered_v_down", "camera_north", "camera_east", "camera_down", "ground_raw", "ground_elevation",
+            "ground_sigma"]
 #: The target relative to the camera (NED) and its filtered velocity relative to the UAV.
 RELATIVE = ["rel_north", "rel_east", "rel_down", "rel_v_north", "rel_v_east", "rel_v_down"]
 

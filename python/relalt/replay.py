@@ -337,7 +337,7 @@ def _run_into(out: str, args: RunOptions, log: Any, tel: Dict[str, np.ndarray], 
     for note in log.notes:
         print(f"    {note}")
     if relative_frame:
-        print(f"  target position (north, east, down, filtered_*, camera_*): {located} of {int(est.sum())} frames "
+        print(f"  target position and ground elevation (north, east, down, filtered_*, camera_*, ground_*): {located} of {int(est.sum())} frames "
               f"with an estimate; the others are empty: {log.position_note or 'no position at their capture time'}"
               "; h, sigma and the target relative to the camera (rel_*) are on every frame with an estimate")
     if marker is not None:

@@ -131,6 +131,9 @@ def test_no_valid_position_still_gives_h_on_every_frame(flight, valid_run, tmp_p
         rel_ref = _col(valid_run, c) - _col(valid_run, f"camera_{c}")
         assert np.allclose(_col(rows, f"rel_{c}"), rel_ref, rtol=0, atol=1e-6)
         assert np.all(np.isnan(_col(rows, c))) and np.all(np.isnan(_col(rows, f"camera_{c}")))
+    # The ground elevation is of a place: none without the horizontal position (the valid run has it).
+    for c in ("ground_raw", "ground_elevation", "ground_sigma"):
+        assert np.all(np.isnan(_col(rows, c))) and np.isfinite(_col(valid_run, c)).sum() >= 10
     # The velocity relative to the UAV: the target's minus the UAV's (the flight's truth).
     assert np.all(np.isfinite(_col(rows, "rel_v_north")[2:]))
     assert "0 of 12 frames with an estimate" in said and "xy_valid" in said
@@ -146,6 +149,8 @@ def test_position_valid_part_of_the_flight_is_used_where_valid(flight, valid_run
     assert not have[:5].any() and have[7:].all()  # empty before the position is valid, there after
     assert np.allclose(north[have], ref[have], rtol=0, atol=1e-9)  # the same estimate where valid
     assert np.allclose(_col(rows, "camera_north")[have], _col(valid_run, "camera_north")[have], atol=1e-9)
+    ground = _col(rows, "ground_raw")
+    assert np.all(np.isnan(ground[:5])) and np.allclose(ground[have], _col(valid_run, "ground_raw")[have], atol=1e-9)
     assert "position valid in" in capsys.readouterr().out
 
 
