@@ -887,7 +887,9 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
       refined[i] = seeds[i];
       LossCause cause = LossCause::none;
       if (o.refine == Refine::corner) {
-        cause = detail::refine_corner(frame, seeds[i], o, &refined[i]);
+        cv::Point2d cand[2];
+        cause = detail::refine_corner(frame, seeds[i], o, &refined[i], cand);
+        if (cause == LossCause::ambiguous_corner) res.points[i].corner_candidates = {cand[0], cand[1]};
         if (cause != LossCause::none) refuse(i, cause, TrackStatus::no_corner_near_seed);
       } else if (o.refine == Refine::blob) {
         cause = detail::refine_blob(frame, seeds[i], o, &refined[i], &p.blob, &m.blob_scratch);

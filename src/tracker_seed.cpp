@@ -38,7 +38,32 @@ cv::Mat disc_mask(const cv::Size& size, const cv::Point2d& c, double radius) {
   return mask;
 }
 
+/// Bilinear sample of a CV_32F image (inside it).
+double at_bilinear(const cv::Mat& m, double x, double y) {
+  const int ix = std::clamp(static_cast<int>(std::floor(x)), 0, m.cols - 2);
+  const int iy = std::clamp(static_cast<int>(std::floor(y)), 0, m.rows - 2);
+  const double fx = x - ix, fy = y - iy;
+  const float* r0 = m.ptr<float>(iy);
+  const float* r1 = m.ptr<float>(iy + 1);
+  return (1 - fy) * ((1 - fx) * r0[ix] + fx * r0[ix + 1]) + fy * ((1 - fx) * r1[ix] + fx * r1[ix + 1]);
+}
+
 }  // namespace
+
+bool separate_corners(const cv::Mat& grey, const cv::Point2f& a, const cv::Point2f& b, int block_size) {
+  // goodFeaturesToTrack's own measure: the smallest eigenvalue of the gradient matrix.
+  cv::Mat response;
+  cv::cornerMinEigenVal(grey, response, block_size, 3);
+  const double ra = at_bilinear(response, a.x, a.y), rb = at_bilinear(response, b.x, b.y);
+  const double weaker = std::min(ra, rb);
+  const int steps = std::max(2, static_cast<int>(std::ceil(2.0 * cv::norm(b - a))));  // every half pixel
+  double lowest = weaker;
+  for (int k = 1; k < steps; ++k) {
+    const double t = static_cast<double>(k) / steps;
+    lowest = std::min(lowest, at_bilinear(response, a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)));
+  }
+  return lowest < kCornerSaddle * weaker;
+}
 
 bool structure_tensor(const cv::Mat& deriv, const cv::Point2d& p, int window, Tensor* t) {
   const int hw = window / 2;
@@ -86,7 +111,7 @@ cv::Point2d most_trackable(const cv::Mat& deriv, const cv::Point2d& p, double ra
 }
 
 LossCause refine_corner(const cv::Mat& frame, const cv::Point2d& seed, const TrackerOptions& o,
-                        cv::Point2d* out) {
+                        cv::Point2d* out, cv::Point2d* candidates) {
   // The crop: the search disc plus the margins goodFeaturesToTrack and cornerSubPix read.
   const double reach = o.seed_radius + 2.0;
   const int margin = o.corner_block_size / 2 + 2 * o.subpix_half_window + 2;
@@ -106,8 +131,24 @@ LossCause refine_corner(const cv::Mat& frame, const cv::Point2d& seed, const Tra
   std::vector<cv::Point2f> near;
   cv::goodFeaturesToTrack(grey, near, 2, o.corner_ambiguity, 2.0, disc_mask(grey.size(), sc, reach),
                           o.corner_block_size, false);
-  // (Maxima under 3 px apart are one corner's response: a checker's saddle gives two.)
-  if (near.size() > 1 && cv::norm(near[1] - near[0]) >= 3.0) return LossCause::ambiguous_corner;
+  // Two maxima are two corners when they are 3 px apart at least (a checker's saddle gives two
+  // closer ones) and the response dips between them (see separate_corners): a single corner's
+  // response lobe, stretched by motion blur, has two maxima on one ridge.
+  if (near.size() > 1 && cv::norm(near[1] - near[0]) >= 3.0 &&
+      separate_corners(grey, near[0], near[1], o.corner_block_size)) {
+    if (candidates) {
+      // Each to sub-pixel in a window that does not reach the other.
+      const int half = std::clamp(static_cast<int>(std::floor(cv::norm(near[1] - near[0]) / 2.0)) + 1, 2,
+                                  o.subpix_half_window);
+      if (grey.cols >= 2 * half + 5 && grey.rows >= 2 * half + 5)
+        cv::cornerSubPix(grey, near, cv::Size(half, half), cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 0.001));
+      for (int k = 0; k < 2; ++k)
+        candidates[k] = cv::Point2d(static_cast<double>(near[static_cast<size_t>(k)].x) + r.x,
+                                    static_cast<double>(near[static_cast<size_t>(k)].y) + r.y);
+    }
+    return LossCause::ambiguous_corner;
+  }
   // cornerSubPix needs a crop of at least 2·subpix_half_window + 5 pixels a side (it throws
   // otherwise); a crop cut that short by a small frame keeps the integer corner.
   const int subpix_min = 2 * o.subpix_half_window + 5;

@@ -29,11 +29,24 @@ bool structure_tensor(const cv::Mat& deriv, const cv::Point2d& p, int window, Te
 cv::Point2d most_trackable(const cv::Mat& deriv, const cv::Point2d& p, double radius, int window,
                            double min_eigen, double min_isotropy);
 
+/// Two maxima of the Shi–Tomasi response are separate corners (not one corner's lobe) when the
+/// response along the segment between them dips below this fraction of the weaker one. Measured
+/// on renders of dark squares on a photograph (bench/corner_refusal.py): one L-corner smeared by a
+/// 9–11 px motion blur, whose lobe has two maxima 3–6 px apart, dips to 0.49–1 of them; the two
+/// corners at a bar's end, 6–10 px apart (sharp, or blurred by σ ≤ 1 px), to 0–0.46.
+constexpr double kCornerSaddle = 0.5;
+
+/// Whether maxima a and b (crop pixels) of grey's Shi–Tomasi response (blockSize block_size) are
+/// two corners: the response along the segment ab falls below kCornerSaddle × the weaker of them.
+bool separate_corners(const cv::Mat& grey, const cv::Point2f& a, const cv::Point2f& b, int block_size);
+
 /// refine = corner: the strongest Shi–Tomasi corner within seed_radius of `seed` (full-frame
 /// pixels of `frame`), sub-pixel, if no other corner of corner_ambiguity × its strength lies in
-/// the search disc (seed_radius + 2 px). none, or no_corner / ambiguous_corner.
+/// the search disc (seed_radius + 2 px), 3 px away at least and separated from it by a dip of
+/// the response (separate_corners). none, or no_corner / ambiguous_corner; for ambiguous_corner,
+/// `candidates` (if given, 2 points) receives both corners, sub-pixel, the strongest first.
 LossCause refine_corner(const cv::Mat& frame, const cv::Point2d& seed, const TrackerOptions& o,
-                        cv::Point2d* out);
+                        cv::Point2d* out, cv::Point2d* candidates = nullptr);
 
 /// A blob's size and polarity, fixed at init().
 struct Blob {

@@ -17,7 +17,11 @@
 //   corner  the paper's Shi–Tomasi refinement (cv::goodFeaturesToTrack in a disc of seed_radius,
 //           default 2 px, then cv::cornerSubPix), only when the corner is unambiguous: no second
 //           corner of at least corner_ambiguity × its strength in the search disc (seed_radius
-//           + 2 px: a Shi–Tomasi maximum lies up to ~1.5 px inside its corner).
+//           + 2 px: a Shi–Tomasi maximum lies up to ~1.5 px inside its corner). A second maximum
+//           is a second corner only 3 px away at least and with the response dipping below half
+//           the weaker maximum between them: motion blur stretches one corner's response into a
+//           ridge with two maxima, which is one corner. A refusal gives both corners
+//           (TrackedPoint::corner_candidates).
 //   blob    the intensity-weighted centre of the bright or dark blob under the seed (a dot, a
 //           light, a circular marker) of radius ≤ blob_max_radius; tracked as a blob centre: each
 //           frame the tracked position is re-centred on the blob's weighted centre (background
@@ -226,6 +230,11 @@ struct TrackedPoint {
   /// for the user to consider; NaN otherwise. Never used by the tracker itself.
   cv::Point2d suggestion{std::numeric_limits<double>::quiet_NaN(),
                          std::numeric_limits<double>::quiet_NaN()};
+  /// init() refused this seed as ambiguous_corner: the two corners it could mean (full-frame
+  /// pixels, sub-pixel, the strongest first), for the user to pass one of them; NaN otherwise.
+  std::array<cv::Point2d, 2> corner_candidates{
+      cv::Point2d{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()},
+      cv::Point2d{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()}};
 };
 
 struct TrackResult {

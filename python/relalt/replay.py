@@ -126,9 +126,9 @@ def _number(value: Optional[float], option: str, positive: bool = False) -> floa
 
 
 def _tracker_message(e: Exception) -> str:
-    """The tracker's refusal for the CLI: points numbered from 1 as --points gives them, no
-    Python-API hint."""
-    msg = str(e).replace(" (TrackerError.result has the details)", "")
+    """The tracker's refusal for the CLI: points numbered from 1 as --points gives them, options
+    by their command-line names, no Python-API hint."""
+    msg = str(e).replace(" (TrackerError.result has the details)", "").replace("refine='none'", "--refine none")
     return re.sub(r"\bpoint (\d+) \(u=", lambda m: f"point {int(m.group(1)) + 1} (u=", msg)
 
 

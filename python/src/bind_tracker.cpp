@@ -176,9 +176,13 @@ std::string refusal(const TrackResult& r, int i, const cv::Point2d& seed, const 
       break;
     case LossCause::no_corner:
       return m + ": refine='corner' found no corner within seed_radius=" + num(o.seed_radius) + " px";
-    case LossCause::ambiguous_corner:
-      return m + ": refine='corner' found two corners of similar strength near it and will not choose "
-                 "(refine='none' tracks the point as given)";
+    case LossCause::ambiguous_corner: {
+      const auto& c = p.corner_candidates;
+      return m + ": refine='corner' found two corners of similar strength near it, at (u=" + num(c[0].x) +
+             ", v=" + num(c[0].y) + ") and (u=" + num(c[1].x) + ", v=" + num(c[1].y) +
+             "), and will not choose: give the one you mean as the point, with refine='none' (which tracks "
+             "the point as given)";
+    }
     case LossCause::no_blob:
       return m + ": refine='blob' found no closed bright or dark blob under it (contrast >= " +
              num(o.blob_min_contrast) + ", radius <= " + num(o.blob_max_radius) + " px)";
@@ -305,6 +309,18 @@ void bind_tracker(py::module_& m) {
       .def_property_readonly("suggestions", [](const TrackResult& r) {
         return per_point_xy(r, [](const TrackedPoint& p) { return p.suggestion; });
       }, "(2, 2) float64: for a seed init() refused as untrackable, the most trackable spot nearby; NaN otherwise")
+      .def_property_readonly("corner_candidates", [](const TrackResult& r) {
+        py::array_t<double> a({py::ssize_t(2), py::ssize_t(2), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<3>();
+        for (int i = 0; i < 2; ++i)
+          for (int k = 0; k < 2; ++k) {
+            const cv::Point2d& q = r.points[static_cast<std::size_t>(i)].corner_candidates[static_cast<std::size_t>(k)];
+            v(i, k, 0) = q.x;
+            v(i, k, 1) = q.y;
+          }
+        return a;
+      }, "(2, 2, 2) float64 px: for a seed init() refused as ambiguous_corner, the two corners it could mean "
+         "(point, candidate, u/v; the strongest first); NaN otherwise")
       .def_property_readonly("frames_lost", [](const TrackResult& r) {
         return py::make_tuple(r.points[0].frames_lost, r.points[1].frames_lost);
       }, "(int, int): consecutive frames lost")

@@ -358,6 +358,127 @@ TEST(TrackerSeed, CornerRefinementIsBoundedAndUnambiguous) {
   EXPECT_EQ(r.status, TrackStatus::no_corner_near_seed);
   EXPECT_EQ(r.points[1].cause, LossCause::ambiguous_corner);
   EXPECT_EQ(r.points[1].position, small);
+  // Both corners of the bar's end are given, one each (the bar fills pixels x 250..289,
+  // y 200..205: its corners are at (249.5, 199.5) and (249.5, 205.5)).
+  const auto& cc = r.points[1].corner_candidates;
+  const cv::Point2d top(249.5, 199.5), bottom(249.5, 205.5);
+  EXPECT_LE(std::min(cv::norm(cc[0] - top), cv::norm(cc[1] - top)), 0.5);
+  EXPECT_LE(std::min(cv::norm(cc[0] - bottom), cv::norm(cc[1] - bottom)), 0.5);
+  EXPECT_TRUE(std::isnan(r.points[0].corner_candidates[0].x));  // accepted: no candidates
+}
+
+namespace {
+
+/// A frame of a real photograph with a white sheet and, on it, a dark square (side `side`,
+/// rotated by `angle`, centre c) painted with exact coverage: its corners are known exactly.
+/// `blur`: the length of a motion blur along a random direction (0: none); then noise σ 3 and
+/// JPEG 80.
+cv::Mat square_on_photo(const cv::Mat& photo, const cv::Point2d& c, double side, double angle, double blur,
+                        cv::RNG& rng, std::array<cv::Point2d, 4>* corners,
+                        const std::function<void(cv::Mat&)>& more = nullptr) {
+  cv::Mat img = photo.clone();
+  const cv::Rect sheet(static_cast<int>(c.x) - 40, static_cast<int>(c.y) - 40, 80, 80);
+  paint(img, sheet, 180, [](double, double) { return true; });
+  const cv::Point2d u(std::cos(angle), std::sin(angle)), v(-u.y, u.x);
+  const cv::Rect box(static_cast<int>(c.x - side) - 2, static_cast<int>(c.y - side) - 2,
+                     static_cast<int>(2 * side) + 5, static_cast<int>(2 * side) + 5);
+  paint(img, box, 35, [&](double x, double y) {
+    const cv::Point2d q = cv::Point2d(x, y) - c;
+    return std::abs(q.dot(u)) <= side / 2 && std::abs(q.dot(v)) <= side / 2;
+  });
+  for (int k = 0; k < 4; ++k)
+    (*corners)[static_cast<std::size_t>(k)] = c + u * ((k == 0 || k == 3 ? -0.5 : 0.5) * side) +
+                                               v * ((k < 2 ? -0.5 : 0.5) * side);
+  if (more) more(img);
+  cv::Mat f;
+  img.convertTo(f, CV_32F);
+  if (blur > 0) {
+    const int n = static_cast<int>(std::ceil(blur)) | 1;
+    cv::Mat kernel = cv::Mat::zeros(n, n, CV_32F);
+    const double a = rng.uniform(0.0, M_PI);
+    for (int i = 0; i < 4 * n; ++i) {  // a centred segment: the mid-exposure corner stays put
+      const double t = -blur / 2 + blur * i / (4 * n - 1.0);
+      kernel.at<float>(static_cast<int>(std::lround(n / 2 + t * std::sin(a))),
+                       static_cast<int>(std::lround(n / 2 + t * std::cos(a)))) += 1.f;
+    }
+    kernel /= cv::sum(kernel)[0];
+    cv::filter2D(f, f, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  }
+  cv::Mat noise(f.size(), f.type());
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 3.0);
+  f += noise;
+  f.convertTo(img, CV_8U);
+  std::vector<uchar> buf;
+  cv::imencode(".jpg", img, buf, {cv::IMWRITE_JPEG_QUALITY, 80});
+  return cv::imdecode(buf, cv::IMREAD_UNCHANGED);
+}
+
+}  // namespace
+
+// refine = corner, seed_radius 6, clicks 2 px off in a random direction. A single L-corner (a
+// dark square's, on a white sheet on a real photograph) is refined, never refused, also when an
+// 11 px motion blur stretches its Shi–Tomasi response into a ridge with two maxima (before the
+// dip test, 37 of these 48 starts were refused as ambiguous; now 1 at most, a lobe that does
+// split); with no blur its refined corner is within 0.5 px of the truth. A genuine pair of corners within the radius (the end of a bar
+// 8 px wide, clicked at its middle) is refused, with both corners as candidates.
+TEST(TrackerSeed, OneBlurredCornerIsAcceptedTwoCornersAreRefusedWithBoth) {
+  cv::Mat photo = grey(load("aero1.jpg"));
+  ASSERT_FALSE(photo.empty());
+  cv::RNG rng(2024);
+  TrackerOptions o;
+  o.refine = Refine::corner;
+  o.seed_radius = 6.0;
+  Tracker t(o);
+  auto off = [&](const cv::Point2d& p) {
+    const double a = rng.uniform(0.0, 2 * M_PI);
+    return p + 2.0 * cv::Point2d(std::cos(a), std::sin(a));
+  };
+  for (const double blur : {0.0, 11.0}) {
+    int refused = 0, starts = 0;
+    double worst = 0;
+    for (int j = 0; j < 24; ++j) {
+      const cv::Point2d c(rng.uniform(80.0, photo.cols - 80.0), rng.uniform(80.0, photo.rows - 80.0));
+      std::array<cv::Point2d, 4> q;
+      const cv::Mat img = square_on_photo(photo, c, rng.uniform(18.0, 30.0), rng.uniform(0.0, M_PI / 2), blur, rng, &q);
+      for (int k = 0; k < 2; ++k) {
+        const TrackResult r = t.init(img, off(q[static_cast<std::size_t>(k)]), off(q[static_cast<std::size_t>(k + 2)]));
+        ++starts;
+        if (r.status != TrackStatus::ok) {
+          ++refused;
+          continue;
+        }
+        for (int i = 0; i < 2; ++i)
+          worst = std::max(worst, cv::norm(r.points[static_cast<std::size_t>(i)].position -
+                                           q[static_cast<std::size_t>(k + 2 * i)]));
+      }
+    }
+    EXPECT_LE(refused, blur > 0 ? 1 : 0) << "motion blur " << blur << " px: " << refused << " of " << starts
+                                          << " starts refused";
+    if (blur == 0.0) {
+      EXPECT_LE(worst, 0.5);
+    }
+  }
+  // Two corners: the end of an 8 px bar on the sheet, clicked within 1 px of its middle.
+  int refused = 0, both = 0;
+  for (int j = 0; j < 16; ++j) {
+    const cv::Point2d c(rng.uniform(80.0, photo.cols - 80.0), rng.uniform(80.0, photo.rows - 80.0));
+    const double angle = rng.uniform(0.0, 2 * M_PI);
+    const cv::Point2d d(std::cos(angle), std::sin(angle)), n(-d.y, d.x);
+    const cv::Point2d end = c - 20.0 * d;  // the bar crosses the square (point 1 is the square's corner)
+    std::array<cv::Point2d, 4> q;
+    const cv::Mat img = square_on_photo(photo, c, 16.0, 0.0, 0.0, rng, &q,
+                                        [&](cv::Mat& m) { paint_bar(m, end, end - 15.0 * d, 8.0, 35); });
+    const cv::Point2d c1 = end + 4.0 * n, c2 = end - 4.0 * n;  // the bar end's corners
+    const TrackResult r = t.init(img, off(q[0]), end + cv::Point2d(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)));
+    if (r.points[1].cause != LossCause::ambiguous_corner) continue;
+    ++refused;
+    const auto& cc = r.points[1].corner_candidates;
+    const double e = std::min(std::max(cv::norm(cc[0] - c1), cv::norm(cc[1] - c2)),
+                              std::max(cv::norm(cc[0] - c2), cv::norm(cc[1] - c1)));
+    both += e <= 1.0;
+  }
+  EXPECT_EQ(refused, 16);
+  EXPECT_EQ(both, 16);
 }
 
 // --- refine = blob --------------------------------------------------------------------------------

@@ -7,6 +7,8 @@ as typed — and nothing written when a run fails before its first frame."""
 import csv
 import os
 
+import re
+
 import numpy as np
 import pytest
 
@@ -265,6 +267,27 @@ def test_points_numbered_from_1_without_python_hints(flight, tmp_path, capsys):
     assert rc == 2 and err.count("\n") == 1
     assert "point 1 (u=100" in err and "point 2 (u=300" in err
     assert "point 0" not in err and "TrackerError" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_two_corners_named_with_their_pixels_point_numbered_from_1(flight, tmp_path, capsys):
+    """--refine corner at the end of a 6 px bar (two corners within reach): the refusal names
+    point 2 and both corners' pixels, and says the option by its command-line name."""
+    d = tmp_path / "bar"
+    d.mkdir()
+    img = np.full((480, 640), 30, np.uint8)
+    img[80:170, 100:220] = 220
+    img[200:206, 250:290] = 220
+    img = cv2.GaussianBlur(img, (5, 5), 1.0)
+    for k in range(3):
+        cv2.imwrite(str(d / f"{k:05d}.png"), img)
+    rc = cli.main(_argv(flight, tmp_path / "out", video=str(d), points="100.5,78.6,249.5,202.5") + ["--refine", "corner"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1
+    assert "point 2 (u=249.5, v=202.5): refine='corner' found two corners" in err
+    pix = [float(x) for x in re.findall(r"at \(u=([\d.]+), v=([\d.]+)\) and \(u=([\d.]+), v=([\d.]+)\)", err)[0]]
+    assert sorted(round(v) for v in pix[1::2]) == [200, 205] and all(abs(u - 249.5) <= 0.5 for u in pix[0::2])
+    assert "--refine none" in err and "refine='none'" not in err and "point 0" not in err
     assert not (tmp_path / "out").exists()
 
 

@@ -201,6 +201,32 @@ def test_corner_refinement_is_explicit_and_reported(refine):
         relalt.Tracker(refine="corner").init(img, [[104.0, 84.0], [219.5, 169.5]])
 
 
+def bar_end_image() -> np.ndarray:
+    """A bright rectangle (its corner (99.5, 79.5)) and the end of a 6 px bar: two corners,
+    (249.5, 199.5) and (249.5, 205.5), within reach of a click at the end's middle."""
+    img = np.full((240, 320), 30, np.uint8)
+    img[80:170, 100:220] = 220
+    img[200:206, 250:290] = 220
+    return cv2.GaussianBlur(img, (5, 5), 1.0)
+
+
+def test_two_corners_are_refused_with_both_in_the_message():
+    with pytest.raises(relalt.TrackerError) as e:
+        relalt.Tracker(refine="corner").init(bar_end_image(), [[100.5, 78.6], [249.5, 202.5]])
+    r = e.value.result
+    assert r.causes[1] == relalt.LossCause.ambiguous_corner
+    c = r.corner_candidates[1]
+    truth = np.array([[249.5, 199.5], [249.5, 205.5]])
+    assert np.abs(np.sort(c[:, 1]) - truth[:, 1]).max() <= 0.5 and np.abs(c[:, 0] - 249.5).max() <= 0.5
+    assert np.all(np.isnan(r.corner_candidates[0]))
+    msg = str(e.value)
+    for u, v in c:  # both candidates, as %g prints them
+        assert f"(u={u:g}, v={v:g})" in msg
+    assert msg.startswith("init: point 1 (u=249.5, v=202.5): refine='corner' found two corners")
+    # A candidate passed as the point, as the message says: tracked.
+    assert relalt.Tracker().init(bar_end_image(), [[100.5, 78.6], c[0]]).status == relalt.TrackStatus.ok
+
+
 def test_blob_refinement_finds_the_dot_centre():
     img = np.full((200, 300), 60, np.uint8)
     yy, xx = np.mgrid[0:200, 0:300]
