@@ -13,8 +13,8 @@ Sequences (references independent of relalt's tracker):
 
   .venv/bin/python bench/pixel_sigma_coverage.py [--frames 120] [--only render|cube]
 
---fit prints the factor on TrackerOptions.covariance_scale that would give 95 % on the fit
-renders (the one global factor; the others are the validation).
+--fit prints the TrackerOptions.pixel_sigma_scale that would give 95 % on the fit renders (the one
+global factor; the other renders and the cube are the validation).
 """
 
 from __future__ import annotations
@@ -45,7 +45,12 @@ def run_csv(video: str, telemetry: str, yml: str, length: float, clicks: np.ndar
     rd.relalt_run(video, telemetry, yml, length, clicks, fps, out, extra)
     with open(os.path.join(out, "frames.csv"), newline="") as f:
         rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) if r[k] else math.nan for r in rows]) for k in rows[0]}
+    def num(x: str) -> float:
+        try:
+            return float(x) if x else math.nan
+        except ValueError:  # status_name
+            return math.nan
+    return {k: np.array([num(r[k]) for r in rows]) for k in rows[0]}
 
 
 def coverage(h: np.ndarray, s: np.ndarray, ref: np.ndarray) -> Tuple[float, int, np.ndarray]:
@@ -114,7 +119,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--frames", type=int, default=120, help="frames per render (default: %(default)s)")
     p.add_argument("--only", choices=("render", "cube"), default=None)
-    p.add_argument("--fit", action="store_true", help="print the covariance_scale that gives 95 %% on renders 1-3")
+    p.add_argument("--fit", action="store_true", help="print the pixel_sigma_scale that gives 95 %% on renders 1-3")
     p.add_argument("--out", default=None, help="working folder (default: a temporary one)")
     a = p.parse_args()
     work = a.out or tempfile.mkdtemp(prefix="relalt-sigma-")
@@ -133,8 +138,9 @@ def main() -> None:
     if a.fit:
         z = np.concatenate([r["z"] for r in rows if r["name"] in ("render1", "render2", "render3")])
         if z.size:
-            print(f"fit on renders 1-3: multiply covariance_scale by {np.quantile(z, 0.95) / 2.0:.3f} for 95 % "
-                  f"({z.size} frames)")
+            now = relalt.TrackerOptions().pixel_sigma_scale
+            print(f"fit on renders 1-3 ({z.size} frames): pixel_sigma_scale {now:g} -> "
+                  f"{now * np.quantile(z, 0.95) / 2.0:.3f} for 95 %")
 
 
 if __name__ == "__main__":

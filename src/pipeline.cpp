@@ -173,6 +173,16 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
     } else {
     const Vec2 uv1(r.points[0].position.x, r.points[0].position.y);
     const Vec2 uv2(r.points[1].position.x, r.points[1].position.y);
+    for (int i = 0; i < 2; ++i) {
+      const cv::Matx22d& c = r.points[static_cast<std::size_t>(i)].position_cov;
+      Mat2& P = i ? noise.pixel2_cov : noise.pixel1_cov;
+      // A point's own covariance when asked for and usable (finite, positive definite).
+      if (opt_.noise.pixel_from_tracker && std::isfinite(c(0, 0)) && std::isfinite(c(0, 1)) &&
+          std::isfinite(c(1, 0)) && std::isfinite(c(1, 1)) && c(0, 0) > 0.0 && c(1, 1) > 0.0 &&
+          c(0, 0) * c(1, 1) - c(0, 1) * c(1, 0) > 0.0)
+        P << c(0, 0), 0.5 * (c(0, 1) + c(1, 0)), 0.5 * (c(0, 1) + c(1, 0)), c(1, 1);
+      r.pixel_cov[static_cast<std::size_t>(i)] = P;
+    }
     const EstimateWithCovariance e = estimate_with_uncertainty(uv1, uv2, K_, r.C_cv, length_, noise, r.camera_ned,
                                                                opt_.plane_normal, opt_.estimate);
     r.estimate_status = e.status;
@@ -315,6 +325,12 @@ PipelineResult Pipeline::process(double t, const cv::Mat& frame) noexcept {
 }
 
 PipelineResult Pipeline::process_points(double t, const Vec2& uv1, const Vec2& uv2) noexcept {
+  return process_points(t, uv1, uv2, Mat2::Constant(std::numeric_limits<double>::quiet_NaN()),
+                        Mat2::Constant(std::numeric_limits<double>::quiet_NaN()));
+}
+
+PipelineResult Pipeline::process_points(double t, const Vec2& uv1, const Vec2& uv2, const Mat2& cov1,
+                                        const Mat2& cov2) noexcept {
   if (has_shape()) {
     const Vec2 uv[2] = {uv1, uv2};
     return process_points(t, uv, 2);
@@ -331,6 +347,8 @@ PipelineResult Pipeline::process_points(double t, const Vec2& uv1, const Vec2& u
     p.state = PointState::tracking;
     p.cause = LossCause::none;
     p.position = cv::Point2d(uv.x(), uv.y());
+    const Mat2& c = i ? cov2 : cov1;
+    p.position_cov = cv::Matx22d(c(0, 0), c(0, 1), c(1, 0), c(1, 1));
   }
   estimate_stage(r, true);
   return r;

@@ -191,6 +191,7 @@ struct Key {
   cv::Matx66d Hinv;
   cv::Matx22d M = cv::Matx22d::eye();  // deformation key → current frame
   Look look;              // of the frame it was cut from
+  cv::Matx22d cov = cv::Matx22d::zeros();  // px², of the point's position in the key (unscaled)
 };
 
 struct PointTrack {
@@ -307,6 +308,7 @@ struct Tracker::Impl {
   bool make_key(PointTrack& p, const Roi& roi, const cv::Point2d& a) {
     Key& key = p.key;
     key.valid = false;
+    key.cov = cv::Matx22d::zeros();  // the caller sets what a key cut from a later frame carries
     const int hw = opt.window / 2, n = opt.window * opt.window;
     const cv::Mat& I0 = roi.pyramid[0];
     const cv::Mat& D0 = roi.pyramid[1];
@@ -469,6 +471,72 @@ struct Tracker::Impl {
     return true;
   }
 
+  /// Covariance (px², unscaled) of point p at full-frame x in roi from this frame's evidence
+  /// (header comment, step 9): s²·H⁻¹ of the key window at x with the key's deformation, mapped
+  /// to the frame, + (fb/2)² per axis, + the key's own covariance. NaN without a key or when the
+  /// window does not fit.
+  cv::Matx22d evidence_cov(const PointTrack& p, const Roi& roi, const cv::Point2d& x, double fb) {
+    const cv::Matx22d none = cv::Matx22d::all(kNaN);
+    const Key& key = p.key;
+    if (!key.valid) return none;
+    const int hw = opt.window / 2, n = opt.window * opt.window;
+    const cv::Mat& I1 = roi.pyramid[0];
+    const cv::Matx22d& M = key.M;
+    const double cx = x.x - roi.origin.x, cy = x.y - roi.origin.y;
+    for (int sy = -1; sy <= 1; sy += 2)
+      for (int sx = -1; sx <= 1; sx += 2) {
+        const double px = cx + hw * (sx * M(0, 0) + sy * M(0, 1)), py = cy + hw * (sx * M(1, 0) + sy * M(1, 1));
+        if (!(px >= 0 && py >= 0 && px < I1.cols - 1 && py < I1.rows - 1)) return none;
+      }
+    const double fx0 = -roi.origin.x, fy0 = -roi.origin.y;
+    const double fx1 = frame_size.width - 1.0 - roi.origin.x, fy1 = frame_size.height - 1.0 - roi.origin.y;
+    float* V = sample.data();
+    const float* T = key.T.data();
+    double sv = 0, svv = 0, st = 0, stt = 0, svt = 0;
+    int used = 0;
+    for (int yy = -hw, k = 0; yy <= hw; ++yy)
+      for (int xx = -hw; xx <= hw; ++xx, ++k) {
+        const double px = cx + xx * M(0, 0) + yy * M(0, 1), py = cy + xx * M(1, 0) + yy * M(1, 1);
+        if (!(px >= fx0 && py >= fy0 && px <= fx1 && py <= fy1)) {
+          V[k] = std::numeric_limits<float>::quiet_NaN();
+          continue;
+        }
+        const int ix = static_cast<int>(px), iy = static_cast<int>(py);
+        const double ex = px - ix, ey = py - iy;
+        const uchar* q0 = I1.ptr<uchar>(iy) + ix;
+        const uchar* q1 = q0 + I1.step;
+        const double top = q0[0] + ex * (q0[1] - q0[0]), bottom = q1[0] + ex * (q1[1] - q1[0]);
+        const double v = top + ey * (bottom - top), t = T[k];
+        V[k] = static_cast<float>(v);
+        sv += v, svv += v * v, st += t, stt += t * t, svt += v * t;
+        ++used;
+      }
+    if (used <= 6 || 3 * used < n) return none;
+    // Residual of the key against the window matched in mean and standard deviation (as the
+    // alignment matches them), over the samples inside the frame.
+    const double mv = sv / used, mt = st / used;
+    const double dv = std::sqrt(std::max(0.0, svv / used - mv * mv)), dt = std::sqrt(std::max(0.0, stt / used - mt * mt));
+    if (!(dv > 0.5 && dt > 0.5)) return none;
+    const double gain = dt / dv;
+    double ssr = 0;
+    for (int k = 0; k < n; ++k) {
+      if (std::isnan(V[k])) continue;
+      const double e = gain * (V[k] - mv) + mt - T[k];
+      ssr += e * e;
+    }
+    const double s2 = ssr / (used - 6);
+    // The key's Hessian holds for the whole window; a partly masked one has fewer samples.
+    const double f = s2 * static_cast<double>(n) / used;
+    const cv::Matx22d Ct(f * key.Hinv(4, 4), f * key.Hinv(4, 5), f * key.Hinv(5, 4), f * key.Hinv(5, 5));
+    cv::Matx22d C = M * Ct * M.t() + key.cov;
+    if (std::isfinite(fb)) C(0, 0) += 0.25 * fb * fb, C(1, 1) += 0.25 * fb * fb;
+    C(0, 1) = C(1, 0) = 0.5 * (C(0, 1) + C(1, 0));
+    return C;
+  }
+
+  /// The covariance as reported: scaled by pixel_sigma_scale².
+  cv::Matx22d reported(const cv::Matx22d& C) const { return C * (opt.pixel_sigma_scale * opt.pixel_sigma_scale); }
+
   /// Deformation of the key window so far (largest entry of M − I).
   static double deformation(const Key& key) {
     return std::max({std::abs(key.M(0, 0) - 1), std::abs(key.M(0, 1)), std::abs(key.M(1, 0)),
@@ -603,6 +671,8 @@ struct Tracker::Impl {
     const double q = quality(p, cur, x);
     p.out.quality = q;
     if (q < opt.min_quality) return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
+    const cv::Matx22d cov = evidence_cov(p, cur, x, fb);
+    p.out.position_cov = reported(cov);
     p.vel = x - p.pos;
     p.pos = x;
     p.measured = x;
@@ -628,7 +698,9 @@ struct Tracker::Impl {
                               (confident && ((!aligned && !settled && !blurrier) ||
                                              p.align_failures >= kRekeyAfterFailures)) ||
                               !p.key.valid)) {
-      make_key(p, cur, x);
+      // The new key's position carries this frame's error (none known: the old key's).
+      const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
+      if (make_key(p, cur, x)) p.key.cov = carried;
       p.align_failures = 0;
     }
   }
@@ -665,12 +737,18 @@ struct Tracker::Impl {
     if (!build(frame, x, cur)) return;
     // Refine the NCC match by aligning the key window (the point's appearance when it was last
     // tracked well, with its deformation then); keep that key when it converges.
+    cv::Matx22d cov = cv::Matx22d::all(kNaN);
     if (opt.affine_refine) {
       cv::Point2d y;
-      if (align_key(p, cur, x, &y) && inside(y, frame_size))
+      if (align_key(p, cur, x, &y) && inside(y, frame_size)) {
         x = y;
-      else
-        make_key(p, cur, x);
+        cov = evidence_cov(p, cur, x, kNaN);
+      } else {
+        // Re-keyed at the match: its error is the old key's evidence there.
+        cov = evidence_cov(p, cur, x, kNaN);
+        const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
+        if (make_key(p, cur, x)) p.key.cov = carried;
+      }
     }
     recentre_blob(p, cur, &x);
     const double eig = self_eigen(cur, x);
@@ -688,6 +766,7 @@ struct Tracker::Impl {
     p.out.quality = peak;
     p.out.min_eigen = eig;
     p.out.fb_error = kNaN;
+    p.out.position_cov = reported(cov);
     // Velocity: the mean motion since the last measurement (the one that led here was wrong or
     // unknown).
     p.vel = (x - p.measured) * (1.0 / static_cast<double>(std::max(1L, frame_no - p.measured_frame)));
@@ -814,6 +893,8 @@ const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
     return "reacquire_threshold must be in (0, 1]";
   if (!(fin(o.coast_damping) && o.coast_damping >= 0.0 && o.coast_damping <= 1.0))
     return "coast_damping must be in [0, 1]";
+  if (!(fin(o.pixel_sigma_scale) && o.pixel_sigma_scale > 0.0 && o.pixel_sigma_scale <= 100.0))
+    return "pixel_sigma_scale must be in (0, 100]";
   // The template must fit in the ROI margin left around the LK search.
   if (o.template_size / 2 + 1 > (o.window / 2 + 2) * (1 << o.max_level))
     return "template_size must be <= (window/2 + 2)·2^max_level·2 − 3";

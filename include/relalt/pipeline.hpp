@@ -15,8 +15,9 @@
 //   3. camera centre p_c = p + C_vb·lever_body + C_vg·lever_gimbal (frames.hpp camera_position;
 //      zero lever arms when the telemetry position is already the camera's).
 //   4. estimate_with_uncertainty() (uncertainty.hpp) with the NoiseModel built from
-//      options.noise: h, σ_h, both target points, centroid and its covariance — only when both
-//      points are measured (tracking or reacquired) in this frame.
+//      options.noise (the pixels' covariance: noise.pixel, or with noise.pixel_from_tracker each
+//      point's TrackedPoint::position_cov): h, σ_h, both target points, centroid and its
+//      covariance — only when both points are measured (tracking or reacquired) in this frame.
 //   5. TargetFilter::update(t_c, estimate) (filter.hpp): filtered position and velocity; with the
 //      absolute altitude known, update_ground(): the ground elevation under the target A_c − h,
 //      raw and filtered. Without a measurement the filter is only predicted to t_c.
@@ -81,6 +82,11 @@ struct PipelineNoise {
   double position = 0.0;    ///< σ of each camera position axis [m]
   double altitude = 0.0;    ///< σ of the camera's absolute altitude [m] (ground elevation)
   double scale = 0.0;       ///< known shape: σ of a scale error common to all its lengths (relative)
+  /// Two points: each point's own covariance in this frame (TrackedPoint::position_cov, from the
+  /// tracker's evidence; process_points' cov1, cov2) instead of `pixel`, for the estimate and so
+  /// for the filter. `pixel` stays the σ of a point without one (the first frame, whose seed has
+  /// none; process_points without covariances; a tracker without affine_refine).
+  bool pixel_from_tracker = false;
 };
 
 struct PipelineOptions {
@@ -138,6 +144,8 @@ struct PipelineResult {
   /// position (then the points, the centroid and the camera are NaN and the filter is not fed).
   Vec3 relative_ned = Vec3::Constant(nan);
   double ground_raw = nan;         ///< A_c − h [m, up] (NaN without an absolute altitude)
+  /// Two points: the covariance of each point's pixel the estimate used [px²] (NaN without one).
+  std::array<Mat2, 2> pixel_cov{Mat2::Constant(nan), Mat2::Constant(nan)};
 
   // Stage 5: filter
   FilterUpdate filter_update{};    ///< of the centroid (status not_initialized when not fed)
@@ -209,6 +217,9 @@ class Pipeline {
 
   /// Points from elsewhere (both treated as measured); no tracker involved.
   PipelineResult process_points(double t, const Vec2& uv1, const Vec2& uv2) noexcept;
+  /// The same with each point's covariance [px²] (used with noise.pixel_from_tracker; NaN: none).
+  PipelineResult process_points(double t, const Vec2& uv1, const Vec2& uv2, const Mat2& cov1,
+                                const Mat2& cov2) noexcept;
   /// Known shape: its N points from elsewhere.
   PipelineResult process_points(double t, const Vec2* uv, int n) noexcept;
 

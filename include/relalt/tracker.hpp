@@ -93,6 +93,14 @@
 //      half its seed's isotropy at least (a corner that became an edge is an occluder's outline),
 //      re-acquires it (state reacquired for that frame, tracking afterwards, velocity from the
 //      motion since it was last measured).
+//   9. The covariance of each measured position (TrackedPoint::position_cov), from the evidence
+//      of this frame: the key alignment's Gauss–Newton covariance s²·H⁻¹ (the translation block
+//      of the inverse of the key window's 6×6 affine Hessian, mapped through the key's
+//      deformation), with s² the alignment residual's variance at the final position (grey
+//      levels², after the gain/offset match: noise, blur, JPEG, an appearance change all raise
+//      it), plus (fb/2)² per axis from the forward–backward disagreement, plus the covariance of
+//      the key's own position (the error a new key carries into every later frame: the total
+//      covariance of the frame it was cut from, 0 for init()'s key). Times pixel_sigma_scale².
 //
 // States: a point is TRACKING, LOST or REACQUIRED; lost is never reported as tracking, and a
 // measured (tracking or reacquired) position always lies inside the frame. Errors in the input
@@ -199,6 +207,11 @@ struct TrackerOptions {
   double search_radius = 32.0;           ///< px: re-acquisition search, ± around the prediction
   double reacquire_threshold = 0.85;     ///< NCC peak needed to re-acquire
   double coast_damping = 0.8;            ///< per-frame factor on a lost point's own velocity
+
+  // --- the position's covariance (TrackedPoint::position_cov) ---
+  /// Factor on the σ of the evidence-based covariance (the covariance × its square): the one
+  /// number fitted so that |Δh| ≤ 2σ_h holds in ~95 % of frames (bench/pixel_sigma_coverage.py).
+  double pixel_sigma_scale = 1.0;
 };
 
 struct TrackedPoint {
@@ -230,6 +243,10 @@ struct TrackedPoint {
   /// for the user to consider; NaN otherwise. Never used by the tracker itself.
   cv::Point2d suggestion{std::numeric_limits<double>::quiet_NaN(),
                          std::numeric_limits<double>::quiet_NaN()};
+  /// px²: covariance of `position` from the tracker's own evidence in this frame (see the header
+  /// comment, step 9); NaN when not measured, at init() (the seed is the point) and without a key
+  /// window (affine_refine off).
+  cv::Matx22d position_cov = cv::Matx22d::all(std::numeric_limits<double>::quiet_NaN());
   /// init() refused this seed as ambiguous_corner: the two corners it could mean (full-frame
   /// pixels, sub-pixel, the strongest first), for the user to pass one of them; NaN otherwise.
   std::array<cv::Point2d, 2> corner_candidates{

@@ -32,10 +32,13 @@ class PointLog:
     def __init__(self, status_name: Callable[[int], str]):
         self.status_name = status_name
         self.points: Dict[int, np.ndarray] = {}
+        self.covs: Dict[int, np.ndarray] = {}  # two points: the pixel covariances the estimate used
 
     def observe(self, k: int, r: Any) -> None:
         if self.status_name(int(r.status)) in MEASURED:
             self.points[k] = np.asarray(r.shape_points, dtype=float).copy()
+            if r.n_points == 2:
+                self.covs[k] = np.asarray(r.pixel_cov, dtype=float).copy()
 
 
 def add_relative(cols: Dict[str, np.ndarray], relative_frame: bool) -> None:
@@ -69,7 +72,9 @@ def absolute_pass(make_pipe: Callable[[], Any], tel: Dict[str, np.ndarray], vali
         if k not in points.points:
             prev = None
             continue
-        r = pipe.process_points(stamps[k], points.points[k])
+        cov = points.covs.get(k)
+        r = pipe.process_points(stamps[k], points.points[k]) if cov is None else \
+            pipe.process_points(stamps[k], points.points[k], cov)
         row, prev = result_row(k, r, prev)
         if np.isfinite(row[idx["camera_north"]]):
             for c, i in idx.items():

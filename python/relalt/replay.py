@@ -57,7 +57,7 @@ class RunOptions:
     out: str = "relalt-run"
     lever_body: str = "0,0,0"
     lever_gimbal: str = "0,0,0"
-    pixel_sigma: float = 0.3
+    pixel_sigma: Optional[float] = None      #: None: each point's own, from the tracker
     attitude_sigma: float = 0.3
     gimbal_sigma: float = 0.1
     position_sigma: float = 0.5
@@ -112,6 +112,10 @@ def parse_marker(text: str) -> Tuple[str, int, float]:
         raise CliError(f"--marker: SIDE must be > 0 [m], got {side_text!r}")
     return name, marker_id, side
 
+
+#: px: without --pixel-sigma, the σ of a point the tracker gives no covariance for (the first
+#: frame: a seed is the point as clicked, so its error is the click's).
+FALLBACK_PIXEL_SIGMA = 0.3
 
 #: relalt run's exit status when it ran but no frame got an estimate (frames.csv says why per frame).
 EXIT_NO_ESTIMATE = 3
@@ -169,6 +173,8 @@ def replay(options: RunOptions) -> RunSummary:
     pts = None if marker else np.array(_floats(args.points, 4, "--points"), dtype=float).reshape(2, 2)
     if args.fps is not None:
         _number(args.fps, "--fps", positive=True)
+    if args.pixel_sigma is not None and not (math.isfinite(args.pixel_sigma) and args.pixel_sigma >= 0):
+        raise CliError(f"--pixel-sigma {args.pixel_sigma:g}: must be a finite number >= 0 [px]")
     _number(args.t0, "--t0")
     _number(args.latency, "--latency")
     if not os.path.exists(args.video):
@@ -223,9 +229,11 @@ def replay(options: RunOptions) -> RunSummary:
     def make_pipe(relative: bool = False) -> Any:
         # Made in the camera's frame, the filter follows the target relative to the UAV, whose own
         # manoeuvres are in that motion: its q is --relative-accel-psd.
+        own = args.pixel_sigma is None  # the tracker's per-frame covariance (FALLBACK_PIXEL_SIGMA without one)
         pipe = _core.Pipeline(K, tracker=_core.TrackerOptions(refine=args.refine),
                               latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
-                              pixel_sigma=args.pixel_sigma, attitude_sigma=args.attitude_sigma * DEG,
+                              pixel_sigma=FALLBACK_PIXEL_SIGMA if own else args.pixel_sigma,
+                              pixel_sigma_from_tracker=own, attitude_sigma=args.attitude_sigma * DEG,
                               gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
                               altitude_sigma=args.altitude_sigma,
                               accel_psd=args.relative_accel_psd if relative else args.accel_psd,

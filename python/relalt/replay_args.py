@@ -56,7 +56,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="relalt-run", help="output folder (default ./relalt-run)")
     p.add_argument("--lever-body", default="0,0,0", help="gimbal pivot from the telemetry position, body axes [m]")
     p.add_argument("--lever-gimbal", default="0,0,0", help="camera from the pivot, gimbal axes [m]")
-    p.add_argument("--pixel-sigma", type=float, default=0.3, help="tracked pixel σ [px] (default: %(default)s)")
+    p.add_argument("--pixel-sigma", type=float, default=None,
+                   help="tracked pixel σ [px], the same on every frame (default: each point's own covariance, frame "
+                        "by frame, from the tracker's evidence: alignment residual, forward-backward error; frames.csv "
+                        "has it as pixel_sigma1/2)")
     p.add_argument("--attitude-sigma", type=float, default=0.3, help="attitude σ per axis [deg] (default: %(default)s)")
     p.add_argument("--gimbal-sigma", type=float, default=0.1, help="gimbal angle σ [deg] (default: %(default)s)")
     p.add_argument("--position-sigma", type=float, default=0.5, help="position σ per axis [m] (default: %(default)s)")

@@ -24,6 +24,9 @@ COLUMNS = [
     # A marker's corners 3 and 4 (empty for two points), and whether tracked corners bridged a
     # frame the detector missed (redetect_every 1).
     "u3", "v3", "u4", "v4", "state3", "state4", "bridged",
+    # Two points: the σ of each pixel the estimate used, along its worst direction (the tracker's
+    # per-frame covariance, or --pixel-sigma).
+    "pixel_sigma1", "pixel_sigma2",
 ]
 TRUTH_COLUMNS = [
     "true_altitude", "true_north", "true_east", "true_down", "true_v_north", "true_v_east",
@@ -94,8 +97,17 @@ def result_row(k: int, r: Any, prev: Optional[Tuple[float, np.ndarray]]) -> Tupl
         math.sqrt(cov[1, 1]) if r.has_estimate else math.nan,
         p[0], p[1], p[2], raw_v[0], raw_v[1], v[0], v[1], v[2],
         r.ground_raw, r.ground_elevation, r.ground_sigma, cam[0], cam[1], cam[2],
-        r.chi2, r.p_value, int(r.detected), *_more_points(r), int(r.bridged),
+        r.chi2, r.p_value, int(r.detected), *_more_points(r), int(r.bridged), *_pixel_sigmas(r),
     ], prev
+
+
+def _pixel_sigmas(r: Any) -> List[float]:
+    """pixel_sigma1, pixel_sigma2: the square root of the largest eigenvalue of each pixel
+    covariance the estimate used (NaN without an estimate)."""
+    if not r.has_estimate or r.n_points != 2:
+        return [math.nan, math.nan]
+    return [math.sqrt(max(0.0, float(np.linalg.eigvalsh(c)[-1]))) if np.all(np.isfinite(c)) else math.nan
+            for c in r.pixel_cov]
 
 
 def _more_points(r: Any) -> List[float]:

@@ -104,6 +104,14 @@ void bind_pipeline(py::module_& m) {
                              "(3,) [m]: the centroid relative to the camera centre, NED; known also without a "
                              "position in the telemetry (then centroid_ned, points_ned and camera_ned are NaN)")
       .def_readonly("ground_raw", &R::ground_raw, "A_c − h [m, up]")
+      .def_property_readonly("pixel_cov", [](const R& r) {
+        py::array_t<double> a({py::ssize_t(2), py::ssize_t(2), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<3>();
+        for (int i = 0; i < 2; ++i)
+          for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 2; ++k) v(i, j, k) = r.pixel_cov[static_cast<std::size_t>(i)](j, k);
+        return a;
+      }, "(2, 2, 2) [px²]: two points, the covariance of each pixel the estimate used (NaN without one)")
       .def_readonly("filter_update", &R::filter_update)
       .def_readonly("filter_valid", &R::filter_valid)
       .def_property_readonly("position_ned", [](const R& r) { return vec(r.position_ned); }, "filtered (3,) [m]")
@@ -168,7 +176,8 @@ void bind_pipeline(py::module_& m) {
                        py::handle max_rejections, py::handle timeout, py::handle ground_psd, py::handle ground_gate,
                        const std::string& mount, py::handle lever_body, py::handle lever_gimbal,
                        py::handle plane_normal, py::handle shape, py::handle distances, py::handle scale_sigma,
-                       py::handle min_p_value, py::handle redetect_every, py::handle relative_accel_psd) {
+                       py::handle min_p_value, py::handle redetect_every, py::handle relative_accel_psd,
+                       bool pixel_sigma_from_tracker) {
              PipelineOptions o;
              if (!tracker.is_none()) o.tracker = tracker.cast<TrackerOptions>();
              o.telemetry.latency = finite_scalar(latency, "latency");
@@ -178,6 +187,7 @@ void bind_pipeline(py::module_& m) {
              if (cap < 2 || cap > (1LL << 26)) throw py::value_error("telemetry_capacity must be in [2, 2^26]");
              o.telemetry_capacity = static_cast<std::size_t>(cap);
              o.noise.pixel = nonneg(pixel_sigma, "pixel_sigma");
+             o.noise.pixel_from_tracker = pixel_sigma_from_tracker;
              o.noise.attitude = nonneg(attitude_sigma, "attitude_sigma");
              o.noise.gimbal = nonneg(gimbal_sigma, "gimbal_sigma");
              o.noise.length = nonneg(length_sigma, "length_sigma");
@@ -228,7 +238,8 @@ void bind_pipeline(py::module_& m) {
            py::arg("lever_body") = py::make_tuple(0, 0, 0), py::arg("lever_gimbal") = py::make_tuple(0, 0, 0),
            py::arg("plane_normal") = py::make_tuple(0, 0, 1), py::arg("shape") = py::none(),
            py::arg("distances") = py::none(), py::arg("scale_sigma") = 0.0, py::arg("min_p_value") = 1e-3,
-           py::arg("redetect_every") = 30, py::arg("relative_accel_psd") = 2.0)
+           py::arg("redetect_every") = 30, py::arg("relative_accel_psd") = 2.0,
+           py::arg("pixel_sigma_from_tracker") = false)
       .def("add_telemetry", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle euler,
                                py::handle az, py::handle el, py::handle position, py::handle altitude) {
         if (quaternion.is_none() == euler.is_none())
@@ -358,15 +369,26 @@ void bind_pipeline(py::module_& m) {
         }
         return r;
       }, py::arg("t"), py::arg("image"), "Track into the next image (time stamp t [s]) and process it.")
-      .def("process_points", [](PyPipeline& self, py::handle t, py::handle points) {
+      .def("process_points", [](PyPipeline& self, py::handle t, py::handle points, py::handle pixel_cov) {
         const int n = self.p->has_shape() ? self.p->shape().n_points : 2;
         const DArray p = as_array(points, "points");
         check_shape(p, "points", {n, 2});
         std::array<Vec2, kMaxShapePoints> uv;
         for (int i = 0; i < n; ++i) uv[static_cast<std::size_t>(i)] = Vec2(p.at(i, 0), p.at(i, 1));
         const double tt = finite_scalar(t, "t");
-        return self.p->has_shape() ? self.p->process_points(tt, uv.data(), n) : self.p->process_points(tt, uv[0], uv[1]);
-      }, py::arg("t"), py::arg("points"), "Process points (N, 2) tracked by other means (all measured).")
+        if (self.p->has_shape()) {
+          if (!pixel_cov.is_none()) throw py::value_error("pixel_cov: only for a two-point Pipeline");
+          return self.p->process_points(tt, uv.data(), n);
+        }
+        if (pixel_cov.is_none()) return self.p->process_points(tt, uv[0], uv[1]);
+        const DArray c = as_array(pixel_cov, "pixel_cov");  // NaN: that point has none
+        check_shape(c, "pixel_cov", {2, 2, 2});
+        Mat2 C[2];
+        for (int i = 0; i < 2; ++i) C[i] << c.at(i, 0, 0), c.at(i, 0, 1), c.at(i, 1, 0), c.at(i, 1, 1);
+        return self.p->process_points(tt, uv[0], uv[1], C[0], C[1]);
+      }, py::arg("t"), py::arg("points"), py::arg("pixel_cov") = py::none(),
+      "Process points (N, 2) tracked by other means (all measured); two points: pixel_cov (2, 2, 2) "
+      "[px²] their covariances, used with pixel_sigma_from_tracker (NaN: none, pixel_sigma then)")
       .def("start_detect", [](PyPipeline& self, py::handle t, py::handle image) {
         if (!self.p->has_shape()) throw py::value_error("start_detect: this Pipeline has no known shape (give shape=)");
         if (!self.has_detector) throw py::value_error("start_detect: no detector (set_marker() first)");

@@ -62,7 +62,7 @@ struct Field {
   const char* doc;
 };
 
-constexpr std::size_t kFields = 29;
+constexpr std::size_t kFields = 30;
 
 /// Every TrackerOptions field, in declaration order: the Python keywords and attributes.
 const std::array<Field, kFields>& fields() {
@@ -97,6 +97,7 @@ const std::array<Field, kFields>& fields() {
       {"search_radius", Field::real, &O::search_radius, nullptr, nullptr, "px: re-acquisition search around the prediction"},
       {"reacquire_threshold", Field::real, &O::reacquire_threshold, nullptr, nullptr, "NCC peak needed to re-acquire"},
       {"coast_damping", Field::real, &O::coast_damping, nullptr, nullptr, "per-frame factor on a lost point's own velocity"},
+      {"pixel_sigma_scale", Field::real, &O::pixel_sigma_scale, nullptr, nullptr, "factor on the σ of position_cov (fitted)"},
   }};
   return f;
 }
@@ -309,6 +310,16 @@ void bind_tracker(py::module_& m) {
       .def_property_readonly("suggestions", [](const TrackResult& r) {
         return per_point_xy(r, [](const TrackedPoint& p) { return p.suggestion; });
       }, "(2, 2) float64: for a seed init() refused as untrackable, the most trackable spot nearby; NaN otherwise")
+      .def_property_readonly("position_cov", [](const TrackResult& r) {
+        py::array_t<double> a({py::ssize_t(2), py::ssize_t(2), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<3>();
+        for (int i = 0; i < 2; ++i)
+          for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 2; ++k) v(i, j, k) = r.points[static_cast<std::size_t>(i)].position_cov(j, k);
+        return a;
+      }, "(2, 2, 2) float64 px²: each point's position covariance from the tracker's evidence in this "
+         "frame (alignment residual and Hessian, forward-backward error, the key's own error); NaN when "
+         "not measured and at init")
       .def_property_readonly("corner_candidates", [](const TrackResult& r) {
         py::array_t<double> a({py::ssize_t(2), py::ssize_t(2), py::ssize_t(2)});
         auto v = a.mutable_unchecked<3>();

@@ -8,7 +8,7 @@ every square corner as the truth:
   levels, JPEG quality 80; telemetry with the true attitude.
 
 A plain module beside the tests (`import squares_render`), used by tests/python/test_pixel_sigma.py,
-tests/python/test_tracker.py and bench/pixel_sigma_coverage.py, bench/corner_refusal.py.
+bench/pixel_sigma_coverage.py and bench/corner_refusal.py.
 """
 
 from __future__ import annotations
@@ -90,6 +90,7 @@ class Sequence:
     corners: np.ndarray    # (N, 8, 2) exact projections [px]
     C_cv: np.ndarray       # (N, 3, 3)
     camera_ned: np.ndarray  # (N, 3)
+    euler: np.ndarray      # (N, 3) true (roll, pitch, yaw) [rad], as in the telemetry
     fps: float = FPS
     length: float = LENGTH
 
@@ -131,4 +132,4 @@ def sequence(workdir: str, frames: int = 120, seed: int = 1) -> Sequence:
     yml = os.path.join(workdir, "camera.yml")
     rd.write_telemetry_euler(tel, np.arange(frames) / FPS, np.array(eul), np.array(cams))
     rd.write_intrinsics(yml, K, np.zeros(5), SIZE)
-    return Sequence(folder, tel, yml, images, np.array(hs), np.array(cs), np.array(Cs), np.array(cams))
+    return Sequence(folder, tel, yml, images, np.array(hs), np.array(cs), np.array(Cs), np.array(cams), np.array(eul))

@@ -1,0 +1,114 @@
+"""The per-frame pixel covariance from the tracker's own evidence (TrackResult.position_cov), the
+pipeline's use of it (pixel_sigma_from_tracker) and relalt run's default (no --pixel-sigma).
+
+Oracles: the exact projections of a render on a real photograph (tests/python/squares_render.py,
+rendered with cv2 only); relalt.estimate with an explicit per-point pixel_cov (whose first-order
+propagation is checked against Monte Carlo in test_uncertainty.py / test_uncertainty.cpp).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+import relalt
+import squares_render as sr
+
+cv2 = pytest.importorskip("cv2")
+
+
+@pytest.fixture(scope="module")
+def render(tmp_path_factory):
+    return sr.sequence(str(tmp_path_factory.mktemp("sigma")), frames=42, seed=4)
+
+
+def _track(seq):
+    t = relalt.Tracker()
+    r0 = t.init(seq.images[0], seq.pixels[0])
+    out = [r0]
+    for img in seq.images[1:]:
+        out.append(t.update(img))
+    return out
+
+
+def test_position_cov_is_a_covariance_that_follows_the_evidence(render):
+    rs = _track(render)
+    assert np.all(np.isnan(rs[0].position_cov))  # init: the seed is the point
+    sig, z, blurred = [], [], []
+    for k, r in enumerate(rs[1:], start=1):
+        for i in range(2):
+            C = r.position_cov[i]
+            if r.states[i] == relalt.PointState.lost:
+                assert np.all(np.isnan(C))
+                continue
+            assert np.all(np.isfinite(C)) and np.allclose(C, C.T)
+            assert np.linalg.eigvalsh(C)[0] > 0
+            sig.append(math.sqrt(np.trace(C) / 2))
+            e = r.points[i] - render.pixels[k, i]
+            z.append(math.sqrt(e @ np.linalg.solve(C, e)))  # Mahalanobis distance of the error
+            blurred.append(k % sr.BLUR_EVERY == sr.BLUR_EVERY - 1)
+    sig, z, blurred = np.array(sig), np.array(z), np.array(blurred)
+    assert len(sig) >= 70
+    # The 5 px motion blur every 7th frame: a larger residual, a larger σ.
+    assert np.median(sig[blurred]) > 1.2 * np.median(sig[~blurred])
+    # Against the exact projections: the error inside the 95 % ellipse (2.45σ) in 71 % of these
+    # point-frames (the two points' errors are correlated, and partly cancel in h: σ_h is the
+    # calibrated figure, bench/pixel_sigma_coverage.py); a covariance half as wide gives 33 %,
+    # twice as wide 96 %.
+    assert 0.6 <= np.mean(z <= 2.45) <= 0.95, np.mean(z <= 2.45)
+
+
+def test_pipeline_uses_each_points_covariance(render):
+    K = relalt.Intrinsics(fx=sr.K[0, 0], fy=sr.K[1, 1], cx=sr.K[0, 2], cy=sr.K[1, 2])
+    own = relalt.Pipeline(K, render.length, pixel_sigma_from_tracker=True)
+    fixed = relalt.Pipeline(K, render.length)
+    rs = _track(render)
+    for p in (own, fixed):
+        for k in range(len(render.images)):
+            p.add_telemetry(k / render.fps, euler=render.euler[k], elevation=math.pi / 2,
+                            position_ned=render.camera_ned[k])
+    n = 0
+    for k, img in enumerate(render.images):
+        t = k / render.fps
+        a = own.start(t, img, render.pixels[0]) if k == 0 else own.process(t, img)
+        b = fixed.start(t, img, render.pixels[0]) if k == 0 else fixed.process(t, img)
+        assert np.array_equal(a.points, rs[k].points)  # the same tracker
+        if not a.has_estimate:
+            continue
+        assert np.allclose(b.pixel_cov, 0.09 * np.eye(2))
+        if k == 0:
+            assert np.allclose(a.pixel_cov, 0.09 * np.eye(2))  # the seed: pixel_sigma
+            continue
+        assert np.allclose(a.pixel_cov, rs[k].position_cov, rtol=1e-12, atol=0)
+        e = relalt.estimate(a.points, K, a.C_cv, render.length, a.camera_ned, pixel_cov=a.pixel_cov)
+        assert a.altitude_sigma == pytest.approx(e.altitude_sigma, rel=1e-9)
+        assert a.altitude_sigma != pytest.approx(b.altitude_sigma, rel=1e-3)
+        n += 1
+    assert n >= 30
+    # Points from elsewhere with their covariance: the same estimate.
+    q = relalt.Pipeline(K, render.length, pixel_sigma_from_tracker=True)
+    q.add_telemetry(0.0, euler=render.euler[0], elevation=math.pi / 2, position_ned=render.camera_ned[0])
+    C = np.array([[[0.04, 0.01], [0.01, 0.09]], [[0.25, 0.0], [0.0, 0.01]]])
+    r = q.process_points(0.0, render.pixels[0], C)
+    assert np.allclose(r.pixel_cov, C)
+    e = relalt.estimate(render.pixels[0], K, r.C_cv, render.length, r.camera_ned, pixel_cov=C)
+    assert r.altitude_sigma == pytest.approx(e.altitude_sigma, rel=1e-9)
+
+
+def test_relalt_run_uses_it_unless_pixel_sigma_is_given(render, tmp_path):
+    def run(extra):
+        out = tmp_path / ("own" if not extra else "fixed")
+        sr.rd.relalt_run(render.folder, render.telemetry, render.intrinsics_yaml, render.length, render.pixels[0],
+                         render.fps, str(out), extra)
+        with open(out / "frames.csv", newline="") as f:
+            rows = [r for r in csv.DictReader(f) if r["altitude"]]
+        return np.array([[float(r["pixel_sigma1"]), float(r["pixel_sigma2"])] for r in rows])
+
+    own, fixed = run([]), run(["--pixel-sigma", "0.3"])
+    assert np.all(fixed == 0.3)
+    assert np.all(own[0] == 0.3)  # the first frame: the seeds, --pixel-sigma's fallback
+    assert len(np.unique(own[1:])) > len(own)  # frame by frame, point by point
+    assert 0.01 < np.median(own[1:]) < 0.3
