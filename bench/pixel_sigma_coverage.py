@@ -77,11 +77,17 @@ def lk_figures(images, clicks, ref_px, K, C_cv, length, h_ref) -> Tuple[float, f
 
 
 def one(name: str, video, tel, yml, length, clicks, fps, images, ref_px, K, C_cv, h_ref, work, extra_cube=()):
+    """Both runs and the LK baseline of one sequence; 'floor' is h from the reference pixels
+    through the same formula and telemetry (the renders: the truth; the cube: the PnP h less the
+    reference's own error), so |h − h_floor| is the tracked pixels' share of |Δh|."""
+    h_floor = rd.estimate_h(ref_px, K, C_cv, length)
     own = run_csv(video, tel, yml, length, clicks, fps, os.path.join(work, name + "-own"), EXACT_ATTITUDE + list(extra_cube))
     fix = run_csv(video, tel, yml, length, clicks, fps, os.path.join(work, name + "-fixed"),
                   EXACT_ATTITUDE + ["--pixel-sigma", str(FIXED)] + list(extra_cube))
     c_own, n_own, z_own = coverage(own["altitude"], own["altitude_sigma"], h_ref)
     c_fix, n_fix, _ = coverage(fix["altitude"], fix["altitude_sigma"], h_ref)
+    c_own_floor, _, _ = coverage(own["altitude"], own["altitude_sigma"], h_floor)
+    c_fix_floor, _, _ = coverage(fix["altitude"], fix["altitude_sigma"], h_floor)
     uv = np.stack([own["u1"], own["v1"], own["u2"], own["v2"]], axis=1).reshape(-1, 2, 2)
     d = np.linalg.norm(uv - ref_px, axis=2)
     d = d[np.isfinite(own["altitude"])]
@@ -89,6 +95,7 @@ def one(name: str, video, tel, yml, length, clicks, fps, images, ref_px, K, C_cv
     ps = np.r_[own.get("pixel_sigma1", np.array([])), own.get("pixel_sigma2", np.array([]))]
     ps = ps[np.isfinite(ps)]
     return {"name": name, "frames": len(h_ref), "n": n_own, "own": c_own, "fixed": c_fix, "n_fixed": n_fix,
+            "own_floor": c_own_floor, "fixed_floor": c_fix_floor,
             "z": z_own, "track_med": float(np.median(d)) if d.size else math.nan,
             "track_max": float(d.max()) if d.size else math.nan, "lk_med": lk_med, "lk_max": lk_max,
             "lk_cov": lk_cov, "sigma_px": float(np.median(ps)) if ps.size else math.nan}
@@ -128,11 +135,14 @@ def main() -> None:
         rows += renders(work, (1, 2, 3, 4, 5, 6), a.frames)
     if a.only in (None, "cube"):
         rows += cube(work)
-    print(f"{'sequence':<16} {'h frames':>9} {'own sigma':>10} {'fixed 0.3':>10} {'px sigma':>9} "
-          f"{'relalt px med/max':>18} {'LK px med/max':>14} {'LK @0.3':>8}")
+    print("coverage |h - h_ref| <= 2 sigma_h [% of the frames with h]; 'vs floor': against h from the reference "
+          "pixels (the tracked pixels' share)")
+    print(f"{'sequence':<16} {'h frames':>9} {'own sigma':>10} {'fixed 0.3':>10} {'own/fixed vs floor':>19} "
+          f"{'px sigma':>9} {'relalt px med/max':>18} {'LK px med/max':>14} {'LK @0.3':>8}")
     for r in rows:
         role = " (fit)" if r["name"] in ("render1", "render2", "render3") else ""
         print(f"{r['name'] + role:<16} {r['n']:>4}/{r['frames']:<4} {100 * r['own']:>9.1f}% {100 * r['fixed']:>9.1f}% "
+              f"{100 * r['own_floor']:>9.1f}/{100 * r['fixed_floor']:<5.1f}%   "
               f"{r['sigma_px']:>9.3f} {r['track_med']:>8.3f}/{r['track_max']:<8.3f} {r['lk_med']:>6.2f}/{r['lk_max']:<6.2f} "
               f"{100 * r['lk_cov']:>7.1f}%")
     if a.fit:

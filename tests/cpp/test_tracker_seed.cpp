@@ -419,8 +419,9 @@ cv::Mat square_on_photo(const cv::Mat& photo, const cv::Point2d& c, double side,
 // dark square's, on a white sheet on a real photograph) is refined, never refused, also when an
 // 11 px motion blur stretches its Shi–Tomasi response into a ridge with two maxima (before the
 // dip test, 37 of these 48 starts were refused as ambiguous; now 1 at most, a lobe that does
-// split); with no blur its refined corner is within 0.5 px of the truth. A genuine pair of corners within the radius (the end of a bar
-// 8 px wide, clicked at its middle) is refused, with both corners as candidates.
+// split); with no blur its refined corner is within 0.5 px of the truth. A genuine pair of
+// corners within the radius (the end of a bar 8 px wide, clicked at its middle) is refused, with
+// both corners as candidates.
 TEST(TrackerSeed, OneBlurredCornerIsAcceptedTwoCornersAreRefusedWithBoth) {
   cv::Mat photo = grey(load("aero1.jpg"));
   ASSERT_FALSE(photo.empty());

@@ -28,7 +28,10 @@ def test_help_has_no_restructuredtext_markup(argv):
 
 def test_run_help_gives_the_sigma_defaults():
     text = " ".join(help_of("run").split())
-    for option, default in [("--pixel-sigma", "0.3"), ("--attitude-sigma", "0.3"), ("--gimbal-sigma", "0.1"),
+    # --pixel-sigma has no number: by default each point's own covariance, from the tracker.
+    assert re.search(r"--pixel-sigma [A-Z_]+ [^(]*\(default: each point's own covariance, frame by frame, from the "
+                     r"tracker's evidence", text)
+    for option, default in [("--attitude-sigma", "0.3"), ("--gimbal-sigma", "0.1"),
                             ("--position-sigma", "0.5"), ("--altitude-sigma", "0.5"), ("--accel-psd", "0.05")]:
         assert re.search(re.escape(option) + r" [A-Z_]+ [^-]*\(default: " + re.escape(default) + r"\)", text), option
 
