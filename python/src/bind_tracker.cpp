@@ -62,7 +62,7 @@ struct Field {
   const char* doc;
 };
 
-constexpr std::size_t kFields = 29;
+constexpr std::size_t kFields = 30;
 
 /// Every TrackerOptions field, in declaration order: the Python keywords and attributes.
 const std::array<Field, kFields>& fields() {
@@ -97,6 +97,7 @@ const std::array<Field, kFields>& fields() {
       {"search_radius", Field::real, &O::search_radius, nullptr, nullptr, "px: re-acquisition search around the prediction"},
       {"reacquire_threshold", Field::real, &O::reacquire_threshold, nullptr, nullptr, "NCC peak needed to re-acquire"},
       {"coast_damping", Field::real, &O::coast_damping, nullptr, nullptr, "per-frame factor on a lost point's own velocity"},
+      {"pixel_sigma_scale", Field::real, &O::pixel_sigma_scale, nullptr, nullptr, "factor on the σ of position_cov (fitted)"},
   }};
   return f;
 }
@@ -176,9 +177,13 @@ std::string refusal(const TrackResult& r, int i, const cv::Point2d& seed, const 
       break;
     case LossCause::no_corner:
       return m + ": refine='corner' found no corner within seed_radius=" + num(o.seed_radius) + " px";
-    case LossCause::ambiguous_corner:
-      return m + ": refine='corner' found two corners of similar strength near it and will not choose "
-                 "(refine='none' tracks the point as given)";
+    case LossCause::ambiguous_corner: {
+      const auto& c = p.corner_candidates;
+      return m + ": refine='corner' found two corners of similar strength near it, at (u=" + num(c[0].x) +
+             ", v=" + num(c[0].y) + ") and (u=" + num(c[1].x) + ", v=" + num(c[1].y) +
+             "), and will not choose: give the one you mean as the point, with refine='none' (which tracks "
+             "the point as given)";
+    }
     case LossCause::no_blob:
       return m + ": refine='blob' found no closed bright or dark blob under it (contrast >= " +
              num(o.blob_min_contrast) + ", radius <= " + num(o.blob_max_radius) + " px)";
@@ -305,6 +310,28 @@ void bind_tracker(py::module_& m) {
       .def_property_readonly("suggestions", [](const TrackResult& r) {
         return per_point_xy(r, [](const TrackedPoint& p) { return p.suggestion; });
       }, "(2, 2) float64: for a seed init() refused as untrackable, the most trackable spot nearby; NaN otherwise")
+      .def_property_readonly("position_cov", [](const TrackResult& r) {
+        py::array_t<double> a({py::ssize_t(2), py::ssize_t(2), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<3>();
+        for (int i = 0; i < 2; ++i)
+          for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 2; ++k) v(i, j, k) = r.points[static_cast<std::size_t>(i)].position_cov(j, k);
+        return a;
+      }, "(2, 2, 2) float64 px²: each point's position covariance from the tracker's evidence in this "
+         "frame (alignment residual and Hessian, forward-backward error, the key's own error); NaN when "
+         "not measured and at init")
+      .def_property_readonly("corner_candidates", [](const TrackResult& r) {
+        py::array_t<double> a({py::ssize_t(2), py::ssize_t(2), py::ssize_t(2)});
+        auto v = a.mutable_unchecked<3>();
+        for (int i = 0; i < 2; ++i)
+          for (int k = 0; k < 2; ++k) {
+            const cv::Point2d& q = r.points[static_cast<std::size_t>(i)].corner_candidates[static_cast<std::size_t>(k)];
+            v(i, k, 0) = q.x;
+            v(i, k, 1) = q.y;
+          }
+        return a;
+      }, "(2, 2, 2) float64 px: for a seed init() refused as ambiguous_corner, the two corners it could mean "
+         "(point, candidate, u/v; the strongest first); NaN otherwise")
       .def_property_readonly("frames_lost", [](const TrackResult& r) {
         return py::make_tuple(r.points[0].frames_lost, r.points[1].frames_lost);
       }, "(int, int): consecutive frames lost")
