@@ -534,8 +534,11 @@ struct Tracker::Impl {
     return C;
   }
 
-  /// The covariance as reported: scaled by pixel_sigma_scale².
-  cv::Matx22d reported(const cv::Matx22d& C) const { return C * (opt.pixel_sigma_scale * opt.pixel_sigma_scale); }
+  /// The covariance as reported: scaled by pixel_sigma_scale², pixel_sigma_floor² added per axis.
+  cv::Matx22d reported(const cv::Matx22d& C) const {
+    const double f2 = opt.pixel_sigma_floor * opt.pixel_sigma_floor;
+    return C * (opt.pixel_sigma_scale * opt.pixel_sigma_scale) + cv::Matx22d(f2, 0.0, 0.0, f2);
+  }
 
   /// Deformation of the key window so far (largest entry of M − I).
   static double deformation(const Key& key) {
@@ -895,6 +898,8 @@ const char* Tracker::describe_options(const TrackerOptions& o) noexcept {
     return "coast_damping must be in [0, 1]";
   if (!(fin(o.pixel_sigma_scale) && o.pixel_sigma_scale > 0.0 && o.pixel_sigma_scale <= 100.0))
     return "pixel_sigma_scale must be in (0, 100]";
+  if (!(fin(o.pixel_sigma_floor) && o.pixel_sigma_floor >= 0.0 && o.pixel_sigma_floor <= 10.0))
+    return "pixel_sigma_floor must be in [0, 10] px";
   // The template must fit in the ROI margin left around the LK search.
   if (o.template_size / 2 + 1 > (o.window / 2 + 2) * (1 << o.max_level))
     return "template_size must be <= (window/2 + 2)·2^max_level·2 − 3";

@@ -100,7 +100,9 @@
 //      levels², after the gain/offset match: noise, blur, JPEG, an appearance change all raise
 //      it), plus (fb/2)² per axis from the forward–backward disagreement, plus the covariance of
 //      the key's own position (the error a new key carries into every later frame: the total
-//      covariance of the frame it was cut from, 0 for init()'s key). Times pixel_sigma_scale².
+//      covariance of the frame it was cut from, 0 for init()'s key). Times pixel_sigma_scale²,
+//      plus pixel_sigma_floor² per axis: what no alignment knows better (interpolation, JPEG,
+//      the affine model), which the evidence alone puts at ~0.003 px on a still frame.
 //
 // States: a point is TRACKING, LOST or REACQUIRED; lost is never reported as tracking, and a
 // measured (tracking or reacquired) position always lies inside the frame. Errors in the input
@@ -212,6 +214,10 @@ struct TrackerOptions {
   /// Factor on the σ of the evidence-based covariance (the covariance × its square): the one
   /// number fitted so that |Δh| ≤ 2σ_h holds in ~95 % of frames (bench/pixel_sigma_coverage.py).
   double pixel_sigma_scale = 1.0;
+  /// σ [px] added in quadrature on each axis, [0, 10]. Fitted on ViSP's real cube sequence (95 %
+  /// of frames within 2σ_h over its three click pairs), then checked on six renders: 94.7 % of
+  /// their frames (bench/pixel_sigma_coverage.py).
+  double pixel_sigma_floor = 0.03;
 };
 
 struct TrackedPoint {
