@@ -53,6 +53,34 @@ endfunction()
 relalt_python_module(_core $<BOOL:${OpenCV_SHARED}>)
 target_link_libraries(_core PRIVATE relalt::relalt relalt::overlay relalt::markers ${OpenCV_LIBS})
 install(TARGETS _core LIBRARY DESTINATION relalt COMPONENT python)
+
+# The type stubs, generated from the built _core by pybind11-stubgen (make_stubs.py; a build
+# requirement in pyproject.toml) into stubs/relalt/_core/ and installed beside the module, in both
+# components (the wheel's module is linked from the same objects: the same signatures). A failed
+# generation fails the build.
+option(RELALT_PYTHON_STUBS "Generate relalt._core's type stubs from the built module (pybind11-stubgen)" ON)
+if(RELALT_PYTHON_STUBS)
+  set(RELALT_STUBS_DIR ${CMAKE_CURRENT_BINARY_DIR}/stubs/relalt/_core)
+  set(_stub_env)
+  if(RELALT_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # The sanitized module needs its runtime preloaded into the interpreter (as scripts/asan-pytest.sh).
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6 OUTPUT_VARIABLE _stdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(_stub_env ${CMAKE_COMMAND} -E env LD_PRELOAD=${_asan}:${_stdcxx} PYTHONMALLOC=malloc ASAN_OPTIONS=detect_leaks=0)
+  endif()
+  add_custom_command(
+    OUTPUT ${RELALT_STUBS_DIR}/__init__.pyi ${RELALT_STUBS_DIR}/sim.pyi
+    COMMAND ${_stub_env} ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/make_stubs.py $<TARGET_FILE:_core>
+            ${CMAKE_CURRENT_BINARY_DIR}/stubs
+    DEPENDS _core $<TARGET_FILE:_core> ${CMAKE_CURRENT_SOURCE_DIR}/make_stubs.py
+    COMMENT "Generating relalt._core's type stubs from the built module (pybind11-stubgen)"
+    VERBATIM)
+  add_custom_target(relalt_stubs ALL DEPENDS ${RELALT_STUBS_DIR}/__init__.pyi ${RELALT_STUBS_DIR}/sim.pyi)
+  foreach(component python python_wheel)
+    install(FILES ${RELALT_STUBS_DIR}/__init__.pyi ${RELALT_STUBS_DIR}/sim.pyi DESTINATION relalt/_core
+            COMPONENT ${component})
+  endforeach()
+endif()
 if(NOT OpenCV_SHARED)
   # A static OpenCV's API symbols stay private to _core, so they cannot clash with the cv2 module
   # (its own OpenCV) loaded into the same interpreter.

@@ -12,7 +12,7 @@ export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
 
 # What the installed package was built from: every source file's name, size and time.
 stamp() {
-  find python/relalt python/src python/CMakeLists.txt src include cmake CMakeLists.txt pyproject.toml \
+  find python/relalt python/src python/CMakeLists.txt python/make_stubs.py src include cmake CMakeLists.txt pyproject.toml \
     -type f -printf '%p %s %T@\n' | sort | sha256sum | cut -c1-16
 }
 mkdir -p build
@@ -23,7 +23,8 @@ else
   echo "[demo] building and installing relalt into .venv (the C++ library and its Python module; log: build/demo-install.log)"
   # The build requirements live in the venv (no isolated build env each time), and the build
   # directory is kept (build/python-*), so a rebuild compiles only what changed.
-  "$VENV_PY" -m pip install -q --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=3.0"
+  "$VENV_PY" -m pip install -q --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=3.0" \
+    "pybind11-stubgen~=3.0.0" "numpy>=1.23"
   # Progress: scikit-build-core's steps (***) and ninja's [done/total] lines; the rest to the log.
   set +e
   "$VENV_PY" -m pip install -v --disable-pip-version-check --no-build-isolation ".[cli]" 2>&1 |

@@ -116,7 +116,8 @@ else
   relalt_setup quick
 fi
 # The extension's build requirements, so that pip can reuse build/test (--no-build-isolation).
-"$VENV_PY" -m pip install -q --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=3.0"
+"$VENV_PY" -m pip install -q --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=3.0" \
+    "pybind11-stubgen~=3.0.0" "numpy>=1.23"
 PYBIND11_DIR="$("$VENV_PY" -c 'import pybind11; print(pybind11.get_cmake_dir())')"
 ccache --zero-stats >/dev/null
 

@@ -26,7 +26,7 @@ opencv() { PREFIX="$(bash "$ROOT/scripts/opencv-static.sh")"; }
 venv() {
   [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
   "$VENV/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip auditwheel patchelf \
-    "scikit-build-core>=0.10" "pybind11>=3.0"
+    "scikit-build-core>=0.10" "pybind11>=3.0" "pybind11-stubgen~=3.0.0" "numpy>=1.23"
 }
 wheel() {
   rm -f "$OUT/dist/relalt-"*"-$tag-"*.whl

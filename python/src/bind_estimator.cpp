@@ -13,7 +13,8 @@ namespace {
 
 using RowMat23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
 
-Intrinsics make_intrinsics(py::handle fx, py::handle fy, py::handle cx, py::handle cy, py::handle dist) {
+Intrinsics make_intrinsics(typed::Float fx, typed::Float fy, typed::Float cx, typed::Float cy,
+                           typed::ArrayLike dist) {
   Intrinsics K;
   K.fx = finite_scalar(fx, "fx");
   K.fy = finite_scalar(fy, "fy");
@@ -91,7 +92,7 @@ void bind_estimator(py::module_& m) {
         A << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
         return A;
       }, "The 3×3 OpenCV camera matrix.")
-      .def("project", [](const Intrinsics& K, py::handle pts) {
+      .def("project", [](const Intrinsics& K, typed::ArrayLike pts) {
         const DArray a = as_array(pts, "points_camera");
         if (a.ndim() == 1) {
           const Vec3 X = vec3(pts, "points_camera");
@@ -114,7 +115,7 @@ void bind_estimator(py::module_& m) {
       }, py::arg("points_camera"),
       "Camera-frame points (3,) or (N, 3) → pixels (2,) or (N, 2). A single point behind the camera "
       "raises GeometryError; in a batch its row is NaN.")
-      .def("unproject", [](const Intrinsics& K, py::handle px) {
+      .def("unproject", [](const Intrinsics& K, typed::ArrayLike px) {
         const DArray a = as_array(px, "pixels");
         if (a.ndim() == 1) {
           const Vec2 uv = vec2(px, "pixels");
@@ -156,11 +157,11 @@ void bind_estimator(py::module_& m) {
           }));
 
   // ---- frames ------------------------------------------------------------------------------
-  m.def("body_from_ned", [](py::handle r, py::handle p, py::handle y) {
+  m.def("body_from_ned", [](typed::Float r, typed::Float p, typed::Float y) {
     return body_from_ned(finite_scalar(r, "roll"), finite_scalar(p, "pitch"), finite_scalar(y, "yaw"));
   }, py::arg("roll"), py::arg("pitch"), py::arg("yaw"),
   "C_bv (paper Eq. 13): NED → body (FRD) from 3-2-1 Euler angles [rad].");
-  m.def("body_from_ned_quaternion", [](py::handle w, py::handle x, py::handle y, py::handle z) {
+  m.def("body_from_ned_quaternion", [](typed::Float w, typed::Float x, typed::Float y, typed::Float z) {
     const double qw = finite_scalar(w, "w"), qx = finite_scalar(x, "x"), qy = finite_scalar(y, "y"),
                  qz = finite_scalar(z, "z");
     const double n = std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);
@@ -169,7 +170,7 @@ void bind_estimator(py::module_& m) {
   }, py::arg("w"), py::arg("x"), py::arg("y"), py::arg("z"),
   "C_bv from the Hamilton quaternion q_vb = (w, x, y, z) rotating body into NED (PX4's "
   "vehicle_attitude.q). Normalized here.");
-  m.def("gimbal_from_body", [](py::handle az, py::handle el) {
+  m.def("gimbal_from_body", [](typed::Float az, typed::Float el) {
     return gimbal_from_body(finite_scalar(az, "azimuth"), finite_scalar(el, "elevation"));
   }, py::arg("azimuth"), py::arg("elevation"),
   "C_gb (paper Eq. 12) [rad]. Positive elevation tilts the optical axis down: +pi/2 is nadir "
@@ -177,13 +178,13 @@ void bind_estimator(py::module_& m) {
   m.def("camera_from_gimbal", [](const std::string& mount) { return camera_from_gimbal(parse_mount(mount)); },
         py::arg("mount") = "opencv",
         "C_cg: 'opencv' (x right, y down, z optical axis; default) or 'paper' (Eq. 11).");
-  m.def("camera_from_ned", [](py::handle r, py::handle p, py::handle y, py::handle az, py::handle el,
+  m.def("camera_from_ned", [](typed::Float r, typed::Float p, typed::Float y, typed::Float az, typed::Float el,
                               const std::string& mount) {
     return camera_from_ned(finite_scalar(r, "roll"), finite_scalar(p, "pitch"), finite_scalar(y, "yaw"),
                            finite_scalar(az, "azimuth"), finite_scalar(el, "elevation"), parse_mount(mount));
   }, py::arg("roll"), py::arg("pitch"), py::arg("yaw"), py::arg("azimuth"), py::arg("elevation"),
   py::arg("mount") = "opencv", "C_cv = C_cg · C_gb · C_bv (paper Eq. 10) [rad].");
-  m.def("camera_position", [](py::handle uav, py::handle C_bv, py::handle r_b, py::handle C_gb, py::handle r_g) {
+  m.def("camera_position", [](typed::ArrayLike uav, typed::ArrayLike C_bv, typed::ArrayLike r_b, typed::OptArrayLike C_gb, typed::OptArrayLike r_g) {
     const Vec3 p = vec3(uav, "uav_ned");
     const Mat3 Cbv = rotation(C_bv, "C_bv");
     const Vec3 rb = vec3(r_b, "lever_arm_body");
@@ -213,8 +214,8 @@ void bind_estimator(py::module_& m) {
 
   // estimate() itself (with its optional noise arguments) is bound in bind_uncertainty.cpp.
 
-  m.def("estimate_from_bearings", [](py::handle bearings, py::handle C_cv, py::handle length,
-                                     py::handle camera_ned, py::handle plane_normal) {
+  m.def("estimate_from_bearings", [](typed::ArrayLike bearings, typed::ArrayLike C_cv, typed::Float length,
+                                     typed::ArrayLike camera_ned, typed::ArrayLike plane_normal) {
     const DArray b = as_array(bearings, "bearings");
     check_shape(b, "bearings", {2, 3});
     check_finite(b, "bearings");
@@ -247,8 +248,8 @@ void bind_estimator(py::module_& m) {
       }, "(N,) bool: status == ok")
       .def("__len__", [](const BatchEstimate& b) { return b.status.size(); });
 
-  m.def("estimate_batch", [](py::handle pixels, const Intrinsics& K, py::handle C_cv, py::handle length,
-                             py::handle camera_ned, py::handle plane_normal) {
+  m.def("estimate_batch", [](typed::ArrayLike pixels, const Intrinsics& K, typed::ArrayLike C_cv, typed::ArrayLike length,
+                             typed::OptArrayLike camera_ned, typed::ArrayLike plane_normal) {
     const DArray px = as_array(pixels, "pixels");
     check_shape(px, "pixels", {-1, 2, 2});
     const py::ssize_t n = px.shape(0);
@@ -300,8 +301,8 @@ void bind_estimator(py::module_& m) {
   "(N, 3). Never raises for a bad frame: its status says why and its outputs are NaN.");
 
   // ---- localization ------------------------------------------------------------------------
-  m.def("localize_flat", [](py::handle pixel, const Intrinsics& K, py::handle C_cv, py::handle altitude,
-                            py::handle camera_ned, py::handle plane_normal) {
+  m.def("localize_flat", [](typed::ArrayLike pixel, const Intrinsics& K, typed::ArrayLike C_cv, typed::Float altitude,
+                            typed::ArrayLike camera_ned, typed::ArrayLike plane_normal) {
     const Vec2 uv = vec2(pixel, "pixel");
     const Mat3 C = rotation(C_cv, "C_cv");
     const double h = finite_scalar(altitude, "altitude");
@@ -315,11 +316,11 @@ void bind_estimator(py::module_& m) {
   py::arg("camera_ned") = py::make_tuple(0, 0, 0), py::arg("plane_normal_ned") = py::make_tuple(0, 0, 1),
   "Flat-earth localization (Redding/Barber/Beard): the NED point (3,) seen at `pixel` with the "
   "camera `altitude` [m] above the plane known.");
-  m.def("ground_elevation", [](py::handle A, py::handle h) {
+  m.def("ground_elevation", [](typed::Float A, typed::Float h) {
     return ground_elevation(finite_scalar(A, "camera_altitude"), finite_scalar(h, "altitude"));
   }, py::arg("camera_altitude"), py::arg("altitude"),
   "Ground elevation under the target [m, up]: camera absolute altitude minus h.");
-  m.def("velocity_from_fixes", [](py::handle p0, py::handle t0, py::handle p1, py::handle t1) {
+  m.def("velocity_from_fixes", [](typed::ArrayLike p0, typed::Float t0, typed::ArrayLike p1, typed::Float t1) {
     const Velocity v = velocity_from_fixes(vec3(p0, "p0_ned"), finite_scalar(t0, "t0"), vec3(p1, "p1_ned"),
                                            finite_scalar(t1, "t1"));
     if (v.status == Status::bad_time) throw py::value_error("t1 must be later than t0");
@@ -328,7 +329,7 @@ void bind_estimator(py::module_& m) {
   }, py::arg("p0_ned"), py::arg("t0"), py::arg("p1_ned"), py::arg("t1"),
   "Finite-difference velocity (3,) [m/s] between two fixes.");
 
-  m.def("paper_altitude", [](py::handle s, py::handle t, py::handle C_cv, py::handle f, py::handle length) {
+  m.def("paper_altitude", [](typed::ArrayLike s, typed::ArrayLike t, typed::ArrayLike C_cv, typed::Float f, typed::Float length) {
     const PaperResult r = paper_altitude(vec3(s, "s"), vec3(t, "t"), mat3(C_cv, "C_cv"), finite_scalar(f, "f"),
                                          finite_scalar(length, "length"));
     if (r.status != Status::ok) raise_status(r.status, "paper_altitude", "s, t, C_cv, f and length");

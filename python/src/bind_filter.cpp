@@ -72,8 +72,8 @@ void bind_filter(py::module_& m) {
       "`max_rejections` in a row the filter re-initializes on the last one; with no accepted "
       "measurement for `timeout` s the state becomes invalid and the next one re-initializes it. "
       "Time stamps may repeat but never decrease.")
-      .def(py::init([](py::handle q, py::handle sv, py::handle gate, py::handle maxrej, py::handle timeout,
-                       py::handle gq, py::handle ggate) {
+      .def(py::init([](typed::Float q, typed::Float sv, typed::Float gate, typed::Integer maxrej, typed::Float timeout,
+                       typed::Float gq, typed::Float ggate) {
              FilterOptions o;
              o.accel_psd = finite_scalar(q, "accel_psd");
              if (o.accel_psd < 0) throw py::value_error("accel_psd must be >= 0");
@@ -98,7 +98,7 @@ void bind_filter(py::module_& m) {
            py::arg("gate") = FilterOptions{}.gate, py::arg("max_rejections") = FilterOptions{}.max_rejections,
            py::arg("timeout") = FilterOptions{}.timeout, py::arg("ground_psd") = FilterOptions{}.ground_psd,
            py::arg("ground_gate") = FilterOptions{}.ground_gate)
-      .def("update", [](TargetFilter& f, py::handle t, py::handle z, py::handle R) {
+      .def("update", [](TargetFilter& f, typed::Float t, typed::ArrayLikeOrEstimate z, typed::OptArrayLike R) {
         const double tt = finite_scalar(t, "t");
         if (py::isinstance<EstimateWithCovariance>(z)) {
           if (!R.is_none()) throw py::value_error("centroid_cov must not be given with an estimate");
@@ -111,21 +111,21 @@ void bind_filter(py::module_& m) {
       "EstimateWithCovariance from relalt.estimate(..., noise arguments). Returns a FilterUpdate; a "
       "gated-out measurement is not an error (status rejected_outlier). ValueError for a time earlier "
       "than the filter's, NaN, or a covariance that is not symmetric positive definite.")
-      .def("predict", [](TargetFilter& f, py::handle t) {
+      .def("predict", [](TargetFilter& f, typed::Float t) {
         const Status s = f.predict(finite_scalar(t, "t"));
         if (s == Status::bad_time) throw py::value_error("t is earlier than the filter's time");
         return s;
       }, py::arg("t"),
       "Propagate the target state to t [s]. Returns Status.ok, or Status.not_initialized when there is "
       "no valid state (never updated, reset, or t past the timeout, which invalidates it).")
-      .def("update_ground", [](TargetFilter& f, py::handle t, py::handle z, py::handle var) {
+      .def("update_ground", [](TargetFilter& f, typed::Float t, typed::Float z, typed::Float var) {
         const double v = finite_scalar(var, "variance");
         if (!(v > 0)) throw py::value_error("variance must be > 0");
         return checked(f.update_ground(finite_scalar(t, "t"), finite_scalar(z, "elevation"), v), "t");
       }, py::arg("t"), py::arg("elevation"), py::arg("variance"),
       "Fuse a ground-elevation measurement [m, up] with its variance [m²] at time t [s].")
-      .def("update_ground_from_estimate", [](TargetFilter& f, py::handle t, py::handle est, py::handle A,
-                                             py::handle sA) {
+      .def("update_ground_from_estimate", [](TargetFilter& f, typed::Float t, typed::Estimate est, typed::Float A,
+                                             typed::Float sA) {
         const EstimateWithCovariance& e = estimate_with_cov(est);
         const double sig = finite_scalar(sA, "camera_altitude_sigma");
         if (sig < 0) throw py::value_error("camera_altitude_sigma must be >= 0");
@@ -134,7 +134,7 @@ void bind_filter(py::module_& m) {
       "Ground elevation from an estimate and the camera's absolute altitude A_c [m, up]: A_c − h with "
       "variance σ_A² + σ_h².")
       .def("reset", &TargetFilter::reset, "Forget the target and the ground state.")
-      .def("run", [](TargetFilter& f, py::handle times, py::handle centroids, py::handle covs) {
+      .def("run", [](TargetFilter& f, typed::ArrayLike times, typed::ArrayLike centroids, typed::ArrayLike covs) {
         const DArray T = as_array(times, "times");
         check_shape(T, "times", {-1});
         const py::ssize_t n = T.shape(0);

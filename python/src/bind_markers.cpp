@@ -92,9 +92,9 @@ void bind_markers(py::module_& m) {
         for (const Marker& x : d.markers) r.emplace_back(to_string(x.refinement));
         return r;
       }, "the refinement that gave each marker's corners ('apriltag', or 'contour' from the fallback pass)")
-      .def("find", [](const MarkerDetection& d, py::handle id) -> py::object {
+      .def("find", [](const MarkerDetection& d, typed::Int id) -> typed::OptF64 {
         const Marker* x = d.find(int_arg(id, "id"));
-        return x == nullptr ? py::object(py::none()) : py::object(corners_array(*x));
+        return typed::OptF64(x == nullptr ? py::object(py::none()) : py::object(corners_array(*x)));
       }, py::arg("id"), "(4, 2) corners of the first marker with this id, or None")
       .def("__len__", [](const MarkerDetection& d) { return d.markers.size(); })
       .def("__repr__", [](const MarkerDetection& d) {
@@ -105,9 +105,9 @@ void bind_markers(py::module_& m) {
         return os.str();
       });
 
-  m.def("detect_markers", [](py::handle image, py::handle dictionary, py::handle refinement,
-                             py::handle contour_fallback, py::handle subpix_window, py::handle min_side,
-                             py::handle detect_inverted, py::handle aruco3, py::handle apriltag_decimate) {
+  m.def("detect_markers", [](typed::Image image, typed::Str dictionary, typed::Str refinement,
+                             typed::Bool contour_fallback, typed::Int subpix_window, typed::Float min_side,
+                             typed::Bool detect_inverted, typed::Bool aruco3, typed::Float apriltag_decimate) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);
     const std::string dict = dictionary_arg(dictionary);
@@ -146,9 +146,9 @@ void bind_markers(py::module_& m) {
       .def_readonly("status", &MarkerFind::status, "relalt.Status: ok, or marker_not_found")
       .def_readonly("message", &MarkerFind::message, "empty when ok, else why not")
       .def_property_readonly("found", [](const MarkerFind& f) { return f.status == Status::ok; })
-      .def_property_readonly("corners", [](const MarkerFind& f) -> py::object {
-        if (f.status != Status::ok) return py::none();
-        return corners_array(f.marker);
+      .def_property_readonly("corners", [](const MarkerFind& f) -> typed::OptF64 {
+        if (f.status != Status::ok) return typed::OptF64(py::none());
+        return typed::OptF64(corners_array(f.marker));
       }, "(4, 2) float64 corners (u, v) [px], or None when not found")
       .def_property_readonly("search", [](const MarkerFind& f) { return std::string(to_string(f.search)); },
                              "'window', 'full_frame' or 'none'")
@@ -157,10 +157,10 @@ void bind_markers(py::module_& m) {
         return "MarkerFind(" + std::string(to_string(f.status)) + ", search=" + to_string(f.search) + ")";
       });
 
-  m.def("find_marker", [](py::handle image, py::handle dictionary, py::handle id, py::handle predicted,
-                          py::handle refinement, py::handle margin, py::handle margin_px, py::handle window_side,
-                          py::handle refine_cell_fraction, py::handle refine_min_side, py::handle full_frame_max_side, py::handle full_frame_aruco3,
-                          py::handle large_refinement, py::handle large_side) {
+  m.def("find_marker", [](typed::Image image, typed::Str dictionary, typed::Int id, typed::OptArrayLike predicted,
+                          typed::Str refinement, typed::Float margin, typed::Float margin_px, typed::Float window_side,
+                          typed::Float refine_cell_fraction, typed::Float refine_min_side, typed::Int full_frame_max_side, typed::Bool full_frame_aruco3,
+                          typed::Str large_refinement, typed::Float large_side) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);
     const std::string dict = dictionary_arg(dictionary);
@@ -217,7 +217,7 @@ void bind_markers(py::module_& m) {
   "first (the classic search, 4x cheaper), `refinement` when that misses.\n"
   "A MarkerFind: found, corners (4, 2) or None, search ('window', 'full_frame', 'none').");
 
-  m.def("marker_bitmap", [](py::handle dictionary, py::handle id) {
+  m.def("marker_bitmap", [](typed::Str dictionary, typed::Int id) {
     const std::string dict = dictionary_arg(dictionary);
     const int i = int_arg(id, "id");
     const int n = marker_dictionary_size(dict);
@@ -235,7 +235,7 @@ void bind_markers(py::module_& m) {
   "the black border included (the sim's TargetSpec.marker_bits).");
 
   m.def("marker_dictionaries", &marker_dictionaries, "The dictionary names detect_markers takes.");
-  m.def("marker_dictionary_size", [](py::handle dictionary) { return marker_dictionary_size(dictionary_arg(dictionary)); },
+  m.def("marker_dictionary_size", [](typed::Str dictionary) { return marker_dictionary_size(dictionary_arg(dictionary)); },
         py::arg("dictionary"), "Number of markers (ids 0 .. n - 1) in a dictionary.");
 }
 

@@ -155,9 +155,9 @@ void bind_overlay(py::module_& m) {
   m.def("status_text", [](const PipelineResult& r) { return status_text(r); }, py::arg("result"),
         "'ok', or the PipelineResult's status and why, e.g. 'point_lost: point 2 lost (not_found)'.");
 
-  m.def("draw_frame", [](py::handle image, py::handle points, py::handle states, py::handle altitude,
-                         py::handle altitude_sigma, py::handle status, py::handle frame, py::handle time,
-                         py::handle clicks, py::handle has_estimate) {
+  m.def("draw_frame", [](typed::Image image, typed::ArrayLike points, typed::ArrayLike states, typed::Float altitude,
+                         typed::Float altitude_sigma, typed::Str status, typed::Int frame, typed::Float time,
+                         typed::OptArrayLike clicks, typed::OptBool has_estimate) {
     py::array keep;
     const cv::Mat img = image_view(image, "image", &keep);
     const DArray p = as_array(points, "points");
@@ -197,7 +197,7 @@ void bind_overlay(py::module_& m) {
      "estimate', the status, the states. points (P, 2) px, P = 2, or a known shape's P <= 8 (a marker's "
      "4 corners: all drawn, joined by a closed outline; NaN: not drawn); states (P,) PointState.");
 
-  m.def("zoom_crop", [](py::handle image, py::handle centre, py::handle radius, py::handle zoom) {
+  m.def("zoom_crop", [](typed::Image image, typed::ArrayLike centre, typed::Int radius, typed::Int zoom) {
     py::array keep;
     const cv::Mat img = image_view(image, "image", &keep);
     const DArray c = as_array(centre, "centre");
@@ -212,10 +212,10 @@ void bind_overlay(py::module_& m) {
      "The (2*radius+1)^2 pixels around the pixel nearest to centre (u, v), magnified x zoom by nearest "
      "neighbour, as BGR uint8; pixels beyond the frame are OVERLAY_COLOURS['outside'].");
 
-  m.def("contact_sheet", [](py::handle images, py::handle frames, py::handle points, py::handle states,
-                            py::handle altitude, py::handle altitude_sigma, py::handle status_list,
-                            py::handle clicks, py::handle times, py::handle notes_list,
-                            py::handle columns, py::handle crop_radius, py::handle zoom, py::handle max_header_width) {
+  m.def("contact_sheet", [](typed::Images images, typed::ArrayLike frames, typed::ArrayLike points, typed::ArrayLike states,
+                            typed::ArrayLike altitude, typed::ArrayLike altitude_sigma, typed::Strs status_list,
+                            typed::OptArrayLike clicks, typed::OptArrayLike times, typed::Strs notes_list,
+                            typed::Int columns, typed::Int crop_radius, typed::Int zoom, typed::Int max_header_width) {
     if (!(py::isinstance<py::list>(images) || py::isinstance<py::tuple>(images)))
       throw py::type_error("images must be a list or tuple of uint8 arrays, got " +
                            std::string(py::str(py::type::handle_of(images).attr("__name__"))));
@@ -299,7 +299,7 @@ void bind_overlay(py::module_& m) {
      "estimate), status: N strings. layout: {'header': (x, y, w, h), 'header_scale': s, 'crops': "
      "[((x, y, w, h) of each point), ...]} in sheet pixels.");
 
-  m.def("write_image", [](py::handle path_obj, py::handle image) {
+  m.def("write_image", [](typed::Str path_obj, typed::Image image) {
     const std::string path = text(path_obj, "path");
     py::array keep;
     const cv::Mat img = image_view(image, "image", &keep);
@@ -324,7 +324,7 @@ void bind_overlay(py::module_& m) {
                             "codec of `codecs` that opens (mp4v -> <stem>.mp4, others -> <stem>.avi), else "
                             "PNG frames in the folder <stem>/ when png_fallback. ValueError when nothing "
                             "can be written.")
-      .def(py::init([](py::handle stem_obj, py::handle fps, py::handle size, py::handle codecs_list,
+      .def(py::init([](typed::Str stem_obj, typed::Float fps, typed::ArrayLike size, typed::Strs codecs_list,
                        bool png_fallback) {
         const std::string stem = text(stem_obj, "stem");
         const std::vector<std::string> codecs = texts(codecs_list, "codecs");
@@ -355,7 +355,7 @@ void bind_overlay(py::module_& m) {
         return w;
       }), py::arg("stem"), py::arg("fps"), py::arg("size"),
           py::arg("codecs") = py::make_tuple("mp4v", "MJPG"), py::arg("png_fallback") = true)
-      .def("write", [](OverlayWriter& w, py::handle image) {
+      .def("write", [](OverlayWriter& w, typed::Image image) {
         py::array keep;
         const cv::Mat img = image_view(image, "image", &keep);
         OverlayStatus st;

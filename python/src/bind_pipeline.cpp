@@ -161,14 +161,14 @@ void bind_pipeline(py::module_& m) {
       "covariance → Kalman filter. Push telemetry with add_telemetry(); start(t, image, points) "
       "seeds the tracker; process(t, image) each further frame; process_points(t, points) for "
       "points tracked elsewhere. Per-frame problems are a PipelineResult.status, not exceptions.")
-      .def(py::init([](const Intrinsics& K, py::handle length, py::handle tracker, py::handle latency,
-                       py::handle max_gap, py::handle capacity, py::handle pixel_sigma, py::handle attitude_sigma,
-                       py::handle gimbal_sigma, py::handle length_sigma, py::handle position_sigma,
-                       py::handle altitude_sigma, py::handle accel_psd, py::handle v0, py::handle gate,
-                       py::handle max_rejections, py::handle timeout, py::handle ground_psd, py::handle ground_gate,
-                       const std::string& mount, py::handle lever_body, py::handle lever_gimbal,
-                       py::handle plane_normal, py::handle shape, py::handle distances, py::handle scale_sigma,
-                       py::handle min_p_value, py::handle redetect_every, py::handle relative_accel_psd) {
+      .def(py::init([](const Intrinsics& K, typed::OptFloat length, typed::OptTrackerOptions tracker, typed::Float latency,
+                       typed::Float max_gap, typed::Int capacity, typed::Float pixel_sigma, typed::Float attitude_sigma,
+                       typed::Float gimbal_sigma, typed::Float length_sigma, typed::Float position_sigma,
+                       typed::Float altitude_sigma, typed::Float accel_psd, typed::Float v0, typed::Float gate,
+                       typed::Int max_rejections, typed::Float timeout, typed::Float ground_psd, typed::Float ground_gate,
+                       const std::string& mount, typed::ArrayLike lever_body, typed::ArrayLike lever_gimbal,
+                       typed::ArrayLike plane_normal, typed::OptArrayLike shape, typed::OptArrayLike distances, typed::Float scale_sigma,
+                       typed::Float min_p_value, typed::Int redetect_every, typed::Float relative_accel_psd) {
              PipelineOptions o;
              if (!tracker.is_none()) o.tracker = tracker.cast<TrackerOptions>();
              o.telemetry.latency = finite_scalar(latency, "latency");
@@ -229,8 +229,8 @@ void bind_pipeline(py::module_& m) {
            py::arg("plane_normal") = py::make_tuple(0, 0, 1), py::arg("shape") = py::none(),
            py::arg("distances") = py::none(), py::arg("scale_sigma") = 0.0, py::arg("min_p_value") = 1e-3,
            py::arg("redetect_every") = 30, py::arg("relative_accel_psd") = 2.0)
-      .def("add_telemetry", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle euler,
-                               py::handle az, py::handle el, py::handle position, py::handle altitude) {
+      .def("add_telemetry", [](PyPipeline& self, typed::Float t, typed::OptArrayLike quaternion, typed::OptArrayLike euler,
+                               typed::Float az, typed::Float el, typed::OptArrayLike position, typed::OptFloat altitude) {
         if (quaternion.is_none() == euler.is_none())
           throw py::value_error("give exactly one of quaternion=(w, x, y, z) or euler=(roll, pitch, yaw)");
         TelemetrySample s;
@@ -263,8 +263,8 @@ void bind_pipeline(py::module_& m) {
       "Push one sample: time [s], attitude as quaternion (w, x, y, z) body → NED or euler (roll, pitch, "
       "yaw) [rad], gimbal azimuth/elevation [rad], position NED [m] or None (no fix: h, altitude_sigma and "
       "relative_ned are still estimated), absolute altitude [m, up] or None.")
-      .def("add_telemetry_table", [](PyPipeline& self, py::handle t, py::handle quaternion, py::handle azimuth,
-                                     py::handle elevation, py::handle position, py::handle altitude) {
+      .def("add_telemetry_table", [](PyPipeline& self, typed::ArrayLike t, typed::ArrayLike quaternion, typed::ArrayLike azimuth,
+                                     typed::ArrayLike elevation, typed::OptArrayLike position, typed::OptArrayLike altitude) {
         const DArray T = as_array(t, "t");
         check_shape(T, "t", {-1});
         const py::ssize_t n = T.shape(0);
@@ -305,7 +305,7 @@ void bind_pipeline(py::module_& m) {
       py::arg("altitude") = py::none(),
       "Push N samples from arrays: t (N,), quaternion (N, 4) (w, x, y, z), azimuth (N,), elevation (N,), "
       "position_ned (N, 3) (a row of NaN, or None for all: no position there), altitude (N,) or None. Returns N.")
-      .def("start", [](PyPipeline& self, py::handle t, py::handle image, py::handle points) {
+      .def("start", [](PyPipeline& self, typed::Float t, typed::Image image, typed::ArrayLike points) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
         const int n = self.p->has_shape() ? self.p->shape().n_points : 2;
@@ -347,7 +347,7 @@ void bind_pipeline(py::module_& m) {
       "Seed the tracker at points (N, 2) [[u1, v1], [u2, v2], ...] in image (N = 2, or the known shape's N) "
       "and process it. Raises relalt.TrackerError (naming the point and the reason) when a point cannot "
       "be tracked.")
-      .def("process", [](PyPipeline& self, py::handle t, py::handle image) {
+      .def("process", [](PyPipeline& self, typed::Float t, typed::Image image) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
         const double tt = finite_scalar(t, "t");
@@ -358,7 +358,7 @@ void bind_pipeline(py::module_& m) {
         }
         return r;
       }, py::arg("t"), py::arg("image"), "Track into the next image (time stamp t [s]) and process it.")
-      .def("process_points", [](PyPipeline& self, py::handle t, py::handle points) {
+      .def("process_points", [](PyPipeline& self, typed::Float t, typed::ArrayLike points) {
         const int n = self.p->has_shape() ? self.p->shape().n_points : 2;
         const DArray p = as_array(points, "points");
         check_shape(p, "points", {n, 2});
@@ -367,7 +367,7 @@ void bind_pipeline(py::module_& m) {
         const double tt = finite_scalar(t, "t");
         return self.p->has_shape() ? self.p->process_points(tt, uv.data(), n) : self.p->process_points(tt, uv[0], uv[1]);
       }, py::arg("t"), py::arg("points"), "Process points (N, 2) tracked by other means (all measured).")
-      .def("start_detect", [](PyPipeline& self, py::handle t, py::handle image) {
+      .def("start_detect", [](PyPipeline& self, typed::Float t, typed::Image image) {
         if (!self.p->has_shape()) throw py::value_error("start_detect: this Pipeline has no known shape (give shape=)");
         if (!self.has_detector) throw py::value_error("start_detect: no detector (set_marker() first)");
         py::array keep;
@@ -382,7 +382,7 @@ void bind_pipeline(py::module_& m) {
       }, py::arg("t"), py::arg("image"),
       "Find the target with the detector (set_marker) in image and start there. status not_detected "
       "(detect_status says why) when it is not in this image: try the next one.")
-      .def("set_marker", [](PyPipeline& self, py::handle dictionary, py::handle id, const std::string& refinement,
+      .def("set_marker", [](PyPipeline& self, typed::Str dictionary, typed::Int id, const std::string& refinement,
                             bool search) {
         if (!self.p->has_shape() || self.p->shape().n_points != 4)
           throw py::value_error("set_marker: the Pipeline's shape must be the marker's 4 corners (shape=[[0, 0], [s, 0], [s, s], [0, s]])");

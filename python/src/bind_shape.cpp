@@ -138,10 +138,10 @@ constexpr std::size_t kShapePositional = 4, kShapeRequired = 3;
 // The keyword-only noise parameters' part of both docstring signatures (tests/python/test_stubs.py
 // checks them against _core.pyi).
 #define RELALT_SHAPE_NOISE_SIGNATURE \
-  "pixel_sigma: ArrayLike | None = None, pixel_cov: ArrayLike | None = None, " \
-  "attitude_cov: ArrayLike | None = None, angle_sigmas: ArrayLike | None = None, " \
-  "angles: ArrayLike | None = None, length_sigma: float | None = None, " \
-  "scale_sigma: float | None = None, camera_cov: ArrayLike | None = None, min_p_value: float = 0.0)"
+  "pixel_sigma: numpy.typing.ArrayLike | None = None, pixel_cov: numpy.typing.ArrayLike | None = None, " \
+  "attitude_cov: numpy.typing.ArrayLike | None = None, angle_sigmas: numpy.typing.ArrayLike | None = None, " \
+  "angles: numpy.typing.ArrayLike | None = None, length_sigma: typing.SupportsFloat | None = None, " \
+  "scale_sigma: typing.SupportsFloat | None = None, camera_cov: numpy.typing.ArrayLike | None = None, min_p_value: typing.SupportsFloat = 0.0)"
 
 ShapeArgs parse_shape_args(const std::array<py::handle, kShapeArgs.size()>& a, int n) {
   const py::handle none = py::none();
@@ -262,8 +262,8 @@ void bind_shape(py::module_& m) {
     if (!sa.noise) clear_covariances(&e);
     return e;
   },
-  "estimate_shape(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, shape: ArrayLike | None = None, *, "
-  "distances: ArrayLike | None = None, camera_ned: ArrayLike = (0, 0, 0), plane_normal_ned: ArrayLike = (0, 0, 1), "
+  "estimate_shape(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, shape: numpy.typing.ArrayLike | None = None, *, "
+  "distances: numpy.typing.ArrayLike | None = None, camera_ned: numpy.typing.ArrayLike = (0, 0, 0), plane_normal_ned: numpy.typing.ArrayLike = (0, 0, 1), "
   RELALT_SHAPE_NOISE_SIGNATURE " -> ShapeEstimate\n\n"
   "Relative altitude from N (2..8) pixels (N, 2) of a target of known shape: `shape` (N, 2), its points "
   "in its own plane [m] (rotation unknown: every pairwise distance is used), or `distances` (M, 3), "
@@ -275,6 +275,7 @@ void bind_shape(py::module_& m) {
   "min_p_value > 0 raises GeometryError (status inconsistent_shape) when p_value is below it.\n\n"
   "With two points it is estimate() (the same numbers).");
 
+  no_generated_signature.enable_function_signatures();  // the result's attributes have pybind11's
   py::class_<ShapeBatch>(m, "ShapeBatch", "Result of estimate_shape_batch(): arrays over F frames.")
       .def_readonly("status", &ShapeBatch::status, "(F,) uint8 Status values; 0 = ok")
       .def_readonly("altitude", &ShapeBatch::altitude, "(F,) [m], NaN where status != ok")
@@ -292,6 +293,7 @@ void bind_shape(py::module_& m) {
         for (py::ssize_t i = 0; i < s.shape(0); ++i) o(i) = s(i) == 0;
         return ok;
       }, "(F,) bool, status == ok");
+  no_generated_signature.disable_function_signatures();
 
   m.def("estimate_shape_batch", [](py::args args, py::kwargs kwargs) {
     std::array<py::handle, kShapeArgs.size()> a{};
@@ -356,9 +358,9 @@ void bind_shape(py::module_& m) {
     }
     return out;
   },
-  "estimate_shape_batch(pixels: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, shape: ArrayLike | None = None, "
-  "*, distances: ArrayLike | None = None, camera_ned: ArrayLike | None = None, "
-  "plane_normal_ned: ArrayLike = (0, 0, 1), " RELALT_SHAPE_NOISE_SIGNATURE " -> ShapeBatch\n\n"
+  "estimate_shape_batch(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, shape: numpy.typing.ArrayLike | None = None, "
+  "*, distances: numpy.typing.ArrayLike | None = None, camera_ned: numpy.typing.ArrayLike | None = None, "
+  "plane_normal_ned: numpy.typing.ArrayLike = (0, 0, 1), " RELALT_SHAPE_NOISE_SIGNATURE " -> ShapeBatch\n\n"
   "estimate_shape() over F frames in one C++ loop: pixels (F, N, 2), C_cv (F, 3, 3) or (3, 3), camera_ned "
   "(F, 3), (3,) or None; one shape and noise model for all. A frame that fails gets its status and NaN "
   "(no exception); the arguments themselves are checked as estimate_shape() checks them.");

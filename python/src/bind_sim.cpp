@@ -254,8 +254,10 @@ void bind_sim(py::module_& m) {
       .def_readwrite("shape_coverage", &GroundSpec::shape_coverage, "sharp-edged shapes' expected area coverage")
       .def_readwrite("road", &GroundSpec::road)
       .def_property(
-          "image", [](const GroundSpec& g) -> py::object { return g.image.empty() ? py::none() : py::object(mat_owned(g.image.clone())); },
-          [](GroundSpec& g, py::handle a) { g.image = image_from(a, "ground.image"); },
+          "image", [](const GroundSpec& g) -> typed::OptImage {
+            return typed::OptImage(g.image.empty() ? py::none() : py::object(mat_owned(g.image.clone())));
+          },
+          [](GroundSpec& g, typed::OptImage a) { g.image = image_from(a, "ground.image"); },
           "optional user texture (uint8 (H, W) or (H, W, 3) BGR), or None for the procedural one; pixel "
           "(col, row) at (north, east) = (-row, col) * image_gsd")
       .def_readwrite("image_gsd", &GroundSpec::image_gsd, "user texture's ground sample distance [m/px]")
@@ -282,8 +284,10 @@ void bind_sim(py::module_& m) {
       .def_readwrite("roughness", &TargetSpec::roughness, "relative variation of radius and speed")
       .def_readwrite("roughness_hz", &TargetSpec::roughness_hz, "[Hz]")
       .def_property(
-          "marker_bits", [](const TargetSpec& t) -> py::object { return t.marker_bits.empty() ? py::none() : py::object(mat_owned(t.marker_bits.clone())); },
-          [](TargetSpec& t, py::handle a) { t.marker_bits = bits_from(a); },
+          "marker_bits", [](const TargetSpec& t) -> typed::OptImage {
+            return typed::OptImage(t.marker_bits.empty() ? py::none() : py::object(mat_owned(t.marker_bits.clone())));
+          },
+          [](TargetSpec& t, typed::OptImage a) { t.marker_bits = bits_from(a); },
           "style 'marker': the marker's cells, uint8 (n, n), 1 = white, 0 = black, row 0 the top of the print, "
           "the black border included (relalt.marker_bitmap()), or None");
   enum_property(tgt, "motion", &TargetSpec::motion, "'stationary', 'circle' or 'line'");
@@ -386,13 +390,13 @@ void bind_sim(py::module_& m) {
       });
 
   sm.def("scenario_names", &scenario_names, "Names of the presets.");
-  sm.def("set_marker_target", [](Scenario& s, py::handle bits, py::handle side) {
+  sm.def("set_marker_target", [](Scenario& s, typed::Image bits, typed::Float side) {
     set_marker_target(s, bits_from(bits), finite_scalar(side, "side"));
   }, py::arg("scenario"), py::arg("bits"), py::arg("side"),
   "Make the scenario's target (in place) a square marker of side `side` [m] with cells `bits`\n"
   "(relalt.marker_bitmap()): style 'marker', target.length = side, a one-cell quiet zone. The motion\n"
   "is the preset's. ValueError for bad bits or side.");
-  sm.def("scenario", [](const std::string& name, py::object frames, py::object seed) {
+  sm.def("scenario", [](const std::string& name, typed::OptInteger frames, typed::Integer seed) {
     int n = -1;
     if (!frames.is_none()) {
       if (!py::isinstance<py::int_>(frames) || py::isinstance<py::bool_>(frames))
@@ -545,9 +549,9 @@ void bind_sim(py::module_& m) {
            "reported stamp of frame k = capture time + camera_latency [s]")
       .def("truth", [](const Simulator& s, py::ssize_t k) { return s.truth(frame_index(s, k)); }, py::arg("k"),
            "exact state at frame k's capture (no rendering)")
-      .def("truth_at", [](const Simulator& s, py::handle t) { return s.truth_at(finite_scalar(t, "t")); },
+      .def("truth_at", [](const Simulator& s, typed::Float t) { return s.truth_at(finite_scalar(t, "t")); },
            py::arg("t"), "exact state at any time t [s]")
-      .def("truths", [](const Simulator& s, py::object frames) {
+      .def("truths", [](const Simulator& s, typed::OptIndices frames) {
         std::vector<int> idx;
         if (frames.is_none()) {
           for (int k = 0; k < s.size(); ++k) idx.push_back(k);
@@ -556,12 +560,12 @@ void bind_sim(py::module_& m) {
         }
         return truth_table(s, idx);
       }, py::arg("frames") = py::none(), "TruthTable of the given frame indices (default: all)")
-      .def("telemetry", [](const Simulator& s, py::handle t0, py::handle t1) {
+      .def("telemetry", [](const Simulator& s, typed::Float t0, typed::Float t1) {
         const double a = finite_scalar(t0, "t0"), b = finite_scalar(t1, "t1");
         py::gil_scoped_release nogil;
         return s.telemetry(a, b);
       }, py::arg("t0"), py::arg("t1"), "list of TelemetrySample with stamp in (t0, t1]")
-      .def("telemetry_table", [](const Simulator& s, py::object t0, py::object t1) {
+      .def("telemetry_table", [](const Simulator& s, typed::OptFloat t0, typed::OptFloat t1) {
         const double a = t0.is_none() ? -std::numeric_limits<double>::infinity() : finite_scalar(t0, "t0");
         const double b = t1.is_none() ? s.stamp(s.size() - 1) : finite_scalar(t1, "t1");
         std::vector<TelemetrySample> v;
@@ -573,7 +577,7 @@ void bind_sim(py::module_& m) {
       }, py::arg("t0") = py::none(), py::arg("t1") = py::none(),
       "TelemetryTable of the samples with stamp in (t0, t1]; defaults: from the start of telemetry to the "
       "last frame's stamp")
-      .def("telemetry_exact", [](const Simulator& s, py::handle t) { return s.telemetry_exact(finite_scalar(t, "t")); },
+      .def("telemetry_exact", [](const Simulator& s, typed::Float t) { return s.telemetry_exact(finite_scalar(t, "t")); },
            py::arg("t"), "noise-free telemetry at time t")
       .def_property_readonly("telemetry_start", &Simulator::telemetry_start, "time of the first sample [s]")
       .def("render", [](const Simulator& s, py::ssize_t k) { return render_nogil(s, frame_index(s, k)); },
@@ -602,7 +606,7 @@ void bind_sim(py::module_& m) {
       .def("__iter__", [](py::object self) {
         return FrameIterator{self, 0, self.cast<const Simulator&>().size(), 1};
       })
-      .def("frames", [](py::object self, py::ssize_t start, py::object stop, py::ssize_t step) {
+      .def("frames", [](py::object self, py::ssize_t start, typed::OptInt stop, py::ssize_t step) {
         const Simulator& s = self.cast<const Simulator&>();
         if (step < 1) throw py::value_error("step must be >= 1, got " + std::to_string(step));
         const py::ssize_t n = s.size();

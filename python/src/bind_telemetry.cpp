@@ -83,7 +83,7 @@ void bind_telemetry(py::module_& m) {
       "Time stamps must increase. A full buffer drops its oldest sample. Queries outside the buffer "
       "give Status.stale_telemetry, across a gap longer than max_gap Status.telemetry_gap; they do "
       "not raise.")
-      .def(py::init([](py::handle capacity, py::handle latency, py::handle max_gap) {
+      .def(py::init([](typed::Integer capacity, typed::Float latency, typed::Float max_gap) {
              if (!py::isinstance<py::int_>(capacity) || py::isinstance<py::bool_>(capacity))
                throw py::type_error("capacity must be an int");
              const long long c = capacity.cast<long long>();
@@ -91,8 +91,8 @@ void bind_telemetry(py::module_& m) {
              return TelemetryBuffer(static_cast<std::size_t>(c), make_options(latency, max_gap));
            }),
            py::arg("capacity") = 512, py::kw_only(), py::arg("latency") = 0.0, py::arg("max_gap") = 0.5)
-      .def("push", [](TelemetryBuffer& b, py::handle t, py::handle q, py::handle eu, py::handle az, py::handle el,
-                      py::handle p, py::handle alt) {
+      .def("push", [](TelemetryBuffer& b, typed::Float t, typed::OptArrayLike q, typed::OptArrayLike eu, typed::Float az, typed::Float el,
+                      typed::ArrayLike p, typed::OptFloat alt) {
         const TelemetrySample s = make_sample(t, q, eu, az, el, p, alt);
         const Status st = b.push(s);
         if (st == Status::bad_time) {
@@ -108,9 +108,9 @@ void bind_telemetry(py::module_& m) {
       "Append a sample at time t [s]: the attitude as quaternion=(w, x, y, z) (Hamilton, body → NED, "
       "as PX4) or euler=(roll, pitch, yaw) [rad]; gimbal azimuth/elevation [rad]; position_ned (3,) [m]; "
       "altitude [m, up] or None. ValueError unless t is later than the newest sample.")
-      .def("at", [](const TelemetryBuffer& b, py::handle t) { return b.at(finite_scalar(t, "t")); }, py::arg("t"),
+      .def("at", [](const TelemetryBuffer& b, typed::Float t) { return b.at(finite_scalar(t, "t")); }, py::arg("t"),
            "Telemetry interpolated at time t [s].")
-      .def("at_frame", [](const TelemetryBuffer& b, py::handle t) { return b.at_frame(finite_scalar(t, "frame_time")); },
+      .def("at_frame", [](const TelemetryBuffer& b, typed::Float t) { return b.at_frame(finite_scalar(t, "frame_time")); },
            py::arg("frame_time"), "Telemetry at a frame's capture time: at(frame_time − latency).")
       .def("clear", &TelemetryBuffer::clear, "Drop every sample.")
       .def("__len__", &TelemetryBuffer::size, "number of samples held")
@@ -118,13 +118,13 @@ void bind_telemetry(py::module_& m) {
       .def_property_readonly("oldest_time", &TelemetryBuffer::oldest_time, "[s]; NaN when empty")
       .def_property_readonly("newest_time", &TelemetryBuffer::newest_time, "[s]; NaN when empty")
       .def_property("latency", [](const TelemetryBuffer& b) { return b.options().latency; },
-                    [](TelemetryBuffer& b, py::handle v) {
+                    [](TelemetryBuffer& b, typed::Float v) {
                       TelemetryOptions o = b.options();
                       o.latency = finite_scalar(v, "latency");
                       b.set_options(o);
                     }, "camera latency [s]: a frame stamped t was captured at t − latency")
       .def_property("max_gap", [](const TelemetryBuffer& b) { return b.options().max_gap; },
-                    [](TelemetryBuffer& b, py::handle v) {
+                    [](TelemetryBuffer& b, typed::Float v) {
                       TelemetryOptions o = b.options();
                       o.max_gap = finite_scalar(v, "max_gap");
                       if (!(o.max_gap > 0)) throw py::value_error("max_gap must be > 0");
@@ -137,7 +137,7 @@ void bind_telemetry(py::module_& m) {
         return os.str();
       });
 
-  m.def("quaternion_from_euler", [](py::handle r, py::handle p, py::handle y) {
+  m.def("quaternion_from_euler", [](typed::Float r, typed::Float p, typed::Float y) {
     return wxyz(quaternion_from_euler(finite_scalar(r, "roll"), finite_scalar(p, "pitch"), finite_scalar(y, "yaw")));
   }, py::arg("roll"), py::arg("pitch"), py::arg("yaw"),
   "q_vb (w, x, y, z) = q_z(yaw)·q_y(pitch)·q_x(roll): the Hamilton body → NED quaternion of 3-2-1 "

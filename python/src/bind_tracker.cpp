@@ -133,6 +133,21 @@ py::object field_value(const TrackerOptions& o, const Field& f) {
   return py::none();
 }
 
+/// The signature of TrackerOptions(**kw) and Tracker(**kw), every keyword with its type and
+/// default (the first line of their docstrings: they parse their keywords themselves).
+std::string options_signature() {
+  const TrackerOptions defaults;
+  std::string s = "__init__(self, *";
+  for (const Field& f : fields()) {
+    const char* type = f.kind == Field::real      ? "typing.SupportsFloat"
+                       : f.kind == Field::integer ? "typing.SupportsIndex"
+                       : f.kind == Field::boolean ? "bool"
+                                                  : "str | relalt._core.Refine";
+    s += std::string(", ") + f.name + ": " + type + " = " + std::string(py::repr(field_value(defaults, f)));
+  }
+  return s + ") -> None";
+}
+
 // --- results -----------------------------------------------------------------------------------
 
 template <typename F>
@@ -325,9 +340,23 @@ void bind_tracker(py::module_& m) {
   py::class_<TrackerOptions> opts(m, "TrackerOptions",
                                   "Tracker options (relalt::TrackerOptions), read-only; TrackerOptions() holds "
                                   "the defaults. TrackerOptions(**kw) validates like Tracker(**kw).");
-  opts.def(py::init([](const py::kwargs& kw) { return options_from(kw, "TrackerOptions"); }));
-  for (const Field& f : fields())
-    opts.def_property_readonly(f.name, [f](const TrackerOptions& o) { return field_value(o, f); }, f.doc);
+  const std::string init_doc = options_signature();
+  {
+    py::options no_generated_signature;  // the docstring's first line is the real signature
+    no_generated_signature.disable_function_signatures();
+    opts.def(py::init([](const py::kwargs& kw) { return options_from(kw, "TrackerOptions"); }), init_doc.c_str());
+  }
+  // One getter per kind, so that each property's signature has its type.
+  for (const Field& f : fields()) {
+    switch (f.kind) {
+      case Field::real: opts.def_property_readonly(f.name, [f](const TrackerOptions& o) { return o.*(f.d); }, f.doc); break;
+      case Field::integer: opts.def_property_readonly(f.name, [f](const TrackerOptions& o) { return o.*(f.i); }, f.doc); break;
+      case Field::boolean: opts.def_property_readonly(f.name, [f](const TrackerOptions& o) { return o.*(f.b); }, f.doc); break;
+      case Field::refine:
+        opts.def_property_readonly(f.name, [](const TrackerOptions& o) { return std::string(to_string(o.refine)); }, f.doc);
+        break;
+    }
+  }
   opts.def("__repr__", [](const TrackerOptions& o) {
     std::string s = "TrackerOptions(";
     for (std::size_t k = 0; k < kFields; ++k)
@@ -345,16 +374,22 @@ void bind_tracker(py::module_& m) {
     return d;
   }, "the options as keyword arguments: Tracker(**options._asdict())");
 
-  py::class_<Tracker>(m, "Tracker",
+  py::class_<Tracker> tracker(m, "Tracker",
                       "Two-point tracker: the given points (or, on request, refined to a corner or blob centre), pyramidal Lucas–Kanade on regions around the "
                       "points (cost independent of the frame size), forward–backward check, appearance "
                       "check, NCC re-acquisition.\n\n"
                       "Tracker(**options): keyword options as in TrackerOptions (TrackerOptions() shows the "
                       "defaults); an unknown keyword raises TypeError, a bad value ValueError.\n"
                       "Images: numpy uint8 (H, W) grey or (H, W, 3) BGR, used without copying. init() and "
-                      "update() release the GIL; a Tracker must not be used from two threads at once.")
-      .def(py::init([](const py::kwargs& kw) { return std::make_unique<Tracker>(options_from(kw, "Tracker")); }))
-      .def("init", [](Tracker& t, py::handle image, py::handle points) {
+                      "update() release the GIL; a Tracker must not be used from two threads at once.");
+  {
+    py::options no_generated_signature;
+    no_generated_signature.disable_function_signatures();
+    tracker.def(py::init([](const py::kwargs& kw) { return std::make_unique<Tracker>(options_from(kw, "Tracker")); }),
+                init_doc.c_str());
+  }
+  tracker
+      .def("init", [](Tracker& t, typed::Image image, typed::ArrayLike points) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
         const DArray p = as_array(points, "points");
@@ -381,7 +416,7 @@ void bind_tracker(py::module_& m) {
       "arguments and relalt.TrackerError (a ValueError with .status and .result) when a point's patch cannot "
       "be tracked (flat, or a straight edge: the message suggests a trackable spot nearby) or the requested "
       "refinement finds nothing unambiguous. A point is never moved without being asked.")
-      .def("update", [](Tracker& t, py::handle image) {
+      .def("update", [](Tracker& t, typed::Image image) {
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
         TrackResult r;

@@ -17,6 +17,40 @@ namespace relalt::bind {
 namespace py = pybind11;
 using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+/// Typed arguments (and a few results): a binding takes the object as passed (any object: these never reject one) and
+/// converts it itself, with its own messages (as_array, finite_scalar, ...); the type only names,
+/// in the signature pybind11 generates and so in the type stub (python/make_stubs.py), what the
+/// conversion accepts. Otherwise the same as a py::handle parameter.
+namespace typed {
+inline bool any_object(PyObject*) { return true; }
+#define RELALT_TYPED_ARGUMENT(Name) \
+  class Name : public py::object { \
+   public: \
+    PYBIND11_OBJECT_DEFAULT(Name, object, any_object) \
+  };
+RELALT_TYPED_ARGUMENT(ArrayLike)     // numpy.typing.ArrayLike: as_array, vec3, rotation, ...
+RELALT_TYPED_ARGUMENT(OptArrayLike)  // the same or None
+RELALT_TYPED_ARGUMENT(Float)         // typing.SupportsFloat: finite_scalar
+RELALT_TYPED_ARGUMENT(OptFloat)      // the same or None
+RELALT_TYPED_ARGUMENT(Int)           // typing.SupportsIndex: an int or numpy integer, not a bool
+RELALT_TYPED_ARGUMENT(OptInt)        // the same or None
+RELALT_TYPED_ARGUMENT(Integer)       // a Python int only (isinstance int), not a bool
+RELALT_TYPED_ARGUMENT(OptInteger)    // the same or None
+RELALT_TYPED_ARGUMENT(OptIndices)    // an iterable of integers, or None
+RELALT_TYPED_ARGUMENT(Bool)          // bool (or numpy.bool_)
+RELALT_TYPED_ARGUMENT(OptBool)       // the same or None
+RELALT_TYPED_ARGUMENT(Str)           // str
+RELALT_TYPED_ARGUMENT(Strs)          // a list or tuple of str
+RELALT_TYPED_ARGUMENT(Image)         // numpy uint8 (H, W), (H, W, 1) or (H, W, 3)
+RELALT_TYPED_ARGUMENT(OptImage)      // the same or None
+RELALT_TYPED_ARGUMENT(Images)        // a sequence of them
+RELALT_TYPED_ARGUMENT(Estimate)      // a relalt.EstimateWithCovariance
+RELALT_TYPED_ARGUMENT(ArrayLikeOrEstimate)  // an ArrayLike or a relalt.EstimateWithCovariance
+RELALT_TYPED_ARGUMENT(OptTrackerOptions)    // a relalt.TrackerOptions or None
+RELALT_TYPED_ARGUMENT(OptF64)        // a result: a float64 array, or None
+#undef RELALT_TYPED_ARGUMENT
+}  // namespace typed
+
 /// obj as a C-contiguous float64 array (a copy only when needed: any layout, stride or byte order
 /// is read correctly). TypeError naming `name` for non-numeric input (strings, objects, complex)
 /// and for masked arrays (their mask would be lost).
@@ -70,3 +104,32 @@ Mat3 rotation(py::handle obj, const char* name, double tol = 1e-6);
 std::string shape_str(const py::array& a);
 
 }  // namespace relalt::bind
+
+namespace pybind11::detail {
+#define RELALT_TYPED_NAME(Name, text) \
+  template <> \
+  struct handle_type_name<relalt::bind::typed::Name> { \
+    static constexpr auto name = const_name(text); \
+  };
+RELALT_TYPED_NAME(ArrayLike, "numpy.typing.ArrayLike")
+RELALT_TYPED_NAME(OptArrayLike, "numpy.typing.ArrayLike | None")
+RELALT_TYPED_NAME(Float, "typing.SupportsFloat")
+RELALT_TYPED_NAME(OptFloat, "typing.SupportsFloat | None")
+RELALT_TYPED_NAME(Int, "typing.SupportsIndex")
+RELALT_TYPED_NAME(OptInt, "typing.SupportsIndex | None")
+RELALT_TYPED_NAME(Integer, "int")
+RELALT_TYPED_NAME(OptInteger, "int | None")
+RELALT_TYPED_NAME(OptIndices, "typing.Iterable[typing.SupportsIndex] | None")
+RELALT_TYPED_NAME(Bool, "bool")
+RELALT_TYPED_NAME(OptBool, "bool | None")
+RELALT_TYPED_NAME(Str, "str")
+RELALT_TYPED_NAME(Strs, "list[str] | tuple[str, ...]")
+RELALT_TYPED_NAME(Image, "numpy.typing.NDArray[numpy.uint8]")
+RELALT_TYPED_NAME(OptImage, "numpy.typing.NDArray[numpy.uint8] | None")
+RELALT_TYPED_NAME(Images, "typing.Sequence[numpy.typing.NDArray[numpy.uint8]]")
+RELALT_TYPED_NAME(Estimate, "relalt._core.EstimateWithCovariance")
+RELALT_TYPED_NAME(ArrayLikeOrEstimate, "numpy.typing.ArrayLike | relalt._core.EstimateWithCovariance")
+RELALT_TYPED_NAME(OptTrackerOptions, "relalt._core.TrackerOptions | None")
+RELALT_TYPED_NAME(OptF64, "numpy.typing.NDArray[numpy.float64] | None")
+#undef RELALT_TYPED_NAME
+}  // namespace pybind11::detail
