@@ -4,8 +4,11 @@
 
 MODULE is the built extension (_core.cpython-*.so); OUT receives relalt/_core/__init__.pyi and
 relalt/_core/sim.pyi (a stub package beside the extension, since the module has the submodule
-sim; the interpreter still imports the extension). The stubs are pybind11-stubgen's output as is:
-their types come from the bindings' signatures (python/src/common.hpp, the typed arguments).
+sim; the interpreter still imports the extension). The stubs are pybind11-stubgen's output: their
+types come from the bindings' signatures (python/src/common.hpp, the typed arguments), with one
+rewrite: pybind11-stubgen declares an enum's members as `ok: typing.ClassVar[Status]`, which the
+typing spec (and mypy) reads as an enum without members; they are written `ok = 0`, from the
+module's values, in value order.
 
 Only the compiled module is imported: it is staged alone in a package relalt whose __init__ is
 empty, so the library's Python files play no part. Any error of pybind11-stubgen (an annotation
@@ -15,8 +18,10 @@ removed first: a failed generation never leaves an old stub behind.
 
 from __future__ import annotations
 
+import json
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -30,6 +35,32 @@ FILES = ("__init__.pyi", "sim.pyi")
 def fail(message: str) -> None:
     print(f"make_stubs.py: {message}", file=sys.stderr)
     sys.exit(1)
+
+
+# Run in the staged package: every enum class of the module and its submodule, with its members.
+ENUMS = """
+import enum, json, relalt._core as m
+print(json.dumps({mod.__name__: {n: [[k, int(v)] for k, v in c.__members__.items()]
+                  for n, c in vars(mod).items() if isinstance(c, type) and issubclass(c, enum.Enum)}
+                  for mod in (m, m.sim)}))
+"""
+
+
+def enum_members(text: str, enums: dict, path: pathlib.Path) -> str:
+    """text with each enum's `name: typing.ClassVar[Cls]` lines replaced by `name = value`."""
+    for cls, members in enums.items():
+        block = re.search(rf"^class {cls}\(enum\.\w+\):\n(?:(?:    .*)?\n)*", text, re.M)
+        if block is None:
+            fail(f"{path}: no class {cls} (an enum of the module)")
+        body = block.group(0)
+        declared = re.findall(rf"^    (\w+): typing\.ClassVar\[{cls}\]\n", body, re.M)
+        if sorted(declared) != sorted(k for k, _ in members):
+            fail(f"{path}: {cls}'s members in the stub {sorted(declared)} are not the module's {members}")
+        first = re.search(rf"^    \w+: typing\.ClassVar\[{cls}\]\n", body, re.M).start()
+        body = re.sub(rf"^    \w+: typing\.ClassVar\[{cls}\]\n", "", body, flags=re.M)
+        body = body[:first] + "".join(f"    {k} = {v}\n" for k, v in sorted(members, key=lambda m: m[1])) + body[first:]
+        text = text[:block.start()] + body + text[block.end():]
+    return text
 
 
 def main(argv: list[str]) -> None:
@@ -63,6 +94,14 @@ def main(argv: list[str]) -> None:
         missing = [name for name in FILES if not (made / name).is_file()]
         if missing:
             fail(f"pybind11-stubgen made no {', '.join(missing)} in {made}")
+        run = subprocess.run([sys.executable, "-c", ENUMS], env=env, capture_output=True, text=True)
+        if run.returncode != 0:
+            sys.stderr.write(run.stdout + run.stderr)
+            fail(f"could not read the enums of {module}")
+        enums = json.loads(run.stdout)
+        for name, mod in zip(FILES, ("relalt._core", "relalt._core.sim")):
+            path = made / name
+            path.write_text(enum_members(path.read_text(), enums[mod], path))
         target.mkdir(parents=True, exist_ok=True)
         for name in FILES:
             shutil.copyfile(made / name, target / f"{name}.part")

@@ -270,10 +270,14 @@ def test_frames_iterator_and_indexing():
 
 
 def test_stubs_cover_the_sim_module():
+    """relalt.sim's names from the compiled submodule are in its generated stub
+    (relalt/_core/sim.pyi); with_marker is typed in sim.py itself."""
     import pathlib
 
-    stub = (pathlib.Path(sim.__file__).parent / "sim.pyi").read_text()
+    stub = (pathlib.Path(sim.__file__).parent / "_core" / "sim.pyi").read_text()
     for name in sim.__all__:
+        if name == "with_marker":
+            continue
         assert f"{name}" in stub, name
         cls = getattr(sim, name)
         if isinstance(cls, type):

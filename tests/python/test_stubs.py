@@ -1,12 +1,19 @@
-"""The type stubs (_core.pyi, sim.pyi) say what the compiled module takes: for every function and
-method of relalt._core and relalt._core.sim that a stub declares, the signature the module
-reports (pybind11's, or the docstring's first line where a binding parses its own arguments) has
-the stub's parameters — the same names, in the same order, the same ones keyword-only and the
-same ones with a default, the same default values where both are literals."""
+"""The type stubs of relalt._core (generated at build time from the built module by
+python/make_stubs.py, installed as relalt/_core/__init__.pyi and relalt/_core/sim.pyi) say what
+the installed module takes and returns.
+
+Every function, method and property of the module is compared with its stub in both
+directions: the signature the module reports (pybind11's, or the docstring's first line where a
+binding parses its own arguments) against the stub's parameters (the same names in the same
+order, the same ones keyword-only, the same ones with a default, the same default values where
+both are literals), the same types and the same return type. A stub from another build (stale),
+a post-processing slip or a generator that dropped a signature fails here. The stubs must also
+stay typed: no parameter or result of the public API is `Any` or left without a type."""
 
 from __future__ import annotations
 
 import ast
+import inspect
 import pathlib
 import re
 
@@ -16,142 +23,235 @@ import relalt
 from relalt import _core
 
 PKG = pathlib.Path(relalt.__file__).parent
+STUBS = {"relalt._core": PKG / "_core" / "__init__.pyi", "relalt._core.sim": PKG / "_core" / "sim.pyi"}
+MODULES = {"relalt._core": _core, "relalt._core.sim": _core.sim}
 
 
-def parameters(fn: ast.FunctionDef, skip_self: bool):
-    """(name, kind, default) per parameter; default is a literal, '...' (not a literal) or None."""
+def annotation(node) -> str | None:
+    """An annotation as normalized source: the module's own prefixes dropped (the stub names its
+    classes locally, pybind11 by their full name), one spelling of whitespace and quotes."""
+    if node is None:
+        return None
+    text = ast.unparse(node) if isinstance(node, ast.AST) else node
+    text = re.sub(r"\brelalt\._core\.(sim\.)?", "", text)
+    return ast.unparse(ast.parse(text, mode="eval"))
+
+
+def literal(node):
+    if node is None:
+        return None
+    try:
+        return ast.literal_eval(node)
+    except ValueError:
+        return ...  # not a literal (a repr like nan, or the stub's `...`)
+
+
+def parameters(fn: ast.FunctionDef, method: bool) -> list:
+    """(name, kind, has default, default literal, annotation) per parameter."""
     a = fn.args
-    out = []
     pos = a.posonlyargs + a.args
     defaults = [None] * (len(pos) - len(a.defaults)) + list(a.defaults)
-    for arg, d in zip(pos, defaults):
-        out.append((arg.arg, "positional", d))
+    out = [(p.arg, "positional", d, p.annotation) for p, d in zip(pos, defaults)]
     if a.vararg:
-        out.append(("*" + a.vararg.arg, "var", None))
-    for arg, d in zip(a.kwonlyargs, a.kw_defaults):
-        out.append((arg.arg, "keyword", d))
+        out.append(("*" + a.vararg.arg, "var", None, a.vararg.annotation))
+    out += [(p.arg, "keyword", d, p.annotation) for p, d in zip(a.kwonlyargs, a.kw_defaults)]
     if a.kwarg:
-        out.append(("**" + a.kwarg.arg, "var", None))
-    if skip_self and out and out[0][0] == "self":
+        out.append(("**" + a.kwarg.arg, "var", None, a.kwarg.annotation))
+    if method and out and out[0][0] in ("self", "cls"):
         out = out[1:]
-
-    def value(d):
-        if d is None:
-            return None
-        try:
-            return ast.literal_eval(d)
-        except ValueError:
-            return ...
-    return [(n, k, value(d)) for n, k, d in out]
+    return [(n, k, d is not None, literal(d), annotation(t)) for n, k, d, t in out]
 
 
-def runtime_signatures(obj) -> list:
-    """The signatures obj's docstring starts with (one per overload), as ast.FunctionDef."""
-    doc = obj.__doc__ or ""
-    name = obj.__name__
-    lines = doc.splitlines()
-    sigs = [ln for ln in lines if ln.startswith(name + "(")]
+def signature(fn: ast.FunctionDef, method: bool) -> tuple:
+    return parameters(fn, method), annotation(fn.returns)
+
+
+def runtime_signatures(obj, name: str) -> list[ast.FunctionDef]:
+    """The signatures obj's docstring starts with (one per overload), parsed."""
+    lines = (obj.__doc__ or "").splitlines()
     if lines and lines[0].startswith("Overloaded function"):
         sigs = [re.sub(r"^\d+\. ", "", ln) for ln in lines if re.match(rf"^\d+\. {re.escape(name)}\(", ln)]
+    else:
+        sigs = lines[:1] if lines and lines[0].startswith(name + "(") else []
     out = []
-    for s in sigs[:1] if not doc.startswith("Overloaded") else sigs:
+    for s in sigs:
         s = re.sub(r"<[^<>]*>", "...", s)  # reprs of default values: <Mount.opencv: 0>
-        s = re.sub(r"\) -> .*$", ")", s)
+        s = re.sub(r"= (nan|inf|-inf)\b", "= ...", s)
         try:
             out.append(ast.parse(f"def {s}: ...").body[0])
-        except SyntaxError:
-            return []  # not a signature a tool can read
+        except SyntaxError as e:
+            raise AssertionError(f"{name}: the module's signature is not Python: {s}") from e
     return out
 
 
-def stub_functions(path: pathlib.Path):
-    """(qualified name, FunctionDef, is a method) of every function a stub declares."""
-    tree = ast.parse(path.read_text())
-    for node in tree.body:
+def stub_definitions(path: pathlib.Path) -> dict:
+    """qualified name -> ("function" | "property", [FunctionDef, ...]) of everything a stub defines."""
+    out: dict = {}
+
+    def add(qualname, kind, node):
+        out.setdefault(qualname, (kind, []))[1].append(node)
+
+    for node in ast.parse(path.read_text()).body:
         if isinstance(node, ast.FunctionDef):
-            yield node.name, node, False
+            add(node.name, "function", node)
         elif isinstance(node, ast.ClassDef):
             for item in node.body:
-                if isinstance(item, ast.FunctionDef):
-                    props = {d.id for d in item.decorator_list if isinstance(d, ast.Name)}
-                    props |= {d.attr for d in item.decorator_list if isinstance(d, ast.Attribute)}
-                    if props & {"property", "setter", "overload", "staticmethod"} or item.name.startswith("__"):
-                        continue  # properties, overload sets, dunders: pybind11 words them its own way
-                    yield f"{node.name}.{item.name}", item, True
+                if isinstance(item, ast.AnnAssign) and isinstance(item.target, ast.Name) \
+                        and not ast.unparse(item.annotation).startswith("typing.ClassVar"):
+                    # An attribute without a docstring (pybind11's def_readwrite): a property's type.
+                    add(f"{node.name}.{item.target.id}", "property",
+                        ast.FunctionDef(name=item.target.id, args=ast.arguments(posonlyargs=[], args=[], kwonlyargs=[],
+                                        kw_defaults=[], defaults=[]), body=[], decorator_list=[],
+                                        returns=item.annotation))
+                elif isinstance(item, ast.FunctionDef):
+                    decorators = {ast.unparse(d) for d in item.decorator_list}
+                    if any(d.endswith(".setter") for d in decorators):
+                        continue  # the setter's signature is pybind11's (self, arg1): the getter is compared
+                    add(f"{node.name}.{item.name}", "property" if "property" in decorators else "function", item)
+    return out
 
 
-def resolve(module, qualname: str):
-    obj = module
-    for part in qualname.split("."):
-        obj = getattr(obj, part, None)
-        if obj is None:
-            return None
-    return obj
+# Methods pybind11 or enum.IntEnum define for every class, whose signatures are theirs, not relalt's.
+INHERITED = {"__new__", "__format__", "__hash__", "__getstate__", "__setstate__", "__init_subclass__",
+             "__subclasshook__", "__reduce__", "__reduce_ex__", "__dir__", "__sizeof__", "_pybind11_conduit_v1_",
+             "_new_member_"}
 
 
-def differences(module, stub: pathlib.Path):
-    found, checked = [], 0
-    for qualname, fn, method in stub_functions(stub):
-        obj = resolve(module, qualname)
-        if obj is None or not callable(obj) or isinstance(obj, type):
+def runtime_definitions(module) -> dict:
+    """qualified name -> ("function" | "property", object, name) of the module's functions, its
+    classes' own methods and properties (pybind11's: not what Python gives every class)."""
+    out = {}
+    for name, obj in vars(module).items():
+        if name.startswith("_") or inspect.ismodule(obj):
             continue
-        sigs = runtime_signatures(obj)
-        if not sigs or any(p[0].startswith("*") for s in sigs for p in parameters(s, method)):
+        if isinstance(obj, type):
+            for attr, value in vars(obj).items():
+                if attr in INHERITED:
+                    continue
+                if isinstance(value, property):
+                    out[f"{name}.{attr}"] = ("property", value.fget, attr)
+                elif isinstance(value, staticmethod):
+                    out[f"{name}.{attr}"] = ("function", value.__func__, attr)
+                elif type(value).__name__ in ("instancemethod", "builtin_function_or_method"):
+                    out[f"{name}.{attr}"] = ("function", value, attr)
+        elif type(obj).__name__ == "builtin_function_or_method":
+            out[name] = ("function", obj, name)
+    return out
+
+
+def differences(module, stub: pathlib.Path) -> tuple[list[str], int]:
+    found, compared = [], 0
+    stubbed = stub_definitions(stub)
+    runtime = runtime_definitions(module)
+    for qualname, (kind, obj, name) in sorted(runtime.items()):
+        if qualname not in stubbed:
+            found.append(f"{qualname}: in the module, not in the stub")
+            continue
+        stub_kind, defs = stubbed[qualname]
+        if stub_kind != kind:
+            found.append(f"{qualname}: a {kind} in the module, a {stub_kind} in the stub")
+            continue
+        method = "." in qualname
+        if kind == "property":
+            lines = (obj.__doc__ or "").splitlines()
+            want = lines[0] if lines and lines[0].startswith("(") else None
+            got = annotation(defs[0].returns)
+            if want is None or got != annotation(re.sub(r"^\([^)]*\) -> ", "", want)):
+                found.append(f"{qualname}: property type\n  stub   {got}\n  module {want}")
+            compared += 1
+            continue
+        sigs = runtime_signatures(obj, name)
+        if not sigs:
             found.append(f"{qualname}: the module gives no signature a tool can read")
             continue
-        want = parameters(fn, method)
-        got = [parameters(s, method) for s in sigs]
-        checked += 1
-        if not any(same(want, g) for g in got):
-            found.append(f"{qualname}:\n  stub   {want}\n  module {got[0]}")
-    return found, checked
+        want = sorted(repr(signature(s, method)) for s in sigs)
+        got = sorted(repr(signature(d, method)) for d in defs)
+        compared += 1
+        if want != got:
+            found.append(f"{qualname}:\n  stub   {got}\n  module {want}")
+    for qualname, (kind, defs) in sorted(stubbed.items()):
+        cls, _, attr = qualname.rpartition(".")
+        if qualname not in runtime and attr not in INHERITED and not (attr.startswith("__") and cls):
+            found.append(f"{qualname}: in the stub, not in the module")
+    return found, compared
 
 
-def same(want, got) -> bool:
-    if [(n, k, d is not None) for n, k, d in want] != [(n, k, d is not None) for n, k, d in got]:
-        return False
-    for (_, _, a), (_, _, b) in zip(want, got):
-        if a is not None and b is not None and a is not ... and b is not ...:
-            if not (a == b or (isinstance(a, tuple) and isinstance(b, list) and list(a) == b)):
-                return False
-    return True
-
-
-@pytest.mark.parametrize("module, stub, least", [(_core, "_core.pyi", 40), (_core.sim, "sim.pyi", 15)])
-def test_every_stubbed_signature_is_the_modules(module, stub, least):
-    found, checked = differences(module, PKG / stub)
-    assert checked >= least, f"only {checked} signatures compared: is the parser broken?"
+@pytest.mark.parametrize("module, least", [("relalt._core", 280), ("relalt._core.sim", 180)])
+def test_every_signature_of_the_module_is_its_stubs(module, least):
+    found, compared = differences(MODULES[module], STUBS[module])
+    assert compared >= least, f"only {compared} signatures compared: is the parser broken?"
     assert not found, "\n".join(found)
+
+
+def test_a_stub_that_differs_is_caught(tmp_path):
+    """The comparison can fail: a renamed parameter, a lost default, another default, another
+    type, another result, a keyword made positional, a missing function, one the module lacks."""
+    text = STUBS["relalt._core"].read_text()
+    for old, new in [("def estimate(pixels: numpy.typing.ArrayLike", "def estimate(pixel: numpy.typing.ArrayLike"),
+                     ("length: typing.SupportsFloat, camera_ned: numpy.typing.ArrayLike = (0, 0, 0)",
+                      "length: typing.SupportsFloat, camera_ned: numpy.typing.ArrayLike"),
+                     ("def camera_from_gimbal(mount: str = 'opencv')", "def camera_from_gimbal(mount: str = 'paper')"),
+                     ("def ground_elevation(camera_altitude: typing.SupportsFloat",
+                      "def ground_elevation(camera_altitude: float"),
+                     ("def describe(status: Status) -> str", "def describe(status: Status) -> bytes"),
+                     ("*, pixel_sigma: numpy.typing.ArrayLike | None = None, pixel_cov",
+                      "pixel_sigma: numpy.typing.ArrayLike | None = None, *, pixel_cov"),
+                     ("def marker_dictionaries(", "def marker_dictionaries_renamed("),
+                     ("def altitude(self) -> float:", "def altitude(self) -> int:")]:
+        assert text.count(old) >= 1, old
+        bad = tmp_path / "bad.pyi"
+        bad.write_text(text.replace(old, new, 1))
+        found, _ = differences(_core, bad)
+        assert found, f"not caught: {new}"
+
+
+def test_enum_members_are_the_modules():
+    """Each enum's members are written `name = value` (make_stubs.py's one rewrite: what the typing
+    spec counts as members), all of them, with the module's values."""
+    import enum
+
+    for module, path in STUBS.items():
+        classes = {c.name: c for c in ast.parse(path.read_text()).body if isinstance(c, ast.ClassDef)}
+        enums = {n: c for n, c in vars(MODULES[module]).items() if isinstance(c, type) and issubclass(c, enum.Enum)}
+        for name, cls in enums.items():
+            written = {a.targets[0].id: ast.literal_eval(a.value) for a in classes[name].body
+                       if isinstance(a, ast.Assign) and isinstance(a.targets[0], ast.Name)}
+            assert written == {k: int(v) for k, v in cls.__members__.items()}, name
+    assert "ok = 0" in STUBS["relalt._core"].read_text()
+
+
+def test_the_stubs_are_typed():
+    """No parameter or result of the public API is Any or untyped (pybind11's signature of a
+    py::object or py::handle argument): bindings take the typed arguments of common.hpp."""
+    untyped = []
+    for module, path in STUBS.items():
+        assert "typing.Any" not in path.read_text(), f"{path}: typing.Any"
+        for qualname, (_, defs) in stub_definitions(path).items():
+            if qualname.rpartition(".")[2].startswith("__") and not qualname.endswith("__init__"):
+                continue
+            for fn in defs:
+                params, result = signature(fn, "." in qualname)
+                if result is None:
+                    untyped.append(f"{module}.{qualname}: no result type")
+                untyped += [f"{module}.{qualname}({n}): no type" for n, _, _, _, t in params if t is None]
+    assert not untyped, "\n".join(untyped)
+
+
+def test_the_stubs_and_the_marker_ship_with_the_package():
+    assert (PKG / "py.typed").exists()
+    for path in STUBS.values():
+        assert path.is_file(), f"{path}: not installed (built with RELALT_PYTHON_STUBS=OFF?)"
+    # The stub package is the only one: no hand-written stub beside it would shadow it.
+    assert not (PKG / "_core.pyi").exists() and not (PKG / "sim.pyi").exists()
+    stub = STUBS["relalt._core"].read_text()
+    for name in dir(_core):
+        if not name.startswith("_"):
+            assert re.search(rf"^(class |def |from \. import |){name}\b", stub, re.M), name
+    # The module's docstrings are in the stub: what help() says, an editor shows.
+    assert "GeometryError" in stub and "GeometryError" in relalt.estimate.__doc__
 
 
 def test_estimate_and_estimate_shape_have_readable_typed_signatures():
     for fn in (relalt.estimate, relalt.estimate_shape):
         first = fn.__doc__.splitlines()[0]
         assert first.startswith(fn.__name__ + "(") and ": Intrinsics" in first and "-> " in first, first
-
-
-def test_a_stub_that_differs_is_caught(tmp_path):
-    """The comparison can fail: a renamed parameter, a lost default, a keyword made positional."""
-    text = (PKG / "_core.pyi").read_text()
-    for old, new in [("def estimate(pixels: ArrayLike", "def estimate(pixel: ArrayLike"),
-                     ("length: Scalar,\n             camera_ned: ArrayLike = (0, 0, 0)",
-                      "length: Scalar,\n             camera_ned: ArrayLike"),
-                     ("def camera_from_gimbal(mount: str = \"opencv\")", "def camera_from_gimbal(mount: str = \"paper\")")]:
-        assert old in text, old
-        bad = tmp_path / "bad.pyi"
-        bad.write_text(text.replace(old, new))
-        found, _ = differences(_core, bad)
-        assert found, f"not caught: {new}"
-
-
-def test_stubs_and_marker_ship_with_the_package():
-    import pathlib
-
-    pkg = pathlib.Path(relalt.__file__).parent
-    assert (pkg / "py.typed").exists()
-    stub = (pkg / "_core.pyi").read_text()
-    # Every public name of the compiled module has a stub.
-    for name in dir(relalt._core):
-        if not name.startswith("_"):
-            assert f"{name}" in stub, name
-    assert relalt.estimate.__doc__ and "GeometryError" in relalt.estimate.__doc__

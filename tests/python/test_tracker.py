@@ -337,13 +337,15 @@ def test_enums_and_repr(sequence, rng):
 
 
 def test_stub_defaults_match_the_options():
-    """The keyword defaults written in _core.pyi are the C++ defaults."""
+    """The keyword defaults in the generated stub (relalt/_core/__init__.pyi) are the C++ defaults."""
+    import ast
     import pathlib
-    import re
 
-    stub = (pathlib.Path(relalt.__file__).parent / "_core.pyi").read_text()
+    stub = ast.parse((pathlib.Path(relalt.__file__).parent / "_core" / "__init__.pyi").read_text())
+    classes = {c.name: c for c in stub.body if isinstance(c, ast.ClassDef)}
     for cls in ("TrackerOptions", "Tracker"):
-        sig = stub[stub.index(f"class {cls}:"):]
-        sig = sig[: sig.index(") -> None")]
-        written = {k: eval(v) for k, v in re.findall(r"(\w+): \w+ = ([^,\n)]+)", sig)}
+        init = next(f for f in classes[cls].body if isinstance(f, ast.FunctionDef) and f.name == "__init__")
+        a = init.args
+        written = {p.arg: ast.literal_eval(d) for p, d in zip(a.kwonlyargs, a.kw_defaults)}
         assert written == relalt.TrackerOptions()._asdict(), cls
+        assert not a.args[1:] and not a.kwarg, cls  # keyword-only, every one named
