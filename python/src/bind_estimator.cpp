@@ -99,7 +99,7 @@ void bind_estimator(py::module_& m) {
           Vec2 uv;
           const Status s = project(K, X, &uv);
           if (s != Status::ok) raise_status(s, "project", "points_camera and the intrinsics");
-          return py::array(py::cast(uv));
+          return typed::F64(py::array(py::cast(uv)));
         }
         if (!(a.ndim() == 2 && a.shape(1) == 3)) shape_error(a, "points_camera", "(N, 3) or (3,)");
         py::array_t<double> out({a.shape(0), py::ssize_t(2)});
@@ -111,7 +111,7 @@ void bind_estimator(py::module_& m) {
           o(i, 0) = uv.x();
           o(i, 1) = uv.y();
         }
-        return py::array(out);
+        return typed::F64(py::array(out));
       }, py::arg("points_camera"),
       "Camera-frame points (3,) or (N, 3) → pixels (2,) or (N, 2). A single point behind the camera "
       "raises GeometryError; in a batch its row is NaN.")
@@ -122,7 +122,7 @@ void bind_estimator(py::module_& m) {
           Vec3 b;
           const Status s = unproject(K, uv, &b);
           if (s != Status::ok) raise_status(s, "unproject", "pixels and the intrinsics");
-          return py::array(py::cast(b));
+          return typed::F64(py::array(py::cast(b)));
         }
         if (!(a.ndim() == 2 && a.shape(1) == 2)) shape_error(a, "pixels", "(N, 2) or (2,)");
         py::array_t<double> out({a.shape(0), py::ssize_t(3)});
@@ -133,7 +133,7 @@ void bind_estimator(py::module_& m) {
             b.setConstant(std::numeric_limits<double>::quiet_NaN());
           for (int k = 0; k < 3; ++k) o(i, k) = b[k];
         }
-        return py::array(out);
+        return typed::F64(py::array(out));
       }, py::arg("pixels"),
       "Pixels (2,) or (N, 2) → unit bearings in camera axes (3,) or (N, 3), undistorted.")
       .def("__repr__", [](const Intrinsics& K) {
@@ -184,7 +184,8 @@ void bind_estimator(py::module_& m) {
                            finite_scalar(az, "azimuth"), finite_scalar(el, "elevation"), parse_mount(mount));
   }, py::arg("roll"), py::arg("pitch"), py::arg("yaw"), py::arg("azimuth"), py::arg("elevation"),
   py::arg("mount") = "opencv", "C_cv = C_cg · C_gb · C_bv (paper Eq. 10) [rad].");
-  m.def("camera_position", [](typed::ArrayLike uav, typed::ArrayLike C_bv, typed::ArrayLike r_b, typed::OptArrayLike C_gb, typed::OptArrayLike r_g) {
+  m.def("camera_position", [](typed::ArrayLike uav, typed::ArrayLike C_bv, typed::ArrayLike r_b,
+                              typed::OptArrayLike C_gb, typed::OptArrayLike r_g) {
     const Vec3 p = vec3(uav, "uav_ned");
     const Mat3 Cbv = rotation(C_bv, "C_bv");
     const Vec3 rb = vec3(r_b, "lever_arm_body");
@@ -248,7 +249,8 @@ void bind_estimator(py::module_& m) {
       }, "(N,) bool: status == ok")
       .def("__len__", [](const BatchEstimate& b) { return b.status.size(); });
 
-  m.def("estimate_batch", [](typed::ArrayLike pixels, const Intrinsics& K, typed::ArrayLike C_cv, typed::ArrayLike length,
+  m.def("estimate_batch", [](typed::ArrayLike pixels, const Intrinsics& K, typed::ArrayLike C_cv,
+                             typed::ArrayLike length,
                              typed::OptArrayLike camera_ned, typed::ArrayLike plane_normal) {
     const DArray px = as_array(pixels, "pixels");
     check_shape(px, "pixels", {-1, 2, 2});
@@ -329,7 +331,8 @@ void bind_estimator(py::module_& m) {
   }, py::arg("p0_ned"), py::arg("t0"), py::arg("p1_ned"), py::arg("t1"),
   "Finite-difference velocity (3,) [m/s] between two fixes.");
 
-  m.def("paper_altitude", [](typed::ArrayLike s, typed::ArrayLike t, typed::ArrayLike C_cv, typed::Float f, typed::Float length) {
+  m.def("paper_altitude", [](typed::ArrayLike s, typed::ArrayLike t, typed::ArrayLike C_cv, typed::Float f,
+                             typed::Float length) {
     const PaperResult r = paper_altitude(vec3(s, "s"), vec3(t, "t"), mat3(C_cv, "C_cv"), finite_scalar(f, "f"),
                                          finite_scalar(length, "length"));
     if (r.status != Status::ok) raise_status(r.status, "paper_altitude", "s, t, C_cv, f and length");

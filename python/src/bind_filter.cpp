@@ -176,7 +176,7 @@ void bind_filter(py::module_& m) {
         d["velocity_ned"] = out.velocity;
         d["position_cov"] = out.position_cov;
         d["velocity_cov"] = out.velocity_cov;
-        return d;
+        return typed::ArrayDict(std::move(d));
       }, py::arg("times"), py::arg("centroids_ned"), py::arg("centroid_covs"),
       "update() over N measurements in C++ without the GIL (for replaying logs): times (N,), "
       "centroids_ned (N, 3), centroid_covs (N, 3, 3). Never raises for a bad measurement: returns a "

@@ -267,7 +267,8 @@ void bind_io(py::module_& m) {
                           "Frames of a video file (cv::VideoCapture) or of a folder of images (sorted by "
                           "name), as grey uint8 (H, W) arrays. ValueError when it cannot be opened.")
       .def(py::init<const std::string&>(), py::arg("path"))
-      .def("read", [](FrameSource& s) { return typed::OptImage(s.next()); }, "The next frame, or None at the end (decoded ahead on a thread of its own).")
+      .def("read", [](FrameSource& s) { return typed::OptImage(s.next()); },
+           "The next frame, or None at the end (decoded ahead on a thread of its own).")
       .def("close", &FrameSource::close, "Stops decoding and releases the file (read() is None afterwards).")
       .def_property_readonly("is_folder", &FrameSource::folder)
       .def_property_readonly("fps", &FrameSource::fps, "the video's frame rate (0 for a folder or unknown)")
@@ -283,7 +284,7 @@ void bind_io(py::module_& m) {
         d["shared"] = opencv_linked_shared();
         d["video_readers"] = backend_names(cv::videoio_registry::getStreamBackends());
         d["video_writers"] = backend_names(cv::videoio_registry::getWriterBackends());
-        return d;
+        return typed::OpenCVInfo(std::move(d));
       },
       "The OpenCV relalt._core was built with: {'version', 'shared' (False: linked statically, as in "
       "the wheel), 'video_readers', 'video_writers' (the backends' names, e.g. FFMPEG, CV_MJPEG; the "

@@ -159,7 +159,8 @@ void bind_markers(py::module_& m) {
 
   m.def("find_marker", [](typed::Image image, typed::Str dictionary, typed::Int id, typed::OptArrayLike predicted,
                           typed::Str refinement, typed::Float margin, typed::Float margin_px, typed::Float window_side,
-                          typed::Float refine_cell_fraction, typed::Float refine_min_side, typed::Int full_frame_max_side, typed::Bool full_frame_aruco3,
+                          typed::Float refine_cell_fraction, typed::Float refine_min_side,
+                          typed::Int full_frame_max_side, typed::Bool full_frame_aruco3,
                           typed::Str large_refinement, typed::Float large_side) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);

@@ -212,7 +212,8 @@ void bind_overlay(py::module_& m) {
      "The (2*radius+1)^2 pixels around the pixel nearest to centre (u, v), magnified x zoom by nearest "
      "neighbour, as BGR uint8; pixels beyond the frame are OVERLAY_COLOURS['outside'].");
 
-  m.def("contact_sheet", [](typed::Images images, typed::ArrayLike frames, typed::ArrayLike points, typed::ArrayLike states,
+  m.def("contact_sheet", [](typed::Images images, typed::ArrayLike frames, typed::ArrayLike points,
+                            typed::ArrayLike states,
                             typed::ArrayLike altitude, typed::ArrayLike altitude_sigma, typed::Strs status_list,
                             typed::OptArrayLike clicks, typed::OptArrayLike times, typed::Strs notes_list,
                             typed::Int columns, typed::Int crop_radius, typed::Int zoom, typed::Int max_header_width) {
@@ -287,7 +288,7 @@ void bind_overlay(py::module_& m) {
       st = contact_sheet(mats, ann, notes, o, out, &layout);
     }
     if (st != OverlayStatus::ok) raise_overlay(st, "contact_sheet");
-    return py::make_tuple(picture(out), layout_dict(layout));
+    return typed::SheetAndLayout(py::make_tuple(picture(out), layout_dict(layout)));
   }, py::arg("images"), py::arg("frames"), py::arg("points"), py::arg("states"), py::arg("altitude"),
      py::arg("altitude_sigma"), py::arg("status"), py::arg("clicks") = py::none(), py::arg("times") = py::none(),
      py::arg("notes") = py::tuple(), py::arg("columns") = 4, py::arg("crop_radius") = 15,

@@ -132,7 +132,7 @@ void bind_pipeline(py::module_& m) {
       .def_property_readonly("shape_states", [](const R& r) {
         py::list l;
         for (int i = 0; i < r.n_points; ++i) l.append(r.shape_points[static_cast<std::size_t>(i)].state);
-        return py::tuple(l);
+        return typed::PointStates(py::tuple(l));
       }, "the N points' PointStates (known shape)")
       .def_property_readonly("shape_points_ned", [](const R& r) {
         if (r.shape_points_ned.rows() == 0) {
@@ -161,13 +161,16 @@ void bind_pipeline(py::module_& m) {
       "covariance → Kalman filter. Push telemetry with add_telemetry(); start(t, image, points) "
       "seeds the tracker; process(t, image) each further frame; process_points(t, points) for "
       "points tracked elsewhere. Per-frame problems are a PipelineResult.status, not exceptions.")
-      .def(py::init([](const Intrinsics& K, typed::OptFloat length, typed::OptTrackerOptions tracker, typed::Float latency,
+      .def(py::init([](const Intrinsics& K, typed::OptFloat length, typed::OptTrackerOptions tracker,
+                       typed::Float latency,
                        typed::Float max_gap, typed::Int capacity, typed::Float pixel_sigma, typed::Float attitude_sigma,
                        typed::Float gimbal_sigma, typed::Float length_sigma, typed::Float position_sigma,
                        typed::Float altitude_sigma, typed::Float accel_psd, typed::Float v0, typed::Float gate,
-                       typed::Int max_rejections, typed::Float timeout, typed::Float ground_psd, typed::Float ground_gate,
+                       typed::Int max_rejections, typed::Float timeout, typed::Float ground_psd,
+                       typed::Float ground_gate,
                        const std::string& mount, typed::ArrayLike lever_body, typed::ArrayLike lever_gimbal,
-                       typed::ArrayLike plane_normal, typed::OptArrayLike shape, typed::OptArrayLike distances, typed::Float scale_sigma,
+                       typed::ArrayLike plane_normal, typed::OptArrayLike shape, typed::OptArrayLike distances,
+                       typed::Float scale_sigma,
                        typed::Float min_p_value, typed::Int redetect_every, typed::Float relative_accel_psd) {
              PipelineOptions o;
              if (!tracker.is_none()) o.tracker = tracker.cast<TrackerOptions>();
@@ -229,8 +232,10 @@ void bind_pipeline(py::module_& m) {
            py::arg("plane_normal") = py::make_tuple(0, 0, 1), py::arg("shape") = py::none(),
            py::arg("distances") = py::none(), py::arg("scale_sigma") = 0.0, py::arg("min_p_value") = 1e-3,
            py::arg("redetect_every") = 30, py::arg("relative_accel_psd") = 2.0)
-      .def("add_telemetry", [](PyPipeline& self, typed::Float t, typed::OptArrayLike quaternion, typed::OptArrayLike euler,
-                               typed::Float az, typed::Float el, typed::OptArrayLike position, typed::OptFloat altitude) {
+      .def("add_telemetry", [](PyPipeline& self, typed::Float t, typed::OptArrayLike quaternion,
+                               typed::OptArrayLike euler,
+                               typed::Float az, typed::Float el, typed::OptArrayLike position,
+                               typed::OptFloat altitude) {
         if (quaternion.is_none() == euler.is_none())
           throw py::value_error("give exactly one of quaternion=(w, x, y, z) or euler=(roll, pitch, yaw)");
         TelemetrySample s;
@@ -263,8 +268,10 @@ void bind_pipeline(py::module_& m) {
       "Push one sample: time [s], attitude as quaternion (w, x, y, z) body → NED or euler (roll, pitch, "
       "yaw) [rad], gimbal azimuth/elevation [rad], position NED [m] or None (no fix: h, altitude_sigma and "
       "relative_ned are still estimated), absolute altitude [m, up] or None.")
-      .def("add_telemetry_table", [](PyPipeline& self, typed::ArrayLike t, typed::ArrayLike quaternion, typed::ArrayLike azimuth,
-                                     typed::ArrayLike elevation, typed::OptArrayLike position, typed::OptArrayLike altitude) {
+      .def("add_telemetry_table", [](PyPipeline& self, typed::ArrayLike t, typed::ArrayLike quaternion,
+                                     typed::ArrayLike azimuth,
+                                     typed::ArrayLike elevation, typed::OptArrayLike position,
+                                     typed::OptArrayLike altitude) {
         const DArray T = as_array(t, "t");
         check_shape(T, "t", {-1});
         const py::ssize_t n = T.shape(0);

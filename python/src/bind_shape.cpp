@@ -141,7 +141,8 @@ constexpr std::size_t kShapePositional = 4, kShapeRequired = 3;
   "pixel_sigma: numpy.typing.ArrayLike | None = None, pixel_cov: numpy.typing.ArrayLike | None = None, " \
   "attitude_cov: numpy.typing.ArrayLike | None = None, angle_sigmas: numpy.typing.ArrayLike | None = None, " \
   "angles: numpy.typing.ArrayLike | None = None, length_sigma: typing.SupportsFloat | None = None, " \
-  "scale_sigma: typing.SupportsFloat | None = None, camera_cov: numpy.typing.ArrayLike | None = None, min_p_value: typing.SupportsFloat = 0.0)"
+  "scale_sigma: typing.SupportsFloat | None = None, camera_cov: numpy.typing.ArrayLike | None = None, "
+  "min_p_value: typing.SupportsFloat = 0.0)"
 
 ShapeArgs parse_shape_args(const std::array<py::handle, kShapeArgs.size()>& a, int n) {
   const py::handle none = py::none();
@@ -262,8 +263,10 @@ void bind_shape(py::module_& m) {
     if (!sa.noise) clear_covariances(&e);
     return e;
   },
-  "estimate_shape(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, shape: numpy.typing.ArrayLike | None = None, *, "
-  "distances: numpy.typing.ArrayLike | None = None, camera_ned: numpy.typing.ArrayLike = (0, 0, 0), plane_normal_ned: numpy.typing.ArrayLike = (0, 0, 1), "
+  "estimate_shape(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, "
+  "shape: numpy.typing.ArrayLike | None = None, *, "
+  "distances: numpy.typing.ArrayLike | None = None, camera_ned: numpy.typing.ArrayLike = (0, 0, 0), "
+  "plane_normal_ned: numpy.typing.ArrayLike = (0, 0, 1), "
   RELALT_SHAPE_NOISE_SIGNATURE " -> ShapeEstimate\n\n"
   "Relative altitude from N (2..8) pixels (N, 2) of a target of known shape: `shape` (N, 2), its points "
   "in its own plane [m] (rotation unknown: every pairwise distance is used), or `distances` (M, 3), "
@@ -358,7 +361,8 @@ void bind_shape(py::module_& m) {
     }
     return out;
   },
-  "estimate_shape_batch(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, shape: numpy.typing.ArrayLike | None = None, "
+  "estimate_shape_batch(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, "
+  "shape: numpy.typing.ArrayLike | None = None, "
   "*, distances: numpy.typing.ArrayLike | None = None, camera_ned: numpy.typing.ArrayLike | None = None, "
   "plane_normal_ned: numpy.typing.ArrayLike = (0, 0, 1), " RELALT_SHAPE_NOISE_SIGNATURE " -> ShapeBatch\n\n"
   "estimate_shape() over F frames in one C++ loop: pixels (F, N, 2), C_cv (F, 3, 3) or (3, 3), camera_ned "

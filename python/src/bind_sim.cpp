@@ -471,7 +471,8 @@ void bind_sim(py::module_& m) {
   py::class_<Frame>(sm, "Frame", "A rendered frame with its truth and the telemetry that arrived with it.")
       .def_readonly("index", &Frame::index)
       .def_readonly("stamp", &Frame::stamp, "reported time stamp = truth.time + camera_latency [s]")
-      .def_property_readonly("image", [](py::object self) { return mat_view(self.cast<const Frame&>().image, self); },
+      .def_property_readonly("image",
+                             [](py::object self) { return typed::Image(mat_view(self.cast<const Frame&>().image, self)); },
                              "(H, W) uint8, a view of the frame's pixels (no copy)")
       .def_readonly("truth", &Frame::truth)
       .def_readonly("telemetry", &Frame::telemetry,
@@ -577,7 +578,8 @@ void bind_sim(py::module_& m) {
       }, py::arg("t0") = py::none(), py::arg("t1") = py::none(),
       "TelemetryTable of the samples with stamp in (t0, t1]; defaults: from the start of telemetry to the "
       "last frame's stamp")
-      .def("telemetry_exact", [](const Simulator& s, typed::Float t) { return s.telemetry_exact(finite_scalar(t, "t")); },
+      .def("telemetry_exact",
+           [](const Simulator& s, typed::Float t) { return s.telemetry_exact(finite_scalar(t, "t")); },
            py::arg("t"), "noise-free telemetry at time t")
       .def_property_readonly("telemetry_start", &Simulator::telemetry_start, "time of the first sample [s]")
       .def("render", [](const Simulator& s, py::ssize_t k) { return render_nogil(s, frame_index(s, k)); },
@@ -590,7 +592,7 @@ void bind_sim(py::module_& m) {
           py::gil_scoped_release nogil;
           s.render_image(i, img);
         }
-        return mat_owned(img);
+        return typed::Image(mat_owned(img));
       }, py::arg("k"), "only the (H, W) uint8 image of frame k")
       .def("render_truth", [](const Simulator& s, const Truth& t) {
         cv::Mat img;
@@ -598,7 +600,7 @@ void bind_sim(py::module_& m) {
           py::gil_scoped_release nogil;
           s.render_truth(t, img);
         }
-        return mat_owned(img);
+        return typed::Image(mat_owned(img));
       }, py::arg("truth"), "the image at an arbitrary Truth's pose alone: no motion blur, optical blur, drift, "
          "noise or JPEG")
       .def("exposure_times", [](const Simulator& s, py::ssize_t k) { return s.exposure_times(frame_index(s, k)); },
@@ -617,7 +619,7 @@ void bind_sim(py::module_& m) {
       }, py::arg("start") = 0, py::arg("stop") = py::none(), py::arg("step") = 1,
       "iterator over frames start, start+step, ... < stop")
       .def_property_readonly("ground_texture", [](py::object self) {
-        return mat_view(self.cast<const Simulator&>().ground_texture(), self);
+        return typed::Image(mat_view(self.cast<const Simulator&>().ground_texture(), self));
       }, "the ground tile (uint8, a view), texel (col, row) at (north, east) = (-row, col) * ground_texel")
       .def_property_readonly("ground_texel", &Simulator::ground_texel, "[m/texel]")
       .def_property_readonly("nominal_footprint", &Simulator::nominal_footprint,

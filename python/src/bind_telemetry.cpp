@@ -91,7 +91,8 @@ void bind_telemetry(py::module_& m) {
              return TelemetryBuffer(static_cast<std::size_t>(c), make_options(latency, max_gap));
            }),
            py::arg("capacity") = 512, py::kw_only(), py::arg("latency") = 0.0, py::arg("max_gap") = 0.5)
-      .def("push", [](TelemetryBuffer& b, typed::Float t, typed::OptArrayLike q, typed::OptArrayLike eu, typed::Float az, typed::Float el,
+      .def("push", [](TelemetryBuffer& b, typed::Float t, typed::OptArrayLike q, typed::OptArrayLike eu,
+                      typed::Float az, typed::Float el,
                       typed::ArrayLike p, typed::OptFloat alt) {
         const TelemetrySample s = make_sample(t, q, eu, az, el, p, alt);
         const Status st = b.push(s);
@@ -110,7 +111,8 @@ void bind_telemetry(py::module_& m) {
       "altitude [m, up] or None. ValueError unless t is later than the newest sample.")
       .def("at", [](const TelemetryBuffer& b, typed::Float t) { return b.at(finite_scalar(t, "t")); }, py::arg("t"),
            "Telemetry interpolated at time t [s].")
-      .def("at_frame", [](const TelemetryBuffer& b, typed::Float t) { return b.at_frame(finite_scalar(t, "frame_time")); },
+      .def("at_frame",
+           [](const TelemetryBuffer& b, typed::Float t) { return b.at_frame(finite_scalar(t, "frame_time")); },
            py::arg("frame_time"), "Telemetry at a frame's capture time: at(frame_time − latency).")
       .def("clear", &TelemetryBuffer::clear, "Drop every sample.")
       .def("__len__", &TelemetryBuffer::size, "number of samples held")

@@ -371,7 +371,7 @@ void bind_tracker(py::module_& m) {
   opts.def("_asdict", [](const TrackerOptions& o) {
     py::dict d;
     for (const Field& f : fields()) d[f.name] = field_value(o, f);
-    return d;
+    return typed::OptionsDict(std::move(d));
   }, "the options as keyword arguments: Tracker(**options._asdict())");
 
   py::class_<Tracker> tracker(m, "Tracker",

@@ -159,11 +159,14 @@ void bind_uncertainty(py::module_& m) {
     if (!noise.any) clear_covariances(&e);
     return e;
   },
-  "estimate(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, length: typing.SupportsFloat, "
+  "estimate(pixels: numpy.typing.ArrayLike, intrinsics: Intrinsics, C_cv: numpy.typing.ArrayLike, "
+  "length: typing.SupportsFloat, "
   "camera_ned: numpy.typing.ArrayLike = (0, 0, 0), plane_normal_ned: numpy.typing.ArrayLike = (0, 0, 1), *, "
   "pixel_sigma: numpy.typing.ArrayLike | None = None, pixel_cov: numpy.typing.ArrayLike | None = None, "
-  "attitude_cov: numpy.typing.ArrayLike | None = None, angle_sigmas: numpy.typing.ArrayLike | None = None, angles: numpy.typing.ArrayLike | None = None, "
-  "length_sigma: typing.SupportsFloat | None = None, camera_cov: numpy.typing.ArrayLike | None = None) -> EstimateWithCovariance\n\n"
+  "attitude_cov: numpy.typing.ArrayLike | None = None, angle_sigmas: numpy.typing.ArrayLike | None = None, "
+  "angles: numpy.typing.ArrayLike | None = None, "
+  "length_sigma: typing.SupportsFloat | None = None, "
+  "camera_cov: numpy.typing.ArrayLike | None = None) -> EstimateWithCovariance\n\n"
   "Relative altitude and target position from two pixels (2, 2) of a target of known length [m], "
   "with their first-order uncertainty.\n\n"
   "C_cv rotates NED into camera axes (see camera_from_ned). Raises ValueError naming a bad argument, "
@@ -181,7 +184,8 @@ void bind_uncertainty(py::module_& m) {
   "Returns an EstimateWithCovariance (.altitude_sigma, .depths_cov, .points_cov, .centroid_cov, ...).");
   }  // the generated signatures are back on for the rest
 
-  m.def("attitude_jacobian_angles", [](typed::Float r, typed::Float p, typed::Float y, typed::Float az, typed::Float el) {
+  m.def("attitude_jacobian_angles", [](typed::Float r, typed::Float p, typed::Float y, typed::Float az,
+                                       typed::Float el) {
     return Eigen::Matrix<double, 3, 5>(attitude_jacobian_angles(
         finite_scalar(r, "roll"), finite_scalar(p, "pitch"), finite_scalar(y, "yaw"),
         finite_scalar(az, "azimuth"), finite_scalar(el, "elevation")));

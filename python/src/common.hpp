@@ -48,6 +48,12 @@ RELALT_TYPED_ARGUMENT(Estimate)      // a relalt.EstimateWithCovariance
 RELALT_TYPED_ARGUMENT(ArrayLikeOrEstimate)  // an ArrayLike or a relalt.EstimateWithCovariance
 RELALT_TYPED_ARGUMENT(OptTrackerOptions)    // a relalt.TrackerOptions or None
 RELALT_TYPED_ARGUMENT(OptF64)        // a result: a float64 array, or None
+RELALT_TYPED_ARGUMENT(F64)           // a result: a float64 array (Image is a uint8 one)
+RELALT_TYPED_ARGUMENT(ArrayDict)     // a result: a dict of arrays
+RELALT_TYPED_ARGUMENT(OptionsDict)   // a result: TrackerOptions as keyword arguments
+RELALT_TYPED_ARGUMENT(OpenCVInfo)    // a result: opencv_info()
+RELALT_TYPED_ARGUMENT(SheetAndLayout)  // a result: contact_sheet()
+RELALT_TYPED_ARGUMENT(PointStates)   // a result: a tuple of PointState
 #undef RELALT_TYPED_ARGUMENT
 }  // namespace typed
 
@@ -131,5 +137,11 @@ RELALT_TYPED_NAME(Estimate, "relalt._core.EstimateWithCovariance")
 RELALT_TYPED_NAME(ArrayLikeOrEstimate, "numpy.typing.ArrayLike | relalt._core.EstimateWithCovariance")
 RELALT_TYPED_NAME(OptTrackerOptions, "relalt._core.TrackerOptions | None")
 RELALT_TYPED_NAME(OptF64, "numpy.typing.NDArray[numpy.float64] | None")
+RELALT_TYPED_NAME(F64, "numpy.typing.NDArray[numpy.float64]")
+RELALT_TYPED_NAME(ArrayDict, "dict[str, numpy.ndarray]")
+RELALT_TYPED_NAME(OptionsDict, "dict[str, float | int | bool | str]")
+RELALT_TYPED_NAME(OpenCVInfo, "dict[str, str | bool | list[str]]")
+RELALT_TYPED_NAME(SheetAndLayout, "tuple[numpy.typing.NDArray[numpy.uint8], dict[str, object]]")
+RELALT_TYPED_NAME(PointStates, "tuple[relalt._core.PointState, ...]")
 #undef RELALT_TYPED_NAME
 }  // namespace pybind11::detail

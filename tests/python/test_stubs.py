@@ -222,10 +222,14 @@ def test_enum_members_are_the_modules():
 
 def test_the_stubs_are_typed():
     """No parameter or result of the public API is Any or untyped (pybind11's signature of a
-    py::object or py::handle argument): bindings take the typed arguments of common.hpp."""
+    py::object or py::handle argument) or an array of no dtype: bindings take and return the typed
+    objects of common.hpp."""
     untyped = []
     for module, path in STUBS.items():
-        assert "typing.Any" not in path.read_text(), f"{path}: typing.Any"
+        text = path.read_text()
+        assert "typing.Any" not in text, f"{path}: typing.Any"
+        # A result is an array of a dtype (numpy.typing.NDArray[...]), not a bare numpy.ndarray.
+        assert not re.findall(r"^.*-> numpy\.ndarray:$", text, re.M), f"{path}: a result typed numpy.ndarray"
         for qualname, (_, defs) in stub_definitions(path).items():
             if qualname.rpartition(".")[2].startswith("__") and not qualname.endswith("__init__"):
                 continue
