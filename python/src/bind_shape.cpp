@@ -135,13 +135,13 @@ constexpr std::array<const char*, 16> kShapeArgs = {
     "pixel_cov", "attitude_cov", "angle_sigmas", "angles", "length_sigma", "scale_sigma", "camera_cov",
     "min_p_value"};
 constexpr std::size_t kShapePositional = 4, kShapeRequired = 3;
-// The keyword-only noise parameters' part of both docstring signatures (tests/python/test_stubs.py
-// checks them against _core.pyi).
+// The keyword-only noise parameters' part of both docstring signatures (the generated stub's;
+// tests/python/test_stubs.py compares the two).
 #define RELALT_SHAPE_NOISE_SIGNATURE \
   "pixel_sigma: numpy.typing.ArrayLike | None = None, pixel_cov: numpy.typing.ArrayLike | None = None, " \
   "attitude_cov: numpy.typing.ArrayLike | None = None, angle_sigmas: numpy.typing.ArrayLike | None = None, " \
   "angles: numpy.typing.ArrayLike | None = None, length_sigma: typing.SupportsFloat | None = None, " \
-  "scale_sigma: typing.SupportsFloat | None = None, camera_cov: numpy.typing.ArrayLike | None = None, "
+  "scale_sigma: typing.SupportsFloat | None = None, camera_cov: numpy.typing.ArrayLike | None = None, " \
   "min_p_value: typing.SupportsFloat = 0.0)"
 
 ShapeArgs parse_shape_args(const std::array<py::handle, kShapeArgs.size()>& a, int n) {

@@ -141,7 +141,8 @@ RELALT_TYPED_NAME(F64, "numpy.typing.NDArray[numpy.float64]")
 RELALT_TYPED_NAME(ArrayDict, "dict[str, numpy.ndarray]")
 RELALT_TYPED_NAME(OptionsDict, "dict[str, float | int | bool | str]")
 RELALT_TYPED_NAME(OpenCVInfo, "dict[str, str | bool | list[str]]")
-RELALT_TYPED_NAME(SheetAndLayout, "tuple[numpy.typing.NDArray[numpy.uint8], dict[str, object]]")
+RELALT_TYPED_NAME(SheetAndLayout, "tuple[numpy.typing.NDArray[numpy.uint8], dict[str, tuple[int, int, int, int] | "
+                                  "float | list[tuple[tuple[int, int, int, int], ...]]]]")
 RELALT_TYPED_NAME(PointStates, "tuple[relalt._core.PointState, ...]")
 #undef RELALT_TYPED_NAME
 }  // namespace pybind11::detail
