@@ -12,7 +12,7 @@ export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache
 
 # What the installed package was built from: every source file's name, size and time.
 stamp() {
-  find python/relalt python/src python/CMakeLists.txt src include cmake CMakeLists.txt pyproject.toml \
+  find python/relalt python/src python/CMakeLists.txt python/make_stubs.py src include cmake CMakeLists.txt pyproject.toml \
     -type f -printf '%p %s %T@\n' | sort | sha256sum | cut -c1-16
 }
 mkdir -p build
