@@ -14,7 +14,7 @@ set_target_properties(relalt_estimator PROPERTIES EXPORT_NAME estimator)
 # relalt::estimator_full — the estimator plus its compiled parts (each ~20-55 s of GCC's front end:
 # kept out of the headers): the known-shape fit, the target filter, the batch loops. Eigen only,
 # built with PX4's flags (no exceptions, no RTTI).
-add_library(relalt_estimator_full STATIC shape.cpp filter.cpp batch.cpp)
+add_library(relalt_estimator_full STATIC shape.cpp pad.cpp filter.cpp batch.cpp)
 add_library(relalt::estimator_full ALIAS relalt_estimator_full)
 target_link_libraries(relalt_estimator_full PUBLIC relalt_estimator PRIVATE $<BUILD_INTERFACE:relalt_px4>)
 set_target_properties(relalt_estimator_full PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME estimator_full)

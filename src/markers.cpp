@@ -6,6 +6,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <stdexcept>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -456,6 +458,236 @@ PointDetector marker_search_detector(const std::string& dictionary, int id, cons
     for (int i = 0; i < 4; ++i) points[i] = f.marker.corners[static_cast<std::size_t>(i)];
     return Status::ok;
   };
+}
+
+// ---- landing pads --------------------------------------------------------------------------------
+
+namespace {
+
+/// The plane → image homography of n ≥ 4 point pairs (normalized DLT; the smallest eigenvector of
+/// AᵀA). False when the points are degenerate.
+bool fit_homography(const Vec2* xy, const Vec2* uv, int n, Eigen::Matrix3d& H) {
+  if (n < 4) return false;
+  auto normalizer = [n](const Vec2* p) {
+    Vec2 c = Vec2::Zero();
+    for (int i = 0; i < n; ++i) c += p[i];
+    c /= n;
+    double r = 0.0;
+    for (int i = 0; i < n; ++i) r += (p[i] - c).norm();
+    r /= n;
+    const double s = r > 0.0 ? std::sqrt(2.0) / r : 1.0;
+    Eigen::Matrix3d T;
+    T << s, 0, -s * c.x(), 0, s, -s * c.y(), 0, 0, 1;
+    return T;
+  };
+  const Eigen::Matrix3d Tx = normalizer(xy), Tu = normalizer(uv);
+  Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d x = Tx * Eigen::Vector3d(xy[i].x(), xy[i].y(), 1.0);
+    const Eigen::Vector3d u = Tu * Eigen::Vector3d(uv[i].x(), uv[i].y(), 1.0);
+    Eigen::Matrix<double, 9, 1> r1, r2;
+    r1 << x.x(), x.y(), 1.0, 0, 0, 0, -u.x() * x.x(), -u.x() * x.y(), -u.x();
+    r2 << 0, 0, 0, x.x(), x.y(), 1.0, -u.y() * x.x(), -u.y() * x.y(), -u.y();
+    AtA.noalias() += r1 * r1.transpose() + r2 * r2.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> es(AtA);
+  if (es.info() != Eigen::Success) return false;
+  const Eigen::Matrix<double, 9, 1> v = es.eigenvectors().col(0);
+  Eigen::Matrix3d Hn;
+  Hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
+  H = Tu.inverse() * Hn * Tx;
+  return H.allFinite() && std::abs(H(2, 2)) + H.norm() > 0.0;
+}
+
+Vec2 apply(const Eigen::Matrix3d& H, const Vec2& xy) {
+  const Eigen::Vector3d p = H * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+  return p.z() > 0.0 || p.z() < 0.0 ? Vec2(p.x() / p.z(), p.y() / p.z())
+                                    : Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
+/// The predicted corners are all finite, inside the frame by edge px, and the marker large enough.
+bool worth_looking(const Vec2* c, const cv::Size& size, const PadSearchOptions& o) {
+  Marker m;
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (!c[k].allFinite()) return false;
+    if (!(c[k].x() >= o.edge_px && c[k].y() >= o.edge_px && c[k].x() <= size.width - 1 - o.edge_px &&
+          c[k].y() <= size.height - 1 - o.edge_px))
+      return false;
+    m.corners[k] = c[k];
+  }
+  return m.side() >= o.min_side;
+}
+
+}  // namespace
+
+const char* describe_pad_search_options(const PadSearchOptions& o) noexcept {
+  if (const char* bad = describe_marker_search_options(o.search); *bad) return bad;
+  if (!(o.edge_px >= 0.0 && o.edge_px <= 1000.0)) return "edge_px must be in [0, 1000]";
+  if (!(o.min_side >= 4.0 && o.min_side <= 100000.0)) return "min_side must be in [4, 100000]";
+  return "";
+}
+
+PadFind find_pad(const cv::Mat& frame, const std::string& dictionary, const MarkerPad& pad,
+                 const Vec2* predicted, const PadSearchOptions& options) noexcept {
+  PadFind out;
+  for (auto& q : out.projected) q.fill(Vec2::Constant(std::numeric_limits<double>::quiet_NaN()));
+  try {
+    const DictionaryName* d = lookup(dictionary);
+    if (d == nullptr) {
+      out.status = Status::unknown_dictionary;
+      out.message = "unknown marker dictionary '" + dictionary + "' (known: " + known_names() + ")";
+      return out;
+    }
+    if (const Status s = check_pad(pad); s != Status::ok) {
+      out.status = s;
+      out.message = std::string("pad: ") + to_string(s);
+      return out;
+    }
+    if (const char* bad = describe_pad_search_options(options); *bad) {
+      out.status = Status::non_finite_input;
+      out.message = std::string("options: ") + bad;
+      return out;
+    }
+    cv::Mat grey;
+    if (std::string bad = grey_of(frame, grey); !bad.empty()) {
+      out.status = Status::non_finite_input;
+      out.message = bad;
+      return out;
+    }
+    const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(d->id);
+    const MarkerSearchOptions& so = options.search;
+    const int nm = pad.n_markers;
+    out.n_markers = nm;
+    std::array<bool, kMaxPadMarkers> tried{};
+    auto look = [&](int m, const Vec2* at, MarkerSearch how) {
+      const auto um = static_cast<std::size_t>(m);
+      Marker found;
+      if (!window_search(grey, at, dict, so, pad.markers[um].id, found)) return false;
+      out.corners.corners[um] = found.corners;
+      out.corners.found[um] = true;
+      out.search[um] = how;
+      ++out.n_found;
+      return true;
+    };
+    // 1. Each marker where it is predicted.
+    if (predicted != nullptr)
+      for (int m = 0; m < nm; ++m)
+        if (worth_looking(predicted + 4 * m, grey.size(), options)) {
+          tried[static_cast<std::size_t>(m)] = true;
+          look(m, predicted + 4 * m, MarkerSearch::window);
+        }
+    // 2. Nothing: the whole frame once, for every id of the pad.
+    if (out.n_found == 0) {
+      const int big = std::max(grey.cols, grey.rows);
+      const double f = so.full_frame_max_side > 0 && big > so.full_frame_max_side
+                           ? double(so.full_frame_max_side) / big : 1.0;
+      cv::Mat img = grey;
+      if (f < 1.0) cv::resize(grey, img, cv::Size(), f, f, cv::INTER_AREA);
+      const double sx = double(img.cols) / grey.cols, sy = double(img.rows) / grey.rows;
+      std::vector<Marker> ms;
+      detect_grey(img, dict, so.full_frame, ms);
+      for (Marker& mk : ms) {
+        const int m = pad.index_of(mk.id);
+        if (m < 0 || out.corners.found[static_cast<std::size_t>(m)]) continue;
+        for (Vec2& c : mk.corners) c = Vec2((c.x() + 0.5) / sx - 0.5, (c.y() + 0.5) / sy - 0.5);
+        tried[static_cast<std::size_t>(m)] = true;
+        if (!look(m, mk.corners.data(), MarkerSearch::full_frame)) {
+          const auto um = static_cast<std::size_t>(m);
+          out.corners.corners[um] = mk.corners;
+          out.corners.found[um] = true;
+          out.search[um] = MarkerSearch::full_frame;
+          ++out.n_found;
+        }
+      }
+    }
+    if (out.n_found == 0) {
+      out.message = std::string("no marker of the pad (") + d->name + ") is in the frame";
+      return out;
+    }
+    // 3. The pad's homography from what was found: the others where it puts them.
+    auto project_all = [&]() {
+      std::array<Vec2, kMaxPadPoints> xy, uv;
+      int n = 0;
+      for (int m = 0; m < nm; ++m)
+        if (out.corners.found[static_cast<std::size_t>(m)])
+          for (int k = 0; k < 4; ++k, ++n) {
+            xy[static_cast<std::size_t>(n)] = pad.corner(m, k);
+            uv[static_cast<std::size_t>(n)] = out.corners.corners[static_cast<std::size_t>(m)][static_cast<std::size_t>(k)];
+          }
+      Eigen::Matrix3d H;
+      if (!fit_homography(xy.data(), uv.data(), n, H)) return false;
+      for (int m = 0; m < nm; ++m)
+        for (int k = 0; k < 4; ++k)
+          out.projected[static_cast<std::size_t>(m)][static_cast<std::size_t>(k)] = apply(H, pad.corner(m, k));
+      return true;
+    };
+    if (project_all()) {
+      bool more = false;
+      for (int m = 0; m < nm; ++m) {
+        const auto um = static_cast<std::size_t>(m);
+        if (tried[um] || out.corners.found[um] || !worth_looking(out.projected[um].data(), grey.size(), options))
+          continue;
+        more |= look(m, out.projected[um].data(), MarkerSearch::window);
+      }
+      if (more) project_all();
+    }
+    out.status = Status::ok;
+    return out;
+  } catch (const std::exception& e) {
+    PadFind f;
+    f.message = std::string("pad search failed: ") + e.what();
+    return f;
+  } catch (...) {
+    PadFind f;
+    f.message = "pad search failed";
+    return f;
+  }
+}
+
+PadTracker::PadTracker(std::string dictionary, const MarkerPad& pad, const PadSearchOptions& options)
+    : dictionary_(std::move(dictionary)), pad_(pad), options_(options) {
+  const int size = marker_dictionary_size(dictionary_);
+  if (size == 0) throw std::invalid_argument("unknown marker dictionary '" + dictionary_ + "'");
+  if (const Status s = check_pad(pad_); s != Status::ok)
+    throw std::invalid_argument(std::string("pad: ") + to_string(s));
+  for (int m = 0; m < pad_.n_markers; ++m)
+    if (pad_.markers[static_cast<std::size_t>(m)].id >= size)
+      throw std::invalid_argument("pad: marker id " + std::to_string(pad_.markers[static_cast<std::size_t>(m)].id) +
+                                  " is beyond " + dictionary_ + " (" + std::to_string(size) + " ids)");
+  if (const char* bad = describe_pad_search_options(options_); *bad)
+    throw std::invalid_argument(std::string("options: ") + bad);
+}
+
+void PadTracker::reset() noexcept {
+  have_ = 0;
+  since_ = 0;
+}
+
+PadFind PadTracker::find(const cv::Mat& frame) noexcept {
+  std::array<Vec2, kMaxPadPoints> pred;
+  pred.fill(Vec2::Constant(std::numeric_limits<double>::quiet_NaN()));
+  const int n = 4 * pad_.n_markers;
+  for (int i = 0; i < n; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    pred[ui] = have_ == 0 ? Vec2::Constant(std::numeric_limits<double>::quiet_NaN())
+                          : Vec2(last_[ui] + (have_ > 1 ? double(since_ + 1) : 0.0) * step_[ui]);
+  }
+  PadFind f = find_pad(frame, dictionary_, pad_, have_ ? pred.data() : nullptr, options_);
+  bool all = f.status == Status::ok;
+  for (int i = 0; all && i < n; ++i) all = f.projected[static_cast<std::size_t>(i / 4)][static_cast<std::size_t>(i % 4)].allFinite();
+  if (!all) {
+    ++since_;
+    return f;
+  }
+  for (int i = 0; i < n; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const Vec2 now = f.projected[ui / 4][ui % 4];
+    if (have_ > 0) step_[ui] = (now - last_[ui]) / double(since_ + 1);
+    last_[ui] = now;
+  }
+  have_ = std::min(have_ + 1, 2);
+  since_ = 0;
+  return f;
 }
 
 }  // namespace relalt

@@ -9,8 +9,8 @@
 //
 // Header-only (target relalt::estimator): status, frames, camera, angles, altitude,
 // localization, symmetric_eigen, uncertainty, paper. Compiled, still Eigen only
-// (target relalt::estimator_full): shape (estimate_shape), filter (TargetFilter), batch
-// (estimate_batch). docs/onboard.md: ARM builds, PX4's flags, flash and stack figures.
+// (target relalt::estimator_full): shape (estimate_shape), pad (estimate_pad: a landing pad's
+// markers), filter (TargetFilter), batch (estimate_batch). docs/onboard.md: ARM builds, PX4's flags, flash and stack figures.
 #pragma once
 
 #include "relalt/status.hpp"
@@ -24,5 +24,6 @@
 #include "relalt/symmetric_eigen.hpp"
 #include "relalt/uncertainty.hpp"
 #include "relalt/shape.hpp"
+#include "relalt/pad.hpp"
 #include "relalt/filter.hpp"
 #include "relalt/batch.hpp"

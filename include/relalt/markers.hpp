@@ -41,6 +41,10 @@
 //   and contour trace the dark pixels (≈ 0.5 px inside the border); subpix's fixed window is
 //   pulled by the code cells of small markers (4.6 px off on the photo).
 //
+// Landing pads (pad.hpp: several markers with their poses on the pad): find_pad() looks for every
+// marker of a pad in a frame (each in its window, the others predicted by the pad's homography),
+// PadTracker over a video; estimate_pad() (pad.hpp) fits h to all their corners at once.
+//
 // Errors: a MarkerDetection's status, never an exception or a crash: unknown_dictionary for a
 // dictionary name OpenCV does not have, marker_not_found when no marker is in the frame (and for
 // find() of an absent id, which returns nullptr), non_finite_input for an empty frame, a frame
@@ -58,6 +62,7 @@
 #include <vector>
 
 #include "relalt/frames.hpp"
+#include "relalt/pad.hpp"
 #include "relalt/pipeline.hpp"
 #include "relalt/status.hpp"
 
@@ -197,5 +202,69 @@ PointDetector marker_detector(const std::string& dictionary, int id, const Marke
 /// A PointDetector that runs find_marker(): the points the pipeline passes in are the prediction
 /// (pipeline.hpp), the points out the found corners.
 PointDetector marker_search_detector(const std::string& dictionary, int id, const MarkerSearchOptions& options = {});
+
+// ---- landing pads: several markers of one dictionary (pad.hpp: the pad frame and the fit) -------
+
+/// How find_pad() looks for the markers of a pad.
+struct PadSearchOptions {
+  MarkerSearchOptions search{};  ///< each marker's window search, and the full-frame search
+  /// A marker is looked for only when its predicted corners are all inside the frame by this many
+  /// px and its predicted side is at least min_side px (a marker beyond the frame's edge or too
+  /// small to decode costs a window search and finds nothing).
+  double edge_px = 2.0;          ///< [0, 1000]
+  double min_side = 12.0;        ///< [4, 100000] px
+};
+
+/// Empty when valid, else the first bad field and its range.
+const char* describe_pad_search_options(const PadSearchOptions& o) noexcept;
+
+/// The markers of a pad found in one frame.
+struct PadFind {
+  Status status = Status::marker_not_found;  ///< ok when at least one marker was found
+  std::string message;                       ///< empty when ok, else why not
+  PadCorners corners{};                      ///< corners[m] of marker m when found[m] (pad.hpp)
+  std::array<MarkerSearch, kMaxPadMarkers> search{};  ///< where each was found (none: not found)
+  int n_markers = 0;                         ///< the pad's
+  int n_found = 0;
+  /// Every marker's corners where the pad's plane homography (fitted to the found corners) puts
+  /// them, found or not (NaN when nothing was found): the prediction of the next frame.
+  std::array<std::array<Vec2, 4>, kMaxPadMarkers> projected{};
+};
+
+/// The markers of `pad` (dictionary `dictionary`) in `frame`. `predicted`: 4 corners per marker
+/// (pad order, 4·n_markers points; nullptr or a non-finite corner: no prediction for that marker).
+///   1. each marker predicted inside the frame and at least min_side px: the window search of
+///      find_marker() (no full-frame search per marker);
+///   2. none found: one full-frame search for all the pad's ids, then each one's window search;
+///   3. the markers not yet looked for: predicted by the homography of the found markers' corners
+///      (pad plane → image), and window-searched where that puts them inside the frame, so a
+///      marker entering the view is found in the frame it enters.
+/// Statuses: ok, marker_not_found, unknown_dictionary, check_pad()'s, non_finite_input (frame,
+/// options). May allocate (OpenCV's detection).
+PadFind find_pad(const cv::Mat& frame, const std::string& dictionary, const MarkerPad& pad,
+                 const Vec2* predicted, const PadSearchOptions& options = {}) noexcept;
+
+/// find_pad() over a video: each frame's prediction is the last frame's projected corners moved by
+/// their per-frame motion between the last two frames where the pad was found.
+class PadTracker {
+ public:
+  /// std::invalid_argument for an unknown dictionary, a pad check_pad() rejects, an id beyond the
+  /// dictionary, or bad options.
+  PadTracker(std::string dictionary, const MarkerPad& pad, const PadSearchOptions& options = {});
+  /// The pad in the next frame (find_pad() with the prediction); remembers it for the next.
+  PadFind find(const cv::Mat& frame) noexcept;
+  /// Forget the motion (the next frame is searched without a prediction).
+  void reset() noexcept;
+  const MarkerPad& pad() const noexcept { return pad_; }
+  const std::string& dictionary() const noexcept { return dictionary_; }
+
+ private:
+  std::string dictionary_;
+  MarkerPad pad_;
+  PadSearchOptions options_;
+  std::array<Vec2, kMaxPadPoints> last_{}, step_{};
+  int have_ = 0;  ///< frames with the pad remembered (0, 1, 2: with a motion)
+  int since_ = 0; ///< frames since the last one where it was found
+};
 
 }  // namespace relalt

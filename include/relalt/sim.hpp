@@ -188,8 +188,10 @@ struct TargetSpec {
   double speed = 0.04;     ///< circle/line mean speed [m/s]; circle: > 0 clockwise seen from above (north → east)
   double roughness = 0.0;  ///< relative variation of radius and speed (0 = perfect circle/line)
   double roughness_hz = 0.1;  ///< highest frequency of that variation [Hz]
-  /// style marker: the marker's cells, CV_8UC1, square, 3–64 a side, 1 = white, 0 = black, row 0
+  /// style marker: the marker's cells, CV_8UC1, square, 3–256 a side, 1 = white, 0 = black, row 0
   /// the top of the print, the black border included (relalt::marker_bitmap()); side = length.
+  /// A landing pad of several markers is one bitmap too: the markers on one grid of cells, on white
+  /// (relalt.sim.pad_target() in Python); the corners in the truth are then the bitmap's.
   cv::Mat marker_bits;
 };
 

@@ -13,8 +13,8 @@ namespace detail {
 
 void check_marker_bits(const cv::Mat& bits) {
   if (bits.empty()) bad("target.marker_bits must be given for style marker (relalt::marker_bitmap())");
-  if (bits.type() != CV_8UC1 || bits.rows != bits.cols || bits.rows < 3 || bits.rows > 64)
-    bad("target.marker_bits must be a square CV_8UC1 bitmap of 3 to 64 cells a side");
+  if (bits.type() != CV_8UC1 || bits.rows != bits.cols || bits.rows < 3 || bits.rows > 256)
+    bad("target.marker_bits must be a square CV_8UC1 bitmap of 3 to 256 cells a side");
   double lo = 0, hi = 0;
   cv::minMaxLoc(bits, &lo, &hi);
   if (hi > 1) bad("target.marker_bits must hold only 0 (black) and 1 (white)");

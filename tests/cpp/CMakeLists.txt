@@ -149,6 +149,8 @@ target_link_libraries(test_markers PRIVATE relalt::markers)
 relalt_test(test_marker_pipeline)
 target_link_libraries(test_marker_pipeline PRIVATE relalt::markers)
 target_compile_definitions(test_markers PRIVATE RELALT_VISP_DATA_DIR="${RELALT_VISP_DATA_DIR}")
+relalt_test(test_pad)  # the landing pad's fit (pad.hpp) and its search (markers.hpp)
+target_link_libraries(test_pad PRIVATE relalt::markers)
 
 # A source build without Eigen or OpenCV stops with one line naming the Debian packages.
 foreach(dep_pkg "Eigen3|libeigen3-dev" "OpenCV|libopencv-dev libopencv-contrib-dev")
