@@ -15,6 +15,11 @@ over a real aerial photo (opencv-doc aero1.jpg) as the ground:
            attitude wander, 0.3° attitude noise in the telemetry, blur, noise, JPEG): frames with
            h and |Δh|/h of relalt.Pipeline detecting every frame (redetect_every=1, find_marker)
            against detecting every 10th frame on the whole frame and tracking between.
+  pad      the same camera descending from 25 m to 1.2 m over a landing pad: a 0.8 m marker beside
+           the landing point and two of 0.15 m around it (relalt.PadTracker + relalt.estimate_pad,
+           every visible corner in one fit), through the hand-over where the big marker leaves the
+           frame: |Δh|/h per phase, the step of h at the frames where the markers used change
+           against its neighbours', beside the big marker alone and one small marker alone.
 
     python bench/marker_landing.py              # every table (a few minutes)
     python bench/marker_landing.py --quick      # a smoke run (tests/python/test_marker_landing.py)
@@ -460,6 +465,203 @@ def print_descent(t: Dict[Tuple[str, int], DescentFigures]) -> None:
         print(f"| {name} | {seed} | {f.row()} |")
 
 
+# ---- pad: several markers through the hand-over from far to near ----------------------------------
+
+PAD_H = (25.0, 1.2)          # descent [m]
+PAD_FRAMES = 200
+PAD_M_PER_PX = 0.003125      # the pad's texture: marker edges on texel edges
+PAD_MAT = 2.6                # the white mat's side [m], centred on the pad origin
+#: (id, side [m], x, y [m]) in the pad frame (pad.hpp): x towards the top of the prints (north at
+#: yaw 0), y to their right. The big marker beside the landing point (the origin), two small ones
+#: around it: near the ground the big one leaves the frame, the small ones stay.
+PAD_MARKERS = ((0, 0.8, 0.0, 0.75), (1, 0.15, 0.2, -0.2), (2, 0.15, -0.2, -0.2))
+
+
+@dataclass
+class PadDescent:
+    frames: List[np.ndarray]
+    h: np.ndarray                 # true camera height above the pad [m]
+    corners: np.ndarray           # (n, markers, 4, 2) exact corners [px]
+    visible: np.ndarray           # (n, markers) all four corners in the frame
+    side_px: np.ndarray           # (n, markers) mean side [px]
+    euler_told: np.ndarray
+    p_ned: np.ndarray
+
+
+def pad_patch(markers: Sequence[Tuple[int, float, float, float]] = PAD_MARKERS) -> Tuple[np.ndarray, np.ndarray]:
+    """The pad as a texture (marker_comparison.texture_to_ground's axes: column east, row south,
+    centred on the pad origin): white 235 mat, markers black 20 / white 235 drawn cell by cell.
+    Returns it and every marker's outer corners in texture pixels (pixel centres at integers),
+    (markers, 4, 2), markers.hpp's order."""
+    m = PAD_M_PER_PX
+    n = int(round(PAD_MAT / m))
+    c = (n - 1) / 2
+    tex = np.full((n, n), 235, np.uint8)
+    corners = []
+    for mid, side, x, y in markers:
+        bits = relalt.marker_bitmap(DICTIONARY, mid)
+        k = bits.shape[0]
+        cell = int(round(side / k / m))
+        assert abs(cell * k * m - side) < 1e-9, "a marker's cells must be whole texels"
+        r0, c0 = int(round(c - (x + side / 2) / m + 0.5)), int(round(c + (y - side / 2) / m + 0.5))
+        tex[r0:r0 + k * cell, c0:c0 + k * cell] = np.where(np.kron(bits, np.ones((cell, cell), np.uint8)) > 0, 235, 20)
+        a0, a1, b0, b1 = c0 - 0.5, c0 + k * cell - 0.5, r0 - 0.5, r0 + k * cell - 0.5
+        corners.append([[a0, b0], [a1, b0], [a1, b1], [a0, b1]])
+    return tex, np.array(corners)
+
+
+def pad_descent(seed: int, frames: int = PAD_FRAMES, h_start: float = PAD_H[0], h_end: float = PAD_H[1],
+                markers: Sequence[Tuple[int, float, float, float]] = PAD_MARKERS) -> PadDescent:
+    """descent()'s camera (nadir, attitude wander, 0.3° attitude noise, blur, noise, JPEG 85) over
+    the pad, heading 0.3 rad + 0.05 rad/s, down to h_end, wandering by 0.1·h around the landing point."""
+    rng = np.random.default_rng(seed)
+    ground = marker_comparison.ground_texture()[0]
+    tex, tex_corners = pad_patch(markers)
+    K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
+    W, H = DESCENT_SIZE
+    t = np.arange(frames) / DESCENT_FPS
+    h = h_start * (h_end / h_start) ** (np.arange(frames) / (frames - 1))
+    ph = rng.uniform(0, 2 * math.pi, 6)
+    roll = math.radians(2.0) * np.sin(0.7 * t + ph[0]) + math.radians(0.5) * np.sin(2.3 * t + ph[1])
+    pitch = math.radians(2.0) * np.sin(0.5 * t + ph[2]) + math.radians(0.5) * np.sin(1.9 * t + ph[3])
+    yaw = 0.3 + 0.05 * t
+    north = 0.1 * h * np.sin(0.3 * t + ph[4])
+    east = 0.1 * h * np.cos(0.4 * t + ph[5])
+    nm = len(markers)
+    out = PadDescent([], h, np.zeros((frames, nm, 4, 2)), np.zeros((frames, nm), bool), np.zeros((frames, nm)),
+                     np.c_[roll, pitch, yaw] + rng.normal(0, DESCENT_ATTITUDE_NOISE, (frames, 3)), np.c_[north, east, -h])
+    sc = Scene(ground, tex, tex_corners.reshape(-1, 2)[[0, 1, 2, 3]], PAD_M_PER_PX)
+    n_tex = tex.shape[0]
+    outline = np.array([[-0.5, -0.5], [n_tex - 0.5, -0.5], [n_tex - 0.5, n_tex - 0.5], [-0.5, n_tex - 0.5]])
+    sc.patch_corners = outline  # the supersampled window: around the whole mat
+    for k in range(frames):
+        C_cv = relalt.camera_from_ned(roll[k], pitch[k], yaw[k], 0.0, math.pi / 2)
+        img, _ = render(sc, K, DESCENT_SIZE, C_cv, out.p_ned[k], Look(blur=0.7, noise=2.0, jpeg=85), rng,
+                        ground_m_per_px=0.03)
+        Hp = K @ np.c_[C_cv[:, 0], C_cv[:, 1], -C_cv @ out.p_ned[k]] @ texture_to_ground(PAD_M_PER_PX, n_tex)
+        p = np.c_[tex_corners.reshape(-1, 2), np.ones(4 * nm)] @ Hp.T
+        c = (p[:, :2] / p[:, 2:]).reshape(nm, 4, 2)
+        out.corners[k] = c
+        out.visible[k] = ((c[..., 0] >= 0) & (c[..., 0] <= W - 1) & (c[..., 1] >= 0) & (c[..., 1] <= H - 1)).all(axis=1)
+        out.side_px[k] = np.linalg.norm(c - np.roll(c, -1, axis=1), axis=2).mean(axis=1)
+        out.frames.append(img)
+    return out
+
+
+def run_pad(d: PadDescent, use: Sequence[int], markers: Sequence[Tuple[int, float, float, float]] = PAD_MARKERS):
+    """h, σ_h and the markers used per frame (NaN / 0 where none) of relalt.PadTracker + estimate_pad
+    over the markers `use` (indices into `markers`), the telemetry's attitude and position; CPU ms."""
+    K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
+    Ki = relalt.Intrinsics(K[0, 0], K[1, 1], K[0, 2], K[1, 2])
+    pad = relalt.MarkerPad([(markers[i][0], markers[i][1], markers[i][2], markers[i][3]) for i in use])
+    tracker = relalt.PadTracker(DICTIONARY, pad)
+    n = len(d.frames)
+    h, sigma, ms = np.full(n, math.nan), np.full(n, math.nan), np.zeros(n)
+    used = np.zeros((n, len(use)), bool)
+    err_px = []
+    att_cov = np.eye(3) * DESCENT_ATTITUDE_NOISE ** 2
+    for k in range(n):
+        t0 = time.process_time()
+        f = tracker.find(d.frames[k])
+        if f.n_found:
+            C_cv = relalt.camera_from_ned(*d.euler_told[k], 0.0, math.pi / 2)
+            try:
+                e = relalt.estimate_pad(pad, f.corners, Ki, C_cv, camera_ned=d.p_ned[k], pixel_sigma=0.15,
+                                        attitude_cov=att_cov)
+                h[k], sigma[k] = e.altitude, e.altitude_sigma
+                used[k, e.markers_used] = True
+            except ValueError:
+                pass
+        ms[k] = 1e3 * (time.process_time() - t0)
+        for j, i in enumerate(use):
+            if f.found[j]:
+                err_px.append(np.linalg.norm(f.corners[j] - d.corners[k, i], axis=1).mean())
+    return h, sigma, used, ms, np.array(err_px)
+
+
+@dataclass
+class PadFigures:
+    name: str
+    with_h: int
+    frames: int
+    phases: Dict[str, Tuple[int, int, float, float]]   # phase -> (frames with h, frames, median, p95 |Δh|/h)
+    handover_step: float      # max |step| of h/h_true over the frames where the markers used change
+    neighbour_p95: float      # p95 |step| over the 20 frames either side of them
+    neighbour_rms: float
+    corner_px: float
+    z_rms: float              # rms((h − h_true)/σ_h)
+    ms: float
+
+    def row(self) -> str:
+        pct = lambda x: "—" if not math.isfinite(x) else f"{100 * x:.2f} %"
+        cells = [f"{a}/{b}, {pct(m)}, {pct(p)}" for a, b, m, p in self.phases.values()]
+        return (f"{self.name} | {self.with_h}/{self.frames} | " + " | ".join(cells) +
+                f" | {pct(self.handover_step)} | {pct(self.neighbour_p95)} | {self.z_rms:.2f} | {self.corner_px:.3f} | {self.ms:.1f}")
+
+
+def pad_phases(d: PadDescent) -> Dict[str, np.ndarray]:
+    """Far: the small markers under 16 px; between: both in view; near: the big one not all in the frame."""
+    small = d.side_px[:, 1:].min(axis=1)
+    near = ~d.visible[:, 0]
+    far = (small < 16) & ~near
+    return {"far (small < 16 px)": far, "both in view": ~far & ~near, "near (big one out of the frame)": near}
+
+
+def pad_figures(name: str, d: PadDescent, h: np.ndarray, sigma: np.ndarray, used: np.ndarray, ms: np.ndarray,
+                err_px: np.ndarray) -> PadFigures:
+    ok = np.isfinite(h)
+    rel = np.abs(h - d.h) / d.h
+    phases = {}
+    for pname, sel in pad_phases(d).items():
+        e = rel[sel & ok]
+        phases[pname] = (int((sel & ok).sum()), int(sel.sum()), float(np.median(e)) if e.size else math.nan,
+                         float(np.percentile(e, 95)) if e.size else math.nan)
+    # Steps of h/h_true between consecutive frames with h (the descent itself taken out).
+    r = h / d.h - 1.0
+    both = ok[1:] & ok[:-1]
+    step = np.full(len(h), math.nan)
+    step[1:][both] = np.abs(np.diff(r))[both]
+    change = np.zeros(len(h), bool)
+    change[1:] = both & (used[1:] != used[:-1]).any(axis=1)
+    idx = np.flatnonzero(change)
+    near = np.zeros(len(h), bool)
+    for i in idx:
+        near[max(0, i - 20):i + 21] = True
+    near &= ~change & np.isfinite(step)
+    return PadFigures(name, int(ok.sum()), len(h), phases,
+                      float(np.nanmax(step[idx])) if idx.size else math.nan,
+                      float(np.percentile(step[near], 95)) if near.any() else math.nan,
+                      float(np.sqrt(np.mean(step[near] ** 2))) if near.any() else math.nan,
+                      float(err_px.mean()) if err_px.size else math.nan,
+                      float(np.sqrt(np.nanmean(((h - d.h) / sigma) ** 2))) if ok.any() else math.nan,
+                      float(np.median(ms)))
+
+
+PAD_RUNS = (("pad: all three markers", (0, 1, 2)), ("big marker only (0.8 m)", (0,)),
+            ("one small marker only (0.15 m)", (1,)))
+
+
+def pad_study(seeds: Sequence[int], frames: int = PAD_FRAMES) -> Dict[Tuple[str, int], PadFigures]:
+    out = {}
+    for seed in seeds:
+        d = pad_descent(seed, frames)
+        for name, use in PAD_RUNS:
+            out[(name, seed)] = pad_figures(name, d, *run_pad(d, use))
+    return out
+
+
+def print_pad(t: Dict[Tuple[str, int], PadFigures]) -> None:
+    print(f"\n## Landing pad, 1280×720, {PAD_H[0]:g} m → {PAD_H[1]:g} m: a 0.8 m marker beside the landing point, "
+          "two of 0.15 m around it\n")
+    phases = next(iter(t.values())).phases if t else {}
+    print("| run | seed | frames with h | " + " | ".join(f"{p}: with h, median, p95 |Δh|/h" for p in phases) +
+          " | hand-over step | neighbours' p95 step | rms(err/σ_h) | corner px | CPU ms/frame |")
+    print("|---|---|---|" + "---|" * len(phases) + "---|---|---|---|---|")
+    for (name, seed), f in t.items():
+        row = f.row().split(" | ", 1)
+        print(f"| {row[0]} | {seed} | {row[1]} |")
+
+
 # ---- main ------------------------------------------------------------------------------------------
 
 def machine() -> str:
@@ -470,12 +672,12 @@ def machine() -> str:
 
 def main(argv: Optional[Sequence[str]] = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("study", nargs="*", choices=("choose", "speed", "descent"), default=[])
+    ap.add_argument("study", nargs="*", choices=("choose", "speed", "descent", "pad"), default=[])
     ap.add_argument("--quick", action="store_true", help="a smoke run: few frames")
     ap.add_argument("--frames", type=int, default=None, help="speed: frames per size (default 24; --quick 4)")
     ap.add_argument("--poses", type=int, default=None, help="choose: poses per size (default 12; --quick 2)")
     a = ap.parse_args(argv)
-    studies = a.study or ["choose", "speed", "descent"]
+    studies = a.study or ["choose", "speed", "descent", "pad"]
     print(f"# marker_landing{' --quick' if a.quick else ''}: {machine()}")
     out = {}
     if "choose" in studies:
@@ -487,6 +689,9 @@ def main(argv: Optional[Sequence[str]] = None) -> dict:
     if "descent" in studies:
         out["descent"] = descent_study((1,) if a.quick else (1, 2, 3), 60 if a.quick else DESCENT_FRAMES)
         print_descent(out["descent"])
+    if "pad" in studies:
+        out["pad"] = pad_study((1,) if a.quick else (1, 2, 3), 60 if a.quick else PAD_FRAMES)
+        print_pad(out["pad"])
     return out
 
 

@@ -12,6 +12,7 @@ set(RELALT_CORE_SOURCES
   src/bind_uncertainty.cpp
   src/noise_args.cpp
   src/bind_shape.cpp
+  src/bind_pad.cpp
   src/bind_filter.cpp
   src/bind_telemetry.cpp
   src/bind_sim.cpp

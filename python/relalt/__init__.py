@@ -8,7 +8,7 @@ down (+pi/2 = nadir); OpenCV camera axes (x right, y down, z optical axis) and p
 
 from __future__ import annotations
 
-from . import plots, sim
+from . import pads, plots, sim
 from ._errors import GeometryError, TrackerError
 from ._core import (
     BatchEstimate,
@@ -20,7 +20,12 @@ from ._core import (
     LossCause,
     MarkerDetection,
     MarkerFind,
+    MarkerPad,
     OverlayWriter,
+    PadEstimate,
+    PadFind,
+    PadTracker,
+    PlanarFit,
     Pipeline,
     PipelineResult,
     PipelineStatus,
@@ -45,9 +50,12 @@ from ._core import (
     describe,
     detect_markers,
     find_marker,
+    find_pad,
     draw_frame,
     estimate,
     estimate_batch,
+    estimate_pad,
+    estimate_planar,
     estimate_shape,
     estimate_shape_batch,
     ShapeBatch,
@@ -79,7 +87,12 @@ __all__ = [
     "LossCause",
     "MarkerDetection",
     "MarkerFind",
+    "MarkerPad",
     "OverlayWriter",
+    "PadEstimate",
+    "PadFind",
+    "PadTracker",
+    "PlanarFit",
     "Pipeline",
     "PipelineResult",
     "PipelineStatus",
@@ -105,9 +118,12 @@ __all__ = [
     "describe",
     "detect_markers",
     "find_marker",
+    "find_pad",
     "draw_frame",
     "estimate",
     "estimate_batch",
+    "estimate_pad",
+    "estimate_planar",
     "estimate_shape",
     "estimate_shape_batch",
     "ShapeBatch",
@@ -119,6 +135,7 @@ __all__ = [
     "marker_bitmap",
     "marker_dictionaries",
     "marker_dictionary_size",
+    "pads",
     "paper_altitude",
     "plots",
     "read_intrinsics",

@@ -46,6 +46,13 @@ A marker target (detected without a click by ``relalt.detect_markers``)::
     d = relalt.detect_markers(f.image, "apriltag_36h11")
     d.find(3) - f.truth.corner_pixels         # within ~0.5 px
 
+A landing pad of several markers (one bitmap on one grid of cells; ``pad_target()``)::
+
+    sc, pad = relalt.sim.with_pad(relalt.sim.scenario("paper-stationary", frames=10), "apriltag_36h11",
+                                  [(0, 4, 4, 4), (5, 1, 40, 6)], cells=50, side=0.6)
+    f = relalt.sim.Simulator(sc)[0]
+    relalt.find_pad(f.image, "apriltag_36h11", pad).corners  # vs relalt.sim.pad_corners_ned(f.truth, pad, 0.6)
+
 Everything is a deterministic function of (scenario, seed, frame index).
 """
 
@@ -86,6 +93,54 @@ def with_marker(scenario: Scenario, dictionary: str = "apriltag_36h11", id: int 
     return out
 
 
+def pad_target(dictionary: str, placements, cells: int, side: float):
+    """A landing pad as one marker bitmap for the ``marker`` target style (``set_marker_target``
+    takes any bitmap up to 256 cells a side): ``placements`` are ``(id, scale, row, col)``, marker
+    ``id``'s cells ``scale`` × ``scale`` bitmap cells each, its top-left at bitmap cell (row, col),
+    on white; ``cells`` the bitmap's side in cells, ``side`` its side [m]. Returns (bits, pad): the
+    (cells, cells) uint8 bitmap and the relalt.MarkerPad of the same layout, the pad's origin at
+    the bitmap's centre, x towards the top of the print, y to its right (pad.hpp's frame). Every
+    marker needs a white quiet zone of one of its own cells inside the bitmap (ValueError)."""
+    import numpy as np
+
+    from ._core import MarkerPad, marker_bitmap
+
+    bits = np.ones((cells, cells), np.uint8)
+    c = side / cells
+    markers = []
+    for pid, scale, row, col in placements:
+        m = np.kron(marker_bitmap(dictionary, pid), np.ones((scale, scale), np.uint8))
+        k = m.shape[0]
+        if row < scale or col < scale or row + k + scale > cells or col + k + scale > cells:
+            raise ValueError(f"placements: marker {pid} and its quiet zone of {scale} cells must fit in {cells} cells")
+        if not bits[row - scale:row + k + scale, col - scale:col + k + scale].all():
+            raise ValueError(f"placements: marker {pid} overlaps another one or its quiet zone")
+        bits[row:row + k, col:col + k] = m
+        markers.append((pid, k * c, (cells / 2 - (row + k / 2)) * c, ((col + k / 2) - cells / 2) * c, 0.0))
+    return bits, MarkerPad(markers)
+
+
+def with_pad(scenario: Scenario, dictionary: str, placements, cells: int, side: float):
+    """A copy of ``scenario`` whose target is the pad of ``pad_target()`` (same arguments), and the
+    relalt.MarkerPad. ``pad_corners_ned(truth, pad, side)`` gives each marker's true corners."""
+    bits, pad = pad_target(dictionary, placements, cells, side)
+    out = scenario.copy()
+    set_marker_target(out, bits, side)
+    return out, pad
+
+
+def pad_corners_ned(truth: Truth, pad, side: float):
+    """(n_markers, 4, 3) NED corners [m] of every marker of a ``with_pad()`` target at ``truth``:
+    the bitmap's corners (``truth.corners_ned``) map the pad's plane affinely."""
+    import numpy as np
+
+    tl, tr, _, bl = np.asarray(truth.corners_ned)
+    xy = np.asarray(pad.corners)  # (n, 4, 2) pad coordinates, origin at the bitmap's centre
+    u = xy[..., 1] / side + 0.5     # along the top edge (TL -> TR), 0..1
+    v = 0.5 - xy[..., 0] / side     # down the print (TL -> BL), 0..1
+    return tl + u[..., None] * (tr - tl) + v[..., None] * (bl - tl)
+
+
 __all__ = [
     "CameraSpec",
     "Frame",
@@ -102,8 +157,11 @@ __all__ = [
     "TrajectorySpec",
     "Truth",
     "TruthTable",
+    "pad_corners_ned",
+    "pad_target",
     "scenario",
     "scenario_names",
     "set_marker_target",
     "with_marker",
+    "with_pad",
 ]

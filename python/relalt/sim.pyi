@@ -7,7 +7,7 @@ from typing import Iterator, List, Literal, Optional, Sequence, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
-from ._core import Intrinsics
+from ._core import Intrinsics, MarkerPad
 
 ArrayLike = npt.ArrayLike
 F64 = npt.NDArray[np.float64]
@@ -134,6 +134,11 @@ def scenario(name: str, frames: Optional[int] = None, seed: int = 0) -> Scenario
 def set_marker_target(scenario: Scenario, bits: U8, side: Scalar) -> None: ...
 def with_marker(scenario: Scenario, dictionary: str = "apriltag_36h11", id: int = 0,
                 side: Optional[Scalar] = None) -> Scenario: ...
+def pad_target(dictionary: str, placements: Sequence[Tuple[int, int, int, int]], cells: int,
+               side: Scalar) -> Tuple[U8, MarkerPad]: ...
+def with_pad(scenario: Scenario, dictionary: str, placements: Sequence[Tuple[int, int, int, int]], cells: int,
+             side: Scalar) -> Tuple[Scenario, MarkerPad]: ...
+def pad_corners_ned(truth: Truth, pad: MarkerPad, side: Scalar) -> F64: ...
 
 class TelemetrySample:
     @property

@@ -1,7 +1,8 @@
-// Bindings of the markers part: relalt.detect_markers, MarkerDetection, marker_bitmap and the
-// dictionary names (relalt::markers, OpenCV's aruco).
+// Bindings of the markers part: relalt.detect_markers, MarkerDetection, find_marker, the pad search
+// (find_pad, PadTracker), marker_bitmap and the dictionary names (relalt::markers, OpenCV's aruco).
 #include <pybind11/stl.h>
 
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -58,6 +59,38 @@ py::array_t<double> corners_array(const Marker& m) {
     v(k, 0) = m.corners[std::size_t(k)].x();
     v(k, 1) = m.corners[std::size_t(k)].y();
   }
+  return a;
+}
+
+
+void check_pad_ids(const MarkerPad& pad, const std::string& dict) {
+  const int n = marker_dictionary_size(dict);
+  for (int i = 0; i < pad.n_markers; ++i)
+    if (pad.markers[std::size_t(i)].id >= n)
+      throw py::value_error("pad: marker id " + std::to_string(pad.markers[std::size_t(i)].id) + " is not in " + dict +
+                            " (0.." + std::to_string(n - 1) + ")");
+}
+
+PadSearchOptions pad_options(py::handle min_side, py::handle edge_px) {
+  PadSearchOptions o;
+  o.min_side = finite_scalar(min_side, "min_side");
+  o.edge_px = finite_scalar(edge_px, "edge_px");
+  if (const char* bad = describe_pad_search_options(o); *bad) throw py::value_error(bad);
+  return o;
+}
+
+py::array_t<double> pad_corners_array(const PadFind& f, bool projected) {
+  const int n_markers = f.n_markers;
+  py::array_t<double> a({py::ssize_t(n_markers), py::ssize_t(4), py::ssize_t(2)});
+  auto v = a.mutable_unchecked<3>();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int i = 0; i < n_markers; ++i)
+    for (int k = 0; k < 4; ++k) {
+      const bool ok = projected || f.corners.found[std::size_t(i)];
+      const Vec2 c = projected ? f.projected[std::size_t(i)][std::size_t(k)] : f.corners.corners[std::size_t(i)][std::size_t(k)];
+      v(i, k, 0) = ok ? c.x() : nan;
+      v(i, k, 1) = ok ? c.y() : nan;
+    }
   return a;
 }
 
@@ -237,6 +270,79 @@ void bind_markers(py::module_& m) {
   m.def("marker_dictionaries", &marker_dictionaries, "The dictionary names detect_markers takes.");
   m.def("marker_dictionary_size", [](py::handle dictionary) { return marker_dictionary_size(dictionary_arg(dictionary)); },
         py::arg("dictionary"), "Number of markers (ids 0 .. n - 1) in a dictionary.");
+  py::class_<PadFind>(m, "PadFind", "The markers of a pad found in one image (relalt.find_pad, PadTracker.find).")
+      .def_readonly("status", &PadFind::status, "relalt.Status: ok (at least one found), or marker_not_found")
+      .def_readonly("message", &PadFind::message, "empty when ok, else why not")
+      .def_readonly("n_found", &PadFind::n_found)
+      .def_property_readonly("found", [](const PadFind& f) {
+        std::vector<bool> v;
+        for (int i = 0; i < f.n_markers; ++i) v.push_back(f.corners.found[std::size_t(i)]);
+        return v;
+      }, "per marker of the pad: found in this image")
+      .def_property_readonly("corners", [](const PadFind& f) { return pad_corners_array(f, false); },
+           "(n_markers, 4, 2) float64 corners (u, v) [px] of each marker, NaN where not found (estimate_pad's input)")
+      .def_property_readonly("projected", [](const PadFind& f) { return pad_corners_array(f, true); },
+           "(n_markers, 4, 2) where the pad's homography from the found corners puts every marker (NaN: none found)")
+      .def_property_readonly("search", [](const PadFind& f) {
+        std::vector<std::string> v;
+        for (int i = 0; i < f.n_markers; ++i) v.emplace_back(to_string(f.search[std::size_t(i)]));
+        return v;
+      }, "per marker of the pad: 'window', 'full_frame' or 'none'")
+      .def("__repr__", [](const PadFind& f) {
+        return "PadFind(" + std::string(to_string(f.status)) + ", n_found=" + std::to_string(f.n_found) + ")";
+      });
+
+  m.def("find_pad", [](py::handle image, py::handle dictionary, const MarkerPad& pad, py::handle predicted,
+                       py::handle min_side, py::handle edge_px) {
+    py::array keep;
+    const cv::Mat frame = image_view(image, "image", &keep);
+    const std::string dict = dictionary_arg(dictionary);
+    check_pad_ids(pad, dict);
+    std::array<Vec2, kMaxPadPoints> pred;
+    const bool have = !predicted.is_none();
+    if (have) {
+      const DArray p = as_array(predicted, "predicted");
+      check_shape(p, "predicted", {pad.n_markers, 4, 2});
+      for (int i = 0; i < 4 * pad.n_markers; ++i) pred[std::size_t(i)] = Vec2(p.data()[2 * i], p.data()[2 * i + 1]);
+    }
+    const PadSearchOptions o = pad_options(min_side, edge_px);
+    PadFind f;
+    {
+      py::gil_scoped_release nogil;
+      f = find_pad(frame, dict, pad, have ? pred.data() : nullptr, o);
+    }
+    if (f.status != Status::ok && f.status != Status::marker_not_found) throw py::value_error(f.message);
+    return f;
+  }, py::arg("image"), py::arg("dictionary"), py::arg("pad"), py::arg("predicted") = py::none(), py::kw_only(),
+  py::arg("min_side") = PadSearchOptions{}.min_side, py::arg("edge_px") = PadSearchOptions{}.edge_px,
+  "The markers of `pad` (a MarkerPad) in a uint8 image: each marker predicted ((n_markers, 4, 2), NaN for\n"
+  "none; None: no prediction) inside the image by edge_px and at least min_side px is window-searched\n"
+  "(find_marker's window); when none is found, one full-frame search for all the pad's ids; then the\n"
+  "markers not yet looked for, where the homography of the found corners puts them. A PadFind.");
+
+  py::class_<PadTracker>(m, "PadTracker",
+                         "find_pad() over a video: each image's prediction is the last projected corners moved "
+                         "by their per-frame motion.")
+      .def(py::init([](py::handle dictionary, const MarkerPad& pad, py::handle min_side, py::handle edge_px) {
+             const std::string dict = dictionary_arg(dictionary);
+             check_pad_ids(pad, dict);
+             return PadTracker(dict, pad, pad_options(min_side, edge_px));
+           }), py::arg("dictionary"), py::arg("pad"), py::kw_only(),
+           py::arg("min_side") = PadSearchOptions{}.min_side, py::arg("edge_px") = PadSearchOptions{}.edge_px)
+      .def("find", [](PadTracker& t, py::handle image) {
+        py::array keep;
+        const cv::Mat frame = image_view(image, "image", &keep);
+        PadFind f;
+        {
+          py::gil_scoped_release nogil;
+          f = t.find(frame);
+        }
+        if (f.status != Status::ok && f.status != Status::marker_not_found) throw py::value_error(f.message);
+        return f;
+      }, py::arg("image"), "the pad in the next image (a PadFind)")
+      .def("reset", &PadTracker::reset)
+      .def_property_readonly("pad", &PadTracker::pad)
+      .def_property_readonly("dictionary", &PadTracker::dictionary);
 }
 
 }  // namespace relalt::bind

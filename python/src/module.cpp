@@ -7,6 +7,7 @@ namespace relalt::bind {
 void bind_estimator(pybind11::module_& m);
 void bind_uncertainty(pybind11::module_& m);
 void bind_shape(pybind11::module_& m);
+void bind_pad(pybind11::module_& m);
 void bind_filter(pybind11::module_& m);
 void bind_telemetry(pybind11::module_& m);
 void bind_sim(pybind11::module_& m);
@@ -23,6 +24,7 @@ PYBIND11_MODULE(_core, m) {
   relalt::bind::bind_estimator(m);
   relalt::bind::bind_uncertainty(m);
   relalt::bind::bind_shape(m);
+  relalt::bind::bind_pad(m);
   relalt::bind::bind_filter(m);
   relalt::bind::bind_telemetry(m);
   relalt::bind::bind_sim(m);
