@@ -26,6 +26,7 @@ from . import _core
 from . import cli_geodesy as _geodesy
 from .cli_common import CliError, _floats, _warn
 from . import cli_position as _position
+from . import pads as _pads
 from . import cli_run_io as _run_io
 from . import cli_telemetry as _logs_cli
 from .figures import write_plots
@@ -45,7 +46,8 @@ class RunOptions:
     intrinsics: str
     length: Optional[float] = None
     points: Optional[str] = None             #: "u1,v1,u2,v2" [px]
-    marker: Optional[str] = None             #: "DICT:ID:SIDE"
+    marker: Optional[str] = None             #: "DICT:ID:SIDE[@X,Y[,YAW]]", several comma-separated
+    pad: Optional[str] = None                #: a pad file (relalt.pads)
     redetect_every: int = 1
     min_p_value: float = 1e-3
     refine: str = "none"                     #: none, corner, blob
@@ -91,6 +93,26 @@ class RunSummary:
     altitude_median: float = math.nan                       #: of h over the frames with one [m]
     out: str = ""                                           #: the output folder
     files: List[str] = field(default_factory=list)          #: what was written there, as printed
+
+
+def _one_marker(marker: Optional[str], pad_file: Optional[str]) -> str:
+    """--marker / --pad as the DICT:ID:SIDE of parse_marker(): a pad (relalt.pads) of one marker.
+    A pad of several markers is refused here: relalt run's pipeline follows one marker's corners
+    (relalt.PadTracker and relalt.estimate_pad fit every marker of a pad at once)."""
+    if pad_file is None and marker is not None and "," not in marker and "@" not in marker:
+        return marker  # the plain DICT:ID:SIDE, with parse_marker's messages
+    try:
+        _, _, specs = _pads.pad_from_args([marker] if marker else [], pad_file)
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if len(specs) > 1:
+        raise CliError(f"--marker/--pad: a pad of {len(specs)} markers; relalt run replays one marker's corners "
+                       "for now (every marker of a pad in one fit: relalt.PadTracker + relalt.estimate_pad, "
+                       "docs/markers.md, Landing pads)")
+    m = specs[0]
+    if (m.x, m.y, m.yaw_deg) != (0.0, 0.0, 0.0):
+        _warn("--marker: one marker's place on the pad does not change h; the target position is the marker's centre")
+    return f"{m.dictionary}:{m.id}:{m.side!r}"
 
 
 def parse_marker(text: str) -> Tuple[str, int, float]:
@@ -159,7 +181,7 @@ def replay(options: RunOptions) -> RunSummary:
     raises CliError (one line; `relalt run` exits 2); the summary's exit_status is 0, or
     EXIT_NO_ESTIMATE when the run finished but no frame got an estimate."""
     args = options  # the options by their `relalt run` names (args.video, args.points, ...)
-    marker = parse_marker(args.marker) if args.marker else None
+    marker = parse_marker(_one_marker(args.marker, args.pad)) if args.marker or args.pad else None
     if marker is not None and (args.points is not None or args.length is not None):
         raise CliError("--marker finds the target itself: give it without --points and --length")
     if marker is None and (args.points is None or args.length is None):

@@ -22,6 +22,15 @@ PARSER: Dict[str, Any] = dict(epilog=TELEMETRY_DOC + "\n\n" + _logs_cli.LOG_DOC,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
+class _JoinMarkers(argparse.Action):
+    """--marker repeated: the values joined by commas (one string, RunOptions.marker)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: Any = None) -> None:
+        old = getattr(namespace, self.dest, None)
+        setattr(namespace, self.dest, f"{old},{values}" if old else values)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """`relalt run`'s options, one per RunOptions field, in its order."""
     p.add_argument("--video", required=True, help="video file (anything OpenCV reads) or a folder of images")
@@ -30,10 +39,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--intrinsics", required=True, help="OpenCV calibration YAML (camera_matrix, distortion_coefficients)")
     p.add_argument("--length", type=float, default=None, help="target length [m] (with --points)")
     p.add_argument("--points", default=None, help="u1,v1,u2,v2: the two target points in the first frame [px]")
-    p.add_argument("--marker", default=None,
+    p.add_argument("--marker", default=None, action=_JoinMarkers,
                    help="DICT:ID:SIDE, e.g. apriltag_36h11:3:0.5: no clicks, the marker's four corners are found "
                         "(first frame that shows it) and found again in every frame, in a window around where "
-                        "it is predicted (the whole frame when it is not there); SIDE is its black square [m]")
+                        "it is predicted (the whole frame when it is not there); SIDE is its black square [m]. "
+                        "DICT:ID:SIDE@X,Y[,YAW] places it on a landing pad (its centre [m] and turn [deg] in the "
+                        "pad frame: docs/markers.md, Landing pads); repeat --marker or separate markers with commas "
+                        "for a pad of several (checked; relalt run itself replays one marker for now)")
+    p.add_argument("--pad", default=None,
+                   help="a pad file (JSON, or YAML with PyYAML): {\"dictionary\": ..., \"markers\": [{\"id\", \"side\", "
+                        "\"x\", \"y\", \"yaw_deg\"}, ...]} (relalt.pads); with --marker, their markers together")
     p.add_argument("--redetect-every", type=int, default=1,
                    help="--marker: find it in every frame (1, the default: tracked corners only bridge a frame "
                         "where it is not found: column 'bridged'), or every N frames, tracked between (0: only "

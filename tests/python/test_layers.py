@@ -13,7 +13,7 @@ import relalt
 
 PKG = pathlib.Path(relalt.__file__).parent
 #: Modules that must not import relalt.cli, even lazily (the library, and the commands' helpers).
-BELOW_THE_CLI = ["__init__", "_errors", "sim", "plots", "batch_sim", "replay", "replay_loop", "replay_io", "figures",
+BELOW_THE_CLI = ["__init__", "_errors", "sim", "pads", "plots", "batch_sim", "replay", "replay_loop", "replay_io", "figures",
                  "replay_args", "demo", "batch", "batch_task", "batch_manifest", "batch_cli", "cli_demo", "cli_run",
                  "cli_frame", "cli_common", "cli_help", "cli_telemetry",
                  "cli_position", "cli_geodesy", "cli_run_io", "logs/__init__", "logs/common", "logs/binlog",
@@ -116,7 +116,7 @@ def test_the_check_sees_argparse_internals(tmp_path):
 
 
 #: The library: what a Python program replays a flight, runs the demo or a batch with.
-LIBRARY = ["__init__", "_errors", "sim", "plots", "batch_sim", "replay", "replay_loop", "replay_io", "figures",
+LIBRARY = ["__init__", "_errors", "sim", "pads", "plots", "batch_sim", "replay", "replay_loop", "replay_io", "figures",
            "replay_args", "demo", "batch", "batch_task", "batch_manifest"]
 #: The command line: relalt.cli and one module per command (each adds its arguments, calls the library).
 COMMANDS = {"relalt.cli", "relalt.__main__", "relalt.cli_demo", "relalt.cli_run", "relalt.cli_frame",
