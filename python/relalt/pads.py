@@ -6,8 +6,8 @@ prints of markers with yaw 0, y to their right, z down. X, Y are a marker centre
 [m]; YAW its turn about z, x towards y (clockwise seen from above), in DEGREES in the text and the
 file (radians in relalt.MarkerPad). Without @ a marker sits at the origin, yaw 0.
 
-Several markers: repeat --marker, or separate them with commas (a comma followed by a number
-continues the previous marker's offset): ``apriltag_36h11:0:0.8@0,0.6,apriltag_36h11:1:0.15@0.2,-0.25,90``.
+Several markers: repeat --marker, or separate them with commas (an item without ':' continues
+the previous marker's offset): ``apriltag_36h11:0:0.8@0,0.6,apriltag_36h11:1:0.15@0.2,-0.25,90``.
 
 A pad file (JSON; YAML when PyYAML is installed)::
 
@@ -89,17 +89,12 @@ def parse_marker_spec(text: str, where: str = "--marker") -> PadMarkerSpec:
 
 
 def split_marker_specs(text: str) -> List[str]:
-    """A comma-separated list of markers: a comma-separated item that is a number continues the
-    previous marker's offset; any other item starts a marker."""
+    """A comma-separated list of markers: an item without ':' continues the previous marker's
+    offset (after its @); any other item starts a marker."""
     out: List[str] = []
     for item in text.split(","):
         s = item.strip()
-        try:
-            float(s)
-            is_number = True
-        except ValueError:
-            is_number = False
-        if is_number and out and "@" in out[-1]:
+        if ":" not in s and out and "@" in out[-1]:
             out[-1] += "," + s
         else:
             out.append(s)

@@ -2,9 +2,12 @@
 docs/markers.md concludes from the full run holds on it: find_marker's corners (the window, then
 the border's edges refined at full resolution) are within 0.15 px mean on markers of 30 px and
 more, closer than the whole-frame detect_markers default and cv2.aruco's defaults on the same
-frames. Speed is the benchmark's to print, not this test's."""
+frames. Speed is the benchmark's to print, not this test's. And its pad study, one seed: the
+multi-marker pad through the hand-over from far to near."""
 
 from __future__ import annotations
+
+import math
 
 import pytest
 
@@ -29,3 +32,35 @@ def test_the_default_search_is_the_most_accurate_from_30_px(choose, capsys):
     mod.print_choose(t)
     out = capsys.readouterr().out
     assert "## Detector configurations" in out and "| find_marker window 48 px, subpix from 30 px, else apriltag (default) | " in out
+
+
+@pytest.fixture(scope="module")
+def pad(load_by_path):
+    mod = load_by_path("bench/marker_landing.py", "marker_landing_pad")
+    return mod, mod.main(["pad", "--quick"])["pad"]
+
+
+def test_the_pad_keeps_h_through_the_hand_over_from_far_to_near(pad, capsys):
+    """The multi-marker pad through the hand-over from far to near (the bench's pad study, 60 frames,
+    25 m → 1.2 m, rendered over aero1.jpg with exact corners): h in every frame, accurate in every
+    phase, no jump where the markers used change; the big marker alone loses h near the ground,
+    the small one alone has none far away."""
+    mod, t = pad
+    both = t[("pad: all three markers", 1)]
+    big = t[("big marker only (0.8 m)", 1)]
+    small = t[("one small marker only (0.15 m)", 1)]
+    far, mid, near = both.phases.values()
+    assert both.with_h == both.frames
+    assert near[1] >= 5 and near[0] == near[1]          # the near phase exists and has h in every frame
+    for phase in (far, mid, near):
+        assert phase[2] < 0.003 and phase[3] < 0.008     # median < 0.3 %, p95 < 0.8 % of h
+    assert big.phases["near (big one out of the frame)"][0] == 0
+    assert small.phases["far (small < 16 px)"][0] <= far[1] // 4
+    # The hand-over: no step beyond the neighbours' noise.
+    assert math.isfinite(both.handover_step)
+    assert both.handover_step < max(2 * both.neighbour_p95, 3 * both.neighbour_rms)
+    assert both.corner_px < 0.15
+    assert 0.3 < both.z_rms < 2.0                        # σ_h says how far h is from the truth
+    mod.print_pad(t)
+    out = capsys.readouterr().out
+    assert "## Landing pad" in out and "| pad: all three markers | 1 | 60/60 |" in out
