@@ -111,6 +111,33 @@ TEST(Alloc, OtherPerFrameCalls) {
   });
 }
 
+TEST(Alloc, LandingPadFit) {  // estimate_pad over 12 corners, with noise weights and attitude
+  MarkerPad pad;
+  pad.n_markers = 3;
+  pad.markers[0] = {0, 0.8, 0.0, 0.7, 0.0};
+  pad.markers[1] = {1, 0.15, 0.2, -0.2, 0.3};
+  pad.markers[2] = {2, 0.15, -0.2, -0.2, 0.0};
+  const Mat3 C_cv = camera_from_ned(0.02, -0.03, 0.4, 0.0, 1.5707963267948966);
+  const Vec3 p_c(0.1, -0.2, -6.0);
+  PadCorners c;
+  for (int m = 0; m < 3; ++m) {
+    c.found[std::size_t(m)] = true;
+    for (int k = 0; k < 4; ++k) {
+      const Vec2 xy = pad.corner(m, k);
+      ASSERT_EQ(project(kBarrel, C_cv * (Vec3(xy.x(), xy.y(), 0.0) - p_c), &c.corners[std::size_t(m)][std::size_t(k)]),
+                Status::ok);
+    }
+  }
+  PlanarFitOptions o;
+  o.pixel_sigma = 0.2;
+  o.attitude_cov = Mat3::Identity() * 1e-5;
+  EXPECT_NO_ALLOCATION({
+    const PadEstimate e = estimate_pad(pad, c, kBarrel, C_cv, p_c, Vec3::UnitZ(), o);
+    g_sink = e.fit.altitude + e.fit.altitude_sigma;
+  });
+  EXPECT_NEAR(g_sink, 6.0, 0.01);
+}
+
 TEST(Alloc, FrameBuilders) {
   std::mt19937_64 rng(5);
   EXPECT_NO_ALLOCATION({

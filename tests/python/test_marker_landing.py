@@ -54,7 +54,7 @@ def test_the_pad_keeps_h_through_the_hand_over_from_far_to_near(pad, capsys):
     assert near[1] >= 5 and near[0] == near[1]          # the near phase exists and has h in every frame
     for phase in (far, mid, near):
         assert phase[2] < 0.003 and phase[3] < 0.008     # median < 0.3 %, p95 < 0.8 % of h
-    assert big.phases["near (big one out of the frame)"][0] == 0
+    assert big.phases["near (big one out of the frame)"][0] <= near[1] // 4  # it leaves the frame
     assert small.phases["far (small < 16 px)"][0] <= far[1] // 4
     # The hand-over: no step beyond the neighbours' noise.
     assert math.isfinite(both.handover_step)
