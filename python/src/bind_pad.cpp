@@ -159,23 +159,20 @@ void bind_pad(py::module_& m) {
         return v;
       }, "the indices (in the pad) of the markers whose corners are in the fit");
 
-  static const char* const kPlanarArgs[] = {"pixels", "plane_xy", "intrinsics", "C_cv", "camera_ned",
-                                            "plane_normal_ned", "pixel_sigma", "attitude_cov", "min_p_value"};
-  m.def("estimate_planar", [](py::args args, py::kwargs kwargs) {
-    std::array<py::handle, 9> a{};
-    parse_arguments("estimate_planar", kPlanarArgs, 9, 4, 4, args, kwargs, a.data());
-    const DArray px = as_array(a[0], "pixels"), xy = as_array(a[1], "plane_xy");
+  m.def("estimate_planar", [](py::handle pixels, py::handle plane_xy, py::handle intrinsics, py::handle C_cv,
+                              py::handle camera_ned, py::handle plane_normal_ned, py::handle pixel_sigma,
+                              py::handle attitude_cov, py::handle min_p_value) {
+    const DArray px = as_array(pixels, "pixels"), xy = as_array(plane_xy, "plane_xy");
     if (px.ndim() != 2 || px.shape(1) != 2 || px.shape(0) < 2 || px.shape(0) > kMaxPadPoints)
       shape_error(px, "pixels", ("(N, 2) with 2 <= N <= " + std::to_string(kMaxPadPoints)).c_str());
     check_shape(xy, "plane_xy", {px.shape(0), 2});
     check_finite(px, "pixels");
     check_finite(xy, "plane_xy");
-    const Intrinsics& K = intrinsics_arg(a[2], "intrinsics");
-    const Mat3 C = rotation(a[3], "C_cv");
-    const Vec3 p_c = a[4] ? vec3(a[4], "camera_ned") : Vec3::Zero();
-    const Vec3 n = a[5] ? normal_arg(a[5]) : Vec3::UnitZ();
-    const PlanarFitOptions o = fit_options(a[6] ? a[6] : py::float_(0.0), a[7] ? a[7] : py::none(),
-                                           a[8] ? a[8] : py::float_(0.0));
+    const Intrinsics& K = intrinsics_arg(intrinsics, "intrinsics");
+    const Mat3 C = rotation(C_cv, "C_cv");
+    const Vec3 p_c = vec3(camera_ned, "camera_ned");
+    const Vec3 n = normal_arg(plane_normal_ned);
+    const PlanarFitOptions o = fit_options(pixel_sigma, attitude_cov, min_p_value);
     const int np = static_cast<int>(px.shape(0));
     std::array<Vec2, kMaxPadPoints> uv, pl;
     for (int i = 0; i < np; ++i) {
@@ -186,10 +183,9 @@ void bind_pad(py::module_& m) {
     if (f.status == Status::degenerate_shape) throw py::value_error("plane_xy: two points coincide");
     if (f.status != Status::ok) raise_status(f.status, "estimate_planar", "camera_ned, pixels and the intrinsics");
     return f;
-  },
-  "estimate_planar(pixels: ArrayLike, plane_xy: ArrayLike, intrinsics: Intrinsics, C_cv: ArrayLike, *, "
-  "camera_ned=(0, 0, 0), plane_normal_ned=(0, 0, 1), pixel_sigma=0.0, attitude_cov=None, min_p_value=0.0) "
-  "-> PlanarFit\n\n"
+  }, py::arg("pixels"), py::arg("plane_xy"), py::arg("intrinsics"), py::arg("C_cv"), py::kw_only(),
+  py::arg("camera_ned") = Vec3::Zero().eval(), py::arg("plane_normal_ned") = Vec3::UnitZ().eval(),
+  py::arg("pixel_sigma") = 0.0, py::arg("attitude_cov") = py::none(), py::arg("min_p_value") = 0.0,
   "h from N (2..32) pixels (N, 2) of points of known plane coordinates plane_xy (N, 2) [m] (the pad "
   "frame of pad.hpp: x, y in the plane, z along its normal): one weighted least-squares fit of the 2-D "
   "similarity (scale 1/h, rotation, translation) between the plane and the rays at unit depth. "

@@ -106,6 +106,8 @@ def test_estimate_pad_is_exact_on_cv2_projections():
         assert e.altitude == pytest.approx(h, rel=1e-9)
         assert math.remainder(e.fit.yaw - psi, 2 * math.pi) == pytest.approx(0, abs=1e-9)
         np.testing.assert_allclose(e.fit.origin_ned, o, atol=1e-8 * h)
+        f = relalt.estimate_planar(uv.reshape(-1, 2), pad.corners.reshape(-1, 2), K, C_cv, camera_ned=p_c)
+        assert f.n_points == 12 and f.altitude == pytest.approx(h, rel=1e-9)
         # Any marker missing (all NaN): the others still give it.
         c = uv.reshape(3, 4, 2).copy()
         c[0] = np.nan
