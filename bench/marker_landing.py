@@ -368,6 +368,15 @@ class Descent:
     p_ned: np.ndarray           # camera positions
 
 
+def wander(ph: np.ndarray, t: np.ndarray, h: np.ndarray, drift: float) -> Tuple[np.ndarray, ...]:
+    """A hand-held flight's roll, pitch (≤ ~2.5°), yaw (0.3 rad + 0.05 rad/s) and north, east
+    (drift·h about the pad) at times t, heights h, from six phases ph."""
+    roll = math.radians(2.0) * np.sin(0.7 * t + ph[0]) + math.radians(0.5) * np.sin(2.3 * t + ph[1])
+    pitch = math.radians(2.0) * np.sin(0.5 * t + ph[2]) + math.radians(0.5) * np.sin(1.9 * t + ph[3])
+    yaw = 0.3 + 0.05 * t
+    return roll, pitch, yaw, drift * h * np.sin(0.3 * t + ph[4]), drift * h * np.cos(0.4 * t + ph[5])
+
+
 def descent(seed: int, frames: int = DESCENT_FRAMES, h_start: float = 30.0, h_end: float = 3.0) -> Descent:
     """A nadir camera (fixed mount, looking down) descending h_start → h_end [m] over the pad with a
     hand-held wander of attitude (≤ ~3°) and position, mild blur, sensor noise, JPEG 85."""
@@ -376,12 +385,7 @@ def descent(seed: int, frames: int = DESCENT_FRAMES, h_start: float = 30.0, h_en
     K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
     t = np.arange(frames) / DESCENT_FPS
     h = h_start * (h_end / h_start) ** (np.arange(frames) / (frames - 1))  # constant relative descent rate
-    ph = rng.uniform(0, 2 * math.pi, 6)
-    roll = math.radians(2.0) * np.sin(0.7 * t + ph[0]) + math.radians(0.5) * np.sin(2.3 * t + ph[1])
-    pitch = math.radians(2.0) * np.sin(0.5 * t + ph[2]) + math.radians(0.5) * np.sin(1.9 * t + ph[3])
-    yaw = 0.3 + 0.05 * t
-    north = 0.15 * h * np.sin(0.3 * t + ph[4])
-    east = 0.15 * h * np.cos(0.4 * t + ph[5])
+    roll, pitch, yaw, north, east = wander(rng.uniform(0, 2 * math.pi, 6), t, h, 0.15)
     out = Descent([], h, np.zeros(frames), np.c_[roll, pitch, yaw], np.zeros((frames, 3)), np.c_[north, east, -h])
     out.euler_told = out.euler_true + rng.normal(0, DESCENT_ATTITUDE_NOISE, (frames, 3))
     for k in range(frames):
@@ -521,12 +525,7 @@ def pad_descent(seed: int, frames: int = PAD_FRAMES, h_start: float = PAD_H[0], 
     W, H = DESCENT_SIZE
     t = np.arange(frames) / DESCENT_FPS
     h = h_start * (h_end / h_start) ** (np.arange(frames) / (frames - 1))
-    ph = rng.uniform(0, 2 * math.pi, 6)
-    roll = math.radians(2.0) * np.sin(0.7 * t + ph[0]) + math.radians(0.5) * np.sin(2.3 * t + ph[1])
-    pitch = math.radians(2.0) * np.sin(0.5 * t + ph[2]) + math.radians(0.5) * np.sin(1.9 * t + ph[3])
-    yaw = 0.3 + 0.05 * t
-    north = 0.1 * h * np.sin(0.3 * t + ph[4])
-    east = 0.1 * h * np.cos(0.4 * t + ph[5])
+    roll, pitch, yaw, north, east = wander(rng.uniform(0, 2 * math.pi, 6), t, h, 0.1)
     nm = len(markers)
     out = PadDescent([], h, np.zeros((frames, nm, 4, 2)), np.zeros((frames, nm), bool), np.zeros((frames, nm)),
                      np.c_[roll, pitch, yaw] + rng.normal(0, DESCENT_ATTITUDE_NOISE, (frames, 3)), np.c_[north, east, -h])

@@ -258,6 +258,23 @@ bool window_search(const cv::Mat& grey, const Vec2* predicted, const cv::Ptr<cv:
   return true;
 }
 
+/// The checks every search starts with: the dictionary, the options (`bad_options`: their
+/// describe_...() text, empty when valid) and the frame as grey. Status::ok, else why not.
+Status search_inputs(const std::string& dictionary, const char* bad_options, const cv::Mat& frame,
+                     const DictionaryName*& d, cv::Mat& grey, std::string& message) {
+  d = lookup(dictionary);
+  if (d == nullptr) {
+    message = "unknown marker dictionary '" + dictionary + "' (known: " + known_names() + ")";
+    return Status::unknown_dictionary;
+  }
+  if (*bad_options) {
+    message = std::string("options: ") + bad_options;
+    return Status::non_finite_input;
+  }
+  message = grey_of(frame, grey);
+  return message.empty() ? Status::ok : Status::non_finite_input;
+}
+
 MarkerDetection failure(Status s, std::string message) {
   MarkerDetection d;
   d.status = s;
@@ -401,23 +418,11 @@ MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int 
                        const MarkerSearchOptions& options) noexcept {
   MarkerFind out;
   try {
-    const DictionaryName* d = lookup(dictionary);
-    if (d == nullptr) {
-      out.status = Status::unknown_dictionary;
-      out.message = "unknown marker dictionary '" + dictionary + "' (known: " + known_names() + ")";
-      return out;
-    }
-    if (const char* bad = describe_marker_search_options(options); *bad) {
-      out.status = Status::non_finite_input;
-      out.message = std::string("options: ") + bad;
-      return out;
-    }
+    const DictionaryName* d = nullptr;
     cv::Mat grey;
-    if (std::string bad = grey_of(frame, grey); !bad.empty()) {
-      out.status = Status::non_finite_input;
-      out.message = bad;
-      return out;
-    }
+    out.status = search_inputs(dictionary, describe_marker_search_options(options), frame, d, grey, out.message);
+    if (out.status != Status::ok) return out;
+    out.status = Status::marker_not_found;
     const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(d->id);
     bool have = predicted != nullptr;
     for (int k = 0; have && k < 4; ++k) have = predicted[k].allFinite();
@@ -532,28 +537,16 @@ PadFind find_pad(const cv::Mat& frame, const std::string& dictionary, const Mark
   PadFind out;
   for (auto& q : out.projected) q.fill(Vec2::Constant(std::numeric_limits<double>::quiet_NaN()));
   try {
-    const DictionaryName* d = lookup(dictionary);
-    if (d == nullptr) {
-      out.status = Status::unknown_dictionary;
-      out.message = "unknown marker dictionary '" + dictionary + "' (known: " + known_names() + ")";
-      return out;
-    }
+    const DictionaryName* d = nullptr;
+    cv::Mat grey;
+    out.status = search_inputs(dictionary, describe_pad_search_options(options), frame, d, grey, out.message);
+    if (out.status != Status::ok) return out;
     if (const Status s = check_pad(pad); s != Status::ok) {
       out.status = s;
       out.message = std::string("pad: ") + to_string(s);
       return out;
     }
-    if (const char* bad = describe_pad_search_options(options); *bad) {
-      out.status = Status::non_finite_input;
-      out.message = std::string("options: ") + bad;
-      return out;
-    }
-    cv::Mat grey;
-    if (std::string bad = grey_of(frame, grey); !bad.empty()) {
-      out.status = Status::non_finite_input;
-      out.message = bad;
-      return out;
-    }
+    out.status = Status::marker_not_found;
     const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(d->id);
     const MarkerSearchOptions& so = options.search;
     const int nm = pad.n_markers;
