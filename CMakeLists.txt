@@ -31,6 +31,7 @@ include(CMakePackageConfigHelpers)
 set(RELALT_OPENCV_COMPONENTS core imgproc imgcodecs video)  # imgcodecs: the sim (JPEG)
 set(RELALT_OVERLAY_OPENCV_COMPONENTS core imgproc imgcodecs videoio)  # relalt::overlay only
 set(RELALT_MARKERS_OPENCV_COMPONENTS core imgproc aruco)  # relalt::markers only (contrib)
+set(RELALT_APRILTAG_FOUND FALSE)  # src/ sets it when relalt::markers uses the AprilTag 3 library
 # A missing dependency is one line that says what to install, not CMake's page on config files
 # (the leading space keeps CMake from wrapping it).
 find_package(Eigen3 3.3 QUIET NO_MODULE)

@@ -79,6 +79,9 @@ if(RELALT_WHEEL_OPENCV_DIR)
   target_link_libraries(_core_wheel PRIVATE
     $<TARGET_FILE:relalt_markers> $<TARGET_FILE:relalt_overlay> $<TARGET_FILE:relalt> $<TARGET_FILE:relalt_estimator_full>
     -Wl,--start-group ${_ocv_archives} -Wl,--end-group Threads::Threads ${CMAKE_DL_LIBS} m rt)
+  if(RELALT_APRILTAG_FOUND)  # relalt_markers' dependency, by target (auditwheel copies the .so into the wheel)
+    target_link_libraries(_core_wheel PRIVATE apriltag::apriltag)
+  endif()
   target_link_options(_core_wheel PRIVATE "LINKER:--exclude-libs,ALL")
   install(FILES $<TARGET_FILE:_core_wheel> DESTINATION relalt COMPONENT python_wheel)
 endif()

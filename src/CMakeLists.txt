@@ -84,8 +84,22 @@ set_target_properties(relalt_overlay PROPERTIES POSITION_INDEPENDENT_CODE ON EXP
 # The markers (markers.hpp) detects ArUco/AprilTag markers with OpenCV's contrib module
 # aruco; the flight library stays contrib-free (the sim takes marker cells from its caller).
 find_package(OpenCV REQUIRED COMPONENTS ${RELALT_MARKERS_OPENCV_COMPONENTS})
-add_library(relalt_markers STATIC markers.cpp)
+add_library(relalt_markers STATIC markers.cpp apriltag_search.cpp)
 add_library(relalt::markers ALIAS relalt_markers)
 target_link_libraries(relalt_markers PUBLIC relalt opencv_core opencv_imgproc opencv_aruco
                       PRIVATE $<BUILD_INTERFACE:relalt_warnings>)
+# The AprilTag 3 library (Debian's libapriltag-dev), when found, for the full-frame search of
+# AprilTag markers (src/apriltag_search.hpp says why); without it OpenCV's search is used.
+option(RELALT_WITH_APRILTAG "Search whole frames for AprilTag markers with the AprilTag 3 library when it is found" ON)
+set(RELALT_APRILTAG_FOUND FALSE)
+if(RELALT_WITH_APRILTAG)
+  find_package(apriltag CONFIG QUIET)
+  if(apriltag_FOUND)
+    set(RELALT_APRILTAG_FOUND TRUE)
+    target_link_libraries(relalt_markers PRIVATE apriltag::apriltag)
+    target_compile_definitions(relalt_markers PRIVATE RELALT_WITH_APRILTAG RELALT_APRILTAG_VERSION="${apriltag_VERSION}")
+  endif()
+endif()
+set(RELALT_APRILTAG_FOUND ${RELALT_APRILTAG_FOUND} PARENT_SCOPE)
+message(STATUS "relalt: markers' full-frame search with the AprilTag 3 library: ${RELALT_APRILTAG_FOUND}")
 set_target_properties(relalt_markers PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME markers)

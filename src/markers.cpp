@@ -1,6 +1,8 @@
 // Markers: OpenCV's aruco detection behind relalt's conventions (see markers.hpp).
 #include "relalt/markers.hpp"
 
+#include "apriltag_search.hpp"
+
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -263,6 +265,15 @@ MarkerDetection failure(Status s, std::string message) {
   return d;
 }
 
+/// The AprilTag library's quad decimation for a frame whose larger side is `big` px.
+double full_frame_decimate(const MarkerSearchOptions& o, int big) noexcept {
+  if (o.full_frame_apriltag_decimate > 0.0) return o.full_frame_apriltag_decimate;
+  // The library decimates by whole factors, and by 1.5 as a special case.
+  if (big <= 1000) return 1.0;
+  if (big <= 1500) return 1.5;
+  return std::max(2.0, std::round(big / 960.0));
+}
+
 }  // namespace
 
 const char* to_string(CornerRefinement r) noexcept {
@@ -295,6 +306,8 @@ const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcep
   if (!(o.refine_cell_fraction >= 0.0 && o.refine_cell_fraction <= 0.5)) return "refine_cell_fraction must be in [0, 0.5]";
   if (!(o.refine_min_side >= 0.0 && o.refine_min_side <= 1e5)) return "refine_min_side must be in [0, 100000] px";
   if (o.full_frame_max_side < 0 || o.full_frame_max_side > 100000) return "full_frame_max_side must be in [0, 100000] px";
+  if (!(o.full_frame_apriltag_decimate == 0.0 || (o.full_frame_apriltag_decimate >= 1.0 && o.full_frame_apriltag_decimate <= 8.0)))
+    return "full_frame_apriltag_decimate must be 0 (from the frame's size) or in [1, 8]";
   return "";
 }
 
@@ -395,6 +408,8 @@ PointDetector marker_detector(const std::string& dictionary, int id, const Marke
   };
 }
 
+const char* apriltag_library_version() noexcept { return detail::apriltag_library_version(); }
+
 MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int id, const Vec2* predicted,
                        const MarkerSearchOptions& options) noexcept {
   MarkerFind out;
@@ -426,10 +441,18 @@ MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int 
     }
     // The whole frame, only to locate the marker: the corners come from a window search there.
     const int big = std::max(grey.cols, grey.rows);
-    const double f = options.full_frame_max_side > 0 && big > options.full_frame_max_side
-                         ? double(options.full_frame_max_side) / big : 1.0;
     Marker located;
-    if (detect_in(grey, cv::Rect(0, 0, grey.cols, grey.rows), f, dict, options.full_frame, id, located)) {
+    bool found = false;
+    if (options.full_frame_apriltag_library && detail::apriltag_library_decodes(d->name)) {
+      located.id = id;
+      located.refinement = CornerRefinement::apriltag;
+      found = detail::apriltag_library_find(grey, d->name, id, full_frame_decimate(options, big), &located.corners);
+    } else {
+      const double f = options.full_frame_max_side > 0 && big > options.full_frame_max_side
+                           ? double(options.full_frame_max_side) / big : 1.0;
+      found = detect_in(grey, cv::Rect(0, 0, grey.cols, grey.rows), f, dict, options.full_frame, id, located);
+    }
+    if (found) {
       out.status = Status::ok;
       out.search = MarkerSearch::full_frame;
       if (!window_search(grey, located.corners.data(), dict, options, id, out.marker)) out.marker = located;

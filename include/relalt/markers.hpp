@@ -157,7 +157,19 @@ struct MarkerSearchOptions {
   /// the corners), so the cheapest that finds small ones: the classic candidate search (ArUco3
   /// mode missed every marker under 45 px at 640×480, docs/markers.md).
   MarkerOptions full_frame = {CornerRefinement::none, false, 5, 10.0, false, false, 1.0};
+  /// The full-frame search of an AprilTag family (apriltag_16h5, apriltag_25h9, apriltag_36h11)
+  /// through the AprilTag 3 library when relalt is built with it (apriltag_library_version()):
+  /// measured, it finds markers of 16–24 px that OpenCV's search misses and locates a marker at
+  /// 1080p in about half its time (docs/markers.md). false: OpenCV's search (`full_frame`).
+  bool full_frame_apriltag_library = true;
+  /// The library's quad decimation (its quads found at 1/decimate resolution, their edges at full
+  /// resolution): 0 = from the frame's larger side, 1 up to 1000 px, 1.5 up to 1500 px, else
+  /// side / 960 (1080p: 2, 4K: 4); or [1, 8].
+  double full_frame_apriltag_decimate = 0.0;
 };
+
+/// The AprilTag 3 library's version that relalt was built with ("3.3.0"), or "" without it.
+const char* apriltag_library_version() noexcept;
 
 /// Empty when valid, else the first bad field and its range.
 const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcept;

@@ -160,7 +160,8 @@ void bind_markers(py::module_& m) {
   m.def("find_marker", [](py::handle image, py::handle dictionary, py::handle id, py::handle predicted,
                           py::handle refinement, py::handle margin, py::handle margin_px, py::handle window_side,
                           py::handle refine_cell_fraction, py::handle refine_min_side, py::handle full_frame_max_side, py::handle full_frame_aruco3,
-                          py::handle large_refinement, py::handle large_side) {
+                          py::handle large_refinement, py::handle large_side, py::handle full_frame_apriltag_library,
+                          py::handle full_frame_apriltag_decimate) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);
     const std::string dict = dictionary_arg(dictionary);
@@ -189,6 +190,8 @@ void bind_markers(py::module_& m) {
     o.full_frame.aruco3 = bool_arg(full_frame_aruco3, "full_frame_aruco3");
     o.large.refinement = refinement_arg(large_refinement);
     o.large_side = finite_scalar(large_side, "large_side");
+    o.full_frame_apriltag_library = bool_arg(full_frame_apriltag_library, "full_frame_apriltag_library");
+    o.full_frame_apriltag_decimate = finite_scalar(full_frame_apriltag_decimate, "full_frame_apriltag_decimate");
     if (const char* bad = describe_marker_search_options(o); *bad) throw py::value_error(bad);
     MarkerFind f;
     {
@@ -206,10 +209,14 @@ void bind_markers(py::module_& m) {
   py::arg("full_frame_aruco3") = MarkerSearchOptions{}.full_frame.aruco3,
   py::arg("large_refinement") = to_string(MarkerSearchOptions{}.large.refinement),
   py::arg("large_side") = MarkerSearchOptions{}.large_side,
+  py::arg("full_frame_apriltag_library") = MarkerSearchOptions{}.full_frame_apriltag_library,
+  py::arg("full_frame_apriltag_decimate") = MarkerSearchOptions{}.full_frame_apriltag_decimate,
   "Marker `id` of `dictionary` in a uint8 image, looked for in a window around `predicted` ((4, 2)\n"
-  "corners, e.g. the last ones moved by their motion; None: no prediction), then in the whole frame\n"
-  "(scaled so its larger side is at most full_frame_max_side, 0 = not scaled; ArUco3 candidate search\n"
-  "with full_frame_aruco3), the corners then from a window search there. The window is the predicted\n"
+  "corners, e.g. the last ones moved by their motion; None: no prediction), then in the whole frame:\n"
+  "an AprilTag family through the AprilTag 3 library when relalt has it (apriltag_library_version();\n"
+  "full_frame_apriltag_library, its quad decimation full_frame_apriltag_decimate, 0 = from the frame's\n"
+  "size), else OpenCV's search (scaled so its larger side is at most full_frame_max_side, 0 = not\n"
+  "scaled; ArUco3 candidate search with full_frame_aruco3), the corners then from a window search there. The window is the predicted\n"
   "bounding box grown by margin × side + margin_px, resampled so the marker is ~window_side px; when\n"
   "the corners are then refined at full resolution (the border's edges within ± refine_cell_fraction\n"
   "of a cell, lines fitted, their intersections) for markers of at least refine_min_side px.\n"
@@ -234,6 +241,9 @@ void bind_markers(py::module_& m) {
   "The cells of marker `id`: (n + 2, n + 2) uint8, 1 = white, 0 = black, row 0 the top of the print,\n"
   "the black border included (the sim's TargetSpec.marker_bits).");
 
+  m.def("apriltag_library_version", [] { return std::string(apriltag_library_version()); },
+        "The AprilTag 3 library's version relalt was built with (find_marker's full-frame search of\n"
+        "AprilTag families), or '' when it was built without it (OpenCV's search is then used).");
   m.def("marker_dictionaries", &marker_dictionaries, "The dictionary names detect_markers takes.");
   m.def("marker_dictionary_size", [](py::handle dictionary) { return marker_dictionary_size(dictionary_arg(dictionary)); },
         py::arg("dictionary"), "Number of markers (ids 0 .. n - 1) in a dictionary.");

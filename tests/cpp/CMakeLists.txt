@@ -146,6 +146,7 @@ set(RELALT_VISP_DATA_DIR "/usr/share/visp-images-data/ViSP-images" CACHE PATH
     "ViSP's sample data (Debian package visp-images-data): the AprilTag photo with published corners")
 relalt_test(test_markers)
 target_link_libraries(test_markers PRIVATE relalt::markers)
+target_include_directories(test_markers PRIVATE ${PROJECT_SOURCE_DIR}/src)  # apriltag_search.hpp
 relalt_test(test_marker_pipeline)
 target_link_libraries(test_marker_pipeline PRIVATE relalt::markers)
 target_compile_definitions(test_markers PRIVATE RELALT_VISP_DATA_DIR="${RELALT_VISP_DATA_DIR}")

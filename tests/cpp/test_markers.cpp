@@ -22,6 +22,7 @@
 #include "eigen_gtest.hpp"
 #include "relalt/markers.hpp"
 #include "relalt/sim.hpp"
+#include "apriltag_search.hpp"  // the library search itself (src/, internal)
 
 using namespace relalt;
 
@@ -665,4 +666,63 @@ TEST(MarkersBadInput, OptionsOutOfRangeAreNamed) {
   EXPECT_EQ(marker_bitmap("aruco_4x4_50", 50, bits), Status::non_finite_input);
   EXPECT_EQ(marker_bitmap("aruco_4x4_50", -1, bits), Status::non_finite_input);
   EXPECT_TRUE(bits.empty());
+}
+
+// ---- the full-frame search through the AprilTag 3 library ---------------------------------------
+
+TEST(MarkerSearchAprilTagLibrary, ThePhotosTagsAtThePublishedCorners) {
+  if (!detail::apriltag_library_available()) GTEST_SKIP() << "relalt was built without the AprilTag 3 library";
+  EXPECT_STRNE(apriltag_library_version(), "");
+  // The library's corner order and half-pixel convention, converted: against the published
+  // corners of a real photo (not a render of ours).
+  ErrorStats s;
+  for (const auto& [id, truth] : photo_corners()) {
+    Corners got;
+    ASSERT_TRUE(detail::apriltag_library_find(photo(), "apriltag_36h11", id, 1.0, &got)) << "tag " << id;
+    s.add(got, truth);
+  }
+  std::printf("[markers] AprilTag 3 library on the photo: %d corners, mean %.3f px, max %.3f px\n", s.n, s.mean(), s.max);
+  EXPECT_EQ(s.n, 48);
+  EXPECT_LT(s.max, 0.1);
+  // The id asked for, not any tag of the family; a family the library has not is not searched.
+  Corners none;
+  EXPECT_FALSE(detail::apriltag_library_find(photo(), "apriltag_36h11", 7, 1.0, &none));
+  EXPECT_FALSE(detail::apriltag_library_decodes("apriltag_36h10"));
+  EXPECT_FALSE(detail::apriltag_library_decodes("aruco_4x4_50"));
+}
+
+TEST(MarkerSearchAprilTagLibrary, TheFullFrameSearchFindsSmallMarkersOpenCVsSearchMisses) {
+  if (!detail::apriltag_library_available()) GTEST_SKIP() << "relalt was built without the AprilTag 3 library";
+  MarkerSearchOptions library, opencv;
+  opencv.full_frame_apriltag_library = false;
+  int n = 0, with_library = 0, with_opencv = 0;
+  ErrorStats s;
+  for (const Rendered& r : rendered_set()) {
+    if (r.side > 20) continue;
+    ++n;
+    const MarkerFind a = find_marker(r.image, "apriltag_36h11", r.id, nullptr, library);
+    const MarkerFind b = find_marker(r.image, "apriltag_36h11", r.id, nullptr, opencv);
+    if (a.status == Status::ok) {
+      ++with_library;
+      EXPECT_EQ(a.search, MarkerSearch::full_frame);
+      s.add(a.marker.corners, r.corners);
+    }
+    with_opencv += b.status == Status::ok;
+  }
+  std::printf("[markers] full-frame search of markers of 10-20 px: AprilTag 3 library %d/%d (corners mean %.3f px, "
+              "max %.3f px), OpenCV %d/%d\n", with_library, n, s.mean(), s.max, with_opencv, n);
+  EXPECT_GT(with_library, with_opencv);
+  EXPECT_LT(s.mean(), 0.3);
+}
+
+TEST(MarkerSearchAprilTagLibrary, DecimationOptionIsChecked) {
+  MarkerSearchOptions o;
+  for (double d : {0.0, 1.0, 1.5, 8.0}) {
+    o.full_frame_apriltag_decimate = d;
+    EXPECT_STREQ(describe_marker_search_options(o), "") << d;
+  }
+  for (double d : {0.5, -1.0, 9.0, std::numeric_limits<double>::quiet_NaN()}) {
+    o.full_frame_apriltag_decimate = d;
+    EXPECT_STRNE(describe_marker_search_options(o), "") << d;
+  }
 }
