@@ -338,8 +338,10 @@ def speed_study(frames: int, seed: int = 24) -> Dict[Tuple[str, Tuple[int, int]]
     rng = np.random.default_rng(seed)
     sc = scene()
     runs = [("find_marker, marker in view (predicted)", relalt_find(), True),
-            ("find_marker, full-frame search", relalt_find(), False),
-            ("find_marker, full-frame search scaled to ≤ 960 px", relalt_find(full_frame_max_side=960), False),
+            ("find_marker, full-frame search (default)", relalt_find(), False),
+            ("find_marker, full-frame search, OpenCV's", relalt_find(full_frame_apriltag_library=False), False),
+            ("find_marker, full-frame search, OpenCV's scaled to ≤ 960 px",
+             relalt_find(full_frame_apriltag_library=False, full_frame_max_side=960), False),
             ("detect_markers default", relalt_detect(), False),
             ("cv2.aruco defaults (pip)", cv2_default(), False)]
     runs += [(name, make(**kw), pred) for name, make, kw, pred in APRILTAG3_CONFIGS]

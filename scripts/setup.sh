@@ -10,11 +10,11 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 APT_BUILD=(build-essential cmake ninja-build ccache pkg-config curl ca-certificates)
-APT_DEMO=("${APT_BUILD[@]}" libeigen3-dev libopencv-dev libopencv-contrib-dev)
+# libapriltag-dev: the AprilTag 3 library, the markers' full-frame search (src/apriltag_search.hpp).
+APT_DEMO=("${APT_BUILD[@]}" libeigen3-dev libopencv-dev libopencv-contrib-dev libapriltag-dev)
 # Debian's venv and headers only for a Python without them (a pyenv or python.org build has both).
 APT_PYTHON=(python3-venv python3-dev)
-# libapriltag3: the AprilTag 3 library the marker benchmark measures beside OpenCV's detectors.
-APT_QUICK=("${APT_DEMO[@]}" libgtest-dev libbenchmark-dev opencv-doc visp-images-data libapriltag3)
+APT_QUICK=("${APT_DEMO[@]}" libgtest-dev libbenchmark-dev opencv-doc visp-images-data)
 APT_FULL=("${APT_QUICK[@]}" debootstrap clang libclang-rt-14-dev
           g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user-static
           gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)

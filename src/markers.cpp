@@ -237,6 +237,14 @@ bool refine_edges(const cv::Mat& grey, std::array<Vec2, 4>& corners, double reac
   return true;
 }
 
+/// The marker's edges refined at full resolution, as the options say.
+void refine_at_full_resolution(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dictionary>& dict,
+                               const MarkerSearchOptions& o, Marker& m) {
+  const double cell = m.side() / (dict->markerSize + 2);
+  if (o.refine_cell_fraction > 0.0 && m.side() >= o.refine_min_side)
+    refine_edges(grey, m.corners, std::max(1.0, o.refine_cell_fraction * cell));
+}
+
 /// The window search around `predicted`, then the edges refined at full resolution.
 bool window_search(const cv::Mat& grey, const Vec2* predicted, const cv::Ptr<cv::aruco::Dictionary>& dict,
                    const MarkerSearchOptions& o, int id, Marker& found) {
@@ -252,9 +260,7 @@ bool window_search(const cv::Mat& grey, const Vec2* predicted, const cv::Ptr<cv:
       !detect_in(grey, roi, scale, dict, o.detect, id, found) &&
       !(std::abs(scale - 1.0) > 1e-3 && detect_in(grey, roi, 1.0, dict, o.detect, id, found)))
     return false;
-  const double cell = found.side() / (dict->markerSize + 2);
-  if (o.refine_cell_fraction > 0.0 && found.side() >= o.refine_min_side)
-    refine_edges(grey, found.corners, std::max(1.0, o.refine_cell_fraction * cell));
+  refine_at_full_resolution(grey, dict, o, found);
   return true;
 }
 
@@ -455,7 +461,12 @@ MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int 
     if (found) {
       out.status = Status::ok;
       out.search = MarkerSearch::full_frame;
-      if (!window_search(grey, located.corners.data(), dict, options, id, out.marker)) out.marker = located;
+      if (!window_search(grey, located.corners.data(), dict, options, id, out.marker)) {
+        // The window's detector misses some markers the full-frame search finds (the library's,
+        // under ~20 px): their edges are still refined at full resolution, as the window's are.
+        out.marker = located;
+        refine_at_full_resolution(grey, dict, options, out.marker);
+      }
       return out;
     }
     out.message = "marker " + std::to_string(id) + " of " + d->name + " is not in the frame";
