@@ -74,6 +74,7 @@ from ._core import (
     velocity_from_fixes,
     write_image,
     zoom_crop,
+    apriltag_library_version,
 )
 
 __all__ = [
@@ -145,4 +146,5 @@ __all__ = [
     "velocity_from_fixes",
     "write_image",
     "zoom_crop",
+    "apriltag_library_version",
 ]
