@@ -62,7 +62,7 @@ struct Field {
   const char* doc;
 };
 
-constexpr std::size_t kFields = 30;
+constexpr std::size_t kFields = 31;
 
 /// Every TrackerOptions field, in declaration order: the Python keywords and attributes.
 const std::array<Field, kFields>& fields() {
@@ -98,6 +98,7 @@ const std::array<Field, kFields>& fields() {
       {"reacquire_threshold", Field::real, &O::reacquire_threshold, nullptr, nullptr, "NCC peak needed to re-acquire"},
       {"coast_damping", Field::real, &O::coast_damping, nullptr, nullptr, "per-frame factor on a lost point's own velocity"},
       {"pixel_sigma_scale", Field::real, &O::pixel_sigma_scale, nullptr, nullptr, "factor on the σ of position_cov (fitted)"},
+      {"pixel_sigma_floor", Field::real, &O::pixel_sigma_floor, nullptr, nullptr, "px: added in quadrature to position_cov's σ (fitted)"},
   }};
   return f;
 }
