@@ -58,7 +58,15 @@ Everything is a deterministic function of (scenario, seed, frame index).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Sequence, Tuple
+
 from ._core import sim as _sim
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
+    from ._core import MarkerPad
 
 CameraSpec = _sim.CameraSpec
 Frame = _sim.Frame
@@ -93,7 +101,8 @@ def with_marker(scenario: Scenario, dictionary: str = "apriltag_36h11", id: int 
     return out
 
 
-def pad_target(dictionary: str, placements, cells: int, side: float):
+def pad_target(dictionary: str, placements: Sequence[Tuple[int, int, int, int]], cells: int,
+               side: float) -> Tuple["npt.NDArray[np.uint8]", "MarkerPad"]:
     """A landing pad as one marker bitmap for the ``marker`` target style (``set_marker_target``
     takes any bitmap up to 256 cells a side): ``placements`` are ``(id, scale, row, col)``, marker
     ``id``'s cells ``scale`` × ``scale`` bitmap cells each, its top-left at bitmap cell (row, col),
@@ -120,7 +129,8 @@ def pad_target(dictionary: str, placements, cells: int, side: float):
     return bits, MarkerPad(markers)
 
 
-def with_pad(scenario: Scenario, dictionary: str, placements, cells: int, side: float):
+def with_pad(scenario: Scenario, dictionary: str, placements: Sequence[Tuple[int, int, int, int]], cells: int,
+             side: float) -> Tuple[Scenario, "MarkerPad"]:
     """A copy of ``scenario`` whose target is the pad of ``pad_target()`` (same arguments), and the
     relalt.MarkerPad. ``pad_corners_ned(truth, pad, side)`` gives each marker's true corners."""
     bits, pad = pad_target(dictionary, placements, cells, side)
@@ -129,7 +139,7 @@ def with_pad(scenario: Scenario, dictionary: str, placements, cells: int, side: 
     return out, pad
 
 
-def pad_corners_ned(truth: Truth, pad, side: float):
+def pad_corners_ned(truth: Truth, pad: "MarkerPad", side: float) -> "npt.NDArray[np.float64]":
     """(n_markers, 4, 3) NED corners [m] of every marker of a ``with_pad()`` target at ``truth``:
     the bitmap's corners (``truth.corners_ned``) map the pad's plane affinely."""
     import numpy as np

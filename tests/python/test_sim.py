@@ -271,12 +271,18 @@ def test_frames_iterator_and_indexing():
 
 def test_stubs_cover_the_sim_module():
     """relalt.sim's names from the compiled submodule are in its generated stub
-    (relalt/_core/sim.pyi); with_marker is typed in sim.py itself."""
+    (relalt/_core/sim.pyi); those written in sim.py itself (with_marker, the pads' helpers) are
+    typed there, every parameter and the result."""
+    import inspect
     import pathlib
 
     stub = (pathlib.Path(sim.__file__).parent / "_core" / "sim.pyi").read_text()
     for name in sim.__all__:
-        if name == "with_marker":
+        obj = getattr(sim, name)
+        if inspect.isfunction(obj) and obj.__module__ == "relalt.sim":
+            sig = inspect.signature(obj)
+            assert sig.return_annotation is not inspect.Signature.empty, name
+            assert all(p.annotation is not inspect.Parameter.empty for p in sig.parameters.values()), name
             continue
         assert f"{name}" in stub, name
         cls = getattr(sim, name)
