@@ -134,7 +134,10 @@ PlanarFit estimate_planar(const Vec2* pixels, const Vec2* plane_xy, int n, const
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-14 * ldlt.vectorD().maxCoeff()))
     return failed(Status::singular, n);
   const Vec4d th = ldlt.solve(r);
-  const Mat4 Minv = ldlt.solve(Mat4::Identity());
+  // Column by column: a matrix right-hand side takes Eigen's blocked triangular solve, which
+  // allocates its workspace on some targets (aarch64); a vector one does not.
+  Mat4 Minv;
+  for (int c = 0; c < 4; ++c) Minv.col(c) = ldlt.solve(Vec4d::Unit(c));
   const double s2 = th(0) * th(0) + th(1) * th(1);
   if (!(s2 > 0.0) || !th.allFinite()) return failed(Status::singular, n);
   const double h = 1.0 / std::sqrt(s2);
