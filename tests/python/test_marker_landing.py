@@ -41,7 +41,7 @@ def test_the_apriltag3_wrapper_gives_the_photos_published_corners(load_by_path):
     order, within 0.1 px."""
     mod = load_by_path("bench/marker_landing.py", "marker_landing_apriltag3")
     if mod.APRILTAG3 is None:
-        pytest.skip("libapriltag3 is not installed (scripts/setup.sh quick installs it)")
+        pytest.skip("libapriltag3 is not installed (scripts/setup.sh installs libapriltag-dev)")
     img, tags = mod.photo_truth()
     got = mod.apriltag3.AprilTag3(mod.APRILTAG3, decimate=1.0).detect(img)
     assert set(tags) <= set(got)
