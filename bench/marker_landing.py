@@ -425,14 +425,19 @@ def descent(seed: int, frames: int = DESCENT_FRAMES, h_start: float = 30.0, h_en
     return out
 
 
-def run_descent(d: Descent, redetect_every: int, search: bool) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """h of each frame from relalt.Pipeline (NaN where none), whether it was bridged, ms per frame."""
+def run_descent(d: Descent, redetect_every: int, search: bool,
+                detector: Optional[Callable] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """h of each frame from relalt.Pipeline (NaN where none), whether it was bridged, ms per frame.
+    With `detector` (image → (4, 2) corners or None) its corners go to Pipeline.process_points: the
+    same estimate, filter and IMU attitude, the corners from another detector."""
     K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
     s = SIDE
     pipe = relalt.Pipeline(relalt.Intrinsics(K[0, 0], K[1, 1], K[0, 2], K[1, 2]),
                            shape=[[0, 0], [s, 0], [s, s], [0, s]], redetect_every=redetect_every,
-                           pixel_sigma=0.15, attitude_sigma=DESCENT_ATTITUDE_NOISE)
-    pipe.set_marker(DICTIONARY, MARKER_ID, search=search)
+                           pixel_sigma=0.15, attitude_sigma=DESCENT_ATTITUDE_NOISE,
+                           min_p_value=1e-3 if detector is None else 0.0)  # another detector's corners: every frame's h
+    if detector is None:
+        pipe.set_marker(DICTIONARY, MARKER_ID, search=search)
     n = len(d.frames)
     for k in range(n):
         pipe.add_telemetry(k / DESCENT_FPS, euler=d.euler_told[k], elevation=math.pi / 2, position_ned=d.p_ned[k])
@@ -442,11 +447,15 @@ def run_descent(d: Descent, redetect_every: int, search: bool) -> Tuple[np.ndarr
     ms = np.zeros(n)
     for k in range(n):
         t0 = time.process_time()
-        r = pipe.process(k / DESCENT_FPS, d.frames[k]) if pipe.started else pipe.start_detect(k / DESCENT_FPS, d.frames[k])
+        if detector is not None:
+            c = detector(d.frames[k])
+            r = pipe.process_points(k / DESCENT_FPS, c) if c is not None else None
+        else:
+            r = pipe.process(k / DESCENT_FPS, d.frames[k]) if pipe.started else pipe.start_detect(k / DESCENT_FPS, d.frames[k])
         ms[k] = 1e3 * (time.process_time() - t0)
-        if r.has_estimate:
+        if r is not None and r.has_estimate:
             h[k] = r.altitude
-        bridged[k] = r.bridged
+        bridged[k] = r is not None and r.bridged
     return h, bridged, ms
 
 
@@ -476,16 +485,17 @@ def descent_figures(d: Descent, h: np.ndarray, bridged: np.ndarray, ms: np.ndarr
                           float(np.median(es)) if es.size else math.nan, int(bridged.sum()), float(np.median(ms)))
 
 
-DESCENT_METHODS = (("relalt Pipeline, every frame (redetect_every=1, find_marker)", 1, True),
-                   ("relalt Pipeline, detect_markers every 10th frame, tracked between", 10, False))
+DESCENT_METHODS = (("relalt Pipeline, every frame (redetect_every=1, find_marker)", 1, True, None),
+                   ("relalt Pipeline, detect_markers every 10th frame, tracked between", 10, False, None),
+                   ("cv2.aruco defaults (pip) every frame → Pipeline.process_points", 1, False, cv2_default))
 
 
 def descent_study(seeds: Sequence[int], frames: int = DESCENT_FRAMES) -> Dict[Tuple[str, int], DescentFigures]:
     out = {}
     for seed in seeds:
         d = descent(seed, frames)
-        for name, every, search in DESCENT_METHODS:
-            out[(name, seed)] = descent_figures(d, *run_descent(d, every, search))
+        for name, every, search, baseline in DESCENT_METHODS:
+            out[(name, seed)] = descent_figures(d, *run_descent(d, every, search, baseline() if baseline else None))
     return out
 
 

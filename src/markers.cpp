@@ -243,8 +243,18 @@ bool refine_edges(const cv::Mat& grey, std::array<Vec2, 4>& corners, double reac
 void refine_at_full_resolution(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dictionary>& dict,
                                const MarkerSearchOptions& o, Marker& m) {
   const double cell = m.side() / (dict->markerSize + 2);
-  if (o.refine_cell_fraction > 0.0 && m.side() >= o.refine_min_side)
-    refine_edges(grey, m.corners, std::max(1.0, o.refine_cell_fraction * cell));
+  if (!(o.refine_cell_fraction > 0.0 && m.side() >= o.refine_min_side)) return;
+  const double reach = std::max(1.0, o.refine_cell_fraction * cell);
+  // Again from the refined corners while they still move: a small marker's contour corners lie
+  // up to a cell's half inside the border, where one pass's edge search, clipped at the reach,
+  // only goes part of the way (0.3 px left of 0.7 on a 17-px marker).
+  for (int pass = 0; pass < 3; ++pass) {
+    const std::array<Vec2, 4> before = m.corners;
+    if (!refine_edges(grey, m.corners, reach)) return;
+    double moved = 0.0;
+    for (std::size_t k = 0; k < 4; ++k) moved = std::max(moved, (m.corners[k] - before[k]).norm());
+    if (moved < 0.05) return;
+  }
 }
 
 /// The window search around `predicted`, then the edges refined at full resolution.

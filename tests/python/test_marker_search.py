@@ -94,6 +94,25 @@ def test_small_markers_are_found_in_the_enlarged_window(ml, sc):
     assert np.mean(errs) < 0.3, errs
 
 
+def test_small_markers_contour_corners_are_refined_to_the_border(ml, sc):
+    """16–24 px found by the contour method (the window's fallback when the quad detector misses):
+    its corners lie up to half a cell inside the border; the full-resolution edge refinement brings
+    them to it (one pass of it left 0.3 px on a 17-px marker, 2 % of h)."""
+    errs, worst = [], 0.0
+    for seed in range(12):
+        side = (16, 18, 20, 24)[seed % 4]
+        img, truth = frame(ml, sc, side, tilt=10.0 * (seed % 3), seed=300 + seed,
+                           look=ml.Look(blur=0.7, noise=2.0, jpeg=85))
+        f = relalt.find_marker(img, "apriltag_36h11", 7, truth + 1.5, refinement="contour")
+        assert f.found, seed
+        if f.refinement != "contour":  # the window missed it: the full-frame search's library found it
+            continue
+        e = np.linalg.norm(f.corners - truth, axis=1)
+        errs.append(e.mean())
+        worst = max(worst, e.max())
+    assert len(errs) >= 8 and np.mean(errs) < 0.1 and worst < 0.25, (errs, worst)
+
+
 def test_visp_photo_every_tag_in_its_window_at_the_published_corners(ml):
     got = ml.photo_truth()
     assert got is not None, "ViSP's AprilTag photo is missing: install the Debian package visp-images-data"
