@@ -341,8 +341,11 @@ const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcep
   if (!(o.refine_cell_fraction >= 0.0 && o.refine_cell_fraction <= 0.5)) return "refine_cell_fraction must be in [0, 0.5]";
   if (!(o.refine_min_side >= 0.0 && o.refine_min_side <= 1e5)) return "refine_min_side must be in [0, 100000] px";
   if (o.full_frame_max_side < 0 || o.full_frame_max_side > 100000) return "full_frame_max_side must be in [0, 100000] px";
-  if (!(o.full_frame_apriltag_decimate == 0.0 || (o.full_frame_apriltag_decimate >= 1.0 && o.full_frame_apriltag_decimate <= 8.0)))
-    return "full_frame_apriltag_decimate must be 0 (from the frame's size) or in [1, 8]";
+  // The library decimates by whole factors and by 1.5; any other factor decimates by its whole
+  // part but scales the quads back by the factor itself (2.5 found no marker at all).
+  const double dec = o.full_frame_apriltag_decimate;
+  if (!(dec == 0.0 || dec == 1.5 || (dec >= 1.0 && dec <= 8.0 && dec == std::floor(dec))))
+    return "full_frame_apriltag_decimate must be 0 (from the frame's size), 1.5 or a whole number in [1, 8]";
   return "";
 }
 

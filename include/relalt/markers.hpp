@@ -169,7 +169,8 @@ struct MarkerSearchOptions {
   bool full_frame_apriltag_library = true;
   /// The library's quad decimation (its quads found at 1/decimate resolution, their edges at full
   /// resolution): 0 = from the frame's larger side, 1 up to 1000 px, 1.5 up to 1500 px, else
-  /// side / 960 (1080p: 2, 4K: 4); or [1, 8].
+  /// side / 960 rounded (1080p: 2, 4K: 4); or 1.5 or a whole number in [1, 8] (the library's
+  /// decimation: other factors find nothing).
   double full_frame_apriltag_decimate = 0.0;
 };
 

@@ -717,11 +717,11 @@ TEST(MarkerSearchAprilTagLibrary, TheFullFrameSearchFindsSmallMarkersOpenCVsSear
 
 TEST(MarkerSearchAprilTagLibrary, DecimationOptionIsChecked) {
   MarkerSearchOptions o;
-  for (double d : {0.0, 1.0, 1.5, 8.0}) {
+  for (double d : {0.0, 1.0, 1.5, 2.0, 3.0, 8.0}) {
     o.full_frame_apriltag_decimate = d;
     EXPECT_STREQ(describe_marker_search_options(o), "") << d;
   }
-  for (double d : {0.5, -1.0, 9.0, std::numeric_limits<double>::quiet_NaN()}) {
+  for (double d : {0.5, -1.0, 9.0, 2.5, 1.25, std::numeric_limits<double>::quiet_NaN()}) {
     o.full_frame_apriltag_decimate = d;
     EXPECT_STRNE(describe_marker_search_options(o), "") << d;
   }

@@ -146,6 +146,19 @@ def test_no_marker_and_bad_arguments(ml, sc):
         relalt.detect_markers(img, "apriltag_36h11", apriltag_decimate=0.5)
 
 
+def test_full_frame_library_decimation_is_a_factor_the_library_has(ml, sc):
+    """The AprilTag library decimates by whole factors and 1.5: those find the marker, another
+    factor is refused by name (the library would decimate by 2 and scale its quads by 2.5)."""
+    img, truth = frame(ml, sc, 80, tilt=15.0, seed=9, size=(1920, 1080))
+    for dec in (0.0, 1.5, 2.0, 3.0):
+        f = relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_decimate=dec)
+        assert f.found and f.search == "full_frame", dec
+        assert corner_error(f.corners, truth) < 0.15, dec
+    for dec in (2.5, 1.2):
+        with pytest.raises(ValueError, match="full_frame_apriltag_decimate"):
+            relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_decimate=dec)
+
+
 # ---- the pipeline, detecting every frame --------------------------------------------------------------
 
 @pytest.fixture(scope="module")
