@@ -63,7 +63,12 @@ relalt_venv() {
     "$ROOT/.venv/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip
   fi
   mapfile -t reqs < <(relalt_requirements "$1")
+  # pip's resolve of an installed set costs ~1 s: skipped when the same list went in last time
+  # (.venv/relalt-requirements; delete it to make pip look again).
+  local stamp="$ROOT/.venv/relalt-requirements"
+  if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "${reqs[*]}" ]; then return 0; fi
   "$ROOT/.venv/bin/python" -m pip install -q --disable-pip-version-check "${reqs[@]}"
+  printf '%s' "${reqs[*]}" >"$stamp"
 }
 
 # relalt_setup demo|quick|full [EXTRAS]: the Debian packages, then .venv with the Python packages
