@@ -151,10 +151,13 @@ def random_look(rng: np.random.Generator) -> Look:
 
 # ---- detectors -------------------------------------------------------------------------------------
 
-def cv2_default() -> Callable[[np.ndarray], Optional[np.ndarray]]:
-    """cv2.aruco's defaults (pip's opencv: another OpenCV than relalt's), corners of MARKER_ID."""
-    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11),
-                                  cv2.aruco.DetectorParameters())
+def cv2_default(refinement: Optional[int] = None) -> Callable[[np.ndarray], Optional[np.ndarray]]:
+    """cv2.aruco's defaults (pip's opencv: another OpenCV than relalt's), corners of MARKER_ID;
+    `refinement` a cv2.aruco.CORNER_REFINE_* instead of the default (none)."""
+    params = cv2.aruco.DetectorParameters()
+    if refinement is not None:
+        params.cornerRefinementMethod = refinement
+    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11), params)
 
     def run(img: np.ndarray, _pred: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
         corners, ids, _ = det.detectMarkers(img)
@@ -487,7 +490,9 @@ def descent_figures(d: Descent, h: np.ndarray, bridged: np.ndarray, ms: np.ndarr
 
 DESCENT_METHODS = (("relalt Pipeline, every frame (redetect_every=1, find_marker)", 1, True, None),
                    ("relalt Pipeline, detect_markers every 10th frame, tracked between", 10, False, None),
-                   ("cv2.aruco defaults (pip) every frame → Pipeline.process_points", 1, False, cv2_default))
+                   ("cv2.aruco defaults (pip) every frame → Pipeline.process_points", 1, False, cv2_default),
+                   ("cv2.aruco, APRILTAG corner refinement (pip) every frame → Pipeline.process_points", 1, False,
+                    lambda: cv2_default(cv2.aruco.CORNER_REFINE_APRILTAG)))
 
 
 def descent_study(seeds: Sequence[int], frames: int = DESCENT_FRAMES) -> Dict[Tuple[str, int], DescentFigures]:
