@@ -220,3 +220,14 @@ def test_every_frame_beats_detecting_every_tenth_frame(ml, descent):
     e1 = np.abs(h1 - descent.h) / descent.h
     e10 = np.abs(h10 - descent.h) / descent.h
     assert np.nanpercentile(e1, 95) < np.nanpercentile(e10, 95)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_far_part_of_a_landing_descent_has_h_in_every_frame_from_a_detection(ml, seed):
+    """30 m → 12 m over the 0.5 m tag (15 → 38 px): every frame detected (none bridged), the worst
+    frame within 0.9 % of h (one pass of the edge refinement: 1.05–1.28 %)."""
+    d = ml.descent(seed, 80, h_start=30.0, h_end=12.0)
+    h, bridged, _ = ml.run_descent(d, 1, True)
+    e = np.abs(h - d.h) / d.h
+    assert np.all(np.isfinite(h)) and not bridged.any()
+    assert np.median(e) < 0.0015 and e.max() < 0.009, (np.median(e), e.max())
