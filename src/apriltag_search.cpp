@@ -52,8 +52,9 @@ class Detector {
   Detector(const Detector&) = delete;
   Detector& operator=(const Detector&) = delete;
 
-  bool find(const cv::Mat& grey, int id, double decimate, std::array<Vec2, 4>* corners) {
+  bool find(const cv::Mat& grey, int id, double decimate, int min_contrast, std::array<Vec2, 4>* corners) {
     det_->quad_decimate = static_cast<float>(decimate);
+    det_->qtp.min_white_black_diff = min_contrast;
     image_u8_t im{grey.cols, grey.rows, static_cast<int32_t>(grey.step[0]), const_cast<uint8_t*>(grey.ptr<uint8_t>())};
     zarray_t* found = apriltag_detector_detect(det_, &im);
     bool ok = false;
@@ -91,13 +92,13 @@ const char* apriltag_library_version() noexcept { return RELALT_APRILTAG_VERSION
 bool apriltag_library_decodes(const std::string& dictionary) noexcept { return family_index(dictionary) >= 0; }
 
 bool apriltag_library_find(const cv::Mat& grey, const std::string& dictionary, int id, double decimate,
-                           std::array<Vec2, 4>* corners) {
+                           int min_contrast, std::array<Vec2, 4>* corners) {
   const int k = family_index(dictionary);
   if (k < 0 || grey.empty() || grey.type() != CV_8UC1 || !(decimate >= 1.0) || corners == nullptr) return false;
   thread_local std::unique_ptr<Detector> detectors[kNumFamilies];
   auto& det = detectors[k];
   if (!det) det = std::make_unique<Detector>(kFamilies[k]);
-  return det->find(grey, id, decimate, corners);
+  return det->find(grey, id, decimate, min_contrast, corners);
 }
 
 }  // namespace relalt::detail
@@ -109,7 +110,7 @@ namespace relalt::detail {
 bool apriltag_library_available() noexcept { return false; }
 const char* apriltag_library_version() noexcept { return ""; }
 bool apriltag_library_decodes(const std::string&) noexcept { return false; }
-bool apriltag_library_find(const cv::Mat&, const std::string&, int, double, std::array<Vec2, 4>*) { return false; }
+bool apriltag_library_find(const cv::Mat&, const std::string&, int, double, int, std::array<Vec2, 4>*) { return false; }
 
 }  // namespace relalt::detail
 

@@ -31,9 +31,11 @@ bool apriltag_library_decodes(const std::string& dictionary) noexcept;
 
 /// Marker `id` of `dictionary` searched in the whole of `grey` (CV_8UC1) at the library's quad
 /// decimation `decimate` (≥ 1; the quads are found at 1/decimate resolution, their edges refined
-/// at full resolution). False when not found, not decodable or not available. Thread-safe: each
-/// thread keeps its own detector per family (building one takes tens of ms: the decode table).
+/// at full resolution) and local contrast `min_contrast` (grey levels between the white and the
+/// black around a pixel for it to be segmented: the library's min_white_black_diff). False when
+/// not found, not decodable or not available. Thread-safe: each thread keeps its own detector per
+/// family (building one takes tens of ms: the decode table).
 bool apriltag_library_find(const cv::Mat& grey, const std::string& dictionary, int id, double decimate,
-                           std::array<Vec2, 4>* corners);
+                           int min_contrast, std::array<Vec2, 4>* corners);
 
 }  // namespace relalt::detail

@@ -346,6 +346,8 @@ const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcep
   const double dec = o.full_frame_apriltag_decimate;
   if (!(dec == 0.0 || dec == 1.5 || (dec >= 1.0 && dec <= 8.0 && dec == std::floor(dec))))
     return "full_frame_apriltag_decimate must be 0 (from the frame's size), 1.5 or a whole number in [1, 8]";
+  if (!(o.full_frame_apriltag_min_contrast >= 0 && o.full_frame_apriltag_min_contrast <= 255))
+    return "full_frame_apriltag_min_contrast must be in [0, 255] grey levels";
   return "";
 }
 
@@ -472,7 +474,8 @@ MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int 
     if (options.full_frame_apriltag_library && detail::apriltag_library_decodes(d->name)) {
       located.id = id;
       located.refinement = CornerRefinement::apriltag;
-      found = detail::apriltag_library_find(grey, d->name, id, full_frame_decimate(options, big), &located.corners);
+      found = detail::apriltag_library_find(grey, d->name, id, full_frame_decimate(options, big),
+                                            options.full_frame_apriltag_min_contrast, &located.corners);
     } else {
       const double f = options.full_frame_max_side > 0 && big > options.full_frame_max_side
                            ? double(options.full_frame_max_side) / big : 1.0;

@@ -172,6 +172,12 @@ struct MarkerSearchOptions {
   /// side / 960 rounded (1080p: 2, 4K: 4); or 1.5 or a whole number in [1, 8] (the library's
   /// decimation: other factors find nothing).
   double full_frame_apriltag_decimate = 0.0;
+  /// The library's segmentation skips regions whose local contrast (white − black around a pixel)
+  /// is below this [grey levels, 0–255]: flat texture costs no cluster and no quad fit. Measured at
+  /// 1080p over an aerial photo: 5 (the library's default) 28 ms, 30 22 ms, 40 21 ms, every marker of
+  /// 20–160 px still found down to a contrast of ~50 levels (a marker at a fifth of full scale);
+  /// 50 lost those (docs/markers.md).
+  int full_frame_apriltag_min_contrast = 30;
 };
 
 /// The AprilTag 3 library's version that relalt was built with ("3.3.0"), or "" without it.

@@ -670,6 +670,8 @@ TEST(MarkersBadInput, OptionsOutOfRangeAreNamed) {
 
 // ---- the full-frame search through the AprilTag 3 library ---------------------------------------
 
+constexpr int kContrast = MarkerSearchOptions{}.full_frame_apriltag_min_contrast;
+
 TEST(MarkerSearchAprilTagLibrary, ThePhotosTagsAtThePublishedCorners) {
   if (!detail::apriltag_library_available()) GTEST_SKIP() << "relalt was built without the AprilTag 3 library";
   EXPECT_STRNE(apriltag_library_version(), "");
@@ -678,7 +680,7 @@ TEST(MarkerSearchAprilTagLibrary, ThePhotosTagsAtThePublishedCorners) {
   ErrorStats s;
   for (const auto& [id, truth] : photo_corners()) {
     Corners got;
-    ASSERT_TRUE(detail::apriltag_library_find(photo(), "apriltag_36h11", id, 1.0, &got)) << "tag " << id;
+    ASSERT_TRUE(detail::apriltag_library_find(photo(), "apriltag_36h11", id, 1.0, kContrast, &got)) << "tag " << id;
     s.add(got, truth);
   }
   std::printf("[markers] AprilTag 3 library on the photo: %d corners, mean %.3f px, max %.3f px\n", s.n, s.mean(), s.max);
@@ -686,7 +688,7 @@ TEST(MarkerSearchAprilTagLibrary, ThePhotosTagsAtThePublishedCorners) {
   EXPECT_LT(s.max, 0.1);
   // The id asked for, not any tag of the family; a family the library has not is not searched.
   Corners none;
-  EXPECT_FALSE(detail::apriltag_library_find(photo(), "apriltag_36h11", 7, 1.0, &none));
+  EXPECT_FALSE(detail::apriltag_library_find(photo(), "apriltag_36h11", 7, 1.0, kContrast, &none));
   EXPECT_FALSE(detail::apriltag_library_decodes("apriltag_36h10"));
   EXPECT_FALSE(detail::apriltag_library_decodes("aruco_4x4_50"));
 }
@@ -724,5 +726,14 @@ TEST(MarkerSearchAprilTagLibrary, DecimationOptionIsChecked) {
   for (double d : {0.5, -1.0, 9.0, 2.5, 1.25, std::numeric_limits<double>::quiet_NaN()}) {
     o.full_frame_apriltag_decimate = d;
     EXPECT_STRNE(describe_marker_search_options(o), "") << d;
+  }
+  o.full_frame_apriltag_decimate = 0.0;
+  for (int c : {0, 30, 255}) {
+    o.full_frame_apriltag_min_contrast = c;
+    EXPECT_STREQ(describe_marker_search_options(o), "") << c;
+  }
+  for (int c : {-1, 256}) {
+    o.full_frame_apriltag_min_contrast = c;
+    EXPECT_STRNE(describe_marker_search_options(o), "") << c;
   }
 }

@@ -159,6 +159,20 @@ def test_full_frame_library_decimation_is_a_factor_the_library_has(ml, sc):
             relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_decimate=dec)
 
 
+def test_full_frame_library_skips_low_contrast_regions_but_finds_a_hazy_marker(ml, sc):
+    """A marker at a fifth of full scale (hazy: gain 0.2 on a bright offset, ~50 grey levels from
+    black to white) is found at the default min contrast; above its contrast the library skips it."""
+    if not relalt.apriltag_library_version():
+        pytest.skip("relalt built without the AprilTag 3 library (libapriltag-dev)")
+    img, truth = frame(ml, sc, 40, tilt=10.0, seed=11, size=(1920, 1080),
+                       look=ml.Look(blur=1.0, noise=2.0, jpeg=80, gain=0.2, offset=120.0))
+    f = relalt.find_marker(img, "apriltag_36h11", 7)
+    assert f.found and f.search == "full_frame" and corner_error(f.corners, truth) < 0.2
+    assert not relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_min_contrast=80).found
+    with pytest.raises(ValueError, match="full_frame_apriltag_min_contrast"):
+        relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_min_contrast=300)
+
+
 # ---- the pipeline, detecting every frame --------------------------------------------------------------
 
 @pytest.fixture(scope="module")
