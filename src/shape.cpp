@@ -294,7 +294,7 @@ ShapeEstimate estimate_shape(const Vec2* pixels, int n, const Intrinsics& K, con
     JS.middleCols<2>(2 * i).noalias() = J_q.middleCols<2>(2 * i) * noise.pixel_cov[static_cast<std::size_t>(i)];
   JS.middleCols<3>(th).noalias() = J_q.middleCols<3>(th) * noise.attitude_cov;
   MatMM A(m, m);
-  A.noalias() = JS * J_q.transpose();
+  A.noalias() = JS.lazyProduct(J_q.transpose());
   MatMM S_l = l * l.transpose() * (noise.scale_sigma * noise.scale_sigma);
   S_l.diagonal().array() += noise.length_sigma * noise.length_sigma;
 
@@ -321,17 +321,19 @@ ShapeEstimate estimate_shape(const Vec2* pixels, int n, const Intrinsics& K, con
   const double qq = q.squaredNorm();
   double h = q.dot(l) / qq;
   if (!(std::isnormal(h) && h > 0.0)) return failed(Status::non_finite_input, n, m);
-  MatMM W(m, m), S_e(m, m);
+  MatMM W(m, m), S_e(m, m), T(m, r_u);
   int rank = 0;
   VecM Wq(m);
   double qWq = qq;
   for (int pass = 0; pass < 2; ++pass) {
     S_e = (h * h) * A + S_l;
     MatMM S_u(r_u, r_u), W_u(r_u, r_u);
-    S_u.noalias() = Ur.transpose() * S_e * Ur;
+    T.noalias() = S_e.lazyProduct(Ur);
+    S_u.noalias() = Ur.transpose().lazyProduct(T);
     rank = pseudo_inverse(S_u, &W_u);
     if (rank == 0) W_u.setIdentity(r_u, r_u);
-    W.noalias() = Ur * W_u * Ur.transpose();
+    T.noalias() = Ur.lazyProduct(W_u);
+    W.noalias() = T.lazyProduct(Ur.transpose());
     Wq.noalias() = W * q;
     const double den = q.dot(Wq);
     const double h_new = Wq.dot(l) / den;
@@ -387,7 +389,7 @@ ShapeEstimate estimate_shape(const Vec2* pixels, int n, const Intrinsics& K, con
   JSz.col(lc) = J.col(lc) * var_h_l;
   JSz.middleCols<3>(cc).noalias() = J.middleCols<3>(cc) * noise.camera_cov;
   r.output_cov.resize(rows, rows);
-  r.output_cov.noalias() = JSz * J.transpose();
+  r.output_cov.noalias() = JSz.lazyProduct(J.transpose());
   r.output_cov = 0.5 * (r.output_cov + r.output_cov.transpose()).eval();
 
   if (two_point) {  // estimate()'s numbers
