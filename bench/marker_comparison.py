@@ -119,12 +119,12 @@ class Frame:
     h: float
 
 
-def ground_texture() -> Tuple[np.ndarray, np.ndarray, float, np.ndarray]:
-    """The ground, aero1.jpg (grey, 1024 px square, mirrored beyond), and a
+def ground_texture(photo: str = "aero1.jpg") -> Tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """The ground, an opencv-doc photo (aero1.jpg; grey, 1024 px square, mirrored beyond), and a
     patch: the marker on a one-cell white quiet zone, pasted over it at the centre. Two images so
     that the ground can repeat without repeating the marker. Returns (ground, patch, metres per
     pixel of the patch, the marker's corners in patch pixels)."""
-    path = os.path.join(OPENCV_DATA, "aero1.jpg")
+    path = os.path.join(OPENCV_DATA, photo)
     photo = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
     if photo is None:
         raise FileNotFoundError(f"{path} is missing: install the Debian package opencv-doc")

@@ -61,8 +61,8 @@ class Scene:
     m_per_px: float           # of the patch
 
 
-def scene() -> Scene:
-    ground, patch, m_per_px, corners = marker_comparison.ground_texture()
+def scene(ground_photo: str = "aero1.jpg") -> Scene:
+    ground, patch, m_per_px, corners = marker_comparison.ground_texture(ground_photo)
     return Scene(ground, patch, corners, m_per_px)
 
 
@@ -408,11 +408,13 @@ def wander(ph: np.ndarray, t: np.ndarray, h: np.ndarray, drift: float) -> Tuple[
     return roll, pitch, yaw, drift * h * np.sin(0.3 * t + ph[4]), drift * h * np.cos(0.4 * t + ph[5])
 
 
-def descent(seed: int, frames: int = DESCENT_FRAMES, h_start: float = 30.0, h_end: float = 3.0) -> Descent:
+def descent(seed: int, frames: int = DESCENT_FRAMES, h_start: float = 30.0, h_end: float = 3.0,
+            ground_photo: str = "aero1.jpg") -> Descent:
     """A nadir camera (fixed mount, looking down) descending h_start → h_end [m] over the pad with a
-    hand-held wander of attitude (≤ ~3°) and position, mild blur, sensor noise, JPEG 85."""
+    hand-held wander of attitude (≤ ~3°) and position, mild blur, sensor noise, JPEG 85, over
+    opencv-doc's `ground_photo`."""
     rng = np.random.default_rng(seed)
-    sc = scene()
+    sc = scene(ground_photo)
     K = intrinsics(DESCENT_SIZE, DESCENT_HFOV)
     t = np.arange(frames) / DESCENT_FPS
     h = h_start * (h_end / h_start) ** (np.arange(frames) / (frames - 1))  # constant relative descent rate
@@ -495,17 +497,18 @@ DESCENT_METHODS = (("relalt Pipeline, every frame (redetect_every=1, find_marker
                     lambda: cv2_default(cv2.aruco.CORNER_REFINE_APRILTAG)))
 
 
-def descent_study(seeds: Sequence[int], frames: int = DESCENT_FRAMES) -> Dict[Tuple[str, int], DescentFigures]:
+def descent_study(seeds: Sequence[int], frames: int = DESCENT_FRAMES,
+                  ground_photo: str = "aero1.jpg") -> Dict[Tuple[str, int], DescentFigures]:
     out = {}
     for seed in seeds:
-        d = descent(seed, frames)
+        d = descent(seed, frames, ground_photo=ground_photo)
         for name, every, search, baseline in DESCENT_METHODS:
             out[(name, seed)] = descent_figures(d, *run_descent(d, every, search, baseline() if baseline else None))
     return out
 
 
-def print_descent(t: Dict[Tuple[str, int], DescentFigures]) -> None:
-    print("\n## Landing descent, 1280×720, 30 m → 3 m, 0.5 m tag: |Δh|/h\n")
+def print_descent(t: Dict[Tuple[str, int], DescentFigures], ground_photo: str = "aero1.jpg") -> None:
+    print(f"\n## Landing descent, 1280×720, 30 m → 3 m, 0.5 m tag over {ground_photo}: |Δh|/h\n")
     print("| method | seed | frames with h | median | p95 | max | median, marker 16–30 px | bridged | CPU ms/frame |")
     print("|---|---|---|---|---|---|---|---|---|")
     for (name, seed), f in t.items():
@@ -718,6 +721,7 @@ def main(argv: Optional[Sequence[str]] = None) -> dict:
     ap.add_argument("--quick", action="store_true", help="a smoke run: few frames")
     ap.add_argument("--frames", type=int, default=None, help="speed: frames per size (default 24; --quick 4)")
     ap.add_argument("--poses", type=int, default=None, help="choose: poses per size (default 12; --quick 2)")
+    ap.add_argument("--ground", default="aero1.jpg", help="descent: the opencv-doc photo under the marker (aero3.jpg: darker)")
     a = ap.parse_args(argv)
     studies = a.study or ["choose", "speed", "descent", "pad"]
     print(f"# marker_landing{' --quick' if a.quick else ''}: {machine()}")
@@ -729,8 +733,8 @@ def main(argv: Optional[Sequence[str]] = None) -> dict:
         out["speed"] = speed_study(a.frames or (4 if a.quick else 24))
         print_speed(out["speed"])
     if "descent" in studies:
-        out["descent"] = descent_study((1,) if a.quick else (1, 2, 3), 60 if a.quick else DESCENT_FRAMES)
-        print_descent(out["descent"])
+        out["descent"] = descent_study((1,) if a.quick else (1, 2, 3), 60 if a.quick else DESCENT_FRAMES, a.ground)
+        print_descent(out["descent"], a.ground)
     if "pad" in studies:
         out["pad"] = pad_study((1,) if a.quick else (1, 2, 3), 60 if a.quick else PAD_FRAMES)
         print_pad(out["pad"])

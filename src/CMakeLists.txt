@@ -84,7 +84,7 @@ set_target_properties(relalt_overlay PROPERTIES POSITION_INDEPENDENT_CODE ON EXP
 # The markers (markers.hpp) detects ArUco/AprilTag markers with OpenCV's contrib module
 # aruco; the flight library stays contrib-free (the sim takes marker cells from its caller).
 find_package(OpenCV REQUIRED COMPONENTS ${RELALT_MARKERS_OPENCV_COMPONENTS})
-add_library(relalt_markers STATIC markers.cpp apriltag_search.cpp)
+add_library(relalt_markers STATIC markers.cpp marker_edges.cpp apriltag_search.cpp)
 add_library(relalt::markers ALIAS relalt_markers)
 target_link_libraries(relalt_markers PUBLIC relalt opencv_core opencv_imgproc opencv_aruco
                       PRIVATE $<BUILD_INTERFACE:relalt_warnings>)

@@ -2,6 +2,7 @@
 #include "relalt/markers.hpp"
 
 #include "apriltag_search.hpp"
+#include "marker_edges.hpp"
 
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
@@ -150,95 +151,6 @@ cv::Rect window_of(const Vec2* c, const cv::Size& size, const MarkerSearchOption
   return r & cv::Rect(0, 0, size.width, size.height);
 }
 
-/// The grey level at (u, v) by bilinear interpolation (pixel centres at integers); −1 outside.
-double sample(const cv::Mat& g, double u, double v) noexcept {
-  const int x = int(std::floor(u)), y = int(std::floor(v));
-  if (x < 0 || y < 0 || x + 1 >= g.cols || y + 1 >= g.rows) return -1.0;
-  const double a = u - x, b = v - y;
-  const std::uint8_t* r0 = g.ptr<std::uint8_t>(y) + x;
-  const std::uint8_t* r1 = g.ptr<std::uint8_t>(y + 1) + x;
-  return (1 - b) * ((1 - a) * r0[0] + a * r0[1]) + b * ((1 - a) * r1[0] + a * r1[1]);
-}
-
-/// The four outer edges of the black border found again at full resolution: along each side,
-/// points where the grey level's derivative across the edge peaks (within ± `reach` px of the
-/// detected side, so inside the border cell and the quiet zone), a line fitted to them, the
-/// corners the lines' intersections. False (corners unchanged) when an edge is not clear.
-bool refine_edges(const cv::Mat& grey, std::array<Vec2, 4>& corners, double reach) {
-  constexpr double kStep = 0.25;  // profile sampling [px]
-  const int half = int(std::ceil(reach / kStep));
-  std::array<Vec3, 4> lines;  // a·u + b·v = c, (a, b) the outward unit normal
-  Vec2 centre = Vec2::Zero();
-  for (const Vec2& c : corners) centre += 0.25 * c;
-  std::vector<double> prof(std::size_t(2 * half + 3));
-  std::vector<Vec2> pts;
-  for (std::size_t i = 0; i < 4; ++i) {
-    const Vec2 a = corners[i], b = corners[(i + 1) % 4];
-    const double len = (b - a).norm();
-    if (!(len > 4.0)) return false;
-    const Vec2 t = (b - a) / len;
-    Vec2 n(-t.y(), t.x());
-    if (n.dot(0.5 * (a + b) - centre) < 0) n = -n;  // outward: dark inside, bright outside
-    const int m = std::clamp(int(len / 1.5), 4, 64);
-    pts.clear();
-    for (int s = 0; s < m; ++s) {
-      // The middle 80 % of the side: near a corner the other edge is within reach.
-      const Vec2 p = a + t * (len * (0.1 + 0.8 * (s + 0.5) / m));
-      bool inside = true;
-      for (int k = -half - 1; k <= half + 1 && inside; ++k) {
-        const Vec2 q = p + n * (k * kStep);
-        prof[std::size_t(k + half + 1)] = sample(grey, q.x(), q.y());
-        inside = prof[std::size_t(k + half + 1)] >= 0.0;
-      }
-      if (!inside) continue;
-      // The steepest rise from dark to bright marks the edge; its position is where the profile
-      // crosses halfway between the dark and the bright levels around it, which a clipped
-      // (saturated) quiet zone or an asymmetric blur does not move as they move the steepest point.
-      int best = -1;
-      double peak = 0.0, dark = 255.0, bright = 0.0;
-      for (int k = -half; k <= half; ++k) {
-        const std::size_t j = std::size_t(k + half + 1);
-        const double d = prof[j + 1] - prof[j - 1];
-        if (d > peak) peak = d, best = k;
-      }
-      if (best <= -half || best >= half) continue;  // at the reach's end: not this edge
-      if (peak < 2 * kStep * 8.0) continue;  // under ~8 grey levels per px: no edge here
-      const std::size_t jp = std::size_t(best + half + 1);
-      for (std::size_t j = 0; j <= jp; ++j) dark = std::min(dark, prof[j]);
-      for (std::size_t j = jp; j < prof.size(); ++j) bright = std::max(bright, prof[j]);
-      const double mid = 0.5 * (dark + bright);
-      std::size_t j = jp;
-      while (j > 0 && prof[j] >= mid) --j;
-      while (j + 1 < prof.size() && prof[j + 1] < mid) ++j;
-      if (j + 1 >= prof.size() || !(prof[j] < mid && prof[j + 1] >= mid)) continue;
-      const double x = double(j) + (mid - prof[j]) / (prof[j + 1] - prof[j]);
-      pts.push_back(p + n * ((x - (half + 1)) * kStep));
-    }
-    if (int(pts.size()) < std::max(3, m / 2)) return false;
-    // Total least squares: the line through the points' mean along their principal direction.
-    Vec2 mean = Vec2::Zero();
-    for (const Vec2& q : pts) mean += q / double(pts.size());
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (const Vec2& q : pts) cov += (q - mean) * (q - mean).transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
-    Vec2 nn = es.eigenvectors().col(0);  // the smallest eigenvalue's: the normal
-    if (nn.dot(n) < 0) nn = -nn;
-    lines[i] = Vec3(nn.x(), nn.y(), nn.dot(mean));
-  }
-  std::array<Vec2, 4> out;
-  for (std::size_t k = 0; k < 4; ++k) {
-    // Corner k is where side k − 1 (from corner k − 1 to k) meets side k.
-    const Vec3& l1 = lines[(k + 3) % 4];
-    const Vec3& l2 = lines[k];
-    const double det = l1.x() * l2.y() - l1.y() * l2.x();
-    if (std::abs(det) < 1e-3) return false;
-    out[k] = Vec2((l1.z() * l2.y() - l1.y() * l2.z()) / det, (l1.x() * l2.z() - l1.z() * l2.x()) / det);
-    if (!((out[k] - corners[k]).norm() <= reach + 1.0)) return false;  // a refinement, not a new corner
-  }
-  corners = out;
-  return true;
-}
-
 /// The marker's edges refined at full resolution, as the options say.
 void refine_at_full_resolution(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dictionary>& dict,
                                const MarkerSearchOptions& o, Marker& m) {
@@ -250,7 +162,7 @@ void refine_at_full_resolution(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dic
   // only goes part of the way (0.3 px left of 0.7 on a 17-px marker).
   for (int pass = 0; pass < 3; ++pass) {
     const std::array<Vec2, 4> before = m.corners;
-    if (!refine_edges(grey, m.corners, reach)) return;
+    if (!detail::refine_edges(grey, m.corners, reach, cell)) return;
     double moved = 0.0;
     for (std::size_t k = 0; k < 4; ++k) moved = std::max(moved, (m.corners[k] - before[k]).norm());
     if (moved < 0.05) return;

@@ -113,6 +113,26 @@ def test_small_markers_contour_corners_are_refined_to_the_border(ml, sc):
     assert len(errs) >= 8 and np.mean(errs) < 0.1 and worst < 0.25, (errs, worst)
 
 
+@pytest.mark.parametrize("ground", ["aero1.jpg", "aero3.jpg"])
+def test_small_markers_have_no_size_bias_from_the_ground_around_them(ml, ground):
+    """15-22 px (cells of 2-3 px): the border and the quiet zone are a cell wide, so the code cells
+    inside and the ground beyond sit within the edge's blur. The profile model keeps the marker's
+    size unbiased on either photo (the halfway crossing alone: -0.15 % on aero1, -0.64 % on the
+    darker aero3, 0.6 % of h)."""
+    sc = ml.scene(ground)
+    rel = []
+    for seed in range(16):
+        side = 15.0 + 7.0 * (seed % 8) / 7
+        img, truth = frame(ml, sc, side, tilt=10.0 * (seed % 3), seed=400 + seed,
+                           look=ml.Look(blur=0.7, noise=2.0, jpeg=85))
+        f = relalt.find_marker(img, "apriltag_36h11", 7, truth + 0.5)
+        assert f.found, seed
+        def mean_side(c):
+            return np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1).mean()
+        rel.append(mean_side(f.corners) / mean_side(truth) - 1.0)
+    assert abs(np.mean(rel)) < 0.0025 and np.std(rel) < 0.003, (np.mean(rel), np.std(rel))
+
+
 def test_visp_photo_every_tag_in_its_window_at_the_published_corners(ml):
     got = ml.photo_truth()
     assert got is not None, "ViSP's AprilTag photo is missing: install the Debian package visp-images-data"
