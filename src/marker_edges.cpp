@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -15,6 +16,7 @@ namespace relalt::detail {
 namespace {
 
 constexpr double kStep = 0.25;  // profile sampling [px]
+constexpr double kModelStep = 0.5;  // the model's: two samples a pixel carry what the pixels say
 
 /// The grey level at (u, v) by bilinear interpolation (pixel centres at integers); −1 outside.
 double sample(const cv::Mat& g, double u, double v) noexcept {
@@ -26,52 +28,62 @@ double sample(const cv::Mat& g, double u, double v) noexcept {
   return (1 - b) * ((1 - a) * r0[0] + a * r0[1]) + b * ((1 - a) * r1[0] + a * r1[1]);
 }
 
-/// The profile at p + t·n for t = t0 + k·kStep, k < n; false when a sample is outside the frame.
-bool profile(const cv::Mat& g, const Vec2& p, const Vec2& n, double t0, int count, double* out) noexcept {
+/// The profile at p + t·n for t = t0 + k·step, k < n; false when a sample is outside the frame.
+bool profile(const cv::Mat& g, const Vec2& p, const Vec2& n, double t0, double step, int count, double* out) noexcept {
   for (int k = 0; k < count; ++k) {
-    const Vec2 q = p + n * (t0 + k * kStep);
+    const Vec2 q = p + n * (t0 + k * step);
     out[k] = sample(g, q.x(), q.y());
     if (out[k] < 0.0) return false;
   }
   return true;
 }
 
-double normal_cdf(double z) noexcept { return 0.5 * std::erfc(-z * 0.70710678118654752440); }
+constexpr int kMaxModelSamples = int(2.0 * (kModelCell + 1.0) / kModelStep) + 2;
 
-/// The residual sum of squares of the header's model with its edge at x0 (levels solved
-/// linearly), over samples y at t_k = t0 + k·kStep.
-double model_sse(const double* y, int count, double t0, double x0, double c, double sigma) noexcept {
-  Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
-  Eigen::Vector4d Aty = Eigen::Vector4d::Zero();
-  double yy = 0.0;
-  for (int k = 0; k < count; ++k) {
-    const double t = t0 + k * kStep;
-    const Eigen::Vector4d a(1.0, normal_cdf((t - x0 + c) / sigma), normal_cdf((t - x0) / sigma),
-                            normal_cdf((t - x0 - c) / sigma));
-    AtA.noalias() += a * a.transpose();
-    Aty += a * y[k];
-    yy += y[k] * y[k];
-  }
-  const Eigen::LDLT<Eigen::Matrix4d> ldlt(AtA);
-  return yy - Aty.dot(ldlt.solve(Aty));
-}
-
-/// The model's edge x0 near x_start: Newton steps on a parabola through three residuals; NaN when
-/// the residual has no minimum within `limit` of x_start.
+/// The model's edge x0 near x_start over samples y at t_k = t0 + k·kModelStep: Gauss–Newton on x0 with
+/// the levels solved linearly at each step (variable projection, Kaufman's step); NaN when it
+/// leaves `limit` of x_start or the profile does not constrain it.
 double fit_edge(const double* y, int count, double t0, double x_start, double c, double sigma,
                 double limit) noexcept {
-  constexpr double h = 0.05;
+  constexpr double kInvSqrt2 = 0.70710678118654752440, kInvSqrt2Pi = 0.39894228040143267794;
+  if (count > kMaxModelSamples) return std::numeric_limits<double>::quiet_NaN();
+  std::array<Eigen::Vector4d, kMaxModelSamples> A;  // the model's columns at each sample
+  std::array<Eigen::Vector3d, kMaxModelSamples> dA;  // their derivatives by x0 (the steps')
   double x0 = x_start;
-  for (int it = 0; it < 5; ++it) {
-    const double fm = model_sse(y, count, t0, x0 - h, c, sigma);
-    const double f0 = model_sse(y, count, t0, x0, c, sigma);
-    const double fp = model_sse(y, count, t0, x0 + h, c, sigma);
-    const double curvature = fp - 2.0 * f0 + fm;
-    if (!(curvature > 0.0)) return std::numeric_limits<double>::quiet_NaN();
-    const double step = std::clamp(-h * (fp - fm) / (2.0 * curvature), -0.5, 0.5);
+  for (int it = 0; it < 4; ++it) {
+    Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d Aty = Eigen::Vector4d::Zero();
+    for (int k = 0; k < count; ++k) {
+      const double t = t0 + k * kModelStep;
+      A[std::size_t(k)](0) = 1.0;
+      for (int j = 0; j < 3; ++j) {
+        const double z = (t - x0 + (1 - j) * c) / sigma;
+        // Beyond 6σ the step is flat to double precision.
+        A[std::size_t(k)](j + 1) = z > 6.0 ? 1.0 : z < -6.0 ? 0.0 : 0.5 * std::erfc(-z * kInvSqrt2);
+        dA[std::size_t(k)](j) = std::abs(z) > 6.0 ? 0.0 : -kInvSqrt2Pi * std::exp(-0.5 * z * z) / sigma;
+      }
+      AtA.noalias() += A[std::size_t(k)] * A[std::size_t(k)].transpose();
+      Aty += A[std::size_t(k)] * y[k];
+    }
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(AtA);
+    if (ldlt.info() != Eigen::Success) return std::numeric_limits<double>::quiet_NaN();
+    const Eigen::Vector4d L = ldlt.solve(Aty);
+    // v = ∂(A L)/∂x0; the step along v's part outside A's columns, against the residual.
+    Eigen::Vector4d Atv = Eigen::Vector4d::Zero();
+    double vr = 0.0, vv = 0.0;
+    for (int k = 0; k < count; ++k) {
+      const double v = dA[std::size_t(k)].dot(L.tail<3>());
+      const double r = y[k] - A[std::size_t(k)].dot(L);
+      Atv += A[std::size_t(k)] * v;
+      vr += v * r;
+      vv += v * v;
+    }
+    const double vpv = vv - Atv.dot(ldlt.solve(Atv));
+    if (!(vpv > 1e-12 * vv)) return std::numeric_limits<double>::quiet_NaN();
+    const double step = std::clamp(vr / vpv, -0.5, 0.5);
     x0 += step;
     if (!(std::abs(x0 - x_start) <= limit)) return std::numeric_limits<double>::quiet_NaN();
-    if (std::abs(step) < 1e-3) break;
+    if (std::abs(step) < 5e-3) break;
   }
   return x0;
 }
@@ -109,15 +121,15 @@ bool crossing(const double* prof, int half, double& offset, double& sigma) noexc
 
 }  // namespace
 
-bool refine_edges(const cv::Mat& grey, std::array<Vec2, 4>& corners, double reach, double cell) {
+bool refine_edges(const cv::Mat& grey, std::array<Vec2, 4>& corners, double reach, EdgeLocation how, double cell) {
   const int half = int(std::ceil(reach / kStep));
-  const bool model = cell > 0.0 && cell < kModelCell;
+  const bool model = how == EdgeLocation::model && cell > 0.0 && cell < kModelCell;
   std::array<Vec3, 4> lines;  // a·u + b·v = c, (a, b) the outward unit normal
   Vec2 centre = Vec2::Zero();
   for (const Vec2& c : corners) centre += 0.25 * c;
   std::vector<double> prof(std::size_t(2 * half + 3));
   // The model's profile: a cell and a px either side of the edge.
-  const int model_count = model ? int(std::ceil(2.0 * (cell + 1.0) / kStep)) + 1 : 0;
+  const int model_count = model ? int(std::ceil(2.0 * (cell + 1.0) / kModelStep)) + 1 : 0;
   std::vector<double> wide(std::size_t(std::max(model_count, 1)));
   struct Hit {
     Vec2 p;
@@ -139,7 +151,7 @@ bool refine_edges(const cv::Mat& grey, std::array<Vec2, 4>& corners, double reac
       // The middle 80 % of the side: near a corner the other edge is within reach.
       const Vec2 p = a + t * (len * (0.1 + 0.8 * (s + 0.5) / m));
       Hit h{p, 0.0, 0.0};
-      if (profile(grey, p, n, -(half + 1) * kStep, 2 * half + 3, prof.data()) &&
+      if (profile(grey, p, n, -(half + 1) * kStep, kStep, 2 * half + 3, prof.data()) &&
           crossing(prof.data(), half, h.offset, h.sigma))
         hits.push_back(h);
     }
@@ -151,7 +163,7 @@ bool refine_edges(const cv::Mat& grey, std::array<Vec2, 4>& corners, double reac
       const double sigma = std::clamp(sigmas[sigmas.size() / 2], 0.3, cell);
       for (const Hit& h : hits) {
         const double t0 = h.offset - (cell + 1.0);
-        if (!profile(grey, h.p, n, t0, model_count, wide.data())) continue;
+        if (!profile(grey, h.p, n, t0, kModelStep, model_count, wide.data())) continue;
         const double x0 = fit_edge(wide.data(), model_count, t0, h.offset, cell, sigma, 0.5 * cell);
         if (std::isfinite(x0)) pts.push_back(h.p + n * x0);
       }

@@ -162,11 +162,13 @@ void refine_at_full_resolution(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dic
   // only goes part of the way (0.3 px left of 0.7 on a 17-px marker).
   for (int pass = 0; pass < 3; ++pass) {
     const std::array<Vec2, 4> before = m.corners;
-    if (!detail::refine_edges(grey, m.corners, reach, cell)) return;
+    if (!detail::refine_edges(grey, m.corners, reach, detail::EdgeLocation::halfway, cell)) return;
     double moved = 0.0;
     for (std::size_t k = 0; k < 4; ++k) moved = std::max(moved, (m.corners[k] - before[k]).norm());
-    if (moved < 0.05) return;
+    if (moved < 0.05) break;
   }
+  // Small cells: the profile model once, from where the halfway crossings settled.
+  if (cell < detail::kModelCell) detail::refine_edges(grey, m.corners, reach, detail::EdgeLocation::model, cell);
 }
 
 /// The window search around `predicted`, then the edges refined at full resolution.
