@@ -156,7 +156,9 @@ void refine_at_full_resolution(const cv::Mat& grey, const cv::Ptr<cv::aruco::Dic
                                const MarkerSearchOptions& o, Marker& m) {
   const double cell = m.side() / (dict->markerSize + 2);
   if (!(o.refine_cell_fraction > 0.0 && m.side() >= o.refine_min_side)) return;
-  const double reach = std::max(1.0, o.refine_cell_fraction * cell);
+  // At most 3 px: beyond what any detection in the window is off by (≤ 1.7 px on a 160-px
+  // marker), and the cost of a large marker's profiles grows with it.
+  const double reach = std::clamp(o.refine_cell_fraction * cell, 1.0, 3.0);
   // Again from the refined corners while they still move: a small marker's contour corners lie
   // up to a cell's half inside the border, where one pass's edge search, clipped at the reach,
   // only goes part of the way (0.3 px left of 0.7 on a 17-px marker).

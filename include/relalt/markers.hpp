@@ -149,7 +149,8 @@ struct MarkerSearchOptions {
   double window_side = 48.0;
   /// The corners are then refined at full resolution: the border's four outer edges found along
   /// their normals within ± this fraction of a cell (the marker's side / (bits + 2): inside the
-  /// border cell and the quiet zone), a line fitted to each, the corners their intersections.
+  /// border cell and the quiet zone; at least 1 px, at most 3), a line fitted to each, the corners
+  /// their intersections.
   /// [0, 0.5]; 0 = the window detection's corners as they are.
   double refine_cell_fraction = 0.4;
   /// ... for markers at least this large [px] (a smaller one's cells are too few pixels). [0, 100000]
