@@ -8,6 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <memory>
 #include <stdexcept>
 
 #include <algorithm>
@@ -715,6 +716,16 @@ PadFind PadTracker::find(const cv::Mat& frame) noexcept {
   have_ = std::min(have_ + 1, 2);
   since_ = 0;
   return f;
+}
+
+PadDetector pad_detector(const std::string& dictionary, const MarkerPad& pad, const PadSearchOptions& options) {
+  // Shared: a PadDetector is a copyable std::function, the tracker's motion is one.
+  auto tracker = std::make_shared<PadTracker>(dictionary, pad, options);
+  return [tracker](const cv::Mat& frame, PadCorners& corners) {
+    const PadFind f = tracker->find(frame);
+    corners = f.corners;
+    return f.status;
+  };
 }
 
 }  // namespace relalt

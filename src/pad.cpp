@@ -163,12 +163,17 @@ PlanarFit estimate_planar(const Vec2* pixels, const Vec2* plane_xy, int n, const
   f.altitude = h;
   f.altitude_sigma = std::sqrt(std::max(0.0, var_h));
   f.yaw = std::atan2(th(1), th(0));
-  f.origin_ned = p_c_ned + h * (th(2) * e1 + th(3) * e2 + n_hat);
+  const Vec3 offset = th(2) * e1 + th(3) * e2 + n_hat;
+  f.origin_ned = p_c_ned + h * offset;
+  Eigen::Matrix<double, 3, 4> J_o = offset * grad.transpose();
+  J_o.col(2) += h * e1;
+  J_o.col(3) += h * e2;
+  f.origin_cov = J_o * cov * J_o.transpose();
   f.rms_residual = h * std::sqrt(rss / n);
   f.dof = sigma > 0.0 ? dof : 0;
   f.chi2 = sigma > 0.0 ? chi2 : 0.0;
   f.p_value = f.dof > 0 ? chi2_upper_tail(f.chi2, f.dof) : 1.0;
-  if (!(std::isfinite(f.altitude_sigma) && f.origin_ned.allFinite() && std::isfinite(f.chi2)))
+  if (!(std::isfinite(f.altitude_sigma) && f.origin_ned.allFinite() && f.origin_cov.allFinite() && std::isfinite(f.chi2)))
     return failed(Status::non_finite_input, n);
   if (options.min_p_value > 0.0 && f.p_value < options.min_p_value) f.status = Status::inconsistent_shape;
   return f;

@@ -102,7 +102,17 @@ Pipeline::Pipeline(const Intrinsics& intrinsics, const KnownShape& shape, const 
   for (auto& t : shape_trackers_) t = Tracker(opt_.tracker);
 }
 
+Pipeline::Pipeline(const Intrinsics& intrinsics, const MarkerPad& pad, const PipelineOptions& options)
+    : Pipeline(intrinsics, 1.0, options) {
+  const Status s = check_pad(pad);
+  if (s != Status::ok) throw std::invalid_argument(std::string("pad: ") + describe(s));
+  pad_ = pad;
+  length_ = pad.markers[0].side;
+}
+
 void Pipeline::set_detector(PointDetector detector) { detector_ = std::move(detector); }
+
+void Pipeline::set_pad_detector(PadDetector detector) { pad_detector_ = std::move(detector); }
 
 Status Pipeline::add_telemetry(const TelemetrySample& sample) noexcept { return tel_.push(sample); }
 
@@ -141,7 +151,7 @@ PipelineResult Pipeline::begin(double t) const noexcept {
 }
 
 void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
-  if (!has_shape()) r.shape_points[0] = r.points[0], r.shape_points[1] = r.points[1];
+  if (!has_shape() && !has_pad()) r.shape_points[0] = r.points[0], r.shape_points[1] = r.points[1];
   ++frames_;
   last_t_ = r.time;
   // Telemetry at the capture time.
@@ -168,7 +178,9 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
       noise.attitude_cov = attitude_cov_from_angles(eu.x(), eu.y(), eu.z(), r.telemetry.azimuth,
                                                     r.telemetry.elevation, sig);
     }
-    if (has_shape()) {
+    if (has_pad()) {
+      pad_estimate(r, noise, have_pos);
+    } else if (has_shape()) {
       shape_estimate(r, noise, have_pos);
     } else {
     const Vec2 uv1(r.points[0].position.x, r.points[0].position.y);
@@ -207,7 +219,9 @@ void Pipeline::estimate_stage(PipelineResult& r, bool measured) noexcept {
   }
   if (relative_filter_.valid() && relative_filter_.time() < r.capture_time) relative_filter_.predict(r.capture_time);
   // Status.
-  if (!measured) {
+  if (!measured && has_pad()) {
+    r.status = PipelineStatus::not_detected;
+  } else if (!measured) {
     r.status = r.track_status == TrackStatus::ok ? PipelineStatus::point_lost : PipelineStatus::track_failed;
   } else if (!have_tel) {
     r.status = PipelineStatus::no_telemetry;
@@ -252,7 +266,7 @@ PipelineResult Pipeline::start(double t, const cv::Mat& frame, const cv::Point2d
     return start(t, frame, uv, 2);
   }
   PipelineResult r = begin(t);
-  if (!std::isfinite(t)) {
+  if (!std::isfinite(t) || has_pad()) {  // a pad's markers are found, not seeded
     r.status = PipelineStatus::bad_input;
     return r;
   }
@@ -281,6 +295,7 @@ PipelineResult Pipeline::process(double t, const cv::Mat& frame) noexcept {
     r.status = PipelineStatus::bad_input;
     return r;
   }
+  if (has_pad()) return pad_frame(r, &frame, nullptr);
   if (has_shape()) {
     r.n_points = shape_.n_points;
     ++since_detect_;
@@ -336,7 +351,7 @@ PipelineResult Pipeline::process_points(double t, const Vec2& uv1, const Vec2& u
     return process_points(t, uv, 2);
   }
   PipelineResult r = begin(t);
-  if (!(std::isfinite(t) && t >= last_t_ && uv1.allFinite() && uv2.allFinite())) {
+  if (!(std::isfinite(t) && t >= last_t_ && uv1.allFinite() && uv2.allFinite()) || has_pad()) {
     r.status = PipelineStatus::bad_input;
     return r;
   }
@@ -388,11 +403,99 @@ void Pipeline::shape_estimate(PipelineResult& r, const NoiseModel& noise, bool h
   r.centroid_cov = e.centroid_cov;
   r.relative_ned = e.centroid_ned - r.camera_ned;
   feed_filter(r, e.centroid_ned, e.centroid_cov, have_pos);
-  if (std::isfinite(r.telemetry.altitude)) {
-    r.ground_raw = ground_elevation(r.telemetry.altitude, e.altitude);
-    const double s = opt_.noise.altitude;
-    filter_.update_ground(r.capture_time, r.ground_raw, s * s + e.altitude_sigma * e.altitude_sigma);
+  feed_ground(r, e.altitude, e.altitude_sigma);
+}
+
+void Pipeline::feed_ground(PipelineResult& r, double altitude, double altitude_sigma) noexcept {
+  if (!std::isfinite(r.telemetry.altitude)) return;
+  r.ground_raw = ground_elevation(r.telemetry.altitude, altitude);
+  const double s = opt_.noise.altitude;
+  filter_.update_ground(r.capture_time, r.ground_raw, s * s + altitude_sigma * altitude_sigma);
+}
+
+void Pipeline::pad_estimate(PipelineResult& r, const NoiseModel& noise, bool have_pos) noexcept {
+  PlanarFitOptions o;
+  o.estimate = opt_.estimate;
+  o.pixel_sigma = opt_.noise.pixel;
+  o.attitude_cov = noise.attitude_cov;
+  o.min_p_value = opt_.min_p_value;
+  const PadEstimate e = estimate_pad(pad_, r.pad_corners, K_, r.C_cv, r.camera_ned, opt_.plane_normal, o);
+  r.estimate_status = e.fit.status;
+  r.markers_used = e.markers_used;
+  r.n_markers_used = e.n_markers_used;
+  r.chi2 = e.fit.chi2;
+  r.dof = e.fit.dof;
+  r.p_value = e.fit.p_value;
+  if (e.fit.status != Status::ok) return;
+  // A scale error of the print scales the whole pad about the camera: h and the origin's offset.
+  const double k = opt_.noise.scale;
+  r.altitude = e.fit.altitude;
+  r.altitude_sigma = std::hypot(e.fit.altitude_sigma, k * e.fit.altitude);
+  r.pad_yaw = e.fit.yaw;
+  r.centroid_ned = e.fit.origin_ned;
+  r.relative_ned = e.fit.origin_ned - r.camera_ned;
+  r.centroid_cov = e.fit.origin_cov + noise.camera_cov + (k * k) * (r.relative_ned * r.relative_ned.transpose());
+  feed_filter(r, r.centroid_ned, r.centroid_cov, have_pos);
+  feed_ground(r, r.altitude, r.altitude_sigma);
+}
+
+// Pad, one frame: the corners (the detector's in `frame`, or `given`), then the estimate stage.
+// Not started (start_detect), a frame without a marker leaves the pipeline not started.
+PipelineResult Pipeline::pad_frame(PipelineResult r, const cv::Mat* frame, const PadCorners* given) noexcept {
+  r.n_pad_markers = pad_.n_markers;
+  r.n_points = 0;
+  Status s = Status::marker_not_found;
+  if (given != nullptr) {
+    r.pad_corners = *given;
+    s = Status::ok;
+  } else if (pad_detector_) {
+    try {
+      s = pad_detector_(*frame, r.pad_corners);
+    } catch (...) {  // a user's detector that throws: not found
+      s = Status::marker_not_found;
+    }
   }
+  r.detect_status = s;
+  if (s == Status::non_finite_input) {
+    r.status = PipelineStatus::bad_input;  // a bad frame (empty, wrong type)
+    return r;
+  }
+  for (int m = 0; m < kMaxPadMarkers; ++m) {
+    const auto um = static_cast<std::size_t>(m);
+    bool& found = r.pad_corners.found[um];
+    found = found && s == Status::ok && m < pad_.n_markers;
+    for (int c = 0; found && c < 4; ++c) {
+      if (r.pad_corners.corners[um][static_cast<std::size_t>(c)].allFinite()) continue;
+      if (given != nullptr) {
+        r.status = PipelineStatus::bad_input;
+        return r;
+      }
+      found = false;
+    }
+    if (!found) continue;
+    r.markers_found |= std::uint32_t{1} << m;
+    for (int c = 0; c < 4; ++c, ++r.n_points) {
+      if (r.n_points >= kMaxShapePoints) continue;
+      const Vec2& uv = r.pad_corners.corners[um][static_cast<std::size_t>(c)];
+      TrackedPoint& p = r.shape_points[static_cast<std::size_t>(r.n_points)];
+      p.position = cv::Point2d(uv.x(), uv.y());
+      p.state = PointState::tracking;
+      p.cause = LossCause::none;
+    }
+  }
+  const bool measured = r.markers_found != 0;
+  if (r.detect_status == Status::ok && !measured) r.detect_status = Status::marker_not_found;
+  if (!measured && given == nullptr && !started_) {
+    r.status = PipelineStatus::not_detected;
+    return r;
+  }
+  if (given == nullptr) started_ = true;
+  r.detected = measured;
+  r.track_status = TrackStatus::ok;
+  r.points[0] = r.shape_points[0];
+  r.points[1] = r.shape_points[1];
+  estimate_stage(r, measured);
+  return r;
 }
 
 namespace {
@@ -563,6 +666,12 @@ PipelineResult Pipeline::start(double t, const cv::Mat& frame, const Vec2* seeds
 
 PipelineResult Pipeline::start_detect(double t, const cv::Mat& frame) noexcept {
   PipelineResult r = begin(t);
+  if (has_pad() && pad_detector_ && std::isfinite(t)) {
+    reset_filters();
+    started_ = false;
+    last_t_ = -std::numeric_limits<double>::infinity();
+    return pad_frame(r, &frame, nullptr);
+  }
   if (!has_shape() || !detector_ || !std::isfinite(t)) {
     r.status = PipelineStatus::bad_input;
     return r;
@@ -601,6 +710,19 @@ PipelineResult Pipeline::process_points(double t, const Vec2* uv, int n) noexcep
   copy_points(r, n);
   estimate_stage(r, true);
   return r;
+}
+
+}  // namespace relalt
+
+namespace relalt {
+
+PipelineResult Pipeline::process_pad(double t, const PadCorners& corners) noexcept {
+  PipelineResult r = begin(t);
+  if (!(has_pad() && std::isfinite(t) && t >= last_t_)) {
+    r.status = PipelineStatus::bad_input;
+    return r;
+  }
+  return pad_frame(r, nullptr, &corners);
 }
 
 }  // namespace relalt

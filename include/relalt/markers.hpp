@@ -279,4 +279,8 @@ class PadTracker {
   int since_ = 0; ///< frames since the last one where it was found
 };
 
+/// A PadDetector for Pipeline (pipeline.hpp, made with the same MarkerPad): a PadTracker's find()
+/// per frame (its own prediction from the frames before). std::invalid_argument as PadTracker.
+PadDetector pad_detector(const std::string& dictionary, const MarkerPad& pad, const PadSearchOptions& options = {});
+
 }  // namespace relalt

@@ -33,7 +33,9 @@
 //   pixel part is the residuals' (rss/(2N − 4)·(Gᵀ G)⁻¹).
 //   χ² = Σ r_iᵀ W_i r_i with dof = 2N − 4 (pixel noise only; 0 when σ = 0), p_value its upper tail.
 //   Pad yaw: φ is the angle from e1 to the pad's x axis towards e2 (n = down: the pad x's heading
-//   from north, clockwise seen from above); origin_ned = p_c + h·(τ₁e1 + τ₂e2 + n) the pad origin.
+//   from north, clockwise seen from above); origin_ned = p_c + h·(τ₁e1 + τ₂e2 + n) the pad origin,
+//   origin_cov its covariance from the fit's (first order: J·cov(α, β, τ)·Jᵀ; the camera position's
+//   own error is not in it).
 //
 // Per-frame: noexcept and allocation-free (fixed maximum sizes).
 #pragma once
@@ -90,6 +92,7 @@ struct PlanarFit {
   double altitude_sigma = std::numeric_limits<double>::quiet_NaN();  ///< σ_h [m]
   double yaw = std::numeric_limits<double>::quiet_NaN();  ///< φ: the pad x axis from e1 [rad]
   Vec3 origin_ned = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< pad origin [m]
+  Mat3 origin_cov = Mat3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< its covariance [m²]
   double rms_residual = std::numeric_limits<double>::quiet_NaN();  ///< of h·g_i − (R X_i + t) [m]
   double chi2 = std::numeric_limits<double>::quiet_NaN();
   int dof = 0;

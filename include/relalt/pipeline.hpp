@@ -36,6 +36,16 @@
 // options.redetect_every frames, when a point is lost and after an inconsistent frame; a found
 // target re-seeds the tracker in that frame (PipelineResult::detected).
 //
+// Landing pads (pad.hpp): a Pipeline made with a MarkerPad finds the pad's markers in every frame
+// with a PadDetector (markers.hpp pad_detector(): find_pad() predicted from the last frames) — no
+// tracker — and step 4 is estimate_pad(): every corner of every found marker in one planar fit
+// (noise.pixel the corners' σ, the attitude noise common to all), σ_h (with noise.scale: ⊕ scale·h),
+// χ² and p-value; a frame below options.min_p_value is `inconsistent`. The target is the PAD
+// ORIGIN (the landing point of the pad frame): centroid_ned and the filter are the origin's
+// (covariance: the fit's ⊕ the camera position's). A frame where no marker is found gets
+// PipelineStatus::not_detected (the filter only predicts). process_pad() takes corners found
+// elsewhere.
+//
 // Errors never throw per frame: PipelineResult::status says what happened, and the detailed
 // statuses of each stage are kept (track_status, telemetry_status, estimate_status,
 // filter_update). Numbers that could not be computed are NaN.
@@ -49,6 +59,7 @@
 #include <opencv2/core.hpp>
 
 #include "relalt/filter.hpp"
+#include "relalt/pad.hpp"
 #include "relalt/shape.hpp"
 #include "relalt/telemetry.hpp"
 #include "relalt/tracker.hpp"
@@ -67,7 +78,7 @@ enum class PipelineStatus : std::uint8_t {
   rejected,           ///< estimate made, but the filter's gate rejected it (see filter_update)
   bad_input,          ///< non-finite time, a time earlier than the previous frame, bad frame
   inconsistent,       ///< known shape: the chi-square test failed (p_value < min_p_value); not fed to the filter
-  not_detected,       ///< start_detect(): the detector did not find the target (see detect_status)
+  not_detected,       ///< the detector did not find the target (see detect_status); pad: no marker found
 };
 
 /// Stable snake_case name, e.g. "point_lost".
@@ -175,6 +186,15 @@ struct PipelineResult {
   /// redetect_every = 1: the detector failed in this frame and tracked points measure it.
   bool bridged = false;
 
+  // Landing pad (Pipeline made with a MarkerPad; n_pad_markers = 0 otherwise). n_points is then
+  // the corners in the fit, shape_points the first kMaxShapePoints of them (in pad order).
+  int n_pad_markers = 0;           ///< the pad's markers
+  PadCorners pad_corners{};        ///< the corners found in this frame (found[m]), pad order
+  std::uint32_t markers_found = 0; ///< bit m: marker m of the pad found in this frame
+  std::uint32_t markers_used = 0;  ///< bit m: marker m's corners are in the fit
+  int n_markers_used = 0;
+  double pad_yaw = nan;            ///< the pad's x axis heading (pad.hpp φ) [rad]
+
   /// An estimate was made in this frame (status ok or rejected).
   bool has_estimate() const noexcept { return estimate_status == Status::ok; }
 };
@@ -186,6 +206,11 @@ struct PipelineResult {
 /// detector may search only near them (markers.hpp marker_search_detector()).
 using PointDetector = std::function<Status(const cv::Mat& frame, Vec2* points, int n)>;
 
+/// Finds a landing pad's markers in a frame: Status::ok and `corners` written (found[m] for each
+/// marker found, at least one), or why not (marker_not_found; non_finite_input for a bad frame).
+/// May allocate. E.g. markers.hpp pad_detector() (its own prediction from the frames before).
+using PadDetector = std::function<Status(const cv::Mat& frame, PadCorners& corners)>;
+
 class Pipeline {
  public:
   /// Intrinsics of the camera, target length [m] (> 0), options. std::invalid_argument for
@@ -194,6 +219,9 @@ class Pipeline {
   /// A target of known shape (2..8 points; shape.hpp). std::invalid_argument as above, and for a
   /// shape that estimate_shape() would reject (too few or many points, bad pairs, collinear).
   Pipeline(const Intrinsics& intrinsics, const KnownShape& shape, const PipelineOptions& options = {});
+  /// A landing pad (pad.hpp): h from every found marker's corners, the pad origin filtered.
+  /// std::invalid_argument as above, and for a pad check_pad() rejects.
+  Pipeline(const Intrinsics& intrinsics, const MarkerPad& pad, const PipelineOptions& options = {});
 
   /// Feed one telemetry sample (time stamps strictly increasing). Status::ok or push()'s status.
   Status add_telemetry(const TelemetrySample& sample) noexcept;
@@ -211,6 +239,8 @@ class Pipeline {
 
   /// The detector of start_detect() and of process()'s re-detection (known shape only).
   void set_detector(PointDetector detector);
+  /// Pad: the detector of start_detect() and process() (every frame).
+  void set_pad_detector(PadDetector detector);
 
   /// Track into the next frame and process it.
   PipelineResult process(double t, const cv::Mat& frame) noexcept;
@@ -222,6 +252,8 @@ class Pipeline {
                                 const Mat2& cov2) noexcept;
   /// Known shape: its N points from elsewhere.
   PipelineResult process_points(double t, const Vec2* uv, int n) noexcept;
+  /// Pad: the corners of its markers found by other means (found[m]; none found: not_detected).
+  PipelineResult process_pad(double t, const PadCorners& corners) noexcept;
 
   /// Forget the track and the filter (telemetry is kept).
   void reset() noexcept;
@@ -234,6 +266,9 @@ class Pipeline {
   /// Known shape: the shape (n_points == 0 for a two-point Pipeline made with a length).
   const KnownShape& shape() const noexcept { return shape_; }
   bool has_shape() const noexcept { return shape_.n_points > 0; }
+  /// Pad: the pad (n_markers == 0 otherwise).
+  const MarkerPad& pad() const noexcept { return pad_; }
+  bool has_pad() const noexcept { return pad_.n_markers > 0; }
   const TelemetryBuffer& telemetry() const noexcept { return tel_; }
   const TargetFilter& filter() const noexcept { return filter_; }
   const Tracker& tracker() const noexcept { return tracker_; }
@@ -242,6 +277,9 @@ class Pipeline {
   PipelineResult begin(double t) const noexcept;
   void estimate_stage(PipelineResult& r, bool measured) noexcept;
   void shape_estimate(PipelineResult& r, const NoiseModel& noise, bool have_pos) noexcept;
+  void pad_estimate(PipelineResult& r, const NoiseModel& noise, bool have_pos) noexcept;
+  void feed_ground(PipelineResult& r, double altitude, double altitude_sigma) noexcept;
+  PipelineResult pad_frame(PipelineResult r, const cv::Mat* frame, const PadCorners* given) noexcept;
   void feed_filter(PipelineResult& r, const Vec3& centroid_ned, const Mat3& centroid_cov, bool have_pos) noexcept;
   void reset_filters() noexcept;
   Status init_trackers(const cv::Mat& frame, const Vec2* uv, PipelineResult& r) noexcept;
@@ -258,6 +296,8 @@ class Pipeline {
   KnownShape shape_{};
   std::array<Tracker, (kMaxShapePoints + 1) / 2> shape_trackers_;  ///< known shape: pairs
   PointDetector detector_;
+  MarkerPad pad_{};
+  PadDetector pad_detector_;
   int since_detect_ = 0;
   bool redetect_ = false;
   // The prediction given to the detector: the last measured points and their per-frame motion.

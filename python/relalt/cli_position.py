@@ -39,7 +39,8 @@ class PointLog:
 
     def observe(self, k: int, r: Any) -> None:
         if self.status_name(int(r.status)) in MEASURED:
-            self.points[k] = np.asarray(r.shape_points, dtype=float).copy()
+            # A pad: every marker's corners (NaN: not found), as its process_points takes them.
+            self.points[k] = np.asarray(r.pad_corners if r.n_pad_markers else r.shape_points, dtype=float).copy()
             if r.n_points == 2:
                 self.covs[k] = np.asarray(r.pixel_cov, dtype=float).copy()
 

@@ -95,24 +95,33 @@ class RunSummary:
     files: List[str] = field(default_factory=list)          #: what was written there, as printed
 
 
-def _one_marker(marker: Optional[str], pad_file: Optional[str]) -> str:
-    """--marker / --pad as the DICT:ID:SIDE of parse_marker(): a pad (relalt.pads) of one marker.
-    A pad of several markers is refused here: relalt run's pipeline follows one marker's corners
-    (relalt.PadTracker and relalt.estimate_pad fit every marker of a pad at once)."""
+@dataclass
+class PadTarget:
+    """A pad of several markers (--marker repeated, or --pad): relalt.Pipeline's pad mode."""
+    dictionary: str
+    pad: Any                                 #: relalt.MarkerPad
+    specs: List[Any]                         #: relalt.pads.PadMarkerSpec, in the pad's order
+
+    def describe(self) -> str:
+        return f"{self.dictionary} pad of {len(self.specs)} markers (" + ", ".join(
+            f"id {m.id} {m.side:g} m at ({m.x:g}, {m.y:g})" for m in self.specs) + ")"
+
+
+def _marker_target(marker: Optional[str], pad_file: Optional[str]) -> Tuple[Optional[str], Optional[PadTarget]]:
+    """--marker / --pad: the DICT:ID:SIDE of parse_marker() for one marker (a pad of one: its
+    corners tracked as a known shape), or the PadTarget of several (relalt.pads)."""
     if pad_file is None and marker is not None and "," not in marker and "@" not in marker:
-        return marker  # the plain DICT:ID:SIDE, with parse_marker's messages
+        return marker, None  # the plain DICT:ID:SIDE, with parse_marker's messages
     try:
-        _, _, specs = _pads.pad_from_args([marker] if marker else [], pad_file)
+        dictionary, pad, specs = _pads.pad_from_args([marker] if marker else [], pad_file)
     except ValueError as e:
         raise CliError(str(e)) from None
     if len(specs) > 1:
-        raise CliError(f"--marker/--pad: a pad of {len(specs)} markers; relalt run replays one marker's corners "
-                       "for now (every marker of a pad in one fit: relalt.PadTracker + relalt.estimate_pad, "
-                       "docs/markers.md, Landing pads)")
+        return None, PadTarget(dictionary, pad, specs)
     m = specs[0]
     if (m.x, m.y, m.yaw_deg) != (0.0, 0.0, 0.0):
         _warn("--marker: one marker's place on the pad does not change h; the target position is the marker's centre")
-    return f"{m.dictionary}:{m.id}:{m.side!r}"
+    return f"{m.dictionary}:{m.id}:{m.side!r}", None
 
 
 def parse_marker(text: str) -> Tuple[str, int, float]:
@@ -185,14 +194,16 @@ def replay(options: RunOptions) -> RunSummary:
     raises CliError (one line; `relalt run` exits 2); the summary's exit_status is 0, or
     EXIT_NO_ESTIMATE when the run finished but no frame got an estimate."""
     args = options  # the options by their `relalt run` names (args.video, args.points, ...)
-    marker = parse_marker(_one_marker(args.marker, args.pad)) if args.marker or args.pad else None
-    if marker is not None and (args.points is not None or args.length is not None):
-        raise CliError("--marker finds the target itself: give it without --points and --length")
-    if marker is None and (args.points is None or args.length is None):
+    one, pad = _marker_target(args.marker, args.pad) if args.marker or args.pad else (None, None)
+    marker = parse_marker(one) if one is not None else None
+    if (marker is not None or pad is not None) and (args.points is not None or args.length is not None):
+        raise CliError(f"{'--pad' if args.pad and not args.marker else '--marker'} finds the target itself: "
+                       "give it without --points and --length")
+    if marker is None and pad is None and (args.points is None or args.length is None):
         raise CliError("give --points and --length (two points of known distance), or --marker DICT:ID:SIDE")
-    if marker is None:
+    if marker is None and pad is None:
         _number(args.length, "--length", positive=True)
-    pts = None if marker else np.array(_floats(args.points, 4, "--points"), dtype=float).reshape(2, 2)
+    pts = None if marker or pad else np.array(_floats(args.points, 4, "--points"), dtype=float).reshape(2, 2)
     if args.fps is not None:
         _number(args.fps, "--fps", positive=True)
     if args.pixel_sigma is not None and not (math.isfinite(args.pixel_sigma) and args.pixel_sigma >= 0):
@@ -245,13 +256,18 @@ def replay(options: RunOptions) -> RunSummary:
         # Corners in the detector's order (markers.hpp): top-left, top-right, bottom-right, bottom-left.
         target = {"shape": [[0, 0], [s_m, 0], [s_m, s_m], [0, s_m]], "redetect_every": args.redetect_every,
                   "min_p_value": args.min_p_value}
+    if pad is not None:
+        # Every marker found in every frame, all their corners in one fit; the target is the pad's origin.
+        target = {"pad": pad.pad, "min_p_value": args.min_p_value}
     valid = log.position_valid
     relative_frame = not valid.all()  # cli_position: h on every frame, absolute where there is a position
 
     def make_pipe(relative: bool = False) -> Any:
         # Made in the camera's frame, the filter follows the target relative to the UAV, whose own
         # manoeuvres are in that motion: its q is --relative-accel-psd.
-        own = args.pixel_sigma is None  # the tracker's per-frame covariance (FALLBACK_PIXEL_SIGMA without one)
+        # The tracker's per-frame covariance (FALLBACK_PIXEL_SIGMA without one); a pad's corners are
+        # the detector's, none tracked: --pixel-sigma or FALLBACK_PIXEL_SIGMA.
+        own = args.pixel_sigma is None and pad is None
         pipe = _core.Pipeline(K, tracker=_core.TrackerOptions(refine=args.refine),
                               latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
                               pixel_sigma=FALLBACK_PIXEL_SIGMA if own else args.pixel_sigma,
@@ -263,6 +279,8 @@ def replay(options: RunOptions) -> RunSummary:
                               telemetry_capacity=max(2, len(tel["t"])), **target)
         if marker is not None:
             pipe.set_marker(marker[0], marker[1])
+        if pad is not None:
+            pipe.set_pad_detector(pad.dictionary)
         return pipe
 
     pipe = make_pipe(relative=relative_frame)
@@ -291,7 +309,7 @@ def replay(options: RunOptions) -> RunSummary:
     try:
         todo = max(0, (min(n, stop) if stop is not None and n > 0 else n) - skip)
         summary = _run_into(tmp, args, log, tel, marker, pts, pipe, make_pipe, all_frames, points, stamps, times, fps,
-                       todo, valid, relative_frame, src, skip)
+                       todo, valid, relative_frame, src, skip, pad)
     except BaseException:
         _run_io.discard(tmp)
         raise
@@ -304,7 +322,7 @@ def replay(options: RunOptions) -> RunSummary:
 def _run_into(out: str, args: RunOptions, log: Any, tel: Dict[str, np.ndarray], marker: Any,
               pts: Optional[np.ndarray], pipe: Any, make_pipe: Callable[[], Any], all_frames: Callable[[], Any],
               points: Any, stamps: List[float], times: Any, fps: float, n: int, valid: np.ndarray,
-              relative_frame: bool, src: Any, skip: int = 0) -> RunSummary:
+              relative_frame: bool, src: Any, skip: int = 0, pad: Optional[PadTarget] = None) -> RunSummary:
     """The run proper, writing into `out` (the temporary folder cmd_run renames into place)."""
     pics = RunPictures(out, fps, pts, n if n > 0 else None, contact=not args.no_plots, overlay=args.overlay,
                        shown_as=args.out)
@@ -329,6 +347,9 @@ def _run_into(out: str, args: RunOptions, log: Any, tel: Dict[str, np.ndarray], 
     if marker is not None and "first_detection" not in start:
         raise CliError(f"marker {marker[0]}:{marker[1]} was not found in any of the {len(cols['frame'])} frames "
                        "(check the dictionary, the id and that the marker is at least ~15 px wide)")
+    if pad is not None and "first_detection" not in start:
+        raise CliError(f"no marker of the {pad.describe()} was found in any of the {len(cols['frame'])} frames "
+                       "(check the dictionary, the ids and that a marker is at least ~15 px wide)")
     early = src.ended_early()
     if early:
         _warn(early)
@@ -376,6 +397,8 @@ def _run_into(out: str, args: RunOptions, log: Any, tel: Dict[str, np.ndarray], 
               f"detected {start['detections']} times; "
               + (f"chi2 p-value median {np.median(p):.3g} over the frames with an estimate" if p.size else
                  "no frame with an estimate: no chi2 p-value"))
+    if pad is not None:
+        print("  " + _pad_line(pad, cols, est, start["first_detection"]))
     for i in range(2 if pts is not None else 0):
         d = start["refine_offsets"][i]
         print(f"  point {i + 1}: given ({pts[i, 0]:.2f}, {pts[i, 1]:.2f}), tracked from ({start['points'][i, 0]:.2f}, "
@@ -394,6 +417,22 @@ def _run_into(out: str, args: RunOptions, log: Any, tel: Dict[str, np.ndarray], 
               f"exit status {EXIT_NO_ESTIMATE}")
         return _summary(EXIT_NO_ESTIMATE, cols, est, statuses, args.out, written)
     return _summary(0, cols, est, statuses, args.out, written)
+
+
+def _pad_line(pad: PadTarget, cols: Dict[str, np.ndarray], est: np.ndarray, first: int) -> str:
+    """The summary's line of a pad run: which markers were used in how many frames, the p-values."""
+    used = cols["markers_used"][est].astype(int)
+    sets: Dict[int, int] = {}
+    for u in used:
+        sets[u] = sets.get(u, 0) + 1
+    ids = [m.id for m in pad.specs]
+    sets_text = ", ".join(f"ids {'+'.join(str(ids[i]) for i in range(len(ids)) if (u >> i) & 1)}: {n}"
+                          for u, n in sorted(sets.items(), key=lambda kv: -kv[1]))
+    p = cols["p_value"][est]
+    changes = int(np.sum(np.diff(used) != 0)) if used.size > 1 else 0
+    return (f"{pad.describe()}: target = the pad's origin; found first in frame {first}; frames with an estimate "
+            f"by the markers in the fit: {sets_text or 'none'} ({changes} changes between frames with an estimate)"
+            + (f"; chi2 p-value median {np.median(p):.3g}" if p.size else ""))
 
 
 def _summary(status: int, cols: Dict[str, np.ndarray], est: np.ndarray, statuses: Dict[str, int], out: str,

@@ -45,16 +45,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "it is predicted (the whole frame when it is not there); SIDE is its black square [m]. "
                         "DICT:ID:SIDE@X,Y[,YAW] places it on a landing pad (its centre [m] and turn [deg] in the "
                         "pad frame: docs/markers.md, Landing pads); repeat --marker or separate markers with commas "
-                        "for a pad of several (checked; relalt run itself replays one marker for now)")
+                        "for a pad of several (e.g. a big one for far, small ones for near): every marker is looked "
+                        "for in every frame, all the corners found go into one fit, and the target (position, "
+                        "filter) is the pad's origin; frames.csv's n_markers, markers_used, markers_found (bit m = "
+                        "the m-th marker given) and n_corners say which were used")
     p.add_argument("--pad", default=None,
                    help="a pad file (JSON, or YAML with PyYAML): {\"dictionary\": ..., \"markers\": [{\"id\", \"side\", "
                         "\"x\", \"y\", \"yaw_deg\"}, ...]} (relalt.pads); with --marker, their markers together")
     p.add_argument("--redetect-every", type=int, default=1,
-                   help="--marker: find it in every frame (1, the default: tracked corners only bridge a frame "
+                   help="--marker, one marker: find it in every frame (1, the default: tracked corners only bridge a frame "
                         "where it is not found: column 'bridged'), or every N frames, tracked between (0: only "
                         "when lost)")
     p.add_argument("--min-p-value", type=float, default=1e-3,
-                   help="--marker: frames whose chi-square p-value is below this are 'inconsistent' (no estimate)")
+                   help="--marker/--pad: frames whose chi-square p-value is below this are 'inconsistent' (no estimate)")
     p.add_argument("--refine", choices=("none", "corner", "blob"), default="none",
                    help="what the tracker does to --points: none (default: track them as given), corner (snap to a "
                         "Shi-Tomasi corner within 2 px, if unambiguous), blob (the centre of the dot or light under each)")

@@ -17,7 +17,8 @@ from .logs.common import quat_from_euler
 
 def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> None:
     """The per-frame CSV; a 'status_name' column is the status' name (PipelineStatus) beside its number."""
-    ints = {"frame", "status", "state1", "state2", "detected", "bridged"}
+    ints = {"frame", "status", "state1", "state2", "detected", "bridged", "n_markers", "markers_used", "markers_found",
+            "n_corners"}
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(names)
@@ -29,7 +30,7 @@ def write_csv(path: str, cols: Dict[str, np.ndarray], names: Sequence[str]) -> N
                     row.append(_core.PipelineStatus(int(cols["status"][i])).name)
                     continue
                 x = cols[name][i]
-                if name in ints:
+                if name in ints and np.isfinite(x):
                     row.append(str(int(x)))
                 elif not np.isfinite(x):
                     row.append("")

@@ -27,6 +27,10 @@ COLUMNS = [
     # Two points: the σ of each pixel the estimate used, along its worst direction (the tracker's
     # per-frame covariance, or --pixel-sigma).
     "pixel_sigma1", "pixel_sigma2",
+    # A pad of several markers (empty otherwise): the markers in this frame's fit (their count, and
+    # a bitmask: bit m = the pad's m-th marker as given), those found, and the corners in the fit.
+    # u1..v4 are then the first four corners in the fit.
+    "n_markers", "markers_used", "markers_found", "n_corners",
 ]
 TRUTH_COLUMNS = [
     "true_altitude", "true_north", "true_east", "true_down", "true_v_north", "true_v_east",
@@ -98,7 +102,16 @@ def result_row(k: int, r: Any, prev: Optional[Tuple[float, np.ndarray]]) -> Tupl
         p[0], p[1], p[2], raw_v[0], raw_v[1], v[0], v[1], v[2],
         r.ground_raw, r.ground_elevation, r.ground_sigma, cam[0], cam[1], cam[2],
         r.chi2, r.p_value, int(r.detected), *_more_points(r), int(r.bridged), *_pixel_sigmas(r),
+        *_pad_columns(r),
     ], prev
+
+
+def _pad_columns(r: Any) -> List[float]:
+    """n_markers, markers_used, markers_found, n_corners of a pad's frame (NaN for other targets)."""
+    if not r.n_pad_markers:
+        return [math.nan] * 4
+    mask = lambda idx: float(sum(1 << i for i in idx))
+    return [float(r.n_markers_used), mask(r.markers_used), mask(r.markers_found), float(r.n_points)]
 
 
 def _pixel_sigmas(r: Any) -> List[float]:

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common.hpp"
+#include "pad_arg.hpp"
 #include "image.hpp"
 #include "relalt/markers.hpp"
 
@@ -33,17 +34,6 @@ int int_arg(py::handle v, const char* name) {
   return static_cast<int>(x);
 }
 
-/// A dictionary name relalt knows, else ValueError naming `dictionary` with the known names.
-std::string dictionary_arg(py::handle v) {
-  const std::string d = str_arg(v, "dictionary");
-  if (marker_dictionary_size(d) == 0) {
-    std::string known;
-    for (const std::string& n : marker_dictionaries()) known += (known.empty() ? "" : ", ") + n;
-    throw py::value_error("dictionary '" + d + "' is not a marker dictionary (known: " + known + ")");
-  }
-  return d;
-}
-
 CornerRefinement refinement_arg(py::handle v) {
   const std::string s = str_arg(v, "refinement");
   for (CornerRefinement r : {CornerRefinement::none, CornerRefinement::subpix, CornerRefinement::contour,
@@ -63,6 +53,18 @@ py::array_t<double> corners_array(const Marker& m) {
 }
 
 
+}  // namespace
+
+std::string dictionary_arg(py::handle v) {
+  const std::string d = str_arg(v, "dictionary");
+  if (marker_dictionary_size(d) == 0) {
+    std::string known;
+    for (const std::string& n : marker_dictionaries()) known += (known.empty() ? "" : ", ") + n;
+    throw py::value_error("dictionary '" + d + "' is not a marker dictionary (known: " + known + ")");
+  }
+  return d;
+}
+
 void check_pad_ids(const MarkerPad& pad, const std::string& dict) {
   const int n = marker_dictionary_size(dict);
   for (int i = 0; i < pad.n_markers; ++i)
@@ -79,22 +81,19 @@ PadSearchOptions pad_options(py::handle min_side, py::handle edge_px) {
   return o;
 }
 
-py::array_t<double> pad_corners_array(const PadFind& f, bool projected) {
-  const int n_markers = f.n_markers;
+py::array_t<double> pad_corners_array(const PadCorners& c, int n_markers, bool every_marker) {
   py::array_t<double> a({py::ssize_t(n_markers), py::ssize_t(4), py::ssize_t(2)});
   auto v = a.mutable_unchecked<3>();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < n_markers; ++i)
     for (int k = 0; k < 4; ++k) {
-      const bool ok = projected || f.corners.found[std::size_t(i)];
-      const Vec2 c = projected ? f.projected[std::size_t(i)][std::size_t(k)] : f.corners.corners[std::size_t(i)][std::size_t(k)];
-      v(i, k, 0) = ok ? c.x() : nan;
-      v(i, k, 1) = ok ? c.y() : nan;
+      const bool ok = every_marker || c.found[std::size_t(i)];
+      const Vec2 p = c.corners[std::size_t(i)][std::size_t(k)];
+      v(i, k, 0) = ok ? p.x() : nan;
+      v(i, k, 1) = ok ? p.y() : nan;
     }
   return a;
 }
-
-}  // namespace
 
 void bind_markers(py::module_& m) {
   py::class_<MarkerDetection>(m, "MarkerDetection",
@@ -290,9 +289,13 @@ void bind_markers(py::module_& m) {
         for (int i = 0; i < f.n_markers; ++i) v.push_back(f.corners.found[std::size_t(i)]);
         return v;
       }, "per marker of the pad: found in this image")
-      .def_property_readonly("corners", [](const PadFind& f) { return pad_corners_array(f, false); },
+      .def_property_readonly("corners", [](const PadFind& f) { return pad_corners_array(f.corners, f.n_markers); },
            "(n_markers, 4, 2) float64 corners (u, v) [px] of each marker, NaN where not found (estimate_pad's input)")
-      .def_property_readonly("projected", [](const PadFind& f) { return pad_corners_array(f, true); },
+      .def_property_readonly("projected", [](const PadFind& f) {
+        PadCorners p;
+        p.corners = f.projected;
+        return pad_corners_array(p, f.n_markers, true);
+      },
            "(n_markers, 4, 2) where the pad's homography from the found corners puts every marker (NaN: none found)")
       .def_property_readonly("search", [](const PadFind& f) {
         std::vector<std::string> v;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common.hpp"
+#include "pad_arg.hpp"
 #include "relalt/pad.hpp"
 #include "relalt/uncertainty.hpp"
 
@@ -81,6 +82,33 @@ py::array_t<double> xy_array(const MarkerPad& p) {
 
 }  // namespace
 
+std::vector<int> marker_indices(std::uint32_t mask, int n) {
+  std::vector<int> v;
+  for (int i = 0; i < n; ++i)
+    if ((mask >> i) & 1U) v.push_back(i);
+  return v;
+}
+
+PadCorners pad_corners_arg(const MarkerPad& pad, py::handle corners, const char* name) {
+  const DArray c = as_array(corners, name);
+  check_shape(c, name, {pad.n_markers, 4, 2});
+  PadCorners pc;
+  for (int i = 0; i < pad.n_markers; ++i) {
+    bool all = true, none = true;
+    for (int k = 0; k < 4; ++k) {
+      const Vec2 v(c.at(i, k, 0), c.at(i, k, 1));
+      pc.corners[std::size_t(i)][std::size_t(k)] = v;
+      all = all && v.allFinite();
+      none = none && std::isnan(v.x()) && std::isnan(v.y());
+    }
+    if (!all && !none)
+      throw py::value_error(std::string(name) + ": marker " + std::to_string(i) +
+                            " must have 4 finite corners or be all NaN (not found)");
+    pc.found[std::size_t(i)] = all;
+  }
+  return pc;
+}
+
 void bind_pad(py::module_& m) {
   py::class_<MarkerPad>(m, "MarkerPad",
                         "A landing pad of 1..8 square markers of one dictionary (pad.hpp). Pad frame: origin at "
@@ -141,6 +169,8 @@ void bind_pad(py::module_& m) {
       .def_readonly("altitude_sigma", &PlanarFit::altitude_sigma, "σ of h [m] (pixel and attitude noise, first order)")
       .def_readonly("yaw", &PlanarFit::yaw, "the pad's x axis from the plane's first axis (level: from north) [rad]")
       .def_property_readonly("origin_ned", [](const PlanarFit& f) { return Vec3(f.origin_ned); }, "pad origin, NED [m]")
+      .def_property_readonly("origin_cov", [](const PlanarFit& f) { return Mat3(f.origin_cov); },
+                             "its covariance (3, 3) [m²] from the fit's (not the camera position's)")
       .def_readonly("rms_residual", &PlanarFit::rms_residual, "of the fit in the plane [m]")
       .def_readonly("chi2", &PlanarFit::chi2)
       .def_readonly("dof", &PlanarFit::dof, "2N - 4 (0 without pixel_sigma: no test)")
@@ -152,12 +182,8 @@ void bind_pad(py::module_& m) {
       .def_property_readonly("altitude", [](const PadEstimate& e) { return e.fit.altitude; }, "h [m]")
       .def_property_readonly("altitude_sigma", [](const PadEstimate& e) { return e.fit.altitude_sigma; }, "σ_h [m]")
       .def_readonly("n_markers_used", &PadEstimate::n_markers_used)
-      .def_property_readonly("markers_used", [](const PadEstimate& e) {
-        std::vector<int> v;
-        for (int i = 0; i < kMaxPadMarkers; ++i)
-          if ((e.markers_used >> i) & 1U) v.push_back(i);
-        return v;
-      }, "the indices (in the pad) of the markers whose corners are in the fit");
+      .def_property_readonly("markers_used", [](const PadEstimate& e) { return marker_indices(e.markers_used, kMaxPadMarkers); },
+                             "the indices (in the pad) of the markers whose corners are in the fit");
 
   m.def("estimate_planar", [](typed::ArrayLike pixels, typed::ArrayLike plane_xy, typed::IntrinsicsArg intrinsics,
                               typed::ArrayLike C_cv, typed::ArrayLike camera_ned, typed::ArrayLike plane_normal_ned,
@@ -194,20 +220,7 @@ void bind_pad(py::module_& m) {
   m.def("estimate_pad", [](const MarkerPad& pad, typed::ArrayLike corners, typed::IntrinsicsArg intrinsics,
                            typed::ArrayLike C_cv, typed::ArrayLike camera_ned, typed::ArrayLike plane_normal_ned,
                            typed::Float pixel_sigma, typed::OptArrayLike attitude_cov, typed::Float min_p_value) {
-    const DArray c = as_array(corners, "corners");
-    check_shape(c, "corners", {pad.n_markers, 4, 2});
-    PadCorners pc;
-    for (int i = 0; i < pad.n_markers; ++i) {
-      bool all = true, none = true;
-      for (int k = 0; k < 4; ++k) {
-        const Vec2 v(c.at(i, k, 0), c.at(i, k, 1));
-        pc.corners[std::size_t(i)][std::size_t(k)] = v;
-        all = all && v.allFinite();
-        none = none && std::isnan(v.x()) && std::isnan(v.y());
-      }
-      if (!all && !none) throw py::value_error("corners: marker " + std::to_string(i) + " must have 4 finite corners or be all NaN (not found)");
-      pc.found[std::size_t(i)] = all;
-    }
+    const PadCorners pc = pad_corners_arg(pad, corners, "corners");
     const Intrinsics& K = intrinsics_arg(intrinsics, "intrinsics");
     const Mat3 C = rotation(C_cv, "C_cv");
     const Vec3 p_c = vec3(camera_ned, "camera_ned");

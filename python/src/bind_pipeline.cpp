@@ -5,11 +5,15 @@
 #include <pybind11/native_enum.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <optional>
 #include <sstream>
+#include <vector>
 #include <string>
 
 #include "common.hpp"
 #include "image.hpp"
+#include "pad_arg.hpp"
 #include "shape_arg.hpp"
 #include "track_error.hpp"
 #include "relalt/markers.hpp"
@@ -125,9 +129,11 @@ void bind_pipeline(py::module_& m) {
       .def_readonly("ground_elevation", &R::ground_elevation, "filtered ground elevation [m, up]")
       .def_readonly("ground_sigma", &R::ground_sigma)
       .def_property_readonly("has_estimate", &R::has_estimate)
-      .def_readonly("n_points", &R::n_points, "points of the target (2, or the known shape's N)")
+      .def_readonly("n_points", &R::n_points,
+                    "points of the target (2, or the known shape's N; a pad: the corners found in this frame, "
+                    "all in the fit; shape_points has the first 8)")
       .def_property_readonly("shape_points", [](const R& r) {
-        const int n = r.n_points;
+        const int n = std::min(r.n_points, kMaxShapePoints);
         py::array_t<double> a({py::ssize_t(n), py::ssize_t(2)});
         auto v = a.mutable_unchecked<2>();
         for (int i = 0; i < n; ++i) {
@@ -139,12 +145,13 @@ void bind_pipeline(py::module_& m) {
       }, "(N, 2) the target's points [px] in this frame (known shape; else the two points)")
       .def_property_readonly("shape_states", [](const R& r) {
         py::list l;
-        for (int i = 0; i < r.n_points; ++i) l.append(r.shape_points[static_cast<std::size_t>(i)].state);
+        for (int i = 0; i < std::min(r.n_points, kMaxShapePoints); ++i)
+          l.append(r.shape_points[static_cast<std::size_t>(i)].state);
         return typed::PointStates(py::tuple(l));
       }, "the N points' PointStates (known shape)")
       .def_property_readonly("shape_points_ned", [](const R& r) {
         if (r.shape_points_ned.rows() == 0) {
-          Eigen::MatrixXd nan = Eigen::MatrixXd::Constant(r.n_points, 3, std::numeric_limits<double>::quiet_NaN());
+          Eigen::MatrixXd nan = Eigen::MatrixXd::Constant(std::min(r.n_points, kMaxShapePoints), 3, std::numeric_limits<double>::quiet_NaN());
           return mat(nan);
         }
         return mat(r.shape_points_ned);
@@ -156,6 +163,15 @@ void bind_pipeline(py::module_& m) {
       .def_readonly("detected", &R::detected, "this frame's points come from the detector")
       .def_readonly("bridged", &R::bridged,
                     "redetect_every = 1: the detector failed in this frame and tracked points measure it")
+      .def_readonly("n_pad_markers", &R::n_pad_markers, "a pad: its markers (0 for another Pipeline)")
+      .def_property_readonly("pad_corners", [](const R& r) { return pad_corners_array(r.pad_corners, r.n_pad_markers); },
+                             "a pad: (n_markers, 4, 2) the corners found in this frame [px], NaN for a marker not found")
+      .def_property_readonly("markers_found", [](const R& r) { return marker_indices(r.markers_found, r.n_pad_markers); },
+                             "a pad: the indices (in the pad) of the markers found in this frame")
+      .def_property_readonly("markers_used", [](const R& r) { return marker_indices(r.markers_used, r.n_pad_markers); },
+                             "a pad: the indices of the markers whose corners are in this frame's fit")
+      .def_readonly("n_markers_used", &R::n_markers_used)
+      .def_readonly("pad_yaw", &R::pad_yaw, "a pad: its x axis' heading (from north, clockwise) [rad]")
       .def("__repr__", [](const R& r) {
         std::ostringstream os;
         os << "PipelineResult(frame=" << r.frame << ", time=" << r.time << ", status=" << to_string(r.status)
@@ -180,7 +196,7 @@ void bind_pipeline(py::module_& m) {
                        typed::ArrayLike plane_normal, typed::OptArrayLike shape, typed::OptArrayLike distances,
                        typed::Float scale_sigma,
                        typed::Float min_p_value, typed::Int redetect_every, typed::Float relative_accel_psd,
-                       bool pixel_sigma_from_tracker) {
+                       bool pixel_sigma_from_tracker, typed::OptMarkerPad pad) {
              PipelineOptions o;
              if (!tracker.is_none()) o.tracker = tracker.cast<TrackerOptions>();
              o.telemetry.latency = finite_scalar(latency, "latency");
@@ -215,10 +231,15 @@ void bind_pipeline(py::module_& m) {
              if (o.redetect_every < 0) throw py::value_error("redetect_every must be >= 0");
              if (!K.valid()) throw py::value_error("intrinsics are invalid");
              const bool known_shape = !shape.is_none() || !distances.is_none();
-             if (known_shape == !length.is_none())
-               throw py::value_error("give length (two points) or shape / distances (a known shape), exactly one");
+             if (int(known_shape) + int(!length.is_none()) + int(!pad.is_none()) != 1)
+               throw py::value_error("give length (two points), shape / distances (a known shape) or pad (a "
+                                     "MarkerPad), exactly one");
              const char* bad = o.describe_invalid();
              if (bad[0] != '\0') throw py::value_error(std::string("bad pipeline option: ") + bad);
+             if (!pad.is_none()) {
+               if (!py::isinstance<MarkerPad>(pad)) throw py::type_error("pad must be a relalt.MarkerPad");
+               return PyPipeline{std::make_unique<Pipeline>(K, pad.cast<MarkerPad>(), o)};
+             }
              if (known_shape) {
                const KnownShape ks = shape_arg(shape, distances, -1);
                try {
@@ -242,7 +263,7 @@ void bind_pipeline(py::module_& m) {
            py::arg("plane_normal") = py::make_tuple(0, 0, 1), py::arg("shape") = py::none(),
            py::arg("distances") = py::none(), py::arg("scale_sigma") = 0.0, py::arg("min_p_value") = 1e-3,
            py::arg("redetect_every") = 30, py::arg("relative_accel_psd") = 2.0,
-           py::arg("pixel_sigma_from_tracker") = false)
+           py::arg("pixel_sigma_from_tracker") = false, py::arg("pad") = py::none())
       .def("add_telemetry", [](PyPipeline& self, typed::Float t, typed::OptArrayLike quaternion,
                                typed::OptArrayLike euler,
                                typed::Float az, typed::Float el, typed::OptArrayLike position,
@@ -324,6 +345,8 @@ void bind_pipeline(py::module_& m) {
       "Push N samples from arrays: t (N,), quaternion (N, 4) (w, x, y, z), azimuth (N,), elevation (N,), "
       "position_ned (N, 3) (a row of NaN, or None for all: no position there), altitude (N,) or None. Returns N.")
       .def("start", [](PyPipeline& self, typed::Float t, typed::Image image, typed::ArrayLike points) {
+        if (self.p->has_pad())
+          throw py::value_error("start: a pad's markers are found, not given: set_pad_detector() and start_detect()");
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
         const int n = self.p->has_shape() ? self.p->shape().n_points : 2;
@@ -377,6 +400,11 @@ void bind_pipeline(py::module_& m) {
         return r;
       }, py::arg("t"), py::arg("image"), "Track into the next image (time stamp t [s]) and process it.")
       .def("process_points", [](PyPipeline& self, typed::Float t, typed::ArrayLike points, typed::OptArrayLike pixel_cov) {
+        if (self.p->has_pad()) {
+          if (!pixel_cov.is_none()) throw py::value_error("pixel_cov: only for a two-point Pipeline");
+          const PadCorners c = pad_corners_arg(self.p->pad(), points, "points");
+          return self.p->process_pad(finite_scalar(t, "t"), c);
+        }
         const int n = self.p->has_shape() ? self.p->shape().n_points : 2;
         const DArray p = as_array(points, "points");
         check_shape(p, "points", {n, 2});
@@ -395,10 +423,14 @@ void bind_pipeline(py::module_& m) {
         return self.p->process_points(tt, uv[0], uv[1], C[0], C[1]);
       }, py::arg("t"), py::arg("points"), py::arg("pixel_cov") = py::none(),
       "Process points (N, 2) tracked by other means (all measured); two points: pixel_cov (2, 2, 2) "
-      "[px²] their covariances, used with pixel_sigma_from_tracker (NaN: none, pixel_sigma then)")
+      "[px²] their covariances, used with pixel_sigma_from_tracker (NaN: none, pixel_sigma then). "
+      "A pad: its markers' corners (n_markers, 4, 2), all NaN for a marker not found.")
       .def("start_detect", [](PyPipeline& self, typed::Float t, typed::Image image) {
-        if (!self.p->has_shape()) throw py::value_error("start_detect: this Pipeline has no known shape (give shape=)");
-        if (!self.has_detector) throw py::value_error("start_detect: no detector (set_marker() first)");
+        if (!self.p->has_shape() && !self.p->has_pad())
+          throw py::value_error("start_detect: this Pipeline has no known shape or pad (give shape= or pad=)");
+        if (!self.has_detector)
+          throw py::value_error(self.p->has_pad() ? "start_detect: no detector (set_pad_detector() first)"
+                                                  : "start_detect: no detector (set_marker() first)");
         py::array keep;
         const cv::Mat frame = image_view(image, "image", &keep);
         const double tt = finite_scalar(t, "t");
@@ -444,7 +476,23 @@ void bind_pipeline(py::module_& m) {
       "inconsistent frame. Corner order: the shape's, top-left, top-right, bottom-right, bottom-left. "
       "search=True (relalt.find_marker): it looks in a window around the predicted corners first, then "
       "in the whole frame; False: relalt.detect_markers on the whole frame each time.")
-      .def_property_readonly("n_points", [](const PyPipeline& self) { return self.p->has_shape() ? self.p->shape().n_points : 2; })
+      .def("set_pad_detector", [](PyPipeline& self, typed::Str dictionary, typed::Float min_side, typed::Float edge_px) {
+        if (!self.p->has_pad()) throw py::value_error("set_pad_detector: this Pipeline has no pad (give pad=)");
+        const std::string dict = dictionary_arg(dictionary);
+        check_pad_ids(self.p->pad(), dict);
+        self.p->set_pad_detector(pad_detector(dict, self.p->pad(), pad_options(min_side, edge_px)));
+        self.has_detector = true;
+      }, py::arg("dictionary"), py::kw_only(), py::arg("min_side") = PadSearchOptions{}.min_side,
+      py::arg("edge_px") = PadSearchOptions{}.edge_px,
+      "Find the pad's markers (of `dictionary`) in every image with a relalt.PadTracker (its prediction "
+      "from the images before; min_side, edge_px as find_pad): start_detect() starts at the first image "
+      "with a marker, process() fits every found marker's corners (status not_detected: none found).")
+      .def_property_readonly("pad", [](const PyPipeline& self) {
+        return self.p->has_pad() ? std::optional<MarkerPad>(self.p->pad()) : std::nullopt;
+      }, "the MarkerPad of a pad Pipeline, else None")
+      .def_property_readonly("n_points", [](const PyPipeline& self) {
+        return self.p->has_pad() ? 4 * self.p->pad().n_markers : self.p->has_shape() ? self.p->shape().n_points : 2;
+      }, "the target's points: 2, the known shape's N, or a pad's 4 per marker")
       .def("reset", [](PyPipeline& self) { self.p->reset(); }, "Forget the track and the filter (telemetry is kept).")
       .def_property_readonly("started", [](const PyPipeline& self) { return self.p->started(); })
       .def_property_readonly("length", [](const PyPipeline& self) { return self.p->length(); })

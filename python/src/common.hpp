@@ -48,6 +48,7 @@ RELALT_TYPED_ARGUMENT(Estimate)      // a relalt.EstimateWithCovariance
 RELALT_TYPED_ARGUMENT(ArrayLikeOrEstimate)  // an ArrayLike or a relalt.EstimateWithCovariance
 RELALT_TYPED_ARGUMENT(OptTrackerOptions)    // a relalt.TrackerOptions or None
 RELALT_TYPED_ARGUMENT(IntrinsicsArg)        // a relalt.Intrinsics (intrinsics_arg)
+RELALT_TYPED_ARGUMENT(OptMarkerPad)         // a relalt.MarkerPad or None
 RELALT_TYPED_ARGUMENT(OptF64)        // a result: a float64 array, or None
 RELALT_TYPED_ARGUMENT(F64)           // a result: a float64 array (Image is a uint8 one)
 RELALT_TYPED_ARGUMENT(ArrayDict)     // a result: a dict of arrays
@@ -138,6 +139,7 @@ RELALT_TYPED_NAME(Estimate, "relalt._core.EstimateWithCovariance")
 RELALT_TYPED_NAME(ArrayLikeOrEstimate, "numpy.typing.ArrayLike | relalt._core.EstimateWithCovariance")
 RELALT_TYPED_NAME(OptTrackerOptions, "relalt._core.TrackerOptions | None")
 RELALT_TYPED_NAME(IntrinsicsArg, "relalt._core.Intrinsics")
+RELALT_TYPED_NAME(OptMarkerPad, "relalt._core.MarkerPad | None")
 RELALT_TYPED_NAME(OptF64, "numpy.typing.NDArray[numpy.float64] | None")
 RELALT_TYPED_NAME(F64, "numpy.typing.NDArray[numpy.float64]")
 RELALT_TYPED_NAME(ArrayDict, "dict[str, numpy.ndarray]")

@@ -1,7 +1,8 @@
 // pad.hpp and markers.hpp's pad search: the pad's corners, the planar fit of every corner against
 // cv::projectPoints (exact poses, seeded noise) and against cv::solvePnP (the same corners, no
 // attitude), one marker against estimate_shape(), its statuses; find_pad() and PadTracker on the
-// simulator's pad target (several markers on one cell grid) against the sim's truth.
+// simulator's pad target (several markers on one cell grid) against the sim's truth; the
+// Pipeline's pad mode (pipeline.hpp) on corners from cv::projectPoints and on the sim's frames.
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -14,8 +15,10 @@
 #include "eigen_gtest.hpp"
 #include "relalt/markers.hpp"
 #include "relalt/pad.hpp"
+#include "relalt/pipeline.hpp"
 #include "relalt/shape.hpp"
 #include "relalt/sim.hpp"
+#include "sim_telemetry.hpp"
 
 using namespace relalt;
 
@@ -406,4 +409,199 @@ TEST(PadSim, AMarkerEnteringTheViewIsFoundInThatFrame) {
   EXPECT_FALSE(empty.message.empty());
   EXPECT_EQ(find_pad(f.image, "no_such_dictionary", sp.pad, nullptr).status, Status::unknown_dictionary);
   EXPECT_THROW(PadTracker("apriltag_36h11", MarkerPad{}), std::invalid_argument);
+}
+
+namespace {
+
+/// A pad pipeline on a still camera (telemetry constant, so exact at any time): roll 3°, pitch
+/// −2°, yaw 0.4, nadir gimbal, at (1, −2) m, h_cam m above the datum's NED origin.
+struct StillPad {
+  MarkerPad pad = test_pad();
+  Intrinsics K = camera();
+  Pose pose;
+  Pipeline pipe;
+  PipelineResult first;  ///< a frame without a marker: the pipeline's own pose of the camera
+  explicit StillPad(double h_cam, PipelineOptions o = {})
+      : pipe(K, pad, o) {
+    for (double t : {0.0, 100.0})
+      EXPECT_EQ(pipe.add_telemetry(TelemetrySample::from_euler(t, 0.05, -0.035, 0.4, 0.0, kPi / 2,
+                                                                 Vec3(1.0, -2.0, -h_cam), 80.0 + h_cam)),
+                Status::ok);
+    first = pipe.process_pad(0.0, PadCorners{});
+    pose.C_cv = first.C_cv;
+    pose.p_c = first.camera_ned;
+    pose.pad_yaw = 0.7;
+    pose.pad_origin = Vec3(1.3, -1.8, 0.0);
+  }
+  /// cv::projectPoints of the markers in `found` (bit m: marker m), exact.
+  PadCorners corners(std::uint32_t found) const {
+    PadCorners c;
+    for (int m = 0; m < pad.n_markers; ++m) {
+      c.found[std::size_t(m)] = (found >> m) & 1U;
+      for (int k = 0; c.found[std::size_t(m)] && k < 4; ++k)
+        c.corners[std::size_t(m)][std::size_t(k)] = test::cv_project(K, pose.C_cv, pose.p_c, pad_to_ned(pose, pad.corner(m, k)));
+    }
+    return c;
+  }
+};
+
+}  // namespace
+
+TEST(PadPipeline, ExactCornersGiveTheTruthWhateverMarkersAreFound) {
+  // The pad's corners projected by cv::projectPoints from the camera the telemetry gives: h, the
+  // origin (the filter's target) and the pad's heading exact with any subset of the markers, the
+  // frames' marker sets as given; a frame with none is not_detected and only predicts the filter.
+  PipelineOptions o;
+  o.noise.pixel = 0.3;
+  o.noise.position = 0.2;
+  StillPad sp(12.0, o);
+  EXPECT_EQ(sp.first.status, PipelineStatus::not_detected);
+  EXPECT_TRUE(std::isnan(sp.first.altitude));
+  const double h_true = sp.pose.pad_origin.z() - sp.pose.p_c.z();
+  ASSERT_NEAR(h_true, 12.0, 1e-12);
+  const std::uint32_t sets[] = {0b111, 0b001, 0b110, 0b010, 0b100, 0b011, 0b000, 0b101};
+  for (int k = 0; k < 16; ++k) {
+    const std::uint32_t set = sets[k % 8];
+    const PipelineResult r = sp.pipe.process_pad(0.1 * (k + 1), sp.corners(set));
+    EXPECT_EQ(r.n_pad_markers, 3);
+    EXPECT_EQ(r.markers_found, set) << k;
+    if (set == 0) {
+      EXPECT_EQ(r.status, PipelineStatus::not_detected) << k;
+      EXPECT_TRUE(std::isnan(r.altitude));
+      EXPECT_TRUE(r.filter_valid);  // predicted
+      continue;
+    }
+    ASSERT_EQ(r.status, PipelineStatus::ok) << k << " " << describe(r.estimate_status);
+    EXPECT_EQ(r.markers_used, set);
+    EXPECT_EQ(r.n_points, 4 * r.n_markers_used);
+    EXPECT_NEAR(r.altitude, h_true, 1e-9 * h_true) << k;
+    EXPECT_EIGEN_NEAR(r.centroid_ned, sp.pose.pad_origin, 1e-8 * h_true);
+    EXPECT_NEAR(std::remainder(r.pad_yaw - sp.pose.pad_yaw, 2 * kPi), 0.0, 1e-9);
+    EXPECT_NEAR(r.ground_raw, 80.0, 1e-8);
+    EXPECT_GT(r.altitude_sigma, 0.0);
+    // The origin's covariance holds the camera's position error at least.
+    EXPECT_GE(r.centroid_cov(0, 0), 0.04 - 1e-12);
+    EXPECT_EIGEN_NEAR(r.position_ned, sp.pose.pad_origin, 1e-6);
+    // The first corners as the known-shape points (what an overlay draws), in pad order.
+    const int m0 = set & 1U ? 0 : set & 2U ? 1 : 2;
+    EXPECT_EQ(r.shape_points[0].position.x, r.pad_corners.corners[std::size_t(m0)][0].x());
+  }
+}
+
+TEST(PadPipeline, NoisyCornersAgreeWithSigmaAndTheGate) {
+  // Seeded pixel noise at the σ the pipeline is told: (h − h_true)/σ_h has rms ≈ 1 (the attitude
+  // is exact here), the p-values pass the 1e-3 gate on about all frames; the same corners of a
+  // pad whose small marker is misplaced by 5 cm are inconsistent and feed nothing.
+  PipelineOptions o;
+  o.noise.pixel = 0.3;
+  StillPad sp(6.0, o);
+  const double h_true = sp.pose.pad_origin.z() - sp.pose.p_c.z();
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> px(0.0, 0.3);
+  double z2 = 0.0;
+  int ok = 0, n = 200;
+  for (int k = 0; k < n; ++k) {
+    PadCorners c = sp.corners(0b111);
+    for (auto& m : c.corners)
+      for (auto& q : m) q += Vec2(px(rng), px(rng));
+    const PipelineResult r = sp.pipe.process_pad(0.01 * (k + 1), c);
+    if (r.status != PipelineStatus::ok) continue;
+    ++ok;
+    z2 += std::pow((r.altitude - h_true) / r.altitude_sigma, 2);
+  }
+  std::printf("[pad pipeline] %d/%d frames ok, rms(err/sigma_h) %.2f\n", ok, n, std::sqrt(z2 / ok));
+  EXPECT_GE(ok, n - 3);
+  EXPECT_GT(std::sqrt(z2 / ok), 0.7);
+  EXPECT_LT(std::sqrt(z2 / ok), 1.4);
+  MarkerPad moved = sp.pad;
+  moved.markers[2].x += 0.05;
+  Pipeline wrong(sp.K, moved, o);
+  for (double t : {0.0, 100.0})
+    ASSERT_EQ(wrong.add_telemetry(TelemetrySample::from_euler(t, 0.05, -0.035, 0.4, 0.0, kPi / 2, Vec3(1.0, -2.0, -6.0))),
+              Status::ok);
+  const PipelineResult bad = wrong.process_pad(1.0, sp.corners(0b111));
+  EXPECT_EQ(bad.status, PipelineStatus::inconsistent);
+  EXPECT_LT(bad.p_value, 1e-3);
+  EXPECT_TRUE(std::isnan(bad.altitude));
+  EXPECT_FALSE(bad.filter_valid);
+}
+
+TEST(PadPipeline, BadInputIsAStatusNotACrash) {
+  EXPECT_THROW(Pipeline(camera(), MarkerPad{}, PipelineOptions{}), std::invalid_argument);
+  MarkerPad dup = test_pad();
+  dup.markers[1].id = dup.markers[0].id;
+  EXPECT_THROW(Pipeline(camera(), dup, PipelineOptions{}), std::invalid_argument);
+  StillPad sp(8.0);
+  const cv::Mat grey(480, 640, CV_8U, cv::Scalar(128));
+  // No detector yet: start_detect cannot; process before a start; seeds are not for a pad.
+  EXPECT_EQ(sp.pipe.start_detect(1.0, grey).status, PipelineStatus::bad_input);
+  Pipeline fresh(sp.K, sp.pad);
+  EXPECT_EQ(fresh.process(1.0, grey).status, PipelineStatus::not_started);
+  EXPECT_EQ(fresh.start(1.0, grey, cv::Point2d(1, 1), cv::Point2d(5, 5)).status, PipelineStatus::bad_input);
+  EXPECT_EQ(fresh.process_points(1.0, Vec2(1, 1), Vec2(5, 5)).status, PipelineStatus::bad_input);
+  // Corners: a found marker with a NaN corner, a NaN time, a time going back.
+  PadCorners c = sp.corners(0b011);
+  c.corners[1][2].x() = std::nan("");
+  EXPECT_EQ(sp.pipe.process_pad(1.0, c).status, PipelineStatus::bad_input);
+  EXPECT_EQ(sp.pipe.process_pad(std::nan(""), sp.corners(0b001)).status, PipelineStatus::bad_input);
+  ASSERT_EQ(sp.pipe.process_pad(2.0, sp.corners(0b001)).status, PipelineStatus::ok);
+  EXPECT_EQ(sp.pipe.process_pad(1.5, sp.corners(0b001)).status, PipelineStatus::bad_input);
+  // The detector: an empty frame is bad input, a frame without the pad not_detected (not started:
+  // it stays so; started: the filter predicts).
+  sp.pipe.set_pad_detector(pad_detector("apriltag_36h11", sp.pad));
+  EXPECT_EQ(sp.pipe.start_detect(3.0, cv::Mat()).status, PipelineStatus::bad_input);
+  const PipelineResult none = sp.pipe.start_detect(3.0, grey);
+  EXPECT_EQ(none.status, PipelineStatus::not_detected);
+  EXPECT_EQ(none.detect_status, Status::marker_not_found);
+  EXPECT_FALSE(sp.pipe.started());
+  EXPECT_THROW(pad_detector("no_such_dictionary", sp.pad), std::invalid_argument);
+  // A detector that throws: not found.
+  Pipeline throws(sp.K, sp.pad);
+  throws.set_pad_detector([](const cv::Mat&, PadCorners&) -> Status { throw std::runtime_error("x"); });
+  EXPECT_EQ(throws.start_detect(1.0, grey).status, PipelineStatus::not_detected);
+}
+
+TEST(PadPipeline, TheSimsPadFoundInEveryFrameGivesItsAltitude) {
+  // paper-stationary over the sim's 0.6 m pad of four markers, found by pad_detector() in every
+  // frame, the sim's noisy telemetry: every frame with the pad in view ok with all four markers,
+  // h within 3 % (and 4 σ_h) of the truth, the origin (the grid's centre) within 4 σ.
+  const double side = 0.6;
+  const SimPad sp = sim_pad(side);
+  sim::Scenario sc = sim::scenario("paper-stationary", 12, 2);
+  sc.ground.tile = 512;
+  sim::set_marker_target(sc, sp.bits, side);
+  const sim::Simulator s(sc);
+  PipelineOptions o;
+  o.telemetry.latency = sc.timing.camera_latency;
+  o.lever_body = sc.trajectory.lever_body;
+  o.lever_gimbal = sc.trajectory.lever_gimbal;
+  o.noise.pixel = 0.3;
+  o.noise.attitude = std::max(sc.noise.attitude, 1e-3);
+  o.noise.gimbal = sc.noise.gimbal;
+  o.noise.position = sc.noise.position;
+  Pipeline pipe(sc.camera.intrinsics, sp.pad, o);
+  pipe.set_pad_detector(pad_detector("apriltag_36h11", sp.pad));
+  int ok = 0, visible = 0;
+  for (int k = 0; k < s.size(); ++k) {
+    const sim::Frame f = s.render(k);
+    for (const auto& ts : f.telemetry) ASSERT_EQ(pipe.add_telemetry(test::to_sample(ts)), Status::ok);
+    const PipelineResult r = pipe.started() ? pipe.process(f.stamp, f.image) : pipe.start_detect(f.stamp, f.image);
+    if (!f.truth.corners_visible) continue;
+    ++visible;
+    if (r.status != PipelineStatus::ok) {
+      ADD_FAILURE() << k << ": " << to_string(r.status) << " " << describe(r.estimate_status);
+      continue;
+    }
+    ++ok;
+    EXPECT_EQ(r.markers_used, 0b1111U) << k;
+    EXPECT_EQ(r.n_points, 16);
+    const double err = r.altitude - f.truth.altitude;
+    EXPECT_LT(std::abs(err), 0.03 * f.truth.altitude) << k;
+    EXPECT_LT(std::abs(err), 4 * r.altitude_sigma) << k;
+    const Vec3 origin = 0.5 * (f.truth.corners_ned.row(1) + f.truth.corners_ned.row(3)).transpose();
+    for (int j = 0; j < 2; ++j)
+      EXPECT_LT(std::abs(r.centroid_ned(j) - origin(j)), 4 * std::sqrt(r.centroid_cov(j, j)) + 1e-3) << k;
+  }
+  EXPECT_GE(visible, 8);
+  EXPECT_EQ(ok, visible);
 }

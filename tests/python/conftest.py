@@ -13,11 +13,11 @@ def rng():
     return np.random.default_rng(20261214)
 
 
-def _write_camera_yaml(path, K):
-    """An OpenCV calibration YAML (640 x 480, no distortion) for `relalt run --intrinsics`."""
+def _write_camera_yaml(path, K, size=(640, 480)):
+    """An OpenCV calibration YAML (of size (w, h) images, no distortion) for `relalt run --intrinsics`."""
     path.write_text(
         "%YAML:1.0\n---\n"
-        "image_width: 640\nimage_height: 480\n"
+        f"image_width: {size[0]}\nimage_height: {size[1]}\n"
         "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
         f"   data: [ {K.fx!r}, 0., {K.cx!r}, 0., {K.fy!r}, {K.cy!r}, 0., 0., 1. ]\n"
         "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"

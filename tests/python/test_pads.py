@@ -69,10 +69,14 @@ def test_pad_file(tmp_path):
         pads.load_pad_file(str(p))
 
 
-def test_relalt_run_takes_one_marker_of_a_pad_and_refuses_several():
+def test_relalt_run_takes_a_pad_of_one_marker_or_several():
     opts = dict(video="none.mp4", telemetry="none.csv", intrinsics="none.yml")
-    with pytest.raises(CliError, match="a pad of 2 markers"):
+    # A pad of several markers is checked, then goes on to the files (missing here; the run
+    # itself: test_pad_run.py).
+    with pytest.raises(CliError, match="--video none.mp4: not found"):
         replay(RunOptions(**opts, marker=f"{D}:0:0.8@0,0.6,{D}:1:0.15@0.2,-0.2"))
+    with pytest.raises(CliError, match="--marker finds the target itself"):
+        replay(RunOptions(**opts, marker=f"{D}:0:0.8@0,0.6,{D}:1:0.15@0.2,-0.2", length=0.5))
     with pytest.raises(CliError, match="X must be a number"):
         replay(RunOptions(**opts, marker=f"{D}:0:0.8@x,0"))
     # One marker with a place on the pad goes on to the files (which are missing here).

@@ -1,0 +1,146 @@
+"""relalt run with a landing pad of several markers (--marker repeated, --pad FILE): the hand-over
+descent of bench/marker_landing.py's pad study (25 m -> 1.2 m, a 0.8 m marker beside the landing
+point and two of 0.15 m, rendered over opencv-doc's aero1.jpg with exact corners) written as a
+folder of frames with its telemetry CSV, through the command line: h against the truth, no jump
+where the markers in the fit change, frames.csv's pad columns against what the truth has in view."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+import relalt
+from relalt import cli
+
+D = "apriltag_36h11"
+FRAMES = 60
+
+
+@pytest.fixture(scope="module")
+def descent(tmp_path_factory, load_by_path, write_camera_yaml):
+    cv2 = pytest.importorskip("cv2")
+    mod = load_by_path("bench/marker_landing.py", "marker_landing_pad_run")
+    d = mod.pad_descent(1, FRAMES)
+    out = tmp_path_factory.mktemp("pad_run")
+    (out / "frames").mkdir()
+    for k, img in enumerate(d.frames):
+        cv2.imwrite(str(out / "frames" / f"{k:05d}.png"), img)
+    with open(out / "telemetry.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t", "roll", "pitch", "yaw", "north", "east", "down"])
+        for k in range(FRAMES):
+            w.writerow([repr(k / mod.DESCENT_FPS), *map(repr, map(float, d.euler_told[k])), *map(repr, map(float, d.p_ned[k]))])
+    K = mod.intrinsics(mod.DESCENT_SIZE, mod.DESCENT_HFOV)
+    write_camera_yaml(out / "camera.yml", relalt.Intrinsics(K[0, 0], K[1, 1], K[0, 2], K[1, 2]), mod.DESCENT_SIZE)
+    markers = [f"{D}:{i}:{side!r}@{x!r},{y!r}" for i, side, x, y in mod.PAD_MARKERS]
+    (out / "pad.json").write_text(json.dumps({"dictionary": D, "markers": [
+        {"id": i, "side": side, "x": x, "y": y} for i, side, x, y in mod.PAD_MARKERS]}))
+    return dict(mod=mod, d=d, dir=out, markers=markers, fps=mod.DESCENT_FPS)
+
+
+def _argv(fl, out, *target, extra=()):
+    d = fl["dir"]
+    return ["run", "--video", str(d / "frames"), "--telemetry", str(d / "telemetry.csv"),
+            "--intrinsics", str(d / "camera.yml"), "--fps", repr(fl["fps"]), "--attitude-sigma", "0.3",
+            "--gimbal-sigma", "0", "--pixel-sigma", "0.15", "--out", str(d / out), "--no-plots", *target, *extra]
+
+
+def _read(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    num = lambda r, c: float(r[c]) if r[c] != "" else math.nan
+    return rows, {c: np.array([num(r, c) for r in rows]) for c in rows[0] if c != "status_name"}
+
+
+@pytest.fixture(scope="module")
+def pad_run(descent):
+    import contextlib
+    import io
+    buf = io.StringIO()
+    argv = _argv(descent, "out", *[a for m in descent["markers"] for a in ("--marker", m)])
+    with contextlib.redirect_stdout(buf):
+        rc = cli.main(argv)
+    assert rc == 0
+    rows, cols = _read(descent["dir"] / "out" / "frames.csv")
+    return dict(rows=rows, cols=cols, out=buf.getvalue())
+
+
+def test_the_pad_run_has_h_through_the_hand_over_without_a_jump(descent, pad_run):
+    d, cols = descent["d"], pad_run["cols"]
+    h = cols["altitude"]
+    assert len(h) == FRAMES
+    ok = np.isfinite(h)
+    rel = np.abs(h - d.h) / d.h
+    # h on every frame, within 1 % of the truth (median 0.3 %); the near frames (the big marker
+    # not all in view) have it too.
+    assert ok.all(), [r["status_name"] for r in pad_run["rows"] if not r["altitude"]]
+    assert np.median(rel) < 0.003 and rel.max() < 0.01
+    near = ~d.visible[:, 0]
+    assert near.sum() >= 5 and ok[near].all()
+    # The hand-over, measured as the bench does: the step of h/h_true at the frames where the
+    # markers in the fit change, against the steps of the 20 frames either side.
+    used = cols["markers_used"].astype(int)
+    r = h / d.h - 1.0
+    step = np.full(FRAMES, np.nan)
+    step[1:] = np.abs(np.diff(r))
+    change = np.zeros(FRAMES, bool)
+    change[1:] = used[1:] != used[:-1]
+    idx = np.flatnonzero(change)
+    assert idx.size >= 2  # the small ones join, the big one leaves
+    around = np.zeros(FRAMES, bool)
+    for i in idx:
+        around[max(1, i - 20):i + 21] = True
+    around &= ~change
+    p95, rms = np.percentile(step[around], 95), np.sqrt(np.mean(step[around] ** 2))
+    assert step[idx].max() < max(2 * p95, 3 * rms), (step[idx], p95, rms)
+    assert "target = the pad's origin" in pad_run["out"] and "changes between frames" in pad_run["out"]
+
+
+def test_the_pad_columns_say_which_markers_were_used(descent, pad_run):
+    d, cols = descent["d"], pad_run["cols"]
+    used = cols["markers_used"].astype(int)
+    found = cols["markers_found"].astype(int)
+    bits = np.array([[(u >> m) & 1 for m in range(3)] for u in used], bool)
+    # A marker in the fit is found and in view (all four corners inside the frame) by the truth; a
+    # marker in view and at least 30 px a side is in it; the counts agree with the masks.
+    assert not (bits & ~d.visible).any()
+    big_enough = d.visible & (d.side_px >= 30)
+    assert (bits | ~big_enough).all()
+    assert (used == found).all()  # every found marker goes into the fit
+    assert (cols["n_markers"] == bits.sum(axis=1)).all()
+    assert (cols["n_corners"] == 4 * bits.sum(axis=1)).all()
+    assert bits[0].tolist() == [True, False, False] and not bits[-1, 0] and bits[-1, 1:].all()
+    assert np.isfinite(cols["p_value"]).all() and np.median(cols["p_value"]) > 0.01
+    # u1..v4: the first four corners in the fit (the big marker's while it is used).
+    first = np.flatnonzero(bits[:, 0])
+    err = np.hypot(cols["u1"][first] - d.corners[first, 0, 0, 0], cols["v1"][first] - d.corners[first, 0, 0, 1])
+    assert err.max() < 0.5
+
+
+def test_a_pad_file_is_the_same_pad(descent, pad_run, capsys):
+    # --pad pad.json over the first 15 frames: the same h as the --marker list.
+    rc = cli.main(_argv(descent, "out-file", "--pad", str(descent["dir"] / "pad.json"), extra=("--end", "1.5")))
+    assert rc == 0, capsys.readouterr().err
+    _, cols = _read(descent["dir"] / "out-file" / "frames.csv")
+    assert len(cols["altitude"]) == 15
+    np.testing.assert_array_equal(cols["altitude"], pad_run["cols"]["altitude"][:15])
+    np.testing.assert_array_equal(cols["markers_used"], pad_run["cols"]["markers_used"][:15])
+
+
+@pytest.mark.parametrize("target, words", [
+    (("--pad", "missing.json"), "--pad missing.json: not found"),
+    (("--marker", f"{D}:0:0.8@0,0.75", "--marker", f"aruco_4x4_50:1:0.15@0.2,-0.2"), "--marker: a pad's markers must all be of one dictionary"),
+    (("--marker", f"{D}:0:0.8@0,0.75", "--marker", f"{D}:0:0.15@0.2,-0.2"), "--marker: each marker of a pad needs its own id"),
+    (("--marker", f"{D}:0:0.8@0,0.75,{D}:1:-0.15@0.2,-0.2"), "--marker: SIDE must be > 0"),
+    (("--pad", "PAD", "--points", "1,2,3,4"), "--pad finds the target itself"),
+])
+def test_bad_pad_arguments_are_one_line_naming_the_argument(descent, capsys, target, words):
+    target = tuple(str(descent["dir"] / "pad.json") if a == "PAD" else a for a in target)
+    rc = cli.main(_argv(descent, "out-bad", *target))
+    err = capsys.readouterr().err
+    assert rc == 2 and words in err, err
+    assert len(err.strip().splitlines()) == 1
