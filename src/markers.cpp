@@ -697,8 +697,10 @@ PadFind PadTracker::find(const cv::Mat& frame) noexcept {
   const int n = 4 * pad_.n_markers;
   for (int i = 0; i < n; ++i) {
     const auto ui = static_cast<std::size_t>(i);
+    // One frame remembered: no motion yet (step_ is not set: 0 times it could be NaN).
     pred[ui] = have_ == 0 ? Vec2::Constant(std::numeric_limits<double>::quiet_NaN())
-                          : Vec2(last_[ui] + (have_ > 1 ? double(since_ + 1) : 0.0) * step_[ui]);
+               : have_ == 1 ? last_[ui]
+                            : Vec2(last_[ui] + double(since_ + 1) * step_[ui]);
   }
   PadFind f = find_pad(frame, dictionary_, pad_, have_ ? pred.data() : nullptr, options_);
   bool all = f.status == Status::ok;

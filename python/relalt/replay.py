@@ -270,7 +270,7 @@ def replay(options: RunOptions) -> RunSummary:
         own = args.pixel_sigma is None and pad is None
         pipe = _core.Pipeline(K, tracker=_core.TrackerOptions(refine=args.refine),
                               latency=latency, lever_body=lever_b, lever_gimbal=lever_g,
-                              pixel_sigma=FALLBACK_PIXEL_SIGMA if own else args.pixel_sigma,
+                              pixel_sigma=FALLBACK_PIXEL_SIGMA if args.pixel_sigma is None else args.pixel_sigma,
                               pixel_sigma_from_tracker=own, attitude_sigma=args.attitude_sigma * DEG,
                               gimbal_sigma=args.gimbal_sigma * DEG, position_sigma=args.position_sigma,
                               altitude_sigma=args.altitude_sigma,

@@ -413,6 +413,14 @@ TEST(PadSim, AMarkerEnteringTheViewIsFoundInThatFrame) {
 
 namespace {
 
+/// 10 s of a still camera's telemetry (4 samples a second, within the buffer's max_gap).
+void add_still_telemetry(Pipeline& pipe, double h_cam) {
+  for (int i = 0; i <= 40; ++i)
+    EXPECT_EQ(pipe.add_telemetry(TelemetrySample::from_euler(0.25 * i, 0.05, -0.035, 0.4, 0.0, kPi / 2,
+                                                               Vec3(1.0, -2.0, -h_cam), 80.0 + h_cam)),
+              Status::ok);
+}
+
 /// A pad pipeline on a still camera (telemetry constant, so exact at any time): roll 3°, pitch
 /// −2°, yaw 0.4, nadir gimbal, at (1, −2) m, h_cam m above the datum's NED origin.
 struct StillPad {
@@ -423,10 +431,7 @@ struct StillPad {
   PipelineResult first;  ///< a frame without a marker: the pipeline's own pose of the camera
   explicit StillPad(double h_cam, PipelineOptions o = {})
       : pipe(K, pad, o) {
-    for (double t : {0.0, 100.0})
-      EXPECT_EQ(pipe.add_telemetry(TelemetrySample::from_euler(t, 0.05, -0.035, 0.4, 0.0, kPi / 2,
-                                                                 Vec3(1.0, -2.0, -h_cam), 80.0 + h_cam)),
-                Status::ok);
+    add_still_telemetry(pipe, h_cam);
     first = pipe.process_pad(0.0, PadCorners{});
     pose.C_cv = first.C_cv;
     pose.p_c = first.camera_ned;
@@ -516,9 +521,7 @@ TEST(PadPipeline, NoisyCornersAgreeWithSigmaAndTheGate) {
   MarkerPad moved = sp.pad;
   moved.markers[2].x += 0.05;
   Pipeline wrong(sp.K, moved, o);
-  for (double t : {0.0, 100.0})
-    ASSERT_EQ(wrong.add_telemetry(TelemetrySample::from_euler(t, 0.05, -0.035, 0.4, 0.0, kPi / 2, Vec3(1.0, -2.0, -6.0))),
-              Status::ok);
+  add_still_telemetry(wrong, 6.0);
   const PipelineResult bad = wrong.process_pad(1.0, sp.corners(0b111));
   EXPECT_EQ(bad.status, PipelineStatus::inconsistent);
   EXPECT_LT(bad.p_value, 1e-3);

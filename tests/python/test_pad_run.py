@@ -42,11 +42,11 @@ def descent(tmp_path_factory, load_by_path, write_camera_yaml):
     return dict(mod=mod, d=d, dir=out, markers=markers, fps=mod.DESCENT_FPS)
 
 
-def _argv(fl, out, *target, extra=()):
+def _argv(fl, out, *target, extra=("--no-plots",), telemetry="telemetry.csv"):
     d = fl["dir"]
-    return ["run", "--video", str(d / "frames"), "--telemetry", str(d / "telemetry.csv"),
+    return ["run", "--video", str(d / "frames"), "--telemetry", str(d / telemetry),
             "--intrinsics", str(d / "camera.yml"), "--fps", repr(fl["fps"]), "--attitude-sigma", "0.3",
-            "--gimbal-sigma", "0", "--pixel-sigma", "0.15", "--out", str(d / out), "--no-plots", *target, *extra]
+            "--gimbal-sigma", "0", "--out", str(d / out), *target, *extra]
 
 
 def _read(path):
@@ -83,18 +83,19 @@ def test_the_pad_run_has_h_through_the_hand_over_without_a_jump(descent, pad_run
     assert near.sum() >= 5 and ok[near].all()
     # The hand-over, measured as the bench does: the step of h/h_true at the frames where the
     # markers in the fit change, against the steps of the 20 frames either side.
-    used = cols["markers_used"].astype(int)
+    used = np.nan_to_num(cols["markers_used"]).astype(int)
     r = h / d.h - 1.0
+    both = ok[1:] & ok[:-1]
     step = np.full(FRAMES, np.nan)
-    step[1:] = np.abs(np.diff(r))
+    step[1:][both] = np.abs(np.diff(r))[both]
     change = np.zeros(FRAMES, bool)
-    change[1:] = used[1:] != used[:-1]
+    change[1:] = both & (used[1:] != used[:-1])
     idx = np.flatnonzero(change)
-    assert idx.size >= 2  # the small ones join, the big one leaves
+    assert idx.size >= 2 and (used[idx] == 0b110).any()  # the small ones join, the big one leaves
     around = np.zeros(FRAMES, bool)
     for i in idx:
         around[max(1, i - 20):i + 21] = True
-    around &= ~change
+    around &= ~change & np.isfinite(step)
     p95, rms = np.percentile(step[around], 95), np.sqrt(np.mean(step[around] ** 2))
     assert step[idx].max() < max(2 * p95, 3 * rms), (step[idx], p95, rms)
     assert "target = the pad's origin" in pad_run["out"] and "changes between frames" in pad_run["out"]
@@ -123,12 +124,32 @@ def test_the_pad_columns_say_which_markers_were_used(descent, pad_run):
 
 def test_a_pad_file_is_the_same_pad(descent, pad_run, capsys):
     # --pad pad.json over the first 15 frames: the same h as the --marker list.
-    rc = cli.main(_argv(descent, "out-file", "--pad", str(descent["dir"] / "pad.json"), extra=("--end", "1.5")))
+    rc = cli.main(_argv(descent, "out-file", "--pad", str(descent["dir"] / "pad.json"), extra=("--end", "1.5", "--no-plots")))
     assert rc == 0, capsys.readouterr().err
     _, cols = _read(descent["dir"] / "out-file" / "frames.csv")
     assert len(cols["altitude"]) == 15
     np.testing.assert_array_equal(cols["altitude"], pad_run["cols"]["altitude"][:15])
     np.testing.assert_array_equal(cols["markers_used"], pad_run["cols"]["markers_used"][:15])
+
+
+def test_a_pad_run_without_a_position_and_its_pictures(descent, pad_run, capsys):
+    # Telemetry without north, east, down (no fix): the same h (it needs no position), no target
+    # position; the overlay and the contact sheet are drawn from the pad's corners.
+    d = descent["dir"]
+    with open(d / "telemetry.csv") as f, open(d / "no-position.csv", "w", newline="") as g:
+        w = csv.writer(g)
+        for row in csv.reader(f):
+            w.writerow(row[:4])
+    rc = cli.main(_argv(descent, "out-relative", *[a for m in descent["markers"] for a in ("--marker", m)],
+                        extra=("--end", "1.0", "--overlay"), telemetry="no-position.csv"))
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    _, cols = _read(d / "out-relative" / "frames.csv")
+    np.testing.assert_allclose(cols["altitude"], pad_run["cols"]["altitude"][:10], rtol=1e-9)
+    assert not np.isfinite(cols["north"]).any() and np.isfinite(cols["rel_north"]).all()
+    assert (cols["markers_used"] == 1).all()  # far: the big marker only
+    assert (d / "out-relative" / "contact.png").is_file()
+    assert any(p.name.startswith("overlay") for p in (d / "out-relative").iterdir())
 
 
 @pytest.mark.parametrize("target, words", [
