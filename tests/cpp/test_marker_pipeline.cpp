@@ -29,14 +29,7 @@ sim::Scenario marker_scenario(const std::string& preset, int id, double side, in
 }
 
 PipelineOptions options_for(const sim::Scenario& sc) {
-  PipelineOptions o;
-  o.telemetry.latency = sc.timing.camera_latency;
-  o.lever_body = sc.trajectory.lever_body;
-  o.lever_gimbal = sc.trajectory.lever_gimbal;
-  o.noise.pixel = 0.3;
-  o.noise.attitude = std::max(sc.noise.attitude, 1e-3);
-  o.noise.gimbal = sc.noise.gimbal;
-  o.noise.position = sc.noise.position;
+  PipelineOptions o = test::sim_pipeline_options(sc, 0.3, 1e-3);
   o.redetect_every = 10;
   return o;
 }

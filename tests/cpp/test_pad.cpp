@@ -315,6 +315,15 @@ SimPad sim_pad(double side) {
   return s;
 }
 
+/// paper-stationary (`frames`, `seed`) over the pad, a small procedural ground (it builds in
+/// milliseconds).
+sim::Scenario sim_pad_scenario(const SimPad& sp, double side, int frames, int seed) {
+  sim::Scenario sc = sim::scenario("paper-stationary", frames, seed);
+  sc.ground.tile = 512;
+  sim::set_marker_target(sc, sp.bits, side);
+  return sc;
+}
+
 /// The sim's truth pixels of every pad corner: the bitmap's corners (Truth::corners_ned) give the
 /// plane's affine map of cells; cv::projectPoints of each corner.
 std::array<std::array<Vec2, 4>, kMaxPadMarkers> truth_corners(const sim::Scenario& sc, const sim::Truth& t,
@@ -341,9 +350,7 @@ TEST(PadSim, TheSimsPadIsFoundAtItsTruthCornersAndGivesItsAltitude) {
   // the sim's truth, h from all 16 corners at the truth within its σ.
   const double side = 0.6;
   const SimPad sp = sim_pad(side);
-  sim::Scenario sc = sim::scenario("paper-stationary", 12, 2);
-  sc.ground.tile = 512;
-  sim::set_marker_target(sc, sp.bits, side);
+  const sim::Scenario sc = sim_pad_scenario(sp, side, 12, 2);
   const sim::Simulator s(sc);
   PadTracker tracker("apriltag_36h11", sp.pad);
   double sum = 0.0, worst = 0.0, z2 = 0.0;
@@ -386,9 +393,7 @@ TEST(PadSim, AMarkerEnteringTheViewIsFoundInThatFrame) {
   // the big marker is predicted (the others' prediction withheld) still finds every marker.
   const double side = 0.6;
   const SimPad sp = sim_pad(side);
-  sim::Scenario sc = sim::scenario("paper-stationary", 2, 2);
-  sc.ground.tile = 512;
-  sim::set_marker_target(sc, sp.bits, side);
+  const sim::Scenario sc = sim_pad_scenario(sp, side, 2, 2);
   const sim::Simulator s(sc);
   const sim::Frame f = s.render(0);
   const auto truth = truth_corners(sc, f.truth, sp, side);
@@ -570,19 +575,9 @@ TEST(PadPipeline, TheSimsPadFoundInEveryFrameGivesItsAltitude) {
   // h within 3 % (and 4 σ_h) of the truth, the origin (the grid's centre) within 4 σ.
   const double side = 0.6;
   const SimPad sp = sim_pad(side);
-  sim::Scenario sc = sim::scenario("paper-stationary", 12, 2);
-  sc.ground.tile = 512;
-  sim::set_marker_target(sc, sp.bits, side);
+  const sim::Scenario sc = sim_pad_scenario(sp, side, 12, 2);
   const sim::Simulator s(sc);
-  PipelineOptions o;
-  o.telemetry.latency = sc.timing.camera_latency;
-  o.lever_body = sc.trajectory.lever_body;
-  o.lever_gimbal = sc.trajectory.lever_gimbal;
-  o.noise.pixel = 0.3;
-  o.noise.attitude = std::max(sc.noise.attitude, 1e-3);
-  o.noise.gimbal = sc.noise.gimbal;
-  o.noise.position = sc.noise.position;
-  Pipeline pipe(sc.camera.intrinsics, sp.pad, o);
+  Pipeline pipe(sc.camera.intrinsics, sp.pad, test::sim_pipeline_options(sc, 0.3, 1e-3));
   pipe.set_pad_detector(pad_detector("apriltag_36h11", sp.pad));
   int ok = 0, visible = 0;
   for (int k = 0; k < s.size(); ++k) {

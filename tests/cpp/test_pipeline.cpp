@@ -13,14 +13,7 @@ namespace {
 using test::to_sample;
 
 PipelineOptions options_for(const sim::Scenario& sc) {
-  PipelineOptions o;
-  o.telemetry.latency = sc.timing.camera_latency;
-  o.lever_body = sc.trajectory.lever_body;
-  o.lever_gimbal = sc.trajectory.lever_gimbal;
-  o.noise.pixel = 0.2;
-  o.noise.attitude = std::max(sc.noise.attitude, 1e-4);
-  o.noise.gimbal = sc.noise.gimbal;
-  o.noise.position = sc.noise.position;
+  PipelineOptions o = test::sim_pipeline_options(sc, 0.2, 1e-4);
   o.noise.altitude = sc.noise.altitude;
   return o;
 }
