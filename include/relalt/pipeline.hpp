@@ -149,7 +149,7 @@ struct PipelineResult {
   double altitude_sigma = nan;     ///< σ_h [m]
   Eigen::Matrix<double, 2, 3, Eigen::RowMajor> points_ned =
       Eigen::Matrix<double, 2, 3, Eigen::RowMajor>::Constant(nan);  ///< target points [m]
-  Vec3 centroid_ned = Vec3::Constant(nan);  ///< their midpoint [m] (NaN without the camera's position)
+  Vec3 centroid_ned = Vec3::Constant(nan);  ///< their midpoint (a pad: its origin) [m] (NaN without the camera's position)
   Mat3 centroid_cov = Mat3::Constant(nan);  ///< [m²]
   /// The midpoint relative to the camera centre, NED [m]: known also when the telemetry has no
   /// position (then the points, the centroid and the camera are NaN and the filter is not fed).

@@ -184,7 +184,9 @@ void bind_pipeline(py::module_& m) {
       "Per-frame pipeline: tracker → telemetry at capture time (time − latency) → estimate with "
       "covariance → Kalman filter. Push telemetry with add_telemetry(); start(t, image, points) "
       "seeds the tracker; process(t, image) each further frame; process_points(t, points) for "
-      "points tracked elsewhere. Per-frame problems are a PipelineResult.status, not exceptions.")
+      "points tracked elsewhere. A landing pad (pad=relalt.MarkerPad): set_pad_detector(dictionary), "
+      "start_detect() then process(); every found marker's corners in one fit, the target the pad's "
+      "origin. Per-frame problems are a PipelineResult.status, not exceptions.")
       .def(py::init([](const Intrinsics& K, typed::OptFloat length, typed::OptTrackerOptions tracker,
                        typed::Float latency,
                        typed::Float max_gap, typed::Int capacity, typed::Float pixel_sigma, typed::Float attitude_sigma,
