@@ -17,7 +17,8 @@ otherwise. The drawing is relalt's C++ (OpenCV, ``relalt/overlay.hpp``), shared 
 
 ``table`` is the per-frame columns of ``frames.csv`` (:func:`read_table`) or of
 ``relalt.cli.run_frames``: ``frame, time, status, u1, v1, u2, v2, state1, state2, altitude,
-altitude_sigma``. ``clicks`` are the user's two points in frame 0, ``[[u1, v1], [u2, v2]]``.
+altitude_sigma``. ``clicks`` are the user's two points in the table's first frame (frame 0, or the
+first one a run with --start processed), ``[[u1, v1], [u2, v2]]``.
 """
 
 from __future__ import annotations
@@ -172,8 +173,9 @@ def contact_sheet(frames: Frames, table: Table, path: Optional[str] = None, clic
     if not keys:
         raise ValueError("frames is empty")
     chosen = [keys[i] for i in contact_indices(len(keys), count)]
-    if clicks is not None and chosen[0] != 0:
-        raise ValueError(f"clicks belong to frame 0, but frames starts at frame {chosen[0]}")
+    first = int(np.asarray(table["frame"])[0])
+    if clicks is not None and chosen[0] != first:
+        raise ValueError(f"clicks belong to frame {first}, but frames starts at frame {chosen[0]}")
     rows = [_row(table, k) for k in chosen]
     n = _point_count(table)
     both = [_points_states(table, i, n) for i in rows]

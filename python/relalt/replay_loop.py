@@ -183,6 +183,8 @@ class RunPictures:
             self.files.append(self.writer.path + (os.sep if self.writer.output == "png_folder" else ""))
         if self.keeper is not None and self.keeper.frames:
             path = os.path.join(self.out, "contact.png")
-            _plots.contact_sheet(self.keeper.frames, cols, path, clicks=self.clicks)
+            # Kept by their place in the run; the table numbers them as the video does (--start).
+            frames = {int(cols["frame"][k]): img for k, img in self.keeper.frames.items()}
+            _plots.contact_sheet(frames, cols, path, clicks=self.clicks)
             self.files.append(path)
         return self.files

@@ -150,6 +150,12 @@ def test_a_pad_run_without_a_position_and_its_pictures(descent, pad_run, capsys)
     assert (cols["markers_used"] == 1).all()  # far: the big marker only
     assert (d / "out-relative" / "contact.png").is_file()
     assert any(p.name.startswith("overlay") for p in (d / "out-relative").iterdir())
+    # From a later frame (--start): the contact sheet numbers its frames as the video does.
+    rc = cli.main(_argv(descent, "out-start", *[a for m in descent["markers"] for a in ("--marker", m)],
+                        extra=("--start", "5.0", "--end", "5.5")))
+    assert rc == 0, capsys.readouterr().err
+    _, cols = _read(d / "out-start" / "frames.csv")
+    assert cols["frame"].tolist() == list(range(50, 55)) and (d / "out-start" / "contact.png").is_file()
 
 
 @pytest.mark.parametrize("target, words", [
