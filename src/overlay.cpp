@@ -74,6 +74,7 @@ FrameAnnotation annotation(const PipelineResult& r) {
   a.time = r.time;
   // A known shape's N points, else the two.
   a.n_points = r.n_points > 2 ? std::min(r.n_points, kMaxShapePoints) : 2;
+  a.outline = r.n_pad_markers > 0 ? 4 : 0;
   for (std::size_t i = 0; i < std::size_t(a.n_points); ++i) {
     const TrackedPoint& p = a.n_points > 2 ? r.shape_points[i] : r.points[i];
     a.points[i] = p.position;
@@ -254,9 +255,13 @@ void draw_marks(cv::Mat& img, const FrameAnnotation& a, const Map& map, double r
     if (has_c[i]) c[i] = map(a.clicks[i]);
     has_c[i] = has_c[i] && drawable(c[i]);
   }
-  // Two points: their segment; N: the closed outline through them in order.
+  // Two points: their segment; N: the closed outline through them in order (or through each
+  // group of a.outline: a pad's markers are not joined to each other).
+  const std::size_t group = a.outline > 2 && std::size_t(a.outline) < np ? std::size_t(a.outline) : np;
   for (std::size_t i = 0; segment && i < (np == 2 ? 1 : np); ++i) {
-    const std::size_t j = (i + 1) % np;
+    const std::size_t g0 = i - i % group, gn = std::min(group, np - g0);
+    const std::size_t j = g0 + (i - g0 + 1) % gn;
+    if (gn < 2 || j == i) continue;
     if (!has_p[i] || !has_p[j]) continue;
     const cv::Point2d d = p[j] - p[i];
     const double n = std::hypot(d.x, d.y);

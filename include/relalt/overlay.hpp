@@ -83,6 +83,8 @@ struct FrameAnnotation {
   std::array<PointState, kMaxShapePoints> states{{PointState::lost, PointState::lost}};
   /// 2, or a known shape's N (a marker's four corners): all drawn, joined in order as a closed outline.
   int n_points = 2;
+  /// Points per closed outline, consecutive (a pad: 4, one outline per marker); 0: one through all.
+  int outline = 0;
   double altitude = nan;        ///< h [m]: "h 12.345 +/- 0.050 m" when finite, else "no estimate"
   double altitude_sigma = nan;  ///< σ_h [m]
   bool has_estimate = false;    ///< colours the segment

@@ -124,7 +124,8 @@ def draw_result(image: np.ndarray, result: Any, clicks: Any = None) -> np.ndarra
     states = result.shape_states if shape else result.states
     return _core.draw_frame(image, pts, [int(s) for s in states], result.altitude,
                             result.altitude_sigma, _core.status_text(result), frame=int(result.frame),
-                            time=float(result.time), clicks=clicks, has_estimate=bool(result.has_estimate))
+                            time=float(result.time), clicks=clicks, has_estimate=bool(result.has_estimate),
+                            outline=4 if result.n_pad_markers else 0)  # a pad: one outline per marker
 
 
 def summary_notes(table: Table) -> List[str]:

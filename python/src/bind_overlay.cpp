@@ -157,7 +157,7 @@ void bind_overlay(py::module_& m) {
 
   m.def("draw_frame", [](typed::Image image, typed::ArrayLike points, typed::ArrayLike states, typed::Float altitude,
                          typed::Float altitude_sigma, typed::Str status, typed::Int frame, typed::Float time,
-                         typed::OptArrayLike clicks, typed::OptBool has_estimate) {
+                         typed::OptArrayLike clicks, typed::OptBool has_estimate, typed::Int outline) {
     py::array keep;
     const cv::Mat img = image_view(image, "image", &keep);
     const DArray p = as_array(points, "points");
@@ -180,6 +180,7 @@ void bind_overlay(py::module_& m) {
     a.frame = integer(frame, "frame", -1, std::numeric_limits<int>::max());
     a.time = real_or_nan(time, "time");
     a.clicks = clicks_arg(clicks);
+    a.outline = integer(outline, "outline", 0, kMaxShapePoints);
     cv::Mat out;
     OverlayStatus st;
     {
@@ -190,12 +191,13 @@ void bind_overlay(py::module_& m) {
     return picture(out);
   }, py::arg("image"), py::arg("points"), py::arg("states"), py::arg("altitude") = kNaN,
      py::arg("altitude_sigma") = kNaN, py::arg("status") = "", py::arg("frame") = -1, py::arg("time") = kNaN,
-     py::arg("clicks") = py::none(), py::arg("has_estimate") = py::none(),
+     py::arg("clicks") = py::none(), py::arg("has_estimate") = py::none(), py::arg("outline") = 0,
      "The image as BGR (H, W, 3) uint8 with both points (circles coloured by state: tracking green, "
      "reacquired orange, lost red), the segment between them, the clicks (magenta crosses, with the "
      "offset tracked - click beside each point) and a text box: frame, time, h +/- sigma or 'no "
      "estimate', the status, the states. points (P, 2) px, P = 2, or a known shape's P <= 8 (a marker's "
-     "4 corners: all drawn, joined by a closed outline; NaN: not drawn); states (P,) PointState.");
+     "4 corners: all drawn, joined by a closed outline; NaN: not drawn); states (P,) PointState; outline: "
+     "points per closed outline (a pad: 4, one per marker; 0: one through all).");
 
   m.def("zoom_crop", [](typed::Image image, typed::ArrayLike centre, typed::Int radius, typed::Int zoom) {
     py::array keep;

@@ -171,3 +171,17 @@ def test_bad_pad_arguments_are_one_line_naming_the_argument(descent, capsys, tar
     err = capsys.readouterr().err
     assert rc == 2 and words in err, err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_the_overlay_outlines_each_marker_of_a_pad_not_the_gap_between():
+    # Two squares 200 px apart as one pad's 8 corners: with outline=4 (what draw_result passes for a
+    # pad) nothing is drawn halfway between them; one outline through all 8 (0) crosses the gap.
+    img = np.full((240, 400), 128, np.uint8)
+    sq = np.array([[0, 0], [40, 0], [40, 40], [0, 40]], float)
+    pts = np.vstack([sq + [50, 100], sq + [290, 100]])
+    states = [int(relalt.PointState.tracking)] * 8
+    apart = relalt.draw_frame(img, pts, states, outline=4)
+    joined = relalt.draw_frame(img, pts, states)
+    mid = (120, 170)  # (row, column): where the outline through all 8 crosses itself between the squares
+    assert (apart[mid] == 128).all() and not (joined[mid] == 128).all()
+    assert not (apart[100, 70] == 128).all()  # each square's own outline is drawn
