@@ -17,7 +17,8 @@ otherwise. The drawing is relalt's C++ (OpenCV, ``relalt/overlay.hpp``), shared 
 
 ``table`` is the per-frame columns of ``frames.csv`` (:func:`read_table`) or of
 ``relalt.cli.run_frames``: ``frame, time, status, u1, v1, u2, v2, state1, state2, altitude,
-altitude_sigma``. ``clicks`` are the user's two points in frame 0, ``[[u1, v1], [u2, v2]]``.
+altitude_sigma``. ``clicks`` are the user's two points in the table's first frame (frame 0, or the
+first one a run with --start processed), ``[[u1, v1], [u2, v2]]``.
 """
 
 from __future__ import annotations
@@ -123,7 +124,8 @@ def draw_result(image: np.ndarray, result: Any, clicks: Any = None) -> np.ndarra
     states = result.shape_states if shape else result.states
     return _core.draw_frame(image, pts, [int(s) for s in states], result.altitude,
                             result.altitude_sigma, _core.status_text(result), frame=int(result.frame),
-                            time=float(result.time), clicks=clicks, has_estimate=bool(result.has_estimate))
+                            time=float(result.time), clicks=clicks, has_estimate=bool(result.has_estimate),
+                            outline=4 if result.n_pad_markers else 0)  # a pad: one outline per marker
 
 
 def summary_notes(table: Table) -> List[str]:
@@ -172,8 +174,9 @@ def contact_sheet(frames: Frames, table: Table, path: Optional[str] = None, clic
     if not keys:
         raise ValueError("frames is empty")
     chosen = [keys[i] for i in contact_indices(len(keys), count)]
-    if clicks is not None and chosen[0] != 0:
-        raise ValueError(f"clicks belong to frame 0, but frames starts at frame {chosen[0]}")
+    first = int(np.asarray(table["frame"])[0])
+    if clicks is not None and chosen[0] != first:
+        raise ValueError(f"clicks belong to frame {first}, but frames starts at frame {chosen[0]}")
     rows = [_row(table, k) for k in chosen]
     n = _point_count(table)
     both = [_points_states(table, i, n) for i in rows]
