@@ -2,6 +2,7 @@
 
 #ifdef RELALT_WITH_APRILTAG
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -52,29 +53,35 @@ class Detector {
   Detector(const Detector&) = delete;
   Detector& operator=(const Detector&) = delete;
 
-  bool find(const cv::Mat& grey, int id, double decimate, int min_contrast, std::array<Vec2, 4>* corners) {
+  /// Every marker found, one per id: the most confident of equal ids (a second print of the same
+  /// marker is the caller's to tell apart; the window search then works around this one).
+  std::vector<std::pair<int, std::array<Vec2, 4>>> find_all(const cv::Mat& grey, double decimate, int min_contrast) {
     det_->quad_decimate = static_cast<float>(decimate);
     det_->qtp.min_white_black_diff = min_contrast;
     image_u8_t im{grey.cols, grey.rows, static_cast<int32_t>(grey.step[0]), const_cast<uint8_t*>(grey.ptr<uint8_t>())};
     zarray_t* found = apriltag_detector_detect(det_, &im);
-    bool ok = false;
-    double best = -1.0;
+    std::vector<std::pair<int, std::array<Vec2, 4>>> out;
+    std::vector<float> margin;
     for (int k = 0; k < zarray_size(found); ++k) {
       apriltag_detection_t* d = nullptr;
       zarray_get(found, k, &d);
-      // The most confident of equal ids (a second print of the same marker is the caller's to
-      // tell apart; the window search then works around this one).
-      if (d->id != id || d->decision_margin <= best) continue;
-      best = d->decision_margin;
+      std::size_t at = 0;
+      while (at < out.size() && out[at].first != d->id) ++at;
+      if (at < out.size() && d->decision_margin <= margin[at]) continue;
+      if (at == out.size()) {
+        out.emplace_back(d->id, std::array<Vec2, 4>{});
+        margin.push_back(0.0f);
+      }
+      margin[at] = d->decision_margin;
       // The library's corners wrap the other way round, from the marker's top-right, with pixel
       // centres at +0.5 (checked on ViSP's AprilTag photo against its published corners).
       constexpr int kOrder[4] = {1, 0, 3, 2};
       for (int c = 0; c < 4; ++c)
-        (*corners)[static_cast<std::size_t>(c)] = Vec2(d->p[kOrder[c]][0] - 0.5, d->p[kOrder[c]][1] - 0.5);
-      ok = true;
+        out[at].second[static_cast<std::size_t>(c)] = Vec2(d->p[kOrder[c]][0] - 0.5, d->p[kOrder[c]][1] - 0.5);
     }
     apriltag_detections_destroy(found);
-    return ok;
+    std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    return out;
   }
 
  private:
@@ -91,14 +98,26 @@ const char* apriltag_library_version() noexcept { return RELALT_APRILTAG_VERSION
 
 bool apriltag_library_decodes(const std::string& dictionary) noexcept { return family_index(dictionary) >= 0; }
 
-bool apriltag_library_find(const cv::Mat& grey, const std::string& dictionary, int id, double decimate,
-                           int min_contrast, std::array<Vec2, 4>* corners) {
+std::vector<std::pair<int, std::array<Vec2, 4>>> apriltag_library_find_all(const cv::Mat& grey,
+                                                                           const std::string& dictionary,
+                                                                           double decimate, int min_contrast) {
   const int k = family_index(dictionary);
-  if (k < 0 || grey.empty() || grey.type() != CV_8UC1 || !(decimate >= 1.0) || corners == nullptr) return false;
+  if (k < 0 || grey.empty() || grey.type() != CV_8UC1 || !(decimate >= 1.0)) return {};
   thread_local std::unique_ptr<Detector> detectors[kNumFamilies];
   auto& det = detectors[k];
   if (!det) det = std::make_unique<Detector>(kFamilies[k]);
-  return det->find(grey, id, decimate, min_contrast, corners);
+  return det->find_all(grey, decimate, min_contrast);
+}
+
+bool apriltag_library_find(const cv::Mat& grey, const std::string& dictionary, int id, double decimate,
+                           int min_contrast, std::array<Vec2, 4>* corners) {
+  if (corners == nullptr) return false;
+  for (const auto& [found_id, c] : apriltag_library_find_all(grey, dictionary, decimate, min_contrast))
+    if (found_id == id) {
+      *corners = c;
+      return true;
+    }
+  return false;
 }
 
 }  // namespace relalt::detail
@@ -111,6 +130,9 @@ bool apriltag_library_available() noexcept { return false; }
 const char* apriltag_library_version() noexcept { return ""; }
 bool apriltag_library_decodes(const std::string&) noexcept { return false; }
 bool apriltag_library_find(const cv::Mat&, const std::string&, int, double, int, std::array<Vec2, 4>*) { return false; }
+std::vector<std::pair<int, std::array<Vec2, 4>>> apriltag_library_find_all(const cv::Mat&, const std::string&, double, int) {
+  return {};
+}
 
 }  // namespace relalt::detail
 

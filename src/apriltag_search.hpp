@@ -12,6 +12,8 @@
 
 #include <array>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -37,5 +39,11 @@ bool apriltag_library_decodes(const std::string& dictionary) noexcept;
 /// family (building one takes tens of ms: the decode table).
 bool apriltag_library_find(const cv::Mat& grey, const std::string& dictionary, int id, double decimate,
                            int min_contrast, std::array<Vec2, 4>* corners);
+
+/// Every marker of `dictionary` found so, as (id, corners), one per id (the most confident), sorted
+/// by id; empty when none, not decodable or not available.
+std::vector<std::pair<int, std::array<Vec2, 4>>> apriltag_library_find_all(const cv::Mat& grey,
+                                                                           const std::string& dictionary,
+                                                                           double decimate, int min_contrast);
 
 }  // namespace relalt::detail

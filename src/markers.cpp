@@ -114,25 +114,32 @@ std::string grey_of(const cv::Mat& frame, cv::Mat& grey) {
   return "";
 }
 
-/// Marker `id` detected in `roi` of `grey` resampled by `scale`, in full-frame pixels.
-bool detect_in(const cv::Mat& grey, const cv::Rect& roi, double scale, const cv::Ptr<cv::aruco::Dictionary>& dict,
-               const MarkerOptions& o, int id, Marker& found) {
-  if (roi.width < 8 || roi.height < 8) return false;
+/// The markers detected in `roi` of `grey` resampled by `scale`, in full-frame pixels.
+void detect_all_in(const cv::Mat& grey, const cv::Rect& roi, double scale, const cv::Ptr<cv::aruco::Dictionary>& dict,
+                   const MarkerOptions& o, std::vector<Marker>& ms) {
+  ms.clear();
+  if (roi.width < 8 || roi.height < 8) return;
   const cv::Mat crop = grey(roi);
   cv::Mat img = crop;
   if (std::abs(scale - 1.0) > 1e-3)
     cv::resize(crop, img, cv::Size(), scale, scale, scale < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
   // cv::resize maps pixel centres as x' = (x + 0.5)·s − 0.5, with the scale it actually used.
   const double sx = double(img.cols) / crop.cols, sy = double(img.rows) / crop.rows;
-  std::vector<Marker> ms;
   detect_grey(img, dict, o, ms);
-  for (const Marker& m : ms) {
-    if (m.id != id) continue;
-    found = m;
-    for (Vec2& c : found.corners)
-      c = Vec2((c.x() + 0.5) / sx - 0.5 + roi.x, (c.y() + 0.5) / sy - 0.5 + roi.y);
-    return true;
-  }
+  for (Marker& m : ms)
+    for (Vec2& c : m.corners) c = Vec2((c.x() + 0.5) / sx - 0.5 + roi.x, (c.y() + 0.5) / sy - 0.5 + roi.y);
+}
+
+/// Marker `id` detected in `roi` of `grey` resampled by `scale`, in full-frame pixels.
+bool detect_in(const cv::Mat& grey, const cv::Rect& roi, double scale, const cv::Ptr<cv::aruco::Dictionary>& dict,
+               const MarkerOptions& o, int id, Marker& found) {
+  std::vector<Marker> ms;
+  detect_all_in(grey, roi, scale, dict, o, ms);
+  for (const Marker& m : ms)
+    if (m.id == id) {
+      found = m;
+      return true;
+    }
   return false;
 }
 
@@ -224,6 +231,28 @@ double full_frame_decimate(const MarkerSearchOptions& o, int big) noexcept {
   if (big <= 1000) return 1.0;
   if (big <= 1500) return 1.5;
   return std::max(2.0, std::round(big / 960.0));
+}
+
+/// The markers of `dictionary` on the whole frame, only located (their corners then come from a
+/// window search there): through the AprilTag 3 library for its families when relalt has it and
+/// the options ask for it, else OpenCV's search scaled to full_frame_max_side. Full-frame pixels.
+void locate_in_frame(const cv::Mat& grey, const std::string& dictionary, const cv::Ptr<cv::aruco::Dictionary>& dict,
+                     const MarkerSearchOptions& o, std::vector<Marker>& out) {
+  const int big = std::max(grey.cols, grey.rows);
+  if (o.full_frame_apriltag_library && detail::apriltag_library_decodes(dictionary)) {
+    out.clear();
+    for (const auto& [id, corners] :
+         detail::apriltag_library_find_all(grey, dictionary, full_frame_decimate(o, big), o.full_frame_apriltag_min_contrast)) {
+      Marker m;
+      m.id = id;
+      m.corners = corners;
+      m.refinement = CornerRefinement::apriltag;
+      out.push_back(m);
+    }
+    return;
+  }
+  const double f = o.full_frame_max_side > 0 && big > o.full_frame_max_side ? double(o.full_frame_max_side) / big : 1.0;
+  detect_all_in(grey, cv::Rect(0, 0, grey.cols, grey.rows), f, dict, o.full_frame, out);
 }
 
 }  // namespace
@@ -385,20 +414,11 @@ MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int 
       return out;
     }
     // The whole frame, only to locate the marker: the corners come from a window search there.
-    const int big = std::max(grey.cols, grey.rows);
-    Marker located;
-    bool found = false;
-    if (options.full_frame_apriltag_library && detail::apriltag_library_decodes(d->name)) {
-      located.id = id;
-      located.refinement = CornerRefinement::apriltag;
-      found = detail::apriltag_library_find(grey, d->name, id, full_frame_decimate(options, big),
-                                            options.full_frame_apriltag_min_contrast, &located.corners);
-    } else {
-      const double f = options.full_frame_max_side > 0 && big > options.full_frame_max_side
-                           ? double(options.full_frame_max_side) / big : 1.0;
-      found = detect_in(grey, cv::Rect(0, 0, grey.cols, grey.rows), f, dict, options.full_frame, id, located);
-    }
-    if (found) {
+    std::vector<Marker> all;
+    locate_in_frame(grey, d->name, dict, options, all);
+    const auto it = std::find_if(all.begin(), all.end(), [id](const Marker& m) { return m.id == id; });
+    if (it != all.end()) {
+      const Marker located = *it;
       out.status = Status::ok;
       out.search = MarkerSearch::full_frame;
       if (!window_search(grey, located.corners.data(), dict, options, id, out.marker)) {
@@ -536,22 +556,17 @@ PadFind find_pad(const cv::Mat& frame, const std::string& dictionary, const Mark
           tried[static_cast<std::size_t>(m)] = true;
           look(m, predicted + 4 * m, MarkerSearch::window);
         }
-    // 2. Nothing: the whole frame once, for every id of the pad.
+    // 2. Nothing: the whole frame once, for every id of the pad (as find_marker's).
     if (out.n_found == 0) {
-      const int big = std::max(grey.cols, grey.rows);
-      const double f = so.full_frame_max_side > 0 && big > so.full_frame_max_side
-                           ? double(so.full_frame_max_side) / big : 1.0;
-      cv::Mat img = grey;
-      if (f < 1.0) cv::resize(grey, img, cv::Size(), f, f, cv::INTER_AREA);
-      const double sx = double(img.cols) / grey.cols, sy = double(img.rows) / grey.rows;
       std::vector<Marker> ms;
-      detect_grey(img, dict, so.full_frame, ms);
+      locate_in_frame(grey, d->name, dict, so, ms);
       for (Marker& mk : ms) {
         const int m = pad.index_of(mk.id);
         if (m < 0 || out.corners.found[static_cast<std::size_t>(m)]) continue;
-        for (Vec2& c : mk.corners) c = Vec2((c.x() + 0.5) / sx - 0.5, (c.y() + 0.5) / sy - 0.5);
         tried[static_cast<std::size_t>(m)] = true;
         if (!look(m, mk.corners.data(), MarkerSearch::full_frame)) {
+          // The window missed what the whole frame found: its edges refined here all the same.
+          refine_at_full_resolution(grey, dict, so, mk);
           const auto um = static_cast<std::size_t>(m);
           out.corners.corners[um] = mk.corners;
           out.corners.found[um] = true;

@@ -193,6 +193,27 @@ def test_full_frame_library_skips_low_contrast_regions_but_finds_a_hazy_marker(m
         relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_min_contrast=300)
 
 
+def test_a_pads_full_frame_search_is_find_markers(ml, sc):
+    """With no prediction, find_pad looks at the whole frame as find_marker does (the AprilTag 3
+    library for its families), so a pad's small marker is acquired where OpenCV's search misses it,
+    with edge-refined corners."""
+    pad = relalt.MarkerPad([(7, ml.SIDE, 0.0, 0.0)])
+    by_pad = by_marker = by_opencv = 0
+    errs = []
+    for seed in range(10):
+        img, truth = frame(ml, sc, (14, 16, 18, 20, 22)[seed % 5], tilt=10.0 * (seed % 3), seed=500 + seed,
+                           look=ml.Look(blur=0.6, noise=1.5))
+        p = relalt.find_pad(img, "apriltag_36h11", pad)
+        m = relalt.find_marker(img, "apriltag_36h11", 7)
+        by_opencv += relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_library=False).found
+        by_marker += m.found
+        if p.n_found:
+            by_pad += 1
+            errs.append(corner_error(np.asarray(p.corners)[0], truth))
+    assert by_pad == by_marker and by_pad > by_opencv, (by_pad, by_marker, by_opencv)
+    assert np.mean(errs) < 0.15, errs
+
+
 # ---- the pipeline, detecting every frame --------------------------------------------------------------
 
 @pytest.fixture(scope="module")
