@@ -65,6 +65,19 @@ std::string dictionary_arg(py::handle v) {
   return d;
 }
 
+/// `predicted` (None, or `n` points (u, v) in an array of `shape`) into out[0..n); false for None.
+/// `finite`: every point must be finite (a pad's may be NaN: no prediction for that marker).
+bool predicted_points(py::handle predicted, std::initializer_list<py::ssize_t> shape, int n, bool finite, Vec2* out) {
+  if (predicted.is_none()) return false;
+  const DArray p = as_array(predicted, "predicted");
+  check_shape(p, "predicted", shape);
+  for (int i = 0; i < n; ++i) {
+    out[i] = Vec2(p.data()[2 * i], p.data()[2 * i + 1]);
+    if (finite && !out[i].allFinite()) throw py::value_error("predicted must be finite (or None)");
+  }
+  return true;
+}
+
 void check_pad_ids(const MarkerPad& pad, const std::string& dict) {
   const int n = marker_dictionary_size(dict);
   for (int i = 0; i < pad.n_markers; ++i)
@@ -203,15 +216,7 @@ void bind_markers(py::module_& m) {
     if (i < 0 || i >= n)
       throw py::value_error("id must be in [0, " + std::to_string(n) + ") for " + dict + ", got " + std::to_string(i));
     std::array<Vec2, 4> pred;
-    const bool have = !predicted.is_none();
-    if (have) {
-      const DArray p = as_array(predicted, "predicted");
-      check_shape(p, "predicted", {4, 2});
-      for (int k = 0; k < 4; ++k) {
-        pred[std::size_t(k)] = Vec2(p.at(k, 0), p.at(k, 1));
-        if (!pred[std::size_t(k)].allFinite()) throw py::value_error("predicted must be finite (or None)");
-      }
-    }
+    const bool have = predicted_points(predicted, {4, 2}, 4, true, pred.data());
     MarkerSearchOptions o;
     o.detect.refinement = refinement_arg(refinement);
     o.margin = finite_scalar(margin, "margin");
@@ -316,12 +321,7 @@ void bind_markers(py::module_& m) {
     const std::string dict = dictionary_arg(dictionary);
     check_pad_ids(pad, dict);
     std::array<Vec2, kMaxPadPoints> pred;
-    const bool have = !predicted.is_none();
-    if (have) {
-      const DArray p = as_array(predicted, "predicted");
-      check_shape(p, "predicted", {pad.n_markers, 4, 2});
-      for (int i = 0; i < 4 * pad.n_markers; ++i) pred[std::size_t(i)] = Vec2(p.data()[2 * i], p.data()[2 * i + 1]);
-    }
+    const bool have = predicted_points(predicted, {pad.n_markers, 4, 2}, 4 * pad.n_markers, false, pred.data());
     const PadSearchOptions o = pad_options(min_side, edge_px);
     PadFind f;
     {
