@@ -24,14 +24,28 @@ constexpr double kMaxAlignMove = 3.0;
 // Consecutive key-alignment failures after which the key is replaced (see Impl::track).
 constexpr int kRekeyAfterFailures = 3;
 // A frame whose energy (see Look) is below its key's / this factor in some direction counts as
-// blurrier than the key (Impl::track: its alignment failures keep the key).
-constexpr double kBlurMismatch = 1.25;
+// blurrier than the key (Impl::refine: it is aligned to the blurred key; its failures keep the key).
+constexpr double kBlurMismatch = 1.15;
 // Re-acquisition gate near a measured partner (Impl::gate): px, plus this fraction of the two
 // points' offset per frame since the lost point was last confident.
 constexpr double kGateFloor = 3.0;
 constexpr double kGateRate = 0.02;
 // A re-acquired point's patch keeps at least this fraction of its seed's isotropy.
 constexpr double kIsotropyKept = 0.5;
+// The blur-matched key (Impl::match_blur): motion blur modelled as a box along a centred segment
+// of one of these lengths [px in the frame], in kBlurAngles directions; the key keeps a patch
+// kBlurMargin px wider than its window to blur. Longer smears are left to the key update: a key
+// smeared itself is no model of a frame smeared another way.
+constexpr double kBlurLengths[] = {2, 3, 4, 5, 6};
+constexpr int kBlurAngles = 16;
+constexpr int kBlurMargin = 7;  // ≥ the longest half-length + 1 (gradient) + 1 (bilinear)
+// A blur is used only when it lowers the key's residual against the frame to this fraction of
+// the unblurred key's: a poorer fit (noise, a key smeared itself) is no model of the frame.
+constexpr double kBlurGain = 0.5;
+// A new key is cut only from a frame no blurrier than the key by this factor in any direction.
+constexpr double kRekeySharpness = 1.1;
+// Weight of the key alignment's deformation prior (Impl::set_hessian).
+constexpr double kAffinePrior = 0.05;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -149,6 +163,14 @@ double ncc_at(const cv::Mat& buffer, const cv::Point& buffer_origin, const cv::S
 struct Look {
   double xx = 0, xy = 0, yy = 0;  // normalized tensor; all 0: not measured
   double along(double ux, double uy) const { return xx * ux * ux + 2 * xy * ux * uy + yy * uy * uy; }
+  /// The tensor the same patch would have in a frame where it appears deformed by M (gradients
+  /// map by M⁻ᵀ): what a key's look is compared with in that frame.
+  Look mapped(const cv::Matx22d& M) const {
+    const cv::Matx22d Mi = M.inv(), T(xx, xy, xy, yy), R = Mi.t() * T * Mi;
+    Look l;
+    l.xx = R(0, 0), l.xy = 0.5 * (R(0, 1) + R(1, 0)), l.yy = R(1, 1);
+    return l;
+  }
 };
 
 Look look(const cv::Mat& I, const cv::Mat& D, int ix, int iy, int window) {
@@ -188,10 +210,18 @@ struct Key {
   bool valid = false;
   std::vector<float> T;   // window² grey values around the point, row-major
   std::vector<float> SD;  // 6 steepest-descent values per pixel
-  cv::Matx66d Hinv;
+  cv::Matx66d Hinv;        // inverse Hessian (the position's covariance, up to the residual)
+  cv::Matx66d Hprior_inv;  // inverse of the Hessian with the deformation prior (the update)
+  double prior = 0;        // weight of the deformation prior (see set_hessian)
   cv::Matx22d M = cv::Matx22d::eye();  // deformation key → current frame
   Look look;              // of the frame it was cut from
   cv::Matx22d cov = cv::Matx22d::zeros();  // px², of the point's position in the key (unscaled)
+  std::vector<float> wide;  // (window + 2·kBlurMargin)² grey values around the point (to blur)
+  bool wide_ok = false;
+  bool master = false;      // cut at init(): no error of its own
+  // The master key's window in this key's window coordinates (its deformation in the frame this
+  // key was cut from): the master's deformation in a frame is M·from_master.
+  cv::Matx22d from_master = cv::Matx22d::eye();
 };
 
 struct PointTrack {
@@ -215,6 +245,8 @@ struct PointTrack {
   cv::Point2d good_vel{0, 0};
   long good_frame = 0;
   Key key;
+  Key master;                   // init()'s key, aligned to first whenever key is a later one
+  Key blurred;                  // the key blurred as this frame (Impl::match_blur), scratch
   detail::Blob blob;            // refine = blob: the blob re-centred on every frame
   int align_failures = 0;       // consecutive frames whose key alignment failed
   TrackedPoint out;             // last reported
@@ -240,6 +272,7 @@ struct Tracker::Impl {
   std::vector<uchar> lk_status{1};
   std::vector<float> lk_err{1};
   std::vector<float> sample;  // align_key scratch: window² samples
+  std::vector<float> frame_sample, blur_patch;  // match_blur scratch
   detail::BlobScratch blob_scratch;
   // Fixed per track from init(): refine offset, trackability and isotropy of each point.
   std::array<TrackedPoint, 2> seed_info;
@@ -251,7 +284,10 @@ struct Tracker::Impl {
   cv::Size win() const { return cv::Size(opt.window, opt.window); }
 
   void allocate() {
-    sample.resize(static_cast<size_t>(opt.window * opt.window));
+    const size_t n = static_cast<size_t>(opt.window * opt.window), n2 = static_cast<size_t>((opt.window + 2) * (opt.window + 2));
+    sample.resize(n);
+    frame_sample.resize(n);
+    blur_patch.resize(n2);
     const int B = S + 2 * pad;
     for (PointTrack& p : pts) {
       for (Roi& r : p.roi) {
@@ -259,6 +295,8 @@ struct Tracker::Impl {
         r.core = r.buffer(cv::Rect(pad, pad, S, S));
       }
       if (p.templ.rows != opt.template_size) p.templ.create(opt.template_size, opt.template_size, CV_8U);
+      p.blurred.T.resize(n);
+      p.blurred.SD.resize(6 * n);
     }
   }
 
@@ -302,6 +340,19 @@ struct Tracker::Impl {
     return eig;
   }
 
+  /// The key's inverse Hessians from its affine Hessian H (symmetric). The update uses a prior
+  /// holding the deformation where the last frame left it, kAffinePrior × the mean curvature of
+  /// the deformation's entries: a corner's window does not constrain every entry (two straight
+  /// edges leave the scale along each edge free), and an unconstrained entry random-walks with
+  /// the noise until the window is stretched off its content.
+  static bool set_hessian(Key& key, const cv::Matx66d& H) {
+    if (cv::invert(H, key.Hinv, cv::DECOMP_CHOLESKY) == 0.0) return false;
+    key.prior = kAffinePrior * 0.25 * (H(0, 0) + H(1, 1) + H(2, 2) + H(3, 3));
+    cv::Matx66d Hp = H;
+    for (int i = 0; i < 4; ++i) Hp(i, i) += key.prior;
+    return cv::invert(Hp, key.Hprior_inv, cv::DECOMP_CHOLESKY) != 0.0;
+  }
+
   /// Key window of point p at full-frame `a` in `roi` (level 0): grey values and steepest-
   /// descent images for the inverse-compositional affine alignment, and the inverse Hessian.
   /// Returns false (no key) when the window's affine Hessian is singular.
@@ -309,6 +360,8 @@ struct Tracker::Impl {
     Key& key = p.key;
     key.valid = false;
     key.cov = cv::Matx22d::zeros();  // the caller sets what a key cut from a later frame carries
+    key.master = false;              // ... and init() which key is the master
+    key.from_master = cv::Matx22d::eye();
     const int hw = opt.window / 2, n = opt.window * opt.window;
     const cv::Mat& I0 = roi.pyramid[0];
     const cv::Mat& D0 = roi.pyramid[1];
@@ -340,11 +393,158 @@ struct Tracker::Impl {
     }
     for (int i = 0; i < 6; ++i)
       for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
-    if (cv::invert(H, key.Hinv, cv::DECOMP_CHOLESKY) == 0.0) return false;
+    if (!set_hessian(key, H)) return false;
     key.M = cv::Matx22d::eye();
     key.look = look(I0, D0, static_cast<int>(std::lround(ax)), static_cast<int>(std::lround(ay)), opt.window);
     key.valid = true;
+    const int hb = hw + kBlurMargin, nb = 2 * hb + 1;
+    key.wide.resize(static_cast<size_t>(nb * nb));
+    key.wide_ok = iax - hb >= 0 && iay - hb >= 0 && iax + hb + 1 < I0.cols && iay + hb + 1 < I0.rows;
+    if (key.wide_ok)
+      for (int yy = -hb, j = 0; yy <= hb; ++yy) {
+        const uchar* r0 = I0.ptr<uchar>(iay + yy) + iax;
+        const uchar* r1 = I0.ptr<uchar>(iay + yy + 1) + iax;
+        for (int xx = -hb; xx <= hb; ++xx, ++j)
+          key.wide[static_cast<size_t>(j)] = w00 * r0[xx] + w01 * r0[xx + 1] + w10 * r1[xx] + w11 * r1[xx + 1];
+      }
     return true;
+  }
+
+  /// `key`'s wide patch blurred along a centred segment of length L in direction (dx, dy) (key
+  /// pixels), at the (2r+1)² pixels around the point (r ≤ window/2 + 1), into out.
+  void blur_wide(const Key& key, double L, double dx, double dy, int r, float* out) const {
+    const int hb = opt.window / 2 + kBlurMargin, nb = 2 * hb + 1;
+    const int ns = 2 * static_cast<int>(std::ceil(L)) + 1;
+    const float* W = key.wide.data();
+    for (int i = 0; i < (2 * r + 1) * (2 * r + 1); ++i) out[i] = 0.f;
+    for (int k = 0; k < ns; ++k) {
+      const double t = ns > 1 ? L * (static_cast<double>(k) / (ns - 1) - 0.5) : 0.0;
+      const double sx = t * dx + hb, sy = t * dy + hb;  // the sample's offset, wide-patch pixels
+      const int ix = static_cast<int>(std::floor(sx)), iy = static_cast<int>(std::floor(sy));
+      const float fx = static_cast<float>(sx - ix), fy = static_cast<float>(sy - iy);
+      const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
+      float* o = out;
+      for (int yy = -r; yy <= r; ++yy) {
+        const float* q0 = W + (iy + yy) * nb + ix - r;
+        const float* q1 = q0 + nb;
+        for (int xx = 0; xx <= 2 * r; ++xx, ++o) *o += w00 * q0[xx] + w01 * q0[xx + 1] + w10 * q1[xx] + w11 * q1[xx + 1];
+      }
+    }
+    const float inv = 1.f / static_cast<float>(ns);
+    for (int i = 0; i < (2 * r + 1) * (2 * r + 1); ++i) out[i] *= inv;
+  }
+
+  /// Samples of the window around full-frame x deformed by M in roi (level 0) into V (NaN outside
+  /// the frame); the number inside, 0 when the window leaves the core.
+  int sample_window(const Roi& roi, const cv::Point2d& x, const cv::Matx22d& M, float* V) const {
+    const int hw = opt.window / 2;
+    const cv::Mat& I1 = roi.pyramid[0];
+    const double cx = x.x - roi.origin.x, cy = x.y - roi.origin.y;
+    for (int sy = -1; sy <= 1; sy += 2)
+      for (int sx = -1; sx <= 1; sx += 2) {
+        const double px = cx + hw * (sx * M(0, 0) + sy * M(0, 1)), py = cy + hw * (sx * M(1, 0) + sy * M(1, 1));
+        if (!(px >= 0 && py >= 0 && px < I1.cols - 1 && py < I1.rows - 1)) return 0;
+      }
+    const double fx0 = -roi.origin.x, fy0 = -roi.origin.y;
+    const double fx1 = frame_size.width - 1.0 - roi.origin.x, fy1 = frame_size.height - 1.0 - roi.origin.y;
+    int used = 0;
+    for (int yy = -hw, k = 0; yy <= hw; ++yy)
+      for (int xx = -hw; xx <= hw; ++xx, ++k) {
+        const double px = cx + xx * M(0, 0) + yy * M(0, 1), py = cy + xx * M(1, 0) + yy * M(1, 1);
+        if (!(px >= fx0 && py >= fy0 && px <= fx1 && py <= fy1)) {
+          V[k] = std::numeric_limits<float>::quiet_NaN();
+          continue;
+        }
+        const int ix = static_cast<int>(px), iy = static_cast<int>(py);
+        const double ex = px - ix, ey = py - iy;
+        const uchar* q0 = I1.ptr<uchar>(iy) + ix;
+        const uchar* q1 = q0 + I1.step;
+        const double top = q0[0] + ex * (q0[1] - q0[0]), bottom = q1[0] + ex * (q1[1] - q1[0]);
+        V[k] = static_cast<float>(top + ey * (bottom - top));
+        ++used;
+      }
+    return used;
+  }
+
+  /// Sum of squared residuals of T against V matched in mean and standard deviation (V's NaN
+  /// skipped); NaN when either side is flat.
+  static double matched_ssr(const float* T, const float* V, int n) {
+    double sv = 0, svv = 0, st = 0, stt = 0;
+    int used = 0;
+    for (int k = 0; k < n; ++k) {
+      if (std::isnan(V[k])) continue;
+      sv += V[k], svv += static_cast<double>(V[k]) * V[k], st += T[k], stt += static_cast<double>(T[k]) * T[k];
+      ++used;
+    }
+    if (used == 0) return kNaN;
+    const double mv = sv / used, mt = st / used;
+    const double dv = std::sqrt(std::max(0.0, svv / used - mv * mv)), dt = std::sqrt(std::max(0.0, stt / used - mt * mt));
+    if (!(dv > 0.5 && dt > 0.5)) return kNaN;
+    const double gain = dt / dv;
+    double ssr = 0;
+    for (int k = 0; k < n; ++k)
+      if (!std::isnan(V[k])) {
+        const double e = gain * (V[k] - mv) + mt - T[k];
+        ssr += e * e;
+      }
+    return ssr;
+  }
+
+  /// The blur-matched key: a frame smeared by motion is aligned not to the sharp key (whose
+  /// content is not symmetric about the point, so the smear biases the match by ~0.2 px) but to
+  /// the key blurred the same way. The blur is the centred segment (kBlurLengths, directions
+  /// around the one where the frame lost most energy against the key) whose blurred key best
+  /// matches the frame's window at x. Fills p.blurred (with the key's deformation and
+  /// covariance) and returns true when a blur beats the sharp key by kBlurGain; false otherwise
+  /// (no blur found, or the key has no wide patch).
+  bool match_blur(PointTrack& p, const Key& key, const Roi& roi, const cv::Point2d& x) {
+    if (!key.valid || !key.wide_ok) return false;
+    const int hw = opt.window / 2, n = opt.window * opt.window;
+    float* V = frame_sample.data();
+    if (3 * sample_window(roi, x, key.M, V) < n) return false;
+    float* B = blur_patch.data();
+    const double ssr0 = matched_ssr(key.T.data(), V, n);
+    if (!std::isfinite(ssr0)) return false;
+    // Every direction and length of the smear in the frame; in key pixels it is M⁻¹ of it.
+    const cv::Matx22d Mi = key.M.inv();
+    double best = ssr0, bl = 0, bt = 0;
+    for (int da = 0; da < kBlurAngles; ++da) {
+      const double t = da * M_PI / kBlurAngles;
+      const cv::Vec2d d = Mi * cv::Vec2d(std::cos(t), std::sin(t));
+      const double scale = std::hypot(d[0], d[1]), kt = std::atan2(d[1], d[0]);
+      for (double L : kBlurLengths) {
+        // Within the wide patch (the half-length, the bilinear neighbour, the gradient's).
+        if (0.5 * L * scale + 2 > kBlurMargin) continue;
+        blur_wide(key, L * scale, std::cos(kt), std::sin(kt), hw, B);
+        const double ssr = matched_ssr(B, V, n);
+        if (ssr < best) best = ssr, bl = L * scale, bt = kt;
+      }
+    }
+    if (!(bl > 0 && best < kBlurGain * ssr0)) return false;
+    // The blurred key: grey values, central-difference gradients, steepest descent, Hessian.
+    const int r = hw + 1, side = 2 * r + 1;
+    blur_wide(key, bl, std::cos(bt), std::sin(bt), r, B);
+    Key& b = p.blurred;
+    cv::Matx66d H = cv::Matx66d::zeros();
+    for (int yy = -hw, k = 0; yy <= hw; ++yy)
+      for (int xx = -hw; xx <= hw; ++xx, ++k) {
+        const float* c = B + (yy + r) * side + (xx + r);
+        b.T[static_cast<size_t>(k)] = *c;
+        const float gx = 0.5f * (c[1] - c[-1]), gy = 0.5f * (c[side] - c[-side]);
+        float* sd = &b.SD[static_cast<size_t>(6 * k)];
+        sd[0] = gx * xx; sd[1] = gx * yy; sd[2] = gy * xx; sd[3] = gy * yy; sd[4] = gx; sd[5] = gy;
+        for (int i = 0; i < 6; ++i)
+          for (int j = i; j < 6; ++j) H(i, j) += static_cast<double>(sd[i]) * sd[j];
+      }
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
+    b.valid = set_hessian(b, H);
+    b.M = key.M;
+    b.cov = key.cov;
+    b.look = key.look;
+    b.master = key.master;
+    b.from_master = key.from_master;
+    return b.valid;
   }
 
   /// Inverse-compositional affine Lucas–Kanade of p's key window onto `roi` (level 0), started
@@ -357,14 +557,15 @@ struct Tracker::Impl {
   /// (if given) says, for a false return, that it stopped at the iteration cap with a last step
   /// under a hundredth of a pixel: on a blurred, noisy or JPEG'd frame Gauss–Newton settles to
   /// that and dithers; *x is then set to where it settled, but the key keeps its deformation.
-  bool align_key(PointTrack& p, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr) {
+  bool align_key(Key& key, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr,
+                 int iterations = 0) {
     if (settled) *settled = false;
-    Key& key = p.key;
     if (!key.valid) return false;
     const int hw = opt.window / 2;
     const cv::Mat& I1 = roi.pyramid[0];
     // Warp: y = c + M·u (u: offset from the point in the key window, y: level-0 coordinates).
     cv::Matx22d M = key.M;
+    const cv::Matx22d M0inv = key.M.inv();
     double cx = b.x - roi.origin.x, cy = b.y - roi.origin.y;
     const double c0x = cx, c0y = cy;
     bool converged = false;
@@ -374,7 +575,7 @@ struct Tracker::Impl {
     // The frame in core coordinates: samples outside it are the replicated edge, not the scene.
     const double fx0 = -roi.origin.x, fy0 = -roi.origin.y;
     const double fx1 = frame_size.width - 1.0 - roi.origin.x, fy1 = frame_size.height - 1.0 - roi.origin.y;
-    for (int it = 0; it < opt.affine_iterations; ++it) {
+    for (int it = 0; it < (iterations > 0 ? iterations : opt.affine_iterations); ++it) {
       // The warped window must stay inside the core (its corners bound it: the warp is affine);
       // when part of it is outside the frame, those samples are masked out and the Hessian is
       // that of the rest (the key's precomputed one holds for the whole window only).
@@ -431,14 +632,19 @@ struct Tracker::Impl {
       }
       T = key.T.data();
       SD = key.SD.data();
+      // The prior's pull back to the deformation the alignment started from (A = M₀⁻¹M − I).
+      const cv::Matx22d Ap = M0inv * M - cv::Matx22d::eye();
+      const cv::Vec6d rhs(g[0] + key.prior * Ap(0, 0), g[1] + key.prior * Ap(0, 1), g[2] + key.prior * Ap(1, 0),
+                          g[3] + key.prior * Ap(1, 1), g[4], g[5]);
       cv::Vec6d dp;
       if (whole) {
-        dp = key.Hinv * cv::Vec6d(g[0], g[1], g[2], g[3], g[4], g[5]);
+        dp = key.Hprior_inv * rhs;
       } else {
         for (int i = 0; i < 6; ++i)
           for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
+        for (int i = 0; i < 4; ++i) H(i, i) += key.prior;
         cv::Matx<double, 6, 1> sol;
-        if (!cv::solve(H, cv::Matx<double, 6, 1>(g[0], g[1], g[2], g[3], g[4], g[5]), sol, cv::DECOMP_CHOLESKY))
+        if (!cv::solve(H, cv::Matx<double, 6, 1>(rhs.val), sol, cv::DECOMP_CHOLESKY))
           return false;
         dp = cv::Vec6d(sol.val);
       }
@@ -475,9 +681,8 @@ struct Tracker::Impl {
   /// (header comment, step 9): s²·H⁻¹ of the key window at x with the key's deformation, mapped
   /// to the frame, + (fb/2)² per axis, + the key's own covariance. NaN without a key or when the
   /// window does not fit.
-  cv::Matx22d evidence_cov(const PointTrack& p, const Roi& roi, const cv::Point2d& x, double fb) {
+  cv::Matx22d evidence_cov(const Key& key, const Roi& roi, const cv::Point2d& x, double fb) {
     const cv::Matx22d none = cv::Matx22d::all(kNaN);
-    const Key& key = p.key;
     if (!key.valid) return none;
     const int hw = opt.window / 2, n = opt.window * opt.window;
     const cv::Mat& I1 = roi.pyramid[0];
@@ -633,6 +838,44 @@ struct Tracker::Impl {
     ++p.frames_lost;
   }
 
+  /// What the key alignment of a tracked point did (Impl::refine).
+  struct Alignment {
+    bool aligned = false, settled = false;  // see align_key
+    bool blurrier = false;  // the frame is blurrier than the key (kBlurMismatch), or a blur matched
+    bool sharp = false;     // no blurrier than the key by kRekeySharpness in any direction
+    const Key* to = nullptr;  // the key it was aligned to (key or p.blurred)
+  };
+
+  /// Aligns `key` (p.key or p.master) onto cur from LK's result at_lk, setting *x when it
+  /// converges or settles. A frame blurrier than the key (by kBlurMismatch in some direction, the
+  /// key's look mapped through its deformation; see Look), or one where the sharp key fails, is
+  /// aligned to the key blurred as the frame is (match_blur).
+  Alignment refine(PointTrack& p, Key& key, const Roi& cur, const cv::Point2d& at_lk, cv::Point2d* x) {
+    Alignment a;
+    a.to = &key;
+    const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(at_lk.x - cur.origin.x)),
+                          static_cast<int>(std::lround(at_lk.y - cur.origin.y)), opt.window);
+    const Look key_look = key.look.mapped(key.M);
+    a.blurrier = blurrier_than(now, key_look, kBlurMismatch);
+    a.sharp = !blurrier_than(now, key_look, kRekeySharpness);
+    const int iterations = opt.affine_iterations;
+    if (!a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, iterations);
+    if (!a.aligned && !a.settled && match_blur(p, key, cur, at_lk)) {
+      a.aligned = align_key(p.blurred, cur, at_lk, x, &a.settled, iterations);
+      if (a.aligned || a.settled) {
+        a.to = &p.blurred, a.blurrier = true, a.sharp = false;
+        if (a.aligned) key.M = p.blurred.M;
+        return a;
+      }
+    }
+    if (a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, iterations);
+    // On a sharp frame a failure would make a new key at LK's position: first give a slowly
+    // converging alignment (the affine part of a corner's window is weakly constrained) more
+    // iterations.
+    if (!a.aligned && !a.settled && !a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, 3 * iterations);
+    return a;
+  }
+
   /// LK step for a point that was measured in the previous frame.
   void track(const cv::Mat& frame, PointTrack& p) {
     p.out = TrackedPoint{};
@@ -657,24 +900,26 @@ struct Tracker::Impl {
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
     if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
-    // The key alignment (affine, gain- and bias-invariant). Whether this frame is blurrier than
-    // the key's (by kBlurMismatch in some direction; see Look) decides what a failure means below.
-    bool aligned = false, settled = false, blurrier = false;
+    // The key alignment (affine, gain- and bias-invariant): to the master key (init()'s: its
+    // error does not accumulate) first, then, if that fails, to the current key.
+    Alignment al;
     if (opt.affine_refine && p.key.valid) {
-      aligned = align_key(p, cur, x, &x, &settled);
-      if (!aligned && !settled) {  // only a failure asks whether the frame is blurrier
-        const Look now = look(cur.pyramid[0], cur.pyramid[1], static_cast<int>(std::lround(x.x - cur.origin.x)),
-                              static_cast<int>(std::lround(x.y - cur.origin.y)), opt.window);
-        blurrier = blurrier_than(now, p.key.look, kBlurMismatch);
+      const cv::Point2d at_lk = x;
+      if (!p.key.master && p.master.valid) {
+        p.master.M = p.key.M * p.key.from_master;
+        al = refine(p, p.master, cur, at_lk, &x);
+        if (al.aligned) p.key = p.master;  // back to the master (same sizes: no allocation)
       }
+      if (!al.aligned && !al.settled) al = refine(p, p.key, cur, at_lk, &x);
     }
+    const bool aligned = al.aligned, settled = al.settled, blurrier = al.blurrier;
     recentre_blob(p, cur, &x);
     // After the refinement, which may move the point by up to a pixel.
     if (!inside(x, frame_size)) return lose(p, LossCause::left_frame, pred);
     const double q = quality(p, cur, x);
     p.out.quality = q;
     if (q < opt.min_quality) return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
-    const cv::Matx22d cov = evidence_cov(p, cur, x, fb);
+    const cv::Matx22d cov = evidence_cov(al.to ? *al.to : p.key, cur, x, fb);
     p.out.position_cov = reported(cov);
     p.vel = x - p.pos;
     p.pos = x;
@@ -697,13 +942,14 @@ struct Tracker::Impl {
     if (!settled) p.align_failures = aligned ? 0 : p.align_failures + 1;
     // A failure on a frame whose NCC has dropped is an occluder arriving, not a change of the
     // point's appearance: that frame would make the occluder the key.
-    if (opt.affine_refine && ((aligned && deformation(p.key) > opt.rekey_deformation) ||
+    if (opt.affine_refine && ((aligned && al.sharp && !p.key.master && deformation(p.key) > opt.rekey_deformation) ||
                               (confident && ((!aligned && !settled && !blurrier) ||
                                              p.align_failures >= kRekeyAfterFailures)) ||
                               !p.key.valid)) {
       // The new key's position carries this frame's error (none known: the old key's).
       const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
-      if (make_key(p, cur, x)) p.key.cov = carried;
+      const cv::Matx22d from_master = p.key.M * p.key.from_master;
+      if (make_key(p, cur, x)) p.key.cov = carried, p.key.from_master = from_master;
       p.align_failures = 0;
     }
   }
@@ -743,14 +989,15 @@ struct Tracker::Impl {
     cv::Matx22d cov = cv::Matx22d::all(kNaN);
     if (opt.affine_refine) {
       cv::Point2d y;
-      if (align_key(p, cur, x, &y) && inside(y, frame_size)) {
+      if (align_key(p.key, cur, x, &y) && inside(y, frame_size)) {
         x = y;
-        cov = evidence_cov(p, cur, x, kNaN);
+        cov = evidence_cov(p.key, cur, x, kNaN);
       } else {
         // Re-keyed at the match: its error is the old key's evidence there.
-        cov = evidence_cov(p, cur, x, kNaN);
+        cov = evidence_cov(p.key, cur, x, kNaN);
         const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
-        if (make_key(p, cur, x)) p.key.cov = carried;
+        const cv::Matx22d from_master = p.key.M * p.key.from_master;
+        if (make_key(p, cur, x)) p.key.cov = carried, p.key.from_master = from_master;
       }
     }
     recentre_blob(p, cur, &x);
@@ -1022,7 +1269,12 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
         if (finite(q)) out.suggestion = q + cv::Point2d(p.roi[0].origin.x, p.roi[0].origin.y);
         continue;
       }
-      if (o.affine_refine) m.make_key(p, p.roi[0], refined[i]);
+      if (o.affine_refine && m.make_key(p, p.roi[0], refined[i])) {
+        p.key.master = true;
+        p.master = p.key;
+      } else {
+        p.master.valid = false;
+      }
       if (!m.store_template(p, p.roi[0], refined[i])) {
         // A point too close to the edge for a full template: take what the buffer holds.
         const int h = o.template_size / 2;
