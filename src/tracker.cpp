@@ -45,7 +45,7 @@ constexpr double kBlurGain = 0.5;
 // A new key is cut only from a frame no blurrier than the key by this factor in any direction.
 constexpr double kRekeySharpness = 1.1;
 // Weight of the key alignment's deformation prior (Impl::set_hessian).
-constexpr double kAffinePrior = 0.05;
+constexpr double kAffinePrior = 0.01;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -218,10 +218,6 @@ struct Key {
   cv::Matx22d cov = cv::Matx22d::zeros();  // px², of the point's position in the key (unscaled)
   std::vector<float> wide;  // (window + 2·kBlurMargin)² grey values around the point (to blur)
   bool wide_ok = false;
-  bool master = false;      // cut at init(): no error of its own
-  // The master key's window in this key's window coordinates (its deformation in the frame this
-  // key was cut from): the master's deformation in a frame is M·from_master.
-  cv::Matx22d from_master = cv::Matx22d::eye();
 };
 
 struct PointTrack {
@@ -245,7 +241,6 @@ struct PointTrack {
   cv::Point2d good_vel{0, 0};
   long good_frame = 0;
   Key key;
-  Key master;                   // init()'s key, aligned to first whenever key is a later one
   Key blurred;                  // the key blurred as this frame (Impl::match_blur), scratch
   detail::Blob blob;            // refine = blob: the blob re-centred on every frame
   int align_failures = 0;       // consecutive frames whose key alignment failed
@@ -360,8 +355,6 @@ struct Tracker::Impl {
     Key& key = p.key;
     key.valid = false;
     key.cov = cv::Matx22d::zeros();  // the caller sets what a key cut from a later frame carries
-    key.master = false;              // ... and init() which key is the master
-    key.from_master = cv::Matx22d::eye();
     const int hw = opt.window / 2, n = opt.window * opt.window;
     const cv::Mat& I0 = roi.pyramid[0];
     const cv::Mat& D0 = roi.pyramid[1];
@@ -542,8 +535,6 @@ struct Tracker::Impl {
     b.M = key.M;
     b.cov = key.cov;
     b.look = key.look;
-    b.master = key.master;
-    b.from_master = key.from_master;
     return b.valid;
   }
 
@@ -557,8 +548,7 @@ struct Tracker::Impl {
   /// (if given) says, for a false return, that it stopped at the iteration cap with a last step
   /// under a hundredth of a pixel: on a blurred, noisy or JPEG'd frame Gauss–Newton settles to
   /// that and dithers; *x is then set to where it settled, but the key keeps its deformation.
-  bool align_key(Key& key, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr,
-                 int iterations = 0) {
+  bool align_key(Key& key, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr) {
     if (settled) *settled = false;
     if (!key.valid) return false;
     const int hw = opt.window / 2;
@@ -575,7 +565,7 @@ struct Tracker::Impl {
     // The frame in core coordinates: samples outside it are the replicated edge, not the scene.
     const double fx0 = -roi.origin.x, fy0 = -roi.origin.y;
     const double fx1 = frame_size.width - 1.0 - roi.origin.x, fy1 = frame_size.height - 1.0 - roi.origin.y;
-    for (int it = 0; it < (iterations > 0 ? iterations : opt.affine_iterations); ++it) {
+    for (int it = 0; it < opt.affine_iterations; ++it) {
       // The warped window must stay inside the core (its corners bound it: the warp is affine);
       // when part of it is outside the frame, those samples are masked out and the Hessian is
       // that of the rest (the key's precomputed one holds for the whole window only).
@@ -846,7 +836,7 @@ struct Tracker::Impl {
     const Key* to = nullptr;  // the key it was aligned to (key or p.blurred)
   };
 
-  /// Aligns `key` (p.key or p.master) onto cur from LK's result at_lk, setting *x when it
+  /// Aligns `key` (p.key) onto cur from LK's result at_lk, setting *x when it
   /// converges or settles. A frame blurrier than the key (by kBlurMismatch in some direction, the
   /// key's look mapped through its deformation; see Look), or one where the sharp key fails, is
   /// aligned to the key blurred as the frame is (match_blur).
@@ -858,21 +848,16 @@ struct Tracker::Impl {
     const Look key_look = key.look.mapped(key.M);
     a.blurrier = blurrier_than(now, key_look, kBlurMismatch);
     a.sharp = !blurrier_than(now, key_look, kRekeySharpness);
-    const int iterations = opt.affine_iterations;
-    if (!a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, iterations);
+    if (!a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled);
     if (!a.aligned && !a.settled && match_blur(p, key, cur, at_lk)) {
-      a.aligned = align_key(p.blurred, cur, at_lk, x, &a.settled, iterations);
+      a.aligned = align_key(p.blurred, cur, at_lk, x, &a.settled);
       if (a.aligned || a.settled) {
         a.to = &p.blurred, a.blurrier = true, a.sharp = false;
         if (a.aligned) key.M = p.blurred.M;
         return a;
       }
     }
-    if (a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, iterations);
-    // On a sharp frame a failure would make a new key at LK's position: first give a slowly
-    // converging alignment (the affine part of a corner's window is weakly constrained) more
-    // iterations.
-    if (!a.aligned && !a.settled && !a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, 3 * iterations);
+    if (a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled);
     return a;
   }
 
@@ -900,18 +885,9 @@ struct Tracker::Impl {
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
     if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
-    // The key alignment (affine, gain- and bias-invariant): to the master key (init()'s: its
-    // error does not accumulate) first, then, if that fails, to the current key.
+    // The key alignment (affine, gain- and bias-invariant, blur-matched on a smeared frame).
     Alignment al;
-    if (opt.affine_refine && p.key.valid) {
-      const cv::Point2d at_lk = x;
-      if (!p.key.master && p.master.valid) {
-        p.master.M = p.key.M * p.key.from_master;
-        al = refine(p, p.master, cur, at_lk, &x);
-        if (al.aligned) p.key = p.master;  // back to the master (same sizes: no allocation)
-      }
-      if (!al.aligned && !al.settled) al = refine(p, p.key, cur, at_lk, &x);
-    }
+    if (opt.affine_refine && p.key.valid) al = refine(p, p.key, cur, x, &x);
     const bool aligned = al.aligned, settled = al.settled, blurrier = al.blurrier;
     recentre_blob(p, cur, &x);
     // After the refinement, which may move the point by up to a pixel.
@@ -932,8 +908,9 @@ struct Tracker::Impl {
     const bool confident = q >= opt.template_update_quality;
     if (confident && fb <= opt.template_update_fb) store_template(p, cur, x);
     if (confident) p.good = x, p.good_vel = p.vel, p.good_frame = frame_no;
-    // A new key where this frame's alignment converged and the key's appearance has changed by
-    // more than rekey_deformation, or where the alignment failed on a frame as sharp as the key
+    // A new key where this frame's alignment converged on a frame as sharp as the key (a key cut
+    // from a smeared frame would carry the smear's bias into every later one) and the key's
+    // appearance has changed by more than rekey_deformation, or where the alignment failed on a frame as sharp as the key
     // (the point's appearance changed). Every new key carries that frame's error into all later
     // frames, so there are as few as possible: a settled alignment (see align_key) gives the
     // position and is no reason to re-key, and a failure on a blurrier frame — motion blur, the
@@ -942,14 +919,13 @@ struct Tracker::Impl {
     if (!settled) p.align_failures = aligned ? 0 : p.align_failures + 1;
     // A failure on a frame whose NCC has dropped is an occluder arriving, not a change of the
     // point's appearance: that frame would make the occluder the key.
-    if (opt.affine_refine && ((aligned && al.sharp && !p.key.master && deformation(p.key) > opt.rekey_deformation) ||
+    if (opt.affine_refine && ((aligned && al.sharp && deformation(p.key) > opt.rekey_deformation) ||
                               (confident && ((!aligned && !settled && !blurrier) ||
                                              p.align_failures >= kRekeyAfterFailures)) ||
                               !p.key.valid)) {
       // The new key's position carries this frame's error (none known: the old key's).
       const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
-      const cv::Matx22d from_master = p.key.M * p.key.from_master;
-      if (make_key(p, cur, x)) p.key.cov = carried, p.key.from_master = from_master;
+      if (make_key(p, cur, x)) p.key.cov = carried;
       p.align_failures = 0;
     }
   }
@@ -996,8 +972,7 @@ struct Tracker::Impl {
         // Re-keyed at the match: its error is the old key's evidence there.
         cov = evidence_cov(p.key, cur, x, kNaN);
         const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
-        const cv::Matx22d from_master = p.key.M * p.key.from_master;
-        if (make_key(p, cur, x)) p.key.cov = carried, p.key.from_master = from_master;
+        if (make_key(p, cur, x)) p.key.cov = carried;
       }
     }
     recentre_blob(p, cur, &x);
@@ -1269,12 +1244,7 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
         if (finite(q)) out.suggestion = q + cv::Point2d(p.roi[0].origin.x, p.roi[0].origin.y);
         continue;
       }
-      if (o.affine_refine && m.make_key(p, p.roi[0], refined[i])) {
-        p.key.master = true;
-        p.master = p.key;
-      } else {
-        p.master.valid = false;
-      }
+      if (o.affine_refine) m.make_key(p, p.roi[0], refined[i]);
       if (!m.store_template(p, p.roi[0], refined[i])) {
         // A point too close to the edge for a full template: take what the buffer holds.
         const int h = o.template_size / 2;
