@@ -1,0 +1,47 @@
+"""Drift of the tracked points through perspective, motion blur, exposure, noise and JPEG: the
+renders of tests/python/squares_render.py (two dark squares on a real photograph, rendered with
+cv2 only), against the exact projection of the tracked corners in every frame.
+
+The tracker before the blur-matched key and the key-update policy of tracker.hpp drifted to
+0.26 / 0.22 px mean (0.79 / 0.70 px max) on these two renders, 0.32 / 0.29 px on their blurred
+frames; plain cv2.calcOpticalFlowPyrLK from the same corners to 3.3 px. bench/tracker_drift.py
+prints the breakdown on more renders and variants.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import relalt
+import squares_render as sr
+
+pytest.importorskip("cv2")
+
+
+@pytest.fixture(scope="module", params=[1, 2])
+def tracked(request, tmp_path_factory):
+    seq = sr.sequence(str(tmp_path_factory.mktemp("drift")), frames=120, seed=request.param)
+    truth = seq.pixels
+    t = relalt.Tracker()
+    t.init(seq.images[0], truth[0])
+    err, blurred = [], []
+    for k, img in enumerate(seq.images[1:], start=1):
+        r = t.update(img)
+        assert all(s != relalt.PointState.lost for s in r.states), k
+        err.append(np.linalg.norm(r.points - truth[k], axis=1))
+        blurred.append(k % sr.BLUR_EVERY == sr.BLUR_EVERY - 1)
+    return np.array(err), np.array(blurred)
+
+
+def test_drift_stays_under_a_tenth_of_a_pixel(tracked):
+    err, _ = tracked
+    assert err.mean() <= 0.1, err.mean()
+    assert err.max() <= 0.3, err.max()
+
+
+def test_blurred_frames_are_not_biased_by_the_sharp_key(tracked):
+    # A sharp key aligned to a smeared frame is off by ~0.2 px (its window's content is not
+    # symmetric about the corner); aligned to the key blurred the same way it is not.
+    err, blurred = tracked
+    assert err[blurred].mean() <= 0.1, err[blurred].mean()
