@@ -61,15 +61,26 @@
 //      it, and aligning to a key rather than to the previous frame keeps the alignment noise
 //      from adding up. The window is matched to the key in mean and standard deviation (an
 //      exposure change does not bias it) and samples outside the frame are masked out.
+//      The deformation is held by a weak prior at the last frame's (1 % of the deformation
+//      entries' mean curvature): a corner's window leaves the scale along each of its edges
+//      unconstrained, and without it that entry random-walks with the noise until the window is
+//      stretched off its content.
+//      Motion blur: a frame blurrier than the key (its structure tensor, over its variance, weaker
+//      than the key's mapped through the deformation by 1.15× in some direction), or one the
+//      sharp key fails on, is aligned to the key BLURRED AS THE FRAME IS: the key keeps a wider
+//      patch; the smear, a box along a centred segment of 2–6 px in one of 16 directions, is the
+//      one whose blurred key best matches the frame's window, used when it halves the residual of
+//      the unblurred key. A sharp key aligned to a smeared window is off by ~0.2 px (the window's
+//      content is not symmetric about the point); the blurred key is not. Longer smears, or a key
+//      smeared itself in another direction (no segment fits), fall back to the sharp key.
 //      Every new key carries its frame's error into all later frames, so keys are replaced
-//      rarely: when the deformation exceeds rekey_deformation (after a converged alignment), or
-//      when the alignment fails on a frame as sharp as the key. On a noisy or JPEG'd frame the
-//      alignment may settle at the iteration cap (last step < 0.01 px): its position is used, the
-//      key kept. A failure on a frame blurrier than the key (motion blur: its structure tensor
-//      weaker in some direction) keeps the key and LK's position, up to 3 such frames in a row.
-//      What remains on motion blur is the bias of aligning a window to a key blurred otherwise
-//      (~0.2 px for a 9 px smear: the window's content is not symmetric about the point);
-//      refine = blob has none on a dot (a smear's weighted centre is its mid-exposure centre).
+//      rarely, and never from a frame blurrier than the key (by 1.1× in some direction): when
+//      the deformation exceeds rekey_deformation (after a converged alignment), or when the
+//      alignment fails on a frame as sharp as the key. On a noisy or JPEG'd frame the alignment
+//      may settle at the iteration cap (last step < 0.01 px): its position is used, the key kept.
+//      A failure on a blurrier frame keeps the key and LK's position, up to 3 such frames in a
+//      row. refine = blob has no blur bias on a dot (a smear's weighted centre is its
+//      mid-exposure centre).
 //   5b. refine = blob: the position is re-centred on the blob's weighted centre (see init()).
 //   6. The refined position must lie inside the frame [0, W−1]×[0, H−1] (OpenCV's LK may report
 //      status 1 for points outside the image), and the normalized cross-correlation (NCC) of its
@@ -95,8 +106,9 @@
 //      motion since it was last measured).
 //   9. The covariance of each measured position (TrackedPoint::position_cov), from the evidence
 //      of this frame: the key alignment's Gauss–Newton covariance s²·H⁻¹ (the translation block
-//      of the inverse of the key window's 6×6 affine Hessian, mapped through the key's
-//      deformation), with s² the alignment residual's variance at the final position (grey
+//      of the inverse of the key window's 6×6 affine Hessian — of the blurred key's on a
+//      blur-matched frame —, mapped through the key's deformation), with s² the alignment
+//      residual's variance at the final position (grey
 //      levels², after the gain/offset match: noise, blur, JPEG, an appearance change all raise
 //      it), plus (fb/2)² per axis from the forward–backward disagreement, plus the covariance of
 //      the key's own position (the error a new key carries into every later frame: the total

@@ -52,9 +52,12 @@ def test_position_cov_is_a_covariance_that_follows_the_evidence(render):
             blurred.append(k % sr.BLUR_EVERY == sr.BLUR_EVERY - 1)
     sig, z, blurred = np.array(sig), np.array(z), np.array(blurred)
     assert len(sig) >= 70
-    # The 5 px motion blur every 7th frame: a larger residual, a larger σ.
-    assert np.median(sig[blurred]) > 1.2 * np.median(sig[~blurred])
-    # Against the exact projections: the error inside the 95 % ellipse (2.45σ) in 71 % of these
+    # The 5 px motion blur every 7th frame is aligned to the key blurred the same way
+    # (tracker.hpp): its residual is that of a sharp frame, but its weaker gradients widen H⁻¹, so
+    # σ does not shrink below the sharp frames', and it still holds the blurred frames' error.
+    assert np.median(sig[blurred]) >= 0.9 * np.median(sig[~blurred])
+    assert np.mean(z[blurred] <= 2.45) >= 0.6, np.mean(z[blurred] <= 2.45)
+    # Against the exact projections: the error inside the 95 % ellipse (2.45σ) in 89 % of these
     # point-frames (the two points' errors are correlated, and partly cancel in h: σ_h is the
     # calibrated figure, bench/pixel_sigma_coverage.py); a covariance half as wide gives 33 %,
     # twice as wide 96 %.
