@@ -674,56 +674,19 @@ struct Tracker::Impl {
   cv::Matx22d evidence_cov(const Key& key, const Roi& roi, const cv::Point2d& x, double fb) {
     const cv::Matx22d none = cv::Matx22d::all(kNaN);
     if (!key.valid) return none;
-    const int hw = opt.window / 2, n = opt.window * opt.window;
-    const cv::Mat& I1 = roi.pyramid[0];
-    const cv::Matx22d& M = key.M;
-    const double cx = x.x - roi.origin.x, cy = x.y - roi.origin.y;
-    for (int sy = -1; sy <= 1; sy += 2)
-      for (int sx = -1; sx <= 1; sx += 2) {
-        const double px = cx + hw * (sx * M(0, 0) + sy * M(0, 1)), py = cy + hw * (sx * M(1, 0) + sy * M(1, 1));
-        if (!(px >= 0 && py >= 0 && px < I1.cols - 1 && py < I1.rows - 1)) return none;
-      }
-    const double fx0 = -roi.origin.x, fy0 = -roi.origin.y;
-    const double fx1 = frame_size.width - 1.0 - roi.origin.x, fy1 = frame_size.height - 1.0 - roi.origin.y;
+    const int n = opt.window * opt.window;
     float* V = sample.data();
-    const float* T = key.T.data();
-    double sv = 0, svv = 0, st = 0, stt = 0, svt = 0;
-    int used = 0;
-    for (int yy = -hw, k = 0; yy <= hw; ++yy)
-      for (int xx = -hw; xx <= hw; ++xx, ++k) {
-        const double px = cx + xx * M(0, 0) + yy * M(0, 1), py = cy + xx * M(1, 0) + yy * M(1, 1);
-        if (!(px >= fx0 && py >= fy0 && px <= fx1 && py <= fy1)) {
-          V[k] = std::numeric_limits<float>::quiet_NaN();
-          continue;
-        }
-        const int ix = static_cast<int>(px), iy = static_cast<int>(py);
-        const double ex = px - ix, ey = py - iy;
-        const uchar* q0 = I1.ptr<uchar>(iy) + ix;
-        const uchar* q1 = q0 + I1.step;
-        const double top = q0[0] + ex * (q0[1] - q0[0]), bottom = q1[0] + ex * (q1[1] - q1[0]);
-        const double v = top + ey * (bottom - top), t = T[k];
-        V[k] = static_cast<float>(v);
-        sv += v, svv += v * v, st += t, stt += t * t, svt += v * t;
-        ++used;
-      }
+    const int used = sample_window(roi, x, key.M, V);
     if (used <= 6 || 3 * used < n) return none;
     // Residual of the key against the window matched in mean and standard deviation (as the
     // alignment matches them), over the samples inside the frame.
-    const double mv = sv / used, mt = st / used;
-    const double dv = std::sqrt(std::max(0.0, svv / used - mv * mv)), dt = std::sqrt(std::max(0.0, stt / used - mt * mt));
-    if (!(dv > 0.5 && dt > 0.5)) return none;
-    const double gain = dt / dv;
-    double ssr = 0;
-    for (int k = 0; k < n; ++k) {
-      if (std::isnan(V[k])) continue;
-      const double e = gain * (V[k] - mv) + mt - T[k];
-      ssr += e * e;
-    }
+    const double ssr = matched_ssr(key.T.data(), V, n);
+    if (!std::isfinite(ssr)) return none;
     const double s2 = ssr / (used - 6);
     // The key's Hessian holds for the whole window; a partly masked one has fewer samples.
     const double f = s2 * static_cast<double>(n) / used;
     const cv::Matx22d Ct(f * key.Hinv(4, 4), f * key.Hinv(4, 5), f * key.Hinv(5, 4), f * key.Hinv(5, 5));
-    cv::Matx22d C = M * Ct * M.t() + key.cov;
+    cv::Matx22d C = key.M * Ct * key.M.t() + key.cov;
     if (std::isfinite(fb)) C(0, 0) += 0.25 * fb * fb, C(1, 1) += 0.25 * fb * fb;
     C(0, 1) = C(1, 0) = 0.5 * (C(0, 1) + C(1, 0));
     return C;
