@@ -227,7 +227,7 @@ struct TrackerOptions {
   /// number fitted so that |Δh| ≤ 2σ_h holds in ~95 % of frames (bench/pixel_sigma_coverage.py).
   double pixel_sigma_scale = 1.0;
   /// σ [px] added in quadrature on each axis, [0, 10]. Fitted on ViSP's real cube sequence (95 %
-  /// of frames within 2σ_h over its three click pairs), then checked on six renders: 94.7 % of
+  /// of frames within 2σ_h over its three click pairs), then checked on six renders: 97.6 % of
   /// their frames (bench/pixel_sigma_coverage.py).
   double pixel_sigma_floor = 0.03;
 };
