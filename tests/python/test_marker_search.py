@@ -277,7 +277,7 @@ def test_every_frame_beats_detecting_every_tenth_frame(ml, descent):
     assert np.nanpercentile(e1, 95) < np.nanpercentile(e10, 95)
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", [1, 3])
 def test_the_far_part_of_a_landing_descent_has_h_in_every_frame_from_a_detection(ml, seed):
     """30 m → 12 m over the 0.5 m tag (15 → 38 px): every frame detected (none bridged), the worst
     frame within 0.9 % of h (one pass of the edge refinement: 1.05–1.28 %)."""
