@@ -60,7 +60,8 @@ std::string status_text(const PipelineResult& r) {
     case PipelineStatus::bad_input: return "bad_input: a bad time stamp or frame";
     case PipelineStatus::inconsistent: {
       char buf[96];
-      std::snprintf(buf, sizeof buf, "inconsistent: the known distances disagree (chi2 %.1f, %d dof)", r.chi2, r.dof);
+      std::snprintf(buf, sizeof buf, "inconsistent: the %s disagree (chi2 %.1f, %d dof)",
+                    r.n_pad_markers > 0 ? "corners and the pad's layout" : "known distances", r.chi2, r.dof);
       return buf;
     }
     case PipelineStatus::not_detected: return std::string("not_detected: ") + to_string(r.detect_status);

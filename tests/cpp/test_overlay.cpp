@@ -305,6 +305,13 @@ TEST(Overlay, StatusTextSaysWhyThereIsNoEstimate) {
   r.status = PipelineStatus::estimate_failed;
   r.estimate_status = Status::ray_above_horizon;
   EXPECT_EQ(status_text(r), "estimate_failed: ray_above_horizon");
+  r.status = PipelineStatus::inconsistent;
+  r.chi2 = 31.25;
+  r.dof = 4;
+  EXPECT_EQ(status_text(r), "inconsistent: the known distances disagree (chi2 31.2, 4 dof)");
+  r.n_pad_markers = 2;  // a pad's fit: its corners against its layout, not distances
+  EXPECT_EQ(status_text(r), "inconsistent: the corners and the pad's layout disagree (chi2 31.2, 4 dof)");
+  r.n_pad_markers = 0;
   r.status = PipelineStatus::ok;
   r.estimate_status = Status::ok;
   r.altitude = 3.5;
