@@ -73,13 +73,25 @@ FrameAnnotation annotation(const PipelineResult& r) {
   FrameAnnotation a;
   a.frame = r.frame;
   a.time = r.time;
-  // A known shape's N points, else the two.
-  a.n_points = r.n_points > 2 ? std::min(r.n_points, kMaxShapePoints) : 2;
   a.outline = r.n_pad_markers > 0 ? 4 : 0;
-  for (std::size_t i = 0; i < std::size_t(a.n_points); ++i) {
-    const TrackedPoint& p = a.n_points > 2 ? r.shape_points[i] : r.points[i];
-    a.points[i] = p.position;
-    a.states[i] = p.state;
+  int n = 0;
+  for (int m = 0; m < std::min(r.n_pad_markers, kMaxPadMarkers); ++m) {  // a pad: every found marker's corners
+    if (!r.pad_corners.found[std::size_t(m)]) continue;
+    for (const Vec2& c : r.pad_corners.corners[std::size_t(m)]) {
+      a.points[std::size_t(n)] = {c.x(), c.y()};
+      a.states[std::size_t(n++)] = PointState::tracking;
+    }
+  }
+  if (n >= 2) {
+    a.n_points = n;
+  } else {
+    // A known shape's N points, else the two.
+    a.n_points = r.n_points > 2 && r.n_pad_markers == 0 ? std::min(r.n_points, kMaxShapePoints) : 2;
+    for (std::size_t i = 0; i < std::size_t(a.n_points); ++i) {
+      const TrackedPoint& p = a.n_points > 2 ? r.shape_points[i] : r.points[i];
+      a.points[i] = p.position;
+      a.states[i] = p.state;
+    }
   }
   a.altitude = r.altitude;
   a.altitude_sigma = r.altitude_sigma;
@@ -212,17 +224,21 @@ std::string altitude_text(const FrameAnnotation& a) {
   return fmt("h %.3f +/- %.3f m", a.altitude, a.altitude_sigma);
 }
 
-/// The points drawn: 2, or a known shape's N.
+/// The points drawn: 2, a known shape's N, or a pad's corners.
 std::size_t count(const FrameAnnotation& a) {
-  return std::size_t(std::clamp(a.n_points, 2, kMaxShapePoints));
+  return std::size_t(std::clamp(a.n_points, 2, kMaxAnnotationPoints));
 }
+
+/// The points numbered, listed and cropped (a contact sheet's panel): the first kMaxShapePoints.
+std::size_t numbered(const FrameAnnotation& a) { return std::min(count(a), std::size_t(kMaxShapePoints)); }
 
 Line states_line(const FrameAnnotation& a) {
   Line l;
-  for (std::size_t i = 0; i < count(a); ++i) {
+  for (std::size_t i = 0; i < numbered(a); ++i) {
     l.push_back({(i ? "  P" : "P") + std::to_string(i + 1) + " ", kText});
     l.push_back({to_string(a.states[i]), state_colour(a.states[i])});
   }
+  if (count(a) > numbered(a)) l.push_back({"  (" + std::to_string(count(a)) + " corners)", kText});
   return l;
 }
 
@@ -242,9 +258,9 @@ template <class Map>
 void draw_marks(cv::Mat& img, const FrameAnnotation& a, const Map& map, double radius, int thickness,
                 bool segment = true) {
   const std::size_t np = count(a);
-  std::array<cv::Point2d, kMaxShapePoints> p;
+  std::array<cv::Point2d, kMaxAnnotationPoints> p;
   std::array<cv::Point2d, 2> c;
-  std::array<bool, kMaxShapePoints> has_p{};
+  std::array<bool, kMaxAnnotationPoints> has_p{};
   std::array<bool, 2> has_c{};
   for (std::size_t i = 0; i < np; ++i) {
     has_p[i] = drawable(a.points[i]);
@@ -323,7 +339,7 @@ void draw_on(cv::Mat& img, const FrameAnnotation& a, double scale) {
   roi.convertTo(roi, -1, 0.35);  // darkened, not opaque: the image stays faintly visible
   for (std::size_t k = 0; k < lines.size(); ++k)
     put_line(img, lines[k], {box.x + 5, box.y + 4 + static_cast<int>(k + 1) * st.line_h - 6}, st);
-  for (std::size_t i = 0; i < count(a); ++i) {
+  for (std::size_t i = 0; i < (count(a) > numbered(a) ? 0 : count(a)); ++i) {  // a pad's corners: no numbers
     if (!drawable(a.points[i])) continue;
     const cv::Point2d q = map(a.points[i]);
     if (!drawable(q)) continue;
@@ -399,10 +415,10 @@ namespace {
 std::vector<cv::Rect> draw_panel(cv::Mat& sheet, cv::Point at, const cv::Mat& frame, const FrameAnnotation& a,
                                  const ContactSheetOptions& o, const Style& st, int border, int gap, int pad,
                                  int cell_w) {
-  std::vector<cv::Rect> where(count(a));
+  std::vector<cv::Rect> where(numbered(a));
   const int side = (2 * o.crop_radius + 1) * o.zoom;
   const double ring = std::max(6.0, 2.5 * o.zoom);
-  for (std::size_t j = 0; j < count(a); ++j) {
+  for (std::size_t j = 0; j < numbered(a); ++j) {
     cv::Mat crop;
     zoom_crop(frame, a.points[j], o.crop_radius, o.zoom, crop);
     const cv::Point2d centre = a.points[j];
@@ -478,7 +494,7 @@ OverlayStatus contact_sheet(const std::vector<cv::Mat>& frames, const std::vecto
     legend.push_back({{"crops: " + side_px + "x" + side_px + " px around each tracked point, x" + std::to_string(o.zoom) +
                            " nearest-neighbour",
                        kText}});
-    legend.push_back({{count(a0) > 2 ? "(P1 .. P" + std::to_string(count(a0)) + " left to right; border = state)"
+    legend.push_back({{numbered(a0) > 2 ? "(P1 .. P" + std::to_string(numbered(a0)) + " left to right; border = state)"
                                      : std::string("(P1 left, P2 right; border = state)"),
                        kText}});
     if (scale < 1.0) legend.push_back({{fmt("first frame shown at %.2fx", scale), kText}});
@@ -492,7 +508,7 @@ OverlayStatus contact_sheet(const std::vector<cv::Mat>& frames, const std::vecto
     const int cols = std::min(o.columns, n);
     const int rows = (n + cols - 1) / cols;
     std::size_t most = 2;  // points per panel: the crops side by side
-    for (const FrameAnnotation& a : annotations) most = std::max(most, count(a));
+    for (const FrameAnnotation& a : annotations) most = std::max(most, numbered(a));
     const int cell_w = std::max(int(most) * (side + 2 * border + gap) - gap + 2 * pad, 230);
     const int cell_h = 2 * pad + side + 2 * border + 4 * st.line_h + 4;
     const int width = std::max(cols * cell_w, head.cols + legend_w + 4 * pad);

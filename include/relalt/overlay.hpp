@@ -40,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "relalt/pad.hpp"
 #include "relalt/pipeline.hpp"
 #include "relalt/tracker.hpp"
 
@@ -73,15 +74,20 @@ inline const cv::Scalar outside{64, 0, 48};  ///< crop pixels beyond the frame
 /// Colour of a tracked point in `state`.
 const cv::Scalar& state_colour(PointState state) noexcept;
 
+/// Points an annotation holds: every corner of a landing pad (a contact sheet crops the first
+/// kMaxShapePoints of them).
+constexpr int kMaxAnnotationPoints = kMaxPadPoints;
+
 /// What is drawn on one frame. NaN fields are not drawn.
 struct FrameAnnotation {
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   int frame = -1;      ///< "frame k" when ≥ 0
   double time = nan;   ///< "t 1.234 s" when finite
   /// Tracked positions [px] and states: the first n_points are drawn.
-  std::array<cv::Point2d, kMaxShapePoints> points{{{nan, nan}, {nan, nan}}};
-  std::array<PointState, kMaxShapePoints> states{{PointState::lost, PointState::lost}};
-  /// 2, or a known shape's N (a marker's four corners): all drawn, joined in order as a closed outline.
+  std::array<cv::Point2d, kMaxAnnotationPoints> points{{{nan, nan}, {nan, nan}}};
+  std::array<PointState, kMaxAnnotationPoints> states{{PointState::lost, PointState::lost}};
+  /// 2, a known shape's N (a marker's four corners) or a pad's found corners (4 a marker): all
+  /// drawn, joined in order as a closed outline (numbered when at most kMaxShapePoints).
   int n_points = 2;
   /// Points per closed outline, consecutive (a pad: 4, one outline per marker); 0: one through all.
   int outline = 0;

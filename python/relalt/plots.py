@@ -122,6 +122,10 @@ def draw_result(image: np.ndarray, result: Any, clicks: Any = None) -> np.ndarra
     shape = result.n_points > 2
     pts = result.shape_points if shape else result.points
     states = result.shape_states if shape else result.states
+    found = list(result.markers_found) if result.n_pad_markers else []
+    if found:  # a pad: every found marker's corners (shape_points holds the first 8 only)
+        pts = np.asarray(result.pad_corners)[found].reshape(-1, 2)
+        states = [int(_core.PointState.tracking)] * len(pts)
     return _core.draw_frame(image, pts, [int(s) for s in states], result.altitude,
                             result.altitude_sigma, _core.status_text(result), frame=int(result.frame),
                             time=float(result.time), clicks=clicks, has_estimate=bool(result.has_estimate),

@@ -121,10 +121,13 @@ py::dict layout_dict(const ContactSheetLayout& l) {
   return d;
 }
 
-/// P of points (…, P, 2) with P in [2, kMaxShapePoints] (two points, or a known shape's corners).
-py::ssize_t point_count(const DArray& p, py::ssize_t axis) {
-  if (p.ndim() != axis + 2 || p.shape(axis + 1) != 2 || p.shape(axis) < 2 || p.shape(axis) > kMaxShapePoints)
-    shape_error(p, "points", axis == 0 ? "(P, 2), P in [2, 8]" : "(N, P, 2), P in [2, 8]");
+/// P of points (…, P, 2) with P in [2, most] (two points, a known shape's corners; one frame's
+/// picture: a pad's corners too).
+py::ssize_t point_count(const DArray& p, py::ssize_t axis, int most = kMaxShapePoints) {
+  if (p.ndim() != axis + 2 || p.shape(axis + 1) != 2 || p.shape(axis) < 2 || p.shape(axis) > most) {
+    const std::string range = "P in [2, " + std::to_string(most) + "]";
+    shape_error(p, "points", ((axis == 0 ? "(P, 2), " : "(N, P, 2), ") + range).c_str());
+  }
   return p.shape(axis);
 }
 
@@ -161,7 +164,7 @@ void bind_overlay(py::module_& m) {
     py::array keep;
     const cv::Mat img = image_view(image, "image", &keep);
     const DArray p = as_array(points, "points");
-    const py::ssize_t np = point_count(p, 0);
+    const py::ssize_t np = point_count(p, 0, kMaxAnnotationPoints);
     no_inf(p, "points");
     const DArray s = as_array(states, "states");
     check_shape(s, "states", {np});
@@ -180,7 +183,7 @@ void bind_overlay(py::module_& m) {
     a.frame = integer(frame, "frame", -1, std::numeric_limits<int>::max());
     a.time = real_or_nan(time, "time");
     a.clicks = clicks_arg(clicks);
-    a.outline = integer(outline, "outline", 0, kMaxShapePoints);
+    a.outline = integer(outline, "outline", 0, kMaxAnnotationPoints);
     cv::Mat out;
     OverlayStatus st;
     {

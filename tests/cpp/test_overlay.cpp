@@ -312,6 +312,20 @@ TEST(Overlay, StatusTextSaysWhyThereIsNoEstimate) {
   r.n_pad_markers = 2;  // a pad's fit: its corners against its layout, not distances
   EXPECT_EQ(status_text(r), "inconsistent: the corners and the pad's layout disagree (chi2 31.2, 4 dof)");
   r.n_pad_markers = 0;
+  {  // a pad: the annotation holds every found marker's corners, in pad order, skipping the others
+    PipelineResult p = r;
+    p.n_pad_markers = 3;
+    for (int m = 0; m < 3; ++m)
+      for (int k = 0; k < 4; ++k) p.pad_corners.corners[std::size_t(m)][std::size_t(k)] = Vec2(100.0 * m + k, 7.0 * k);
+    p.pad_corners.found = {true, false, true};
+    const FrameAnnotation pa = annotation(p);
+    ASSERT_EQ(pa.n_points, 8);
+    EXPECT_EQ(pa.outline, 4);
+    EXPECT_EQ(pa.points[5], cv::Point2d(201.0, 7.0));
+    p.pad_corners.found = {true, true, true};
+    EXPECT_EQ(annotation(p).n_points, 12);
+    EXPECT_EQ(annotation(p).points[11], cv::Point2d(203.0, 21.0));
+  }
   r.status = PipelineStatus::ok;
   r.estimate_status = Status::ok;
   r.altitude = 3.5;

@@ -185,3 +185,17 @@ def test_the_overlay_outlines_each_marker_of_a_pad_not_the_gap_between():
     mid = (120, 170)  # (row, column): where the outline through all 8 crosses itself between the squares
     assert (apart[mid] == 128).all() and not (joined[mid] == 128).all()
     assert not (apart[100, 70] == 128).all()  # each square's own outline is drawn
+
+
+def test_the_overlay_draws_every_corner_of_a_pad_of_three_markers():
+    # 12 corners (three markers): each square's outline is drawn, the third's too (a frame's picture
+    # held 8 points before), and no number labels crowd them.
+    img = np.full((240, 480), 128, np.uint8)
+    sq = np.array([[0, 0], [40, 0], [40, 40], [0, 40]], float)
+    pts = np.vstack([sq + [40, 100], sq + [200, 100], sq + [360, 100]])
+    out = relalt.draw_frame(img, pts, [int(relalt.PointState.tracking)] * 12, outline=4)
+    for x0 in (40, 200, 360):
+        assert not (out[100, x0 + 20] == 128).all(), x0  # the top edge's middle: the outline
+        assert (out[120, x0 + 20] == 128).all(), x0      # the square's centre: untouched
+    with pytest.raises(ValueError, match="points"):
+        relalt.draw_frame(img, np.zeros((33, 2)), [0] * 33)
