@@ -8,6 +8,9 @@
 # 4.6.0 as Debian 12's libopencv-dev, so the tracker and markers behave as in a source install.
 # Only the modules relalt links (and what aruco needs: calib3d, features2d, flann); -fPIC; zlib,
 # libpng, libjpeg and libtiff built in (the image folders relalt reads: python/src/bind_io.cpp); nothing that OpenCV's CMake would download (IPP, ADE, ...).
+# -O2, as Debian compiles its own libopencv (dpkg-buildflags), instead of CMake's -O3: a quarter
+# less compile time on a machine with no cache, where this build is the longest job of the test
+# command; the hot kernels are OpenCV's hand-vectorized ones (the CPU dispatch below) either way.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 CACHE="${RELALT_CACHE:-$HOME/.cache/relalt}"
@@ -93,6 +96,7 @@ if [ ! -f "$WORK/build/build.ninja" ]; then
   log "configuring (modules $MODULES, dispatch '$CPU_DISPATCH')"
   cmake -S "$SRC/opencv" -B "$WORK/build" -G Ninja -Wno-dev \
     -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX" "${LAUNCHER[@]}" \
+    -DCMAKE_C_FLAGS_RELEASE="-O2 -DNDEBUG" -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
     -DBUILD_SHARED_LIBS=OFF -DCMAKE_POSITION_INDEPENDENT_CODE=ON \
     -DOPENCV_EXTRA_MODULES_PATH="$SRC/opencv_contrib/modules" -DBUILD_LIST="$MODULES" \
     -DCPU_DISPATCH="$CPU_DISPATCH" \

@@ -1,4 +1,5 @@
 #include "relalt/filter.hpp"
+#include "relalt/uncertainty.hpp"
 
 #include <cmath>
 

@@ -1,5 +1,6 @@
 // Pipeline: tracker → telemetry at capture time → estimate with covariance → filter.
 #include "relalt/pipeline.hpp"
+#include "relalt/uncertainty.hpp"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,5 +1,6 @@
 // estimate_shape(): the known-shape fit of shape.hpp (model, weights, χ² and covariance there).
 #include "relalt/shape.hpp"
+#include "relalt/uncertainty.hpp"
 
 #include <cmath>
 

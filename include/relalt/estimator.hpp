@@ -8,7 +8,7 @@
 // paper's Eqs. 9–13; Eq. 14 replaced: docs/design.md, The math).
 //
 // Header-only (target relalt::estimator): status, frames, camera, angles, altitude,
-// localization, symmetric_eigen, uncertainty, paper. Compiled, still Eigen only
+// localization, symmetric_eigen, uncertainty (+ uncertainty_types), paper. Compiled, still Eigen only
 // (target relalt::estimator_full): shape (estimate_shape), pad (estimate_pad: a landing pad's
 // markers), filter (TargetFilter), batch (estimate_batch). docs/onboard.md: ARM builds, PX4's flags, flash and stack figures.
 #pragma once

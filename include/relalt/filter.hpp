@@ -27,7 +27,7 @@
 
 #include <limits>
 
-#include "relalt/uncertainty.hpp"
+#include "relalt/uncertainty_types.hpp"
 
 namespace relalt {
 

@@ -63,7 +63,7 @@
 #include "relalt/shape.hpp"
 #include "relalt/telemetry.hpp"
 #include "relalt/tracker.hpp"
-#include "relalt/uncertainty.hpp"
+#include "relalt/uncertainty_types.hpp"
 
 namespace relalt {
 

@@ -40,7 +40,7 @@
 #include <limits>
 
 #include "relalt/localization.hpp"
-#include "relalt/uncertainty.hpp"
+#include "relalt/uncertainty_types.hpp"
 
 namespace relalt {
 

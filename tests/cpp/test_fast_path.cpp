@@ -7,7 +7,8 @@
 #include <vector>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/batch.hpp"
+#include "relalt/localization.hpp"
 
 using namespace relalt;
 

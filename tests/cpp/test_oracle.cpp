@@ -3,7 +3,7 @@
 #include "cv_oracle.hpp"
 #include "pinhole_oracle.hpp"
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/localization.hpp"
 
 using namespace relalt;
 using relalt::test::cv_project;

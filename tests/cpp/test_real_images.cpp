@@ -14,7 +14,7 @@
 #include <cstdio>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/localization.hpp"
 
 using namespace relalt;
 

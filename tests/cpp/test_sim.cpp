@@ -6,7 +6,8 @@
 #include <cstdio>
 
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/localization.hpp"
+#include "relalt/sim.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

@@ -10,7 +10,8 @@
 
 #include "cv_oracle.hpp"
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/localization.hpp"
+#include "relalt/sim.hpp"
 
 using namespace relalt;
 using relalt::test::cv_project;

@@ -1,7 +1,8 @@
 // telemetry.hpp: interpolation against hand-computable cases (a constant-rate yaw), latency, the
 // stale / gap / ordering statuses, the ring buffer.
 #include "eigen_gtest.hpp"
-#include "relalt/relalt.hpp"
+#include "relalt/frames.hpp"
+#include "relalt/telemetry.hpp"
 
 using namespace relalt;
 using relalt::test::deg;
