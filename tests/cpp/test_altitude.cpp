@@ -3,7 +3,9 @@
 #include <string>
 
 #include "eigen_gtest.hpp"
-#include "relalt/estimator.hpp"
+#include "relalt/batch.hpp"
+#include "relalt/localization.hpp"
+#include "relalt/paper.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

@@ -17,7 +17,9 @@
 #include <vector>
 
 #include "eigen_gtest.hpp"
-#include "relalt/estimator.hpp"
+#include "relalt/batch.hpp"
+#include "relalt/localization.hpp"
+#include "relalt/paper.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

@@ -1,7 +1,9 @@
 // localization.hpp and batch.hpp: flat-earth fixes, ground elevation, velocity, every status of
 // estimate(), batch == single.
 #include "eigen_gtest.hpp"
-#include "relalt/estimator.hpp"
+#include "relalt/batch.hpp"
+#include "relalt/localization.hpp"
+#include "relalt/paper.hpp"
 
 using namespace relalt;
 using relalt::test::deg;

@@ -11,7 +11,9 @@
 #include <vector>
 
 #include "eigen_gtest.hpp"
-#include "relalt/estimator.hpp"
+#include "relalt/batch.hpp"
+#include "relalt/localization.hpp"
+#include "relalt/pad.hpp"
 
 using namespace relalt;
 using relalt::test::AllocationScope;
