@@ -7,11 +7,14 @@
 #   with tests on (any compiler): the same source linked with replay_main.cpp (<name>_replay, or
 #       <name> without RELALT_BUILD_FUZZ), and a ctest entry fuzz_replay.<name> that runs it over
 #       the committed corpus, so the seeds and every input that ever failed stay regression tests.
-#   Both in one tree (the asan preset, CI) share one instrumented build of the library.
+#   Both in one tree (the asan preset, CI) share one instrumented build of the library, and the
+#   harness's own object (compiled once for both executables).
 function(relalt_fuzzer name)
   set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  add_library(${name}_harness OBJECT ${name}.cpp)
+  target_link_libraries(${name}_harness PRIVATE relalt::relalt relalt_warnings)
   if(RELALT_BUILD_FUZZ)
-    add_executable(${name} ${name}.cpp)
+    add_executable(${name} $<TARGET_OBJECTS:${name}_harness>)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_libraries(${name} PRIVATE relalt::relalt relalt_warnings)
     set_property(GLOBAL APPEND PROPERTY RELALT_FUZZERS ${name})
@@ -21,14 +24,20 @@ function(relalt_fuzzer name)
     if(RELALT_BUILD_FUZZ)
       set(replay ${name}_replay)
     endif()
-    add_executable(${replay} ${name}.cpp replay_main.cpp)
-    if(RELALT_SANITIZE)
-      target_sources(${replay} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
-    endif()
+    add_executable(${replay} $<TARGET_OBJECTS:${name}_harness> $<TARGET_OBJECTS:relalt_fuzz_replay_main>)
     target_link_libraries(${replay} PRIVATE relalt::relalt relalt_warnings)
     add_test(NAME fuzz_replay.${name} COMMAND ${replay} ${corpus})
   endif()
 endfunction()
+
+if(RELALT_BUILD_TESTS)
+  # The replay driver (and under a sanitizer its defaults), compiled once for every harness.
+  add_library(relalt_fuzz_replay_main OBJECT replay_main.cpp)
+  if(RELALT_SANITIZE)
+    target_sources(relalt_fuzz_replay_main PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+  endif()
+  target_link_libraries(relalt_fuzz_replay_main PRIVATE relalt_warnings)
+endif()
 
 relalt_fuzzer(fuzz_estimate)   # estimate(), estimate_batch(), localize_flat()
 relalt_fuzzer(fuzz_camera)     # project(), unproject() with distortion
