@@ -182,6 +182,14 @@ def relalt_find(**kw) -> Callable[[np.ndarray, Optional[np.ndarray]], Optional[n
     return run
 
 
+def relalt_find_absent(**kw) -> Callable[[np.ndarray, Optional[np.ndarray]], Optional[np.ndarray]]:
+    """find_marker asked for an id that is not in the frame: the cost of a frame without the marker
+    (never found: its row's found column is 0)."""
+    def run(img: np.ndarray, pred: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
+        return relalt.find_marker(img, DICTIONARY, MARKER_ID + 1, pred, **kw).corners
+    return run
+
+
 def apriltag3_find(decimate: float = 2.0, refine: bool = False) -> Callable[[np.ndarray, Optional[np.ndarray]], Optional[np.ndarray]]:
     """The AprilTag 3 library on the whole frame (one thread); with `refine`, its corners are
     find_marker's prediction (the window search and edge refinement at full resolution), kept
@@ -347,6 +355,9 @@ def speed_study(frames: int, seed: int = 24) -> Dict[Tuple[str, Tuple[int, int]]
     sc = scene()
     runs = [("find_marker, marker in view (predicted)", relalt_find(), True),
             ("find_marker, full-frame search (default)", relalt_find(), False),
+            ("find_marker, full-frame search, one pass at contrast 30",
+             relalt_find(full_frame_apriltag_first_contrast=0), False),
+            ("find_marker, full-frame search, marker absent (another id asked for)", relalt_find_absent(), False),
             ("find_marker, full-frame search, OpenCV's", relalt_find(full_frame_apriltag_library=False), False),
             ("find_marker, full-frame search, OpenCV's scaled to ≤ 960 px",
              relalt_find(full_frame_apriltag_library=False, full_frame_max_side=960), False),

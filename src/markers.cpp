@@ -236,18 +236,29 @@ double full_frame_decimate(const MarkerSearchOptions& o, int big) noexcept {
 /// The markers of `dictionary` on the whole frame, only located (their corners then come from a
 /// window search there): through the AprilTag 3 library for its families when relalt has it and
 /// the options ask for it, else OpenCV's search scaled to full_frame_max_side. Full-frame pixels.
+/// The library first skips every region under full_frame_apriltag_first_contrast (most of a
+/// textured ground: a fraction of the time), and searches down to full_frame_apriltag_min_contrast
+/// only when that found no marker `wanted` says is one of the caller's.
+template <typename Wanted>
 void locate_in_frame(const cv::Mat& grey, const std::string& dictionary, const cv::Ptr<cv::aruco::Dictionary>& dict,
-                     const MarkerSearchOptions& o, std::vector<Marker>& out) {
+                     const MarkerSearchOptions& o, const Wanted& wanted, std::vector<Marker>& out) {
   const int big = std::max(grey.cols, grey.rows);
   if (o.full_frame_apriltag_library && detail::apriltag_library_decodes(dictionary)) {
-    out.clear();
-    for (const auto& [id, corners] :
-         detail::apriltag_library_find_all(grey, dictionary, full_frame_decimate(o, big), o.full_frame_apriltag_min_contrast)) {
-      Marker m;
-      m.id = id;
-      m.corners = corners;
-      m.refinement = CornerRefinement::apriltag;
-      out.push_back(m);
+    const int floor = o.full_frame_apriltag_min_contrast;
+    const int first = std::max(floor, o.full_frame_apriltag_first_contrast);
+    for (const int contrast : {first, floor}) {
+      out.clear();
+      bool any = false;
+      for (const auto& [id, corners] :
+           detail::apriltag_library_find_all(grey, dictionary, full_frame_decimate(o, big), contrast)) {
+        Marker m;
+        m.id = id;
+        m.corners = corners;
+        m.refinement = CornerRefinement::apriltag;
+        out.push_back(m);
+        any = any || wanted(id);
+      }
+      if (any || contrast == floor) return;
     }
     return;
   }
@@ -294,6 +305,8 @@ const char* describe_marker_search_options(const MarkerSearchOptions& o) noexcep
     return "full_frame_apriltag_decimate must be 0 (from the frame's size), 1.5 or a whole number in [1, 8]";
   if (!(o.full_frame_apriltag_min_contrast >= 0 && o.full_frame_apriltag_min_contrast <= 255))
     return "full_frame_apriltag_min_contrast must be in [0, 255] grey levels";
+  if (!(o.full_frame_apriltag_first_contrast >= 0 && o.full_frame_apriltag_first_contrast <= 255))
+    return "full_frame_apriltag_first_contrast must be in [0, 255] grey levels";
   return "";
 }
 
@@ -415,7 +428,7 @@ MarkerFind find_marker(const cv::Mat& frame, const std::string& dictionary, int 
     }
     // The whole frame, only to locate the marker: the corners come from a window search there.
     std::vector<Marker> all;
-    locate_in_frame(grey, d->name, dict, options, all);
+    locate_in_frame(grey, d->name, dict, options, [id](int found) { return found == id; }, all);
     const auto it = std::find_if(all.begin(), all.end(), [id](const Marker& m) { return m.id == id; });
     if (it != all.end()) {
       const Marker located = *it;
@@ -559,7 +572,7 @@ PadFind find_pad(const cv::Mat& frame, const std::string& dictionary, const Mark
     // 2. Nothing: the whole frame once, for every id of the pad (as find_marker's).
     if (out.n_found == 0) {
       std::vector<Marker> ms;
-      locate_in_frame(grey, d->name, dict, so, ms);
+      locate_in_frame(grey, d->name, dict, so, [&pad](int found) { return pad.index_of(found) >= 0; }, ms);
       for (Marker& mk : ms) {
         const int m = pad.index_of(mk.id);
         if (m < 0 || out.corners.found[static_cast<std::size_t>(m)]) continue;

@@ -179,6 +179,13 @@ struct MarkerSearchOptions {
   /// 20–160 px still found down to a contrast of ~50 levels (a marker at a fifth of full scale);
   /// 50 lost those (docs/markers.md).
   int full_frame_apriltag_min_contrast = 30;
+  /// A first pass of the library that skips regions under this contrast [grey levels, 0–255];
+  /// the search goes down to full_frame_apriltag_min_contrast only when it found none of the
+  /// markers asked for. A marker in clear light (~150–250 levels from black to white) costs the
+  /// first pass only; a frame without the marker, or a hazy one, costs both. Measured at 1080p over
+  /// an aerial photo (bench/marker_landing.py speed): marker found 9 ms (one pass at 30: 27 ms),
+  /// marker absent 31 ms (25 ms). At most full_frame_apriltag_min_contrast: one pass.
+  int full_frame_apriltag_first_contrast = 100;
 };
 
 /// The AprilTag 3 library's version that relalt was built with ("3.3.0"), or "" without it.

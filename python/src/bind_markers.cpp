@@ -207,7 +207,8 @@ void bind_markers(py::module_& m) {
                           typed::Float refine_cell_fraction, typed::Float refine_min_side,
                           typed::Int full_frame_max_side, typed::Bool full_frame_aruco3,
                           typed::Str large_refinement, typed::Float large_side, typed::Bool full_frame_apriltag_library,
-                          typed::Float full_frame_apriltag_decimate, typed::Int full_frame_apriltag_min_contrast) {
+                          typed::Float full_frame_apriltag_decimate, typed::Int full_frame_apriltag_min_contrast,
+                          typed::Int full_frame_apriltag_first_contrast) {
     py::array keep;
     const cv::Mat frame = image_view(image, "image", &keep);
     const std::string dict = dictionary_arg(dictionary);
@@ -231,6 +232,7 @@ void bind_markers(py::module_& m) {
     o.full_frame_apriltag_library = bool_arg(full_frame_apriltag_library, "full_frame_apriltag_library");
     o.full_frame_apriltag_decimate = finite_scalar(full_frame_apriltag_decimate, "full_frame_apriltag_decimate");
     o.full_frame_apriltag_min_contrast = int_arg(full_frame_apriltag_min_contrast, "full_frame_apriltag_min_contrast");
+    o.full_frame_apriltag_first_contrast = int_arg(full_frame_apriltag_first_contrast, "full_frame_apriltag_first_contrast");
     if (const char* bad = describe_marker_search_options(o); *bad) throw py::value_error(bad);
     MarkerFind f;
     {
@@ -251,12 +253,13 @@ void bind_markers(py::module_& m) {
   py::arg("full_frame_apriltag_library") = MarkerSearchOptions{}.full_frame_apriltag_library,
   py::arg("full_frame_apriltag_decimate") = MarkerSearchOptions{}.full_frame_apriltag_decimate,
   py::arg("full_frame_apriltag_min_contrast") = MarkerSearchOptions{}.full_frame_apriltag_min_contrast,
+  py::arg("full_frame_apriltag_first_contrast") = MarkerSearchOptions{}.full_frame_apriltag_first_contrast,
   "Marker `id` of `dictionary` in a uint8 image, looked for in a window around `predicted` ((4, 2)\n"
   "corners, e.g. the last ones moved by their motion; None: no prediction), then in the whole frame:\n"
   "an AprilTag family through the AprilTag 3 library when relalt has it (apriltag_library_version();\n"
   "full_frame_apriltag_library, its quad decimation full_frame_apriltag_decimate, 0 = from the frame's\n"
-  "size, 1.5 or a whole number; regions of local contrast under full_frame_apriltag_min_contrast grey\n"
-  "levels skipped), else OpenCV's search (scaled so its larger side is at most full_frame_max_side, 0 = not\n"
+  "size, 1.5 or a whole number; regions of local contrast under full_frame_apriltag_first_contrast grey\n"
+  "levels skipped, then under full_frame_apriltag_min_contrast when that found no marker `id`), else OpenCV's search (scaled so its larger side is at most full_frame_max_side, 0 = not\n"
   "scaled; ArUco3 candidate search with full_frame_aruco3), the corners then from a window search there. The window is the predicted\n"
   "bounding box grown by margin × side + margin_px, resampled so the marker is ~window_side px; when\n"
   "the corners are then refined at full resolution (the border's edges within ± refine_cell_fraction\n"

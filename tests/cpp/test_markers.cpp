@@ -736,4 +736,13 @@ TEST(MarkerSearchAprilTagLibrary, DecimationOptionIsChecked) {
     o.full_frame_apriltag_min_contrast = c;
     EXPECT_STRNE(describe_marker_search_options(o), "") << c;
   }
+  o.full_frame_apriltag_min_contrast = kContrast;
+  for (int c : {0, 100, 255}) {
+    o.full_frame_apriltag_first_contrast = c;
+    EXPECT_STREQ(describe_marker_search_options(o), "") << c;
+  }
+  for (int c : {-1, 256}) {
+    o.full_frame_apriltag_first_contrast = c;
+    EXPECT_STRNE(describe_marker_search_options(o), "") << c;
+  }
 }

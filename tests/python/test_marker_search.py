@@ -191,6 +191,26 @@ def test_full_frame_library_skips_low_contrast_regions_but_finds_a_hazy_marker(m
     assert not relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_min_contrast=80).found
     with pytest.raises(ValueError, match="full_frame_apriltag_min_contrast"):
         relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_min_contrast=300)
+    # The first pass (regions under 100 levels skipped) cannot see it: found by the second.
+    assert not relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_min_contrast=100).found
+    with pytest.raises(ValueError, match="full_frame_apriltag_first_contrast"):
+        relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_first_contrast=-1)
+
+
+def test_full_frame_first_pass_finds_a_clear_marker_at_the_same_corners(ml, sc):
+    """A marker in clear light is found by the high-contrast first pass alone (a search that skips
+    everything under 100 levels finds it) at the corners a single full search gives."""
+    if not relalt.apriltag_library_version():
+        pytest.skip("relalt built without the AprilTag 3 library (libapriltag-dev)")
+    for side, seed in ((24, 3), (60, 4)):
+        img, truth = frame(ml, sc, side, tilt=20.0, seed=seed, size=(1920, 1080))
+        first = relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_min_contrast=100)
+        assert first.found and first.search == "full_frame", side
+        two = relalt.find_marker(img, "apriltag_36h11", 7)
+        one = relalt.find_marker(img, "apriltag_36h11", 7, full_frame_apriltag_first_contrast=0)
+        assert two.found and one.found, side
+        np.testing.assert_allclose(two.corners, one.corners, atol=1e-9)
+        assert corner_error(two.corners, truth) < 0.2, side
 
 
 def test_a_pads_full_frame_search_is_find_markers(ml, sc):
