@@ -104,6 +104,27 @@ def _points_states(table: Table, i: int, n: int) -> Tuple[List[List[float]], Lis
     return pts, [s if np.isfinite(s) else float(_core.PointState.lost) for s in states]
 
 
+def _given_points(given: Tuple[Any, Any], k: int) -> Tuple[List[List[float]], List[float]]:
+    """contact_sheet's points[k] as (points, states) lists, checked."""
+    p = np.asarray(given[0], dtype=float)
+    s = np.asarray(given[1], dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or s.shape != (p.shape[0],):
+        raise ValueError(f"points[{k}] must be ((P, 2) pixels, (P,) states), got shapes {p.shape} and {s.shape}")
+    return p.tolist(), s.tolist()
+
+
+def _padded(both: Sequence[Tuple[List[List[float]], List[float]]]) -> Tuple[np.ndarray, np.ndarray]:
+    """(N, P, 2) points and (N, P) states, frames with fewer points padded with lost NaN points."""
+    n = max(len(p) for p, _ in both)
+    lost = float(_core.PointState.lost)
+    pts = np.full((len(both), n, 2), np.nan)
+    states = np.full((len(both), n), lost)
+    for i, (p, s) in enumerate(both):
+        pts[i, :len(p)] = p
+        states[i, :len(s)] = s
+    return pts, states
+
+
 def draw_row(image: np.ndarray, table: Table, k: int, clicks: Any = None) -> np.ndarray:
     """Frame k's picture (BGR (H, W, 3) uint8) annotated from the table's row for it: both points,
     or a marker's four corners when the table has them."""
@@ -163,7 +184,8 @@ class ContactSheet:
 
 def contact_sheet(frames: Frames, table: Table, path: Optional[str] = None, clicks: Any = None,
                   count: int = CONTACT_FRAMES, columns: int = 4, crop_radius: int = 15, zoom: int = 4,
-                  notes: Optional[Sequence[str]] = None) -> ContactSheet:
+                  notes: Optional[Sequence[str]] = None,
+                  points: Optional[Mapping[int, Tuple[Any, Any]]] = None) -> ContactSheet:
     """The contact sheet of a run: the first frame with the clicks (magenta crosses) and the
     tracked points (circles by state) and the offsets click → tracked written beside them and in
     a legend; then `count` evenly spaced frames, each with both points' (2·crop_radius+1)² px
@@ -172,6 +194,9 @@ def contact_sheet(frames: Frames, table: Table, path: Optional[str] = None, clic
     frames: all frames in order (a sequence of uint8 images), or {frame number: image} for some
     of them (e.g. those a FrameKeeper kept); the panels are evenly spaced among those given.
     notes: lines for the legend (default: summary_notes(table)). Writes a PNG to `path` if given.
+    points: {frame number: ((P, 2) pixels, (P,) states)} drawn instead of the table's points for
+    those frames, P <= 32 (a landing pad's corners: every one drawn, the first 8 cropped), e.g. the
+    PipelineResult's shape_points and shape_states kept during the run.
     """
     _check_table(table)
     keys = sorted(frames.keys()) if isinstance(frames, Mapping) else list(range(len(frames)))
@@ -184,8 +209,9 @@ def contact_sheet(frames: Frames, table: Table, path: Optional[str] = None, clic
     rows = [_row(table, k) for k in chosen]
     n = _point_count(table)
     both = [_points_states(table, i, n) for i in rows]
-    pts = np.array([p for p, _ in both], dtype=float)
-    states = np.array([s for _, s in both], dtype=float)
+    if points:
+        both = [_given_points(points[k], k) if k in points else b for k, b in zip(chosen, both)]
+    pts, states = _padded(both)
     times = np.array([table["time"][i] for i in rows], dtype=float) if "time" in table else None
     sheet, layout = _core.contact_sheet(
         [frames[k] for k in chosen], np.array(chosen, dtype=float), pts, states,

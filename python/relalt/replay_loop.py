@@ -145,6 +145,9 @@ class RunPictures:
         self.shown_as = shown_as  # the folder `out` becomes (relalt run writes into a temporary one)
         self.clicks = None if clicks is None else np.asarray(clicks, dtype=float)
         self.keeper = _plots.FrameKeeper(total) if contact else None
+        # A pad's frames have more corners than frames.csv's u1..v4: every corner of the fit, for
+        # the frames the contact sheet may show (by their place in the run).
+        self.pad_points: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self.overlay = overlay
         self.writer: Any = None
         self.files: List[str] = []
@@ -152,6 +155,9 @@ class RunPictures:
     def observe(self, k: int, img: np.ndarray, r: Any) -> None:
         if self.keeper is not None:
             self.keeper.offer(k, img)
+            if r.n_pad_markers and r.n_points > 4:
+                self.pad_points[k] = (np.array(r.shape_points[:r.n_points], dtype=float),
+                                      np.array(r.shape_states[:r.n_points], dtype=float))
         if not self.overlay:
             return
         if self.writer is None:
@@ -184,7 +190,9 @@ class RunPictures:
         if self.keeper is not None and self.keeper.frames:
             path = os.path.join(self.out, "contact.png")
             # Kept by their place in the run; the table numbers them as the video does (--start).
-            frames = {int(cols["frame"][k]): img for k, img in self.keeper.frames.items()}
-            _plots.contact_sheet(frames, cols, path, clicks=self.clicks)
+            kept = self.keeper.frames
+            frames = {int(cols["frame"][k]): img for k, img in kept.items()}
+            points = {int(cols["frame"][k]): self.pad_points[k] for k in kept if k in self.pad_points}
+            _plots.contact_sheet(frames, cols, path, clicks=self.clicks, points=points or None)
             self.files.append(path)
         return self.files

@@ -240,8 +240,8 @@ void bind_overlay(py::module_& m) {
     const DArray f = as_array(frames, "frames");
     check_shape(f, "frames", {N});
     const DArray p = as_array(points, "points");
-    if (p.ndim() != 3 || p.shape(0) != N) shape_error(p, "points", "(N, P, 2), N = len(images), P in [2, 8]");
-    const py::ssize_t np = point_count(p, 1);
+    if (p.ndim() != 3 || p.shape(0) != N) shape_error(p, "points", "(N, P, 2), N = len(images), P in [2, 32]");
+    const py::ssize_t np = point_count(p, 1, kMaxAnnotationPoints);
     no_inf(p, "points");
     const DArray s = as_array(states, "states");
     check_shape(s, "states", {N, np});
@@ -301,7 +301,7 @@ void bind_overlay(py::module_& m) {
      "(sheet, layout): a contact sheet of N frames (images[0] is the first frame, drawn whole with "
      "the clicks (2, 2) and the click -> tracked offsets, a legend and notes), then one panel per "
      "frame with both points' crops x zoom (nearest neighbour) and frame, status, states, h, sigma. "
-     "frames (N,), points (N, P, 2) (P = 2, or a known shape's P <= 8: a crop of each), states (N, P), altitude and altitude_sigma (N,) (NaN: no "
+     "frames (N,), points (N, P, 2) (P = 2, a known shape's P <= 8, or a landing pad's P <= 32: a crop of each of the first 8), states (N, P), altitude and altitude_sigma (N,) (NaN: no "
      "estimate), status: N strings. layout: {'header': (x, y, w, h), 'header_scale': s, 'crops': "
      "[((x, y, w, h) of each point), ...]} in sheet pixels.");
 

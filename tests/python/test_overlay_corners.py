@@ -59,3 +59,31 @@ def test_contact_sheet_has_a_crop_of_every_corner(photo):
             # overlay.hpp: crop pixel = (p − origin)·zoom + (zoom − 1)/2, origin = round(centre) − r
             cx, cy = (q - (np.round(q) - 10)) * 4 + 1.5
             assert tuple(sheet[y + int(round(cy)), x + int(round(cx))]) == tuple(COLOUR[s])
+
+
+def test_contact_sheet_draws_every_corner_of_a_pad(photo):
+    """A landing pad's frame has more corners than frames.csv's u1..v4: plots.contact_sheet draws
+    the ones given for that frame (three of the photo's tags, 12 corners, as find_marker finds
+    them), every one in the first frame, where the table alone draws only its four."""
+    img, _ = photo
+    pad = np.concatenate([relalt.find_marker(img, "apriltag_36h11", i).corners for i in (12, 8, 15)])
+    states = np.full(12, float(relalt.PointState.tracking))
+    table = {"frame": np.array([0.0, 1.0]), "time": np.array([0.0, 0.1]), "status": np.zeros(2),
+             "altitude": np.array([1.5, 1.5]), "altitude_sigma": np.array([0.01, 0.01])}
+    for j in range(1, 5):
+        table[f"u{j}"], table[f"v{j}"] = np.full(2, pad[j - 1, 0]), np.full(2, pad[j - 1, 1])
+        table[f"state{j}"] = np.full(2, float(relalt.PointState.tracking))
+
+    def marked(sheet, k):
+        x, y, _, _ = sheet.header
+        u, v = sheet.header_scale * pad[k]
+        return tuple(sheet.image[y + int(round(v)), x + int(round(u))]) == tuple(C["tracking"])
+
+    full = plots.contact_sheet({0: img, 1: img}, table, points={0: (pad, states), 1: (pad, states)})
+    only_table = plots.contact_sheet({0: img, 1: img}, table)
+    assert all(marked(full, k) for k in range(12))
+    assert all(marked(only_table, k) for k in range(4))
+    assert not any(marked(only_table, k) for k in range(4, 12))
+    assert len(full.crops[0]) == 8  # the first 8 corners cropped
+    with pytest.raises(ValueError, match=r"points\[0\]"):
+        plots.contact_sheet({0: img, 1: img}, table, points={0: (pad, states[:5])})
