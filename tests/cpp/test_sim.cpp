@@ -14,6 +14,13 @@ using relalt::test::deg;
 
 namespace {
 
+/// For tests of geometry and timing: a 1024² procedural ground builds in a sixteenth of the
+/// presets' 4096² (0.43 s per Simulator), and nothing they check depends on it.
+sim::Scenario small_ground(sim::Scenario s) {
+  s.ground.tile = 1024;
+  return s;
+}
+
 sim::Scenario quiet(sim::Scenario s) {
   s.noise = sim::NoiseSpec{};
   s.timing.frame_jitter = 0.0;
@@ -156,7 +163,7 @@ TEST(Sim, CornerTestCanFail) {
 
 TEST(Sim, TrueAltitudeIsTheCameraToPlaneDistance) {
   for (const char* name : {"paper-stationary", "paper-moving"}) {
-    sim::Scenario sc = sim::scenario(name, 40, 11);
+    sim::Scenario sc = small_ground(sim::scenario(name, 40, 11));
     sc.target.height = 0.02;  // a plate above the floor: h is measured to the plate's plane
     const sim::Simulator s(sc);
     for (int k = 0; k < s.size(); ++k) {
@@ -217,7 +224,7 @@ TEST(Sim, TelemetryWithoutNoiseEqualsTheTruth) {
 }
 
 TEST(Sim, TelemetryNoiseHasTheStatedSize) {
-  sim::Scenario sc = quiet(sim::scenario("paper-stationary", 10, 1));
+  sim::Scenario sc = small_ground(quiet(sim::scenario("paper-stationary", 10, 1)));
   sc.noise.attitude = deg(0.5);
   sc.noise.position = 0.01;
   sc.noise.altitude = 0.2;
@@ -246,7 +253,7 @@ TEST(Sim, TelemetryNoiseHasTheStatedSize) {
 }
 
 TEST(Sim, Determinism) {
-  const sim::Scenario sc = sim::scenario("paper-moving", 12, 42);
+  const sim::Scenario sc = small_ground(sim::scenario("paper-moving", 12, 42));
   const sim::Simulator a(sc), b(sc);
   for (int k : {11, 0, 5}) {
     const sim::Frame fa = a.render(k), fb = b.render(k), fa2 = a.render(k);
@@ -260,13 +267,13 @@ TEST(Sim, Determinism) {
     }
     EXPECT_EQ(fa.truth.pixels, fb.truth.pixels);
   }
-  const sim::Simulator c(sim::scenario("paper-moving", 12, 43));
+  const sim::Simulator c(small_ground(sim::scenario("paper-moving", 12, 43)));
   const sim::Frame fa = a.render(5), fc = c.render(5);
   EXPECT_GT(cv::norm(fa.image, fc.image, cv::NORM_L1) / double(fa.image.total()), 5.0);
   EXPECT_NE(fa.truth.camera_ned, fc.truth.camera_ned);
   EXPECT_NE(fa.telemetry[0].q_vb, fc.telemetry[0].q_vb);
   // Consecutive frames differ in their noise even for a still camera.
-  sim::Scenario still = sim::scenario("paper-stationary", 3, 1);
+  sim::Scenario still = small_ground(sim::scenario("paper-stationary", 3, 1));
   still.trajectory.wander.setZero();
   still.trajectory.yaw_wander = still.trajectory.roll_wander = still.trajectory.pitch_wander = 0;
   const sim::Simulator d(still);
@@ -274,7 +281,7 @@ TEST(Sim, Determinism) {
 }
 
 TEST(Sim, LatencyShiftsTheStamps) {
-  sim::Scenario sc = sim::scenario("paper-stationary", 30, 2);
+  sim::Scenario sc = small_ground(sim::scenario("paper-stationary", 30, 2));
   sc.timing.camera_latency = 0.137;
   sc.timing.frame_jitter = 0.01;
   const sim::Simulator s(sc);
@@ -300,7 +307,7 @@ TEST(Sim, LatencyShiftsTheStamps) {
 }
 
 TEST(Sim, TelemetryDelayHoldsSamplesBack) {
-  sim::Scenario sc = sim::scenario("paper-stationary", 20, 2);
+  sim::Scenario sc = small_ground(sim::scenario("paper-stationary", 20, 2));
   sc.timing.camera_latency = 0.02;
   sc.timing.telemetry_delay = 0.25;
   const sim::Simulator s(sc);
@@ -336,13 +343,13 @@ TEST(Sim, VelocityIsTheDerivativeOfPosition) {
     }
     EXPECT_GT(vmax, 0.01);
   }
-  const sim::Simulator st(sim::scenario("paper-stationary", 5));
+  const sim::Simulator st(small_ground(sim::scenario("paper-stationary", 5)));
   EXPECT_EIGEN_NEAR(st.truth_at(1.0).velocity_ned, Vec3::Zero(), 0.0);
   EXPECT_EIGEN_NEAR(st.truth_at(1.0).centroid_ned, st.truth_at(7.0).centroid_ned, 0.0);
 }
 
 TEST(Sim, MovingTargetFollowsARoughCircle) {
-  const sim::Simulator s(sim::scenario("paper-moving"));
+  const sim::Simulator s(small_ground(sim::scenario("paper-moving")));
   double rmin = 1e9, rmax = 0, vmean = 0;
   for (int k = 0; k < s.size(); ++k) {
     const sim::Truth t = s.truth(k);
@@ -396,7 +403,7 @@ TEST(Sim, NorthIsUpEastIsRightForANadirCamera) {
 
 TEST(Sim, WarpAndRemapPathsAgree) {
   // No distortion uses cv::warpPerspective; a negligible distortion forces the per-pixel remap.
-  sim::Scenario sc = quiet(sim::scenario("paper-moving", 4, 6));
+  sim::Scenario sc = small_ground(quiet(sim::scenario("paper-moving", 4, 6)));
   const sim::Simulator a(sc);
   sc.camera.intrinsics.distortion[0] = 1e-12;
   const sim::Simulator b(sc);

@@ -80,6 +80,7 @@ TEST(SimImage, DotCentroidsAreTheTruthPixels) {
   for (const char* name : {"paper-stationary", "paper-moving", "uav"}) {
     for (std::uint64_t seed : {3u, 8u}) {
       sim::Scenario sc = quiet(sim::scenario(name, 40, seed));
+      sc.ground.tile = 1024;  // the centroids are measured on the plate: a ground 16x faster to build
       sc.target.style = sim::TargetStyle::dots;
       sc.target.plate_gray = 50;
       sc.target.dot_gray = 230;
