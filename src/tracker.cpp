@@ -194,6 +194,20 @@ Look look(const cv::Mat& I, const cv::Mat& D, int ix, int iy, int window) {
   return l;
 }
 
+/// The affine steepest-descent row of template pixel (xx, yy) with gradient (gx, gy) into sd[6],
+/// and its outer product into the upper triangle of the Gauss–Newton Hessian H.
+inline void add_steepest_descent(float gx, float gy, int xx, int yy, float* sd, cv::Matx66d& H) {
+  sd[0] = gx * xx; sd[1] = gx * yy; sd[2] = gy * xx; sd[3] = gy * yy; sd[4] = gx; sd[5] = gy;
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) H(i, j) += static_cast<double>(sd[i]) * sd[j];
+}
+
+/// H's lower triangle from its upper one.
+inline void symmetrize(cv::Matx66d& H) {
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
+}
+
 /// `a` is blurrier than `b`: its energy is below b's / factor in one of eight directions (false
 /// when either is unmeasured).
 bool blurrier_than(const Look& a, const Look& b, double factor) {
@@ -378,14 +392,10 @@ struct Tracker::Impl {
         // Scharr derivatives are 32× the gradient.
         const float gx = (w00 * d0[c2] + w01 * d0[c2 + 2] + w10 * d1[c2] + w11 * d1[c2 + 2]) * (1.f / 32);
         const float gy = (w00 * d0[c2 + 1] + w01 * d0[c2 + 3] + w10 * d1[c2 + 1] + w11 * d1[c2 + 3]) * (1.f / 32);
-        float* sd = &key.SD[static_cast<size_t>(6 * k)];
-        sd[0] = gx * xx; sd[1] = gx * yy; sd[2] = gy * xx; sd[3] = gy * yy; sd[4] = gx; sd[5] = gy;
-        for (int i = 0; i < 6; ++i)
-          for (int j = i; j < 6; ++j) H(i, j) += static_cast<double>(sd[i]) * sd[j];
+        add_steepest_descent(gx, gy, xx, yy, &key.SD[static_cast<size_t>(6 * k)], H);
       }
     }
-    for (int i = 0; i < 6; ++i)
-      for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
+    symmetrize(H);
     if (!set_hessian(key, H)) return false;
     key.M = cv::Matx22d::eye();
     key.look = look(I0, D0, static_cast<int>(std::lround(ax)), static_cast<int>(std::lround(ay)), opt.window);
@@ -524,13 +534,9 @@ struct Tracker::Impl {
         const float* c = B + (yy + r) * side + (xx + r);
         b.T[static_cast<size_t>(k)] = *c;
         const float gx = 0.5f * (c[1] - c[-1]), gy = 0.5f * (c[side] - c[-side]);
-        float* sd = &b.SD[static_cast<size_t>(6 * k)];
-        sd[0] = gx * xx; sd[1] = gx * yy; sd[2] = gy * xx; sd[3] = gy * yy; sd[4] = gx; sd[5] = gy;
-        for (int i = 0; i < 6; ++i)
-          for (int j = i; j < 6; ++j) H(i, j) += static_cast<double>(sd[i]) * sd[j];
+        add_steepest_descent(gx, gy, xx, yy, &b.SD[static_cast<size_t>(6 * k)], H);
       }
-    for (int i = 0; i < 6; ++i)
-      for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
+    symmetrize(H);
     b.valid = set_hessian(b, H);
     b.M = key.M;
     b.cov = key.cov;

@@ -728,21 +728,17 @@ TEST(MarkerSearchAprilTagLibrary, DecimationOptionIsChecked) {
     EXPECT_STRNE(describe_marker_search_options(o), "") << d;
   }
   o.full_frame_apriltag_decimate = 0.0;
-  for (int c : {0, 30, 255}) {
-    o.full_frame_apriltag_min_contrast = c;
-    EXPECT_STREQ(describe_marker_search_options(o), "") << c;
-  }
-  for (int c : {-1, 256}) {
-    o.full_frame_apriltag_min_contrast = c;
-    EXPECT_STRNE(describe_marker_search_options(o), "") << c;
-  }
-  o.full_frame_apriltag_min_contrast = kContrast;
-  for (int c : {0, 100, 255}) {
-    o.full_frame_apriltag_first_contrast = c;
-    EXPECT_STREQ(describe_marker_search_options(o), "") << c;
-  }
-  for (int c : {-1, 256}) {
-    o.full_frame_apriltag_first_contrast = c;
-    EXPECT_STRNE(describe_marker_search_options(o), "") << c;
+  // Both contrast floors: grey levels in [0, 255].
+  for (int MarkerSearchOptions::*floor : {&MarkerSearchOptions::full_frame_apriltag_min_contrast,
+                                          &MarkerSearchOptions::full_frame_apriltag_first_contrast}) {
+    MarkerSearchOptions c = o;
+    for (int v : {0, 30, 100, 255}) {
+      c.*floor = v;
+      EXPECT_STREQ(describe_marker_search_options(c), "") << v;
+    }
+    for (int v : {-1, 256}) {
+      c.*floor = v;
+      EXPECT_STRNE(describe_marker_search_options(c), "") << v;
+    }
   }
 }
