@@ -137,16 +137,23 @@ def draw_row(image: np.ndarray, table: Table, k: int, clicks: Any = None) -> np.
                             time=float(t), clicks=clicks)
 
 
-def draw_result(image: np.ndarray, result: Any, clicks: Any = None) -> np.ndarray:
-    """A frame's picture annotated from its PipelineResult, with the reason for no estimate
-    (relalt.status_text) written in full."""
+def result_points(result: Any) -> Tuple[np.ndarray, np.ndarray]:
+    """The points a PipelineResult's picture shows, (P, 2) pixels and (P,) states: the two, a known
+    shape's N, or every found marker's corners of a pad (shape_points holds the first 8 only)."""
     shape = result.n_points > 2
     pts = result.shape_points if shape else result.points
     states = result.shape_states if shape else result.states
     found = list(result.markers_found) if result.n_pad_markers else []
-    if found:  # a pad: every found marker's corners (shape_points holds the first 8 only)
+    if found:
         pts = np.asarray(result.pad_corners)[found].reshape(-1, 2)
         states = [int(_core.PointState.tracking)] * len(pts)
+    return np.array(pts, dtype=float), np.array([int(s) for s in states], dtype=float)
+
+
+def draw_result(image: np.ndarray, result: Any, clicks: Any = None) -> np.ndarray:
+    """A frame's picture annotated from its PipelineResult, with the reason for no estimate
+    (relalt.status_text) written in full."""
+    pts, states = result_points(result)
     return _core.draw_frame(image, pts, [int(s) for s in states], result.altitude,
                             result.altitude_sigma, _core.status_text(result), frame=int(result.frame),
                             time=float(result.time), clicks=clicks, has_estimate=bool(result.has_estimate),
@@ -195,8 +202,8 @@ def contact_sheet(frames: Frames, table: Table, path: Optional[str] = None, clic
     of them (e.g. those a FrameKeeper kept); the panels are evenly spaced among those given.
     notes: lines for the legend (default: summary_notes(table)). Writes a PNG to `path` if given.
     points: {frame number: ((P, 2) pixels, (P,) states)} drawn instead of the table's points for
-    those frames, P <= 32 (a landing pad's corners: every one drawn, the first 8 cropped), e.g. the
-    PipelineResult's shape_points and shape_states kept during the run.
+    those frames, P <= 32 (a landing pad's corners: every one drawn, the first 8 cropped), e.g.
+    result_points() of the frame's PipelineResult, kept during the run.
     """
     _check_table(table)
     keys = sorted(frames.keys()) if isinstance(frames, Mapping) else list(range(len(frames)))
@@ -251,6 +258,10 @@ class FrameKeeper:
                 self._kept = {i: v for i, v in self._kept.items() if i % self._stride == 0}
         if k not in self._kept:  # a video's frame count may be wrong: the last frame is kept anyway
             self._last = (k, np.array(image, copy=True))
+
+    def holds(self, k: int) -> bool:
+        """Frame k is among those kept so far (it may still be dropped for a later one)."""
+        return k in self._kept or (self._last is not None and self._last[0] == k)
 
     @property
     def frames(self) -> Dict[int, np.ndarray]:

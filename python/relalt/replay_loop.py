@@ -145,8 +145,8 @@ class RunPictures:
         self.shown_as = shown_as  # the folder `out` becomes (relalt run writes into a temporary one)
         self.clicks = None if clicks is None else np.asarray(clicks, dtype=float)
         self.keeper = _plots.FrameKeeper(total) if contact else None
-        # A pad's frames have more corners than frames.csv's u1..v4: every corner of the fit, for
-        # the frames the contact sheet may show (by their place in the run).
+        # A pad's frames have more corners than frames.csv's u1..v4: every found marker's, as the
+        # overlay draws them, for the frames the contact sheet may show (by their place in the run).
         self.pad_points: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self.overlay = overlay
         self.writer: Any = None
@@ -155,9 +155,10 @@ class RunPictures:
     def observe(self, k: int, img: np.ndarray, r: Any) -> None:
         if self.keeper is not None:
             self.keeper.offer(k, img)
-            if r.n_pad_markers and r.n_points > 4:
-                self.pad_points[k] = (np.array(r.shape_points[:r.n_points], dtype=float),
-                                      np.array(r.shape_states[:r.n_points], dtype=float))
+            if r.n_pad_markers and self.keeper.holds(k):
+                self.pad_points[k] = _plots.result_points(r)
+                if len(self.pad_points) > 4 * self.keeper.count + 2:  # the frames dropped since
+                    self.pad_points = {i: v for i, v in self.pad_points.items() if self.keeper.holds(i)}
         if not self.overlay:
             return
         if self.writer is None:

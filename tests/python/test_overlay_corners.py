@@ -87,3 +87,27 @@ def test_contact_sheet_draws_every_corner_of_a_pad(photo):
     assert len(full.crops[0]) == 8  # the first 8 corners cropped
     with pytest.raises(ValueError, match=r"points\[0\]"):
         plots.contact_sheet({0: img, 1: img}, table, points={0: (pad, states[:5])})
+
+
+def test_a_pad_runs_contact_sheet_gets_every_found_markers_corners(tmp_path, monkeypatch):
+    """relalt run's pictures hand the contact sheet each shown frame's pad corners: all 12 of three
+    found markers (as the overlay draws them), not the fit's first 8 in shape_points."""
+    from types import SimpleNamespace
+
+    from relalt import replay_loop
+    corners = np.arange(24, dtype=float).reshape(3, 4, 2) + 10.0
+    result = SimpleNamespace(n_pad_markers=3, markers_found=[0, 1, 2], pad_corners=corners, n_points=8,
+                             shape_points=corners.reshape(-1, 2)[:8], shape_states=np.zeros(8),
+                             points=corners[0, :2], states=np.zeros(2))
+    seen = {}
+    monkeypatch.setattr(replay_loop._plots, "contact_sheet",
+                        lambda frames, cols, path, clicks=None, points=None: seen.update(points=points))
+    pics = replay_loop.RunPictures(str(tmp_path), 10.0, None, 5, contact=True, overlay=False)
+    img = np.zeros((60, 80), np.uint8)
+    for k in range(5):
+        pics.observe(k, img, result)
+    pics.finish({"frame": np.arange(5, dtype=float)})
+    assert sorted(seen["points"]) == [0, 1, 2, 3, 4]
+    for pts, states in seen["points"].values():
+        np.testing.assert_array_equal(pts, corners.reshape(-1, 2))
+        assert (states == int(relalt.PointState.tracking)).all()
