@@ -46,6 +46,11 @@ constexpr double kBlurGain = 0.5;
 constexpr double kRekeySharpness = 1.1;
 // Weight of the key alignment's deformation prior (Impl::set_hessian).
 constexpr double kAffinePrior = 0.01;
+// Weight of the pull of the deformation's rotation and scale towards the two points' baseline's
+// (Impl::set_hessian, Baseline), per unit of the window's mean deformation curvature.
+constexpr double kBaselinePrior = 0.3;
+// px: a shorter baseline gives its rotation and scale too coarsely to pull the deformation.
+constexpr double kMinBaseline = 8.0;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -208,6 +213,20 @@ inline void symmetrize(cv::Matx66d& H) {
     for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
 }
 
+/// w times the projection onto the rotation-and-scale part of the deformation parameters
+/// (A00, A01, A10, A11) — the unit vectors (1, 0, 0, 1)/√2 and (0, −1, 1, 0)/√2 — added to H.
+inline void add_similarity(cv::Matx66d& H, double w) {
+  const double h = 0.5 * w;
+  H(0, 0) += h, H(3, 3) += h, H(0, 3) += h, H(3, 0) += h;
+  H(1, 1) += h, H(2, 2) += h, H(1, 2) -= h, H(2, 1) -= h;
+}
+
+/// The rotation-and-scale part of the 2×2 D as deformation parameters (A00, A01, A10, A11).
+inline cv::Vec4d similarity_part(const cv::Matx22d& D) {
+  const double a = 0.5 * (D(0, 0) + D(1, 1)), b = 0.5 * (D(1, 0) - D(0, 1));
+  return {a, -b, b, a};
+}
+
 /// `a` is blurrier than `b`: its energy is below b's / factor in one of eight directions (false
 /// when either is unmeasured).
 bool blurrier_than(const Look& a, const Look& b, double factor) {
@@ -227,11 +246,46 @@ struct Key {
   cv::Matx66d Hinv;        // inverse Hessian (the position's covariance, up to the residual)
   cv::Matx66d Hprior_inv;  // inverse of the Hessian with the deformation prior (the update)
   double prior = 0;        // weight of the deformation prior (see set_hessian)
+  cv::Matx66d Hbase_inv;   // ... with the baseline's similarity prior too (see set_hessian)
+  double base_prior = 0;   // weight of that prior
+  // The partner's position minus the point's in the frame the key was cut from (NaN: unknown,
+  // e.g. the partner not measured there): what the baseline's rotation and scale are taken from.
+  cv::Point2d base{kNaN, kNaN};
+  cv::Point2d at{kNaN, kNaN};  // full-frame position it was cut at ...
+  long frame = -1;             // ... and the frame (Impl::frame_no)
   cv::Matx22d M = cv::Matx22d::eye();  // deformation key → current frame
   Look look;              // of the frame it was cut from
   cv::Matx22d cov = cv::Matx22d::zeros();  // px², of the point's position in the key (unscaled)
   std::vector<float> wide;  // (window + 2·kBlurMargin)² grey values around the point (to blur)
   bool wide_ok = false;
+};
+
+/// The two points' baseline (partner − point) in a point's key frame, and the partner's position
+/// in this one: the rotation and scale from the key frame to this one that it shows, as
+/// S = [a −b; b a], pulls the key alignment's (Impl::align_key). Both points lie on one target,
+/// so their views turn and scale with it; a corner's own window barely constrains its scale (two
+/// straight edges look alike at any scale), and left to itself the key's deformation wanders off
+/// the truth there.
+struct Baseline {
+  cv::Point2d at_key;   // partner − point in the key frame
+  cv::Point2d partner;  // the partner's position in this frame (full frame)
+  /// S for the point at full-frame `x`; false when either baseline is too short to say.
+  bool similarity(const cv::Point2d& x, cv::Matx22d* S) const {
+    const cv::Point2d z = partner - x;
+    const double n0 = at_key.dot(at_key);
+    if (!(n0 >= kMinBaseline * kMinBaseline) || !(z.dot(z) >= kMinBaseline * kMinBaseline)) return false;
+    const double a = z.dot(at_key) / n0, b = (at_key.x * z.y - at_key.y * z.x) / n0;
+    *S = cv::Matx22d(a, -b, b, a);
+    return true;
+  }
+};
+
+/// A point's LK result in one frame, before its key alignment (Impl::track_lk).
+struct LkStep {
+  cv::Point2d x{kNaN, kNaN};     // LK's position
+  cv::Point2d pred{kNaN, kNaN};  // the prediction it started from
+  double fb = kNaN;              // forward–backward error
+  long frame = -1;               // Impl::frame_no it belongs to
 };
 
 struct PointTrack {
@@ -258,6 +312,7 @@ struct PointTrack {
   Key blurred;                  // the key blurred as this frame (Impl::match_blur), scratch
   detail::Blob blob;            // refine = blob: the blob re-centred on every frame
   int align_failures = 0;       // consecutive frames whose key alignment failed
+  LkStep lk;                    // this frame's LK result (Impl::track_lk)
   TrackedPoint out;             // last reported
 };
 
@@ -359,7 +414,10 @@ struct Tracker::Impl {
     key.prior = kAffinePrior * 0.25 * (H(0, 0) + H(1, 1) + H(2, 2) + H(3, 3));
     cv::Matx66d Hp = H;
     for (int i = 0; i < 4; ++i) Hp(i, i) += key.prior;
-    return cv::invert(Hp, key.Hprior_inv, cv::DECOMP_CHOLESKY) != 0.0;
+    if (cv::invert(Hp, key.Hprior_inv, cv::DECOMP_CHOLESKY) == 0.0) return false;
+    key.base_prior = kBaselinePrior * 0.25 * (H(0, 0) + H(1, 1) + H(2, 2) + H(3, 3));
+    add_similarity(Hp, key.base_prior);
+    return cv::invert(Hp, key.Hbase_inv, cv::DECOMP_CHOLESKY) != 0.0;
   }
 
   /// Key window of point p at full-frame `a` in `roi` (level 0): grey values and steepest-
@@ -369,6 +427,9 @@ struct Tracker::Impl {
     Key& key = p.key;
     key.valid = false;
     key.cov = cv::Matx22d::zeros();  // the caller sets what a key cut from a later frame carries
+    key.base = cv::Point2d(kNaN, kNaN);  // Tracker::update sets it once the partner is measured
+    key.at = a;
+    key.frame = frame_no;
     const int hw = opt.window / 2, n = opt.window * opt.window;
     const cv::Mat& I0 = roi.pyramid[0];
     const cv::Mat& D0 = roi.pyramid[1];
@@ -554,7 +615,8 @@ struct Tracker::Impl {
   /// (if given) says, for a false return, that it stopped at the iteration cap with a last step
   /// under a hundredth of a pixel: on a blurred, noisy or JPEG'd frame Gauss–Newton settles to
   /// that and dithers; *x is then set to where it settled, but the key keeps its deformation.
-  bool align_key(Key& key, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr) {
+  bool align_key(Key& key, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr,
+                 const Baseline* base = nullptr) {
     if (settled) *settled = false;
     if (!key.valid) return false;
     const int hw = opt.window / 2;
@@ -630,15 +692,24 @@ struct Tracker::Impl {
       SD = key.SD.data();
       // The prior's pull back to the deformation the alignment started from (A = M₀⁻¹M − I).
       const cv::Matx22d Ap = M0inv * M - cv::Matx22d::eye();
-      const cv::Vec6d rhs(g[0] + key.prior * Ap(0, 0), g[1] + key.prior * Ap(0, 1), g[2] + key.prior * Ap(1, 0),
-                          g[3] + key.prior * Ap(1, 1), g[4], g[5]);
+      cv::Vec6d rhs(g[0] + key.prior * Ap(0, 0), g[1] + key.prior * Ap(0, 1), g[2] + key.prior * Ap(1, 0),
+                    g[3] + key.prior * Ap(1, 1), g[4], g[5]);
+      // The baseline's pull: the rotation and scale that M has beyond the baseline's (from the
+      // point where this iteration has it), back to 0.
+      cv::Matx22d S;
+      const bool pull = base && base->similarity(cv::Point2d(cx + roi.origin.x, cy + roi.origin.y), &S);
+      if (pull) {
+        const cv::Vec4d d = similarity_part(S.inv() * M - cv::Matx22d::eye());
+        for (int i = 0; i < 4; ++i) rhs[i] += key.base_prior * d[i];
+      }
       cv::Vec6d dp;
       if (whole) {
-        dp = key.Hprior_inv * rhs;
+        dp = (pull ? key.Hbase_inv : key.Hprior_inv) * rhs;
       } else {
         for (int i = 0; i < 6; ++i)
           for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
         for (int i = 0; i < 4; ++i) H(i, i) += key.prior;
+        if (pull) add_similarity(H, key.base_prior);
         cv::Matx<double, 6, 1> sol;
         if (!cv::solve(H, cv::Matx<double, 6, 1>(rhs.val), sol, cv::DECOMP_CHOLESKY))
           return false;
@@ -805,6 +876,34 @@ struct Tracker::Impl {
     const Key* to = nullptr;  // the key it was aligned to (key or p.blurred)
   };
 
+  /// A key cut in this frame gets its baseline (the partner's position here minus the key's),
+  /// when the partner was measured here; otherwise it keeps none.
+  void set_bases() {
+    for (int i = 0; i < 2; ++i) {
+      Key& key = pts[static_cast<size_t>(i)].key;
+      const PointTrack& partner = pts[static_cast<size_t>(1 - i)];
+      if (key.valid && key.frame == frame_no && partner.state != PointState::lost &&
+          partner.measured_frame == frame_no)
+        key.base = partner.pos - key.at;
+    }
+  }
+
+  /// The baseline p's key alignment is pulled towards (see Baseline): its key's, and the
+  /// partner's position in this frame — aligned, or LK's before its alignment. False without a
+  /// partner measured here or a key baseline.
+  bool baseline(const PointTrack& p, Baseline* out) const {
+    const PointTrack& partner = pts[&p == &pts[0] ? 1 : 0];
+    if (!finite(p.key.base) || partner.state == PointState::lost) return false;
+    if (partner.measured_frame == frame_no)
+      out->partner = partner.pos;
+    else if (partner.lk.frame == frame_no)
+      out->partner = partner.lk.x;
+    else
+      return false;
+    out->at_key = p.key.base;
+    return true;
+  }
+
   /// Aligns `key` (p.key) onto cur from LK's result at_lk, setting *x when it
   /// converges or settles. A frame blurrier than the key (by kBlurMismatch in some direction, the
   /// key's look mapped through its deformation; see Look), or one where the sharp key fails, is
@@ -817,34 +916,38 @@ struct Tracker::Impl {
     const Look key_look = key.look.mapped(key.M);
     a.blurrier = blurrier_than(now, key_look, kBlurMismatch);
     a.sharp = !blurrier_than(now, key_look, kRekeySharpness);
-    if (!a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled);
+    Baseline bl;
+    const Baseline* base = baseline(p, &bl) ? &bl : nullptr;
+    if (!a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, base);
     if (!a.aligned && !a.settled && match_blur(p, key, cur, at_lk)) {
-      a.aligned = align_key(p.blurred, cur, at_lk, x, &a.settled);
+      a.aligned = align_key(p.blurred, cur, at_lk, x, &a.settled, base);
       if (a.aligned || a.settled) {
         a.to = &p.blurred, a.blurrier = true, a.sharp = false;
         if (a.aligned) key.M = p.blurred.M;
         return a;
       }
     }
-    if (a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled);
+    if (a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, base);
     return a;
   }
 
-  /// LK step for a point that was measured in the previous frame.
-  void track(const cv::Mat& frame, PointTrack& p) {
+  /// LK step for a point that was measured in the previous frame, forward and backward: false
+  /// when that loses it; otherwise its result waits in p.lk for track_align, which runs once
+  /// both points have theirs (the key alignment uses the baseline between them).
+  bool track_lk(const cv::Mat& frame, PointTrack& p) {
     p.out = TrackedPoint{};
     const cv::Point2d motion = opt.predict ? p.vel : cv::Point2d(0, 0);
     const cv::Point2d pred = p.pos + motion;
     Roi& prev = p.roi[p.prev];
     Roi& cur = p.roi[1 - p.prev];
-    if (!build(frame, pred, cur)) return lose(p, LossCause::left_frame, pred);
+    if (!build(frame, pred, cur)) return lose(p, LossCause::left_frame, pred), false;
     bool ok = false;
     double eig = kNaN;
-    cv::Point2d x = lk(prev, cur, p.pos, pred, true, &ok, &eig);
+    const cv::Point2d x = lk(prev, cur, p.pos, pred, true, &ok, &eig);
     p.out.min_eigen = eig;
-    if (!(eig >= opt.min_eigen)) return lose(p, LossCause::low_texture, pred);
-    if (!ok || !finite(x)) return lose(p, LossCause::lk_failed, pred);
-    if (cv::norm(x - pred) > opt.max_motion) return lose(p, LossCause::too_far, pred);
+    if (!(eig >= opt.min_eigen)) return lose(p, LossCause::low_texture, pred), false;
+    if (!ok || !finite(x)) return lose(p, LossCause::lk_failed, pred), false;
+    if (cv::norm(x - pred) > opt.max_motion) return lose(p, LossCause::too_far, pred), false;
     // Backward pass, seeded at the forward pass's start: a wrong forward result moves the
     // backward optimum away from it (by the forward error, for a shifted or periodic match),
     // while an unseeded backward pass fails on its own on weakly textured points that the
@@ -853,7 +956,18 @@ struct Tracker::Impl {
     const cv::Point2d back = lk(cur, prev, x, p.pos, false, &ok_back, nullptr);
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
-    if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred);
+    if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred), false;
+    p.lk = LkStep{x, pred, fb, frame_no};
+    return true;
+  }
+
+  /// The rest of a tracked point's frame after track_lk: the key alignment from LK's result,
+  /// the quality check, the covariance, the key and template updates.
+  void track_align(PointTrack& p) {
+    Roi& cur = p.roi[1 - p.prev];
+    const cv::Point2d pred = p.lk.pred;
+    const double fb = p.lk.fb;
+    cv::Point2d x = p.lk.x;
     // The key alignment (affine, gain- and bias-invariant, blur-matched on a smeared frame).
     Alignment al;
     if (opt.affine_refine && p.key.valid) al = refine(p, p.key, cur, x, &x);
@@ -1253,6 +1367,8 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
     }
     m.initialized = true;
     m.frame_no = 0;
+    for (PointTrack& p : m.pts) p.key.frame = 0;  // cut above, before the frame count restarted
+    m.set_bases();
     res.status = TrackStatus::ok;
     m.last = res;
     return res;
@@ -1275,8 +1391,11 @@ TrackResult Tracker::update(const cv::Mat& frame) noexcept {
     bool was_lost[2];
     for (int i = 0; i < 2; ++i) was_lost[i] = m.pts[static_cast<size_t>(i)].state == PointState::lost;
     // Measured points first: a lost point's prediction uses its partner's motion in this frame.
+    bool lk_ok[2] = {false, false};
     for (int i = 0; i < 2; ++i)
-      if (!was_lost[i]) m.track(frame, m.pts[static_cast<size_t>(i)]);
+      if (!was_lost[i]) lk_ok[i] = m.track_lk(frame, m.pts[static_cast<size_t>(i)]);
+    for (int i = 0; i < 2; ++i)
+      if (lk_ok[i]) m.track_align(m.pts[static_cast<size_t>(i)]);
     for (int i = 0; i < 2; ++i) {
       PointTrack& p = m.pts[static_cast<size_t>(i)];
       const PointTrack& partner = m.pts[static_cast<size_t>(1 - i)];
@@ -1292,6 +1411,7 @@ TrackResult Tracker::update(const cv::Mat& frame) noexcept {
       res.points[i] = p.out;
     }
     if (m.pts[0].good_frame == m.frame_no && m.pts[1].good_frame == m.frame_no) m.rel = m.pts[1].pos - m.pts[0].pos;
+    m.set_bases();
     res.status = TrackStatus::ok;
     m.last = res;
     return res;

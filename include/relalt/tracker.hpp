@@ -64,7 +64,14 @@
 //      The deformation is held by a weak prior at the last frame's (1 % of the deformation
 //      entries' mean curvature): a corner's window leaves the scale along each of its edges
 //      unconstrained, and without it that entry random-walks with the noise until the window is
-//      stretched off its content.
+//      stretched off its content. Its rotation and scale are also pulled (at 30 % of that
+//      curvature) towards those the two points' baseline shows between the key's frame and this
+//      one (the partner's position — aligned, or LK's before its own alignment — minus this
+//      iteration's): both points lie on one target, so their views turn and scale with it, while
+//      a corner's window barely tells its own scale (two straight edges look alike at any
+//      scale). Left free, the scale lags the truth (0.95 against 0.80 after a 20 % shrink), the
+//      window's content no longer matches, and the alignment stops converging. Both points take
+//      their LK step before either is aligned.
 //      Motion blur: a frame blurrier than the key (its structure tensor, over its variance, weaker
 //      than the key's mapped through the deformation by 1.15× in some direction), or one the
 //      sharp key fails on, is aligned to the key BLURRED AS THE FRAME IS: the key keeps a wider

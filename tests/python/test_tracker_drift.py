@@ -6,6 +6,11 @@ The tracker before the blur-matched key and the key-update policy of tracker.hpp
 0.26 / 0.22 px mean (0.79 / 0.70 px max) on these two renders, 0.32 / 0.29 px on their blurred
 frames; plain cv2.calcOpticalFlowPyrLK from the same corners to 3.3 px. bench/tracker_drift.py
 prints the breakdown on more renders and variants.
+
+Seeds 131 and 135 are two of the renders (bench/tracker_seeds.py) where a corner's key deformation,
+its scale barely constrained by the corner's own window, lagged the view's until the alignment
+stopped converging: 0.20 / 0.15 px mean, 0.70 / 0.40 px max before the key alignment was pulled
+towards the rotation and scale of the two points' baseline.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import squares_render as sr
 pytest.importorskip("cv2")
 
 
-@pytest.fixture(scope="module", params=[1, 2])
+@pytest.fixture(scope="module", params=[1, 2, 131, 135])
 def tracked(request, tmp_path_factory):
     seq = sr.sequence(str(tmp_path_factory.mktemp("drift")), frames=120, seed=request.param)
     truth = seq.pixels
