@@ -230,13 +230,14 @@ struct TrackerOptions {
   double coast_damping = 0.8;            ///< per-frame factor on a lost point's own velocity
 
   // --- the position's covariance (TrackedPoint::position_cov) ---
-  /// Factor on the σ of the evidence-based covariance (the covariance × its square): the one
-  /// number fitted so that |Δh| ≤ 2σ_h holds in ~95 % of frames (bench/pixel_sigma_coverage.py).
-  double pixel_sigma_scale = 1.0;
-  /// σ [px] added in quadrature on each axis, [0, 10]. Fitted on ViSP's real cube sequence (95 %
-  /// of frames within 2σ_h over its three click pairs), then checked on six renders: 97.6 % of
-  /// their frames (bench/pixel_sigma_coverage.py).
-  double pixel_sigma_floor = 0.03;
+  /// Factor on the σ of the evidence-based covariance (the covariance × its square), (0, 100].
+  /// With pixel_sigma_floor, the maximum-likelihood fit of |Δh| to σ_h over the 40 squares
+  /// renders of seeds 101–140 (bench/tracker_seeds.py; exact attitude, so σ_h is the pixels'):
+  /// |Δh| ≤ 2σ_h then holds in 95.6 % of their frames and 94.4 % of those of seeds 201–240.
+  double pixel_sigma_scale = 0.93;
+  /// σ [px] added in quadrature on each axis, [0, 10] (fitted with pixel_sigma_scale): what no
+  /// alignment knows better (interpolation, JPEG, the affine model).
+  double pixel_sigma_floor = 0.023;
 };
 
 struct TrackedPoint {
