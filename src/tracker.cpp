@@ -269,11 +269,12 @@ struct Key {
 struct Baseline {
   cv::Point2d at_key;   // partner − point in the key frame
   cv::Point2d partner;  // the partner's position in this frame (full frame)
-  /// S for the point at full-frame `x`; false when either baseline is too short to say.
+  /// S for the point at full-frame `x`; false when the baseline there is too short to say (the
+  /// key frame's is checked by Impl::baseline).
   bool similarity(const cv::Point2d& x, cv::Matx22d* S) const {
     const cv::Point2d z = partner - x;
+    if (!(z.dot(z) >= kMinBaseline * kMinBaseline)) return false;
     const double n0 = at_key.dot(at_key);
-    if (!(n0 >= kMinBaseline * kMinBaseline) || !(z.dot(z) >= kMinBaseline * kMinBaseline)) return false;
     const double a = z.dot(at_key) / n0, b = (at_key.x * z.y - at_key.y * z.x) / n0;
     *S = cv::Matx22d(a, -b, b, a);
     return true;
@@ -411,11 +412,12 @@ struct Tracker::Impl {
   /// the noise until the window is stretched off its content.
   static bool set_hessian(Key& key, const cv::Matx66d& H) {
     if (cv::invert(H, key.Hinv, cv::DECOMP_CHOLESKY) == 0.0) return false;
-    key.prior = kAffinePrior * 0.25 * (H(0, 0) + H(1, 1) + H(2, 2) + H(3, 3));
+    const double curvature = 0.25 * (H(0, 0) + H(1, 1) + H(2, 2) + H(3, 3));
+    key.prior = kAffinePrior * curvature;
     cv::Matx66d Hp = H;
     for (int i = 0; i < 4; ++i) Hp(i, i) += key.prior;
     if (cv::invert(Hp, key.Hprior_inv, cv::DECOMP_CHOLESKY) == 0.0) return false;
-    key.base_prior = kBaselinePrior * 0.25 * (H(0, 0) + H(1, 1) + H(2, 2) + H(3, 3));
+    key.base_prior = kBaselinePrior * curvature;
     add_similarity(Hp, key.base_prior);
     return cv::invert(Hp, key.Hbase_inv, cv::DECOMP_CHOLESKY) != 0.0;
   }
@@ -890,10 +892,11 @@ struct Tracker::Impl {
 
   /// The baseline p's key alignment is pulled towards (see Baseline): its key's, and the
   /// partner's position in this frame — aligned, or LK's before its alignment. False without a
-  /// partner measured here or a key baseline.
+  /// partner measured here or a key baseline (of kMinBaseline at least).
   bool baseline(const PointTrack& p, Baseline* out) const {
     const PointTrack& partner = pts[&p == &pts[0] ? 1 : 0];
-    if (!finite(p.key.base) || partner.state == PointState::lost) return false;
+    if (!(p.key.base.dot(p.key.base) >= kMinBaseline * kMinBaseline) || partner.state == PointState::lost)
+      return false;  // also NaN: none
     if (partner.measured_frame == frame_no)
       out->partner = partner.pos;
     else if (partner.lk.frame == frame_no)
@@ -1224,6 +1227,7 @@ int Tracker::roi_size() const noexcept { return impl_->S; }
 
 void Tracker::reset() noexcept {
   impl_->initialized = false;
+  impl_->frame_no = 0;
   impl_->last = TrackResult{};
   impl_->seed_info = {};
   impl_->rel = cv::Point2d(kNaN, kNaN);
@@ -1233,6 +1237,7 @@ void Tracker::reset() noexcept {
     p.pos = cv::Point2d(kNaN, kNaN);
     p.vel = cv::Point2d(0, 0);
     p.frames_lost = 0;
+    p.lk = LkStep{};
     p.out = TrackedPoint{};
   }
 }
@@ -1366,8 +1371,6 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
       res.points[i] = p.out;
     }
     m.initialized = true;
-    m.frame_no = 0;
-    for (PointTrack& p : m.pts) p.key.frame = 0;  // cut above, before the frame count restarted
     m.set_bases();
     res.status = TrackStatus::ok;
     m.last = res;
