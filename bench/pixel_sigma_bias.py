@@ -42,7 +42,8 @@ import relalt  # noqa: E402
 
 
 def track(images, ref_px, K, C_cv, length, h_ref, start: int, **options) -> Dict[str, np.ndarray]:
-    """Per frame after `start`: frame, z = |Δh|/σ_h, dl, σ_dl, and each point's outward error."""
+    """Per frame after `start` with both points measured: frame, z = |Δh|/σ_h, dl, σ_dl, each point's
+    outward error, and each point's distance from the reference (err)."""
     t = relalt.Tracker(**options)
     t.init(images[start], ref_px[start])
     rows = []
@@ -60,9 +61,10 @@ def track(images, ref_px, K, C_cv, length, h_ref, start: int, **options) -> Dict
         err = p - ref_px[k]
         out0, out1 = -(err[0] @ d), err[1] @ d
         rows.append((k, abs(e.altitude - h_ref[k]) / e.altitude_sigma, out0 + out1,
-                     math.sqrt(d @ (C[0] + C[1]) @ d), out0, out1))
+                     math.sqrt(d @ (C[0] + C[1]) @ d), out0, out1, *np.linalg.norm(err, axis=1)))
     a = np.array(rows)
-    return {"frame": a[:, 0].astype(int), "z": a[:, 1], "dl": a[:, 2], "sdl": a[:, 3], "out": a[:, 4:6]}
+    return {"frame": a[:, 0].astype(int), "z": a[:, 1], "dl": a[:, 2], "sdl": a[:, 3], "out": a[:, 4:6],
+            "err": a[:, 6:8]}
 
 
 def sequences(work: str):

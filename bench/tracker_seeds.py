@@ -3,11 +3,11 @@
 sets of tests/python/squares_render.py sequences (the renders bench/tracker_drift.py and
 bench/pixel_sigma_coverage.py quote are seeds 1–6; these are others of the same kind).
 
-Per sequence (120 frames, the tracker started at the exact frame-0 corners, default options):
+Per sequence (120 frames, the tracker started at the exact frame-0 corners, default options; one
+run of it, bench/pixel_sigma_bias.py's: the frames after the first with both points measured):
 the tracked points' mean and max error against the exact corners [px], plain
 cv2.calcOpticalFlowPyrLK's from the same start, and the share of frames with |Δh| ≤ 2σ_h (σ_h
-from the tracker's position_cov, exact attitude: relalt.estimate called directly, as in
-bench/pixel_sigma_bias.py). Per set: the mean of the sequences' mean errors, how many
+from the tracker's position_cov, exact attitude: relalt.estimate called directly). Per set: the mean of the sequences' mean errors, how many
 sequences miss mean ≤ 0.1 px or max ≤ 0.3 px, the coverage pooled over all frames, and how
 many sequences land below, inside and above 93–97 %.
 
@@ -44,10 +44,10 @@ def one(work: str, seed: int, frames: int) -> Tuple[float, float, float, float, 
     """(relalt mean, max error, LK mean, max error [px], coverage [%], |Δh|/σ_h per frame) of one render."""
     q = sr.sequence(os.path.join(work, str(seed)), frames=frames, seed=seed)
     truth = q.corners[:, list(sr.TARGET)]
-    e = td.errors(td.relalt_track(q.images, truth[0]), truth)
-    lk = td.errors(rd.lk_track(q.images, truth[0]), truth)
-    z = psb.track(q.images, truth, rd.intrinsics(sr.K), q.C_cv, q.length, q.h, 0)["z"]
-    return (float(np.nanmean(e)), float(np.nanmax(e)), float(np.nanmean(lk)), float(np.nanmax(lk)),
+    r = psb.track(q.images, truth, rd.intrinsics(sr.K), q.C_cv, q.length, q.h, 0)
+    e, z = r["err"], r["z"]
+    lk = td.errors(rd.lk_track(q.images, truth[0]), truth)[1:]
+    return (float(e.mean()), float(e.max()), float(np.nanmean(lk)), float(np.nanmax(lk)),
             100.0 * float(np.mean(z <= 2.0)), z)
 
 
