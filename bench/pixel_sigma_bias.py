@@ -102,7 +102,8 @@ def main() -> None:
     p.add_argument("--frames-out", action="store_true", help="list the frames outside 2 sigma_h (seed frame 0)")
     a = p.parse_args()
     starts = [int(s) for s in a.starts.split(",")]
-    work = tempfile.mkdtemp(prefix="relalt-sigma-bias-")
+    tmp = tempfile.TemporaryDirectory(prefix="relalt-sigma-bias-")  # the renders: ~20 MB a sequence, removed at exit
+    work = tmp.name
     print(f"{'sequence':<15} {'cover':>6} {'mean dl':>8} {'sd dl':>6} {'lag-1':>6} {'med sd_dl':>9}   "
           "mean outward error of point 1 / point 2 [px] per seed frame")
     renders: List[tuple] = []

@@ -129,7 +129,8 @@ def main() -> None:
     p.add_argument("--fit", action="store_true", help="print the pixel_sigma_scale that gives 95 %% on renders 1-3")
     p.add_argument("--out", default=None, help="working folder (default: a temporary one)")
     a = p.parse_args()
-    work = a.out or tempfile.mkdtemp(prefix="relalt-sigma-")
+    tmp = None if a.out else tempfile.TemporaryDirectory(prefix="relalt-sigma-")  # removed at exit
+    work = a.out or tmp.name
     rows: List[dict] = []
     if a.only in (None, "render"):
         rows += renders(work, (1, 2, 3, 4, 5, 6), a.frames)

@@ -95,7 +95,8 @@ def main() -> None:
     a = p.parse_args()
     seeds = [1, 2, 3] if a.quick else [int(s) for s in a.seeds.split(",")]
     variants = ["render"] if a.quick else a.variants.split(",")
-    work = tempfile.mkdtemp(prefix="relalt-drift-")
+    tmp = tempfile.TemporaryDirectory(prefix="relalt-drift-")  # the renders: ~20 MB a sequence, removed at exit
+    work = tmp.name
     print(f"error vs the exact corners [px], frames 1..{a.frames - 1}; relalt.Tracker() default, "
           "LK = cv2.calcOpticalFlowPyrLK full frame from the same start")
     print(f"{'sequence':<14} {'relalt mean/max':>16} {'LK mean/max':>14} {'meas':>5} | relalt mean on: "

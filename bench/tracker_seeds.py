@@ -57,7 +57,8 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=120)
     p.add_argument("--each", action="store_true", help="print every sequence")
     a = p.parse_args()
-    work = tempfile.mkdtemp(prefix="relalt-seeds-")
+    tmp = tempfile.TemporaryDirectory(prefix="relalt-seeds-")  # the renders: ~20 MB a sequence, removed at exit
+    work = tmp.name
     print("error vs the exact corners [px]; coverage: frames with |dh| <= 2 sigma_h [%]")
     for name in a.sets.split(","):
         rows, zs = [], []
