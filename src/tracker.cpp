@@ -51,6 +51,9 @@ constexpr double kAffinePrior = 0.01;
 constexpr double kBaselinePrior = 0.3;
 // px: a shorter baseline gives its rotation and scale too coarsely to pull the deformation.
 constexpr double kMinBaseline = 8.0;
+// Half-side of the key window's centre whose own translation is checked against the whole
+// window's (Impl::centre_disagreement): 7×7 px.
+constexpr int kCentreRadius = 3;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -532,9 +535,13 @@ struct Tracker::Impl {
     return used;
   }
 
-  /// Sum of squared residuals of T against V matched in mean and standard deviation (V's NaN
-  /// skipped); NaN when either side is flat.
-  static double matched_ssr(const float* T, const float* V, int n) {
+  /// V matched to T in mean and standard deviation (V's NaN skipped): the residual is
+  /// gain·(V − mv) + mt − T. False when either side is flat.
+  struct GainMatch {
+    double gain = 0, mv = 0, mt = 0;
+    double residual(float v, float t) const { return gain * (v - mv) + mt - t; }
+  };
+  static bool match_gain(const float* T, const float* V, int n, GainMatch* m) {
     double sv = 0, svv = 0, st = 0, stt = 0;
     int used = 0;
     for (int k = 0; k < n; ++k) {
@@ -542,18 +549,62 @@ struct Tracker::Impl {
       sv += V[k], svv += static_cast<double>(V[k]) * V[k], st += T[k], stt += static_cast<double>(T[k]) * T[k];
       ++used;
     }
-    if (used == 0) return kNaN;
+    if (used == 0) return false;
     const double mv = sv / used, mt = st / used;
     const double dv = std::sqrt(std::max(0.0, svv / used - mv * mv)), dt = std::sqrt(std::max(0.0, stt / used - mt * mt));
-    if (!(dv > 0.5 && dt > 0.5)) return kNaN;
-    const double gain = dt / dv;
+    if (!(dv > 0.5 && dt > 0.5)) return false;
+    m->gain = dt / dv, m->mv = mv, m->mt = mt;
+    return true;
+  }
+
+  /// Sum of squared residuals of T against V matched in mean and standard deviation (V's NaN
+  /// skipped); NaN when either side is flat.
+  static double matched_ssr(const float* T, const float* V, int n) {
+    GainMatch m;
+    if (!match_gain(T, V, n, &m)) return kNaN;
     double ssr = 0;
     for (int k = 0; k < n; ++k)
       if (!std::isnan(V[k])) {
-        const double e = gain * (V[k] - mv) + mt - T[k];
+        const double e = m.residual(V[k], T[k]);
         ssr += e * e;
       }
     return ssr;
+  }
+
+  /// The window's centre against the whole window (key coordinates): the translation t that
+  /// the residual over the centre (2·kCentreRadius + 1)² samples asks for, at the whole window's
+  /// alignment. Where the affine model holds, t is noise, of variance f·(Hc⁻¹ − H⁻¹) (Hc the
+  /// centre's translation Hessian; the difference of two nested least-squares estimates); where
+  /// it does not — the window straddles a fold or an occluding edge, or sees a perspective the
+  /// affine warp cannot follow — the outer samples pull the alignment off the point and the
+  /// centre says so. Returns |t|² beyond the noise's expectation as a covariance along t
+  /// (zero when the centre agrees, or cannot tell).
+  cv::Matx22d centre_disagreement(const Key& key, const float* V, double f) const {
+    const cv::Matx22d none = cv::Matx22d::zeros();
+    const int n = opt.window * opt.window, hw = opt.window / 2;
+    const int r = std::min(kCentreRadius, hw - 1);  // a centre smaller than the window
+    GainMatch m;
+    if (!match_gain(key.T.data(), V, n, &m)) return none;
+    double h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
+    for (int yy = -r; yy <= r; ++yy)
+      for (int xx = -r; xx <= r; ++xx) {
+        const int k = (yy + hw) * opt.window + xx + hw;
+        if (std::isnan(V[k])) continue;
+        const double e = m.residual(V[k], key.T[static_cast<size_t>(k)]);
+        const float* sd = &key.SD[static_cast<size_t>(6 * k)];
+        h00 += static_cast<double>(sd[4]) * sd[4], h01 += static_cast<double>(sd[4]) * sd[5];
+        h11 += static_cast<double>(sd[5]) * sd[5];
+        g0 += sd[4] * e, g1 += sd[5] * e;
+      }
+    const double det = h00 * h11 - h01 * h01;
+    if (!(det > 1e-12 * (h00 + h11) * (h00 + h11))) return none;  // no texture at the centre
+    const double i00 = h11 / det, i01 = -h01 / det, i11 = h00 / det;
+    const double t0 = i00 * g0 + i01 * g1, t1 = i01 * g0 + i11 * g1;
+    const double t2 = t0 * t0 + t1 * t1;
+    const double noise = f * (i00 + i11 - key.Hinv(4, 4) - key.Hinv(5, 5));
+    if (!(t2 > noise && t2 > 0)) return none;
+    const double w = (t2 - std::max(0.0, noise)) / t2;
+    return cv::Matx22d(w * t0 * t0, w * t0 * t1, w * t0 * t1, w * t1 * t1);
   }
 
   /// The blur-matched key: a frame smeared by motion is aligned not to the sharp key (whose
@@ -747,8 +798,9 @@ struct Tracker::Impl {
   }
 
   /// Covariance (px², unscaled) of point p at full-frame x in roi from this frame's evidence
-  /// (header comment, step 9): s²·H⁻¹ of the key window at x with the key's deformation, mapped
-  /// to the frame, + (fb/2)² per axis, + the key's own covariance. NaN without a key or when the
+  /// (header comment, step 9): s²·H⁻¹ of the key window at x with the key's deformation and
+  /// the centre's disagreement with the whole window, mapped to the frame, + (fb/2)² per axis,
+  /// + the key's own covariance. NaN without a key or when the
   /// window does not fit.
   cv::Matx22d evidence_cov(const Key& key, const Roi& roi, const cv::Point2d& x, double fb) {
     const cv::Matx22d none = cv::Matx22d::all(kNaN);
@@ -765,7 +817,7 @@ struct Tracker::Impl {
     // The key's Hessian holds for the whole window; a partly masked one has fewer samples.
     const double f = s2 * static_cast<double>(n) / used;
     const cv::Matx22d Ct(f * key.Hinv(4, 4), f * key.Hinv(4, 5), f * key.Hinv(5, 4), f * key.Hinv(5, 5));
-    cv::Matx22d C = key.M * Ct * key.M.t() + key.cov;
+    cv::Matx22d C = key.M * (Ct + centre_disagreement(key, V, f)) * key.M.t() + key.cov;
     if (std::isfinite(fb)) C(0, 0) += 0.25 * fb * fb, C(1, 1) += 0.25 * fb * fb;
     C(0, 1) = C(1, 0) = 0.5 * (C(0, 1) + C(1, 0));
     return C;
