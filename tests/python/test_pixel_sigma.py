@@ -2,8 +2,10 @@
 pipeline's use of it (pixel_sigma_from_tracker) and relalt run's default (no --pixel-sigma).
 
 Oracles: the exact projections of a render on a real photograph (tests/python/squares_render.py,
-rendered with cv2 only); relalt.estimate with an explicit per-point pixel_cov (whose first-order
-propagation is checked against Monte Carlo in test_uncertainty.py / test_uncertainty.cpp).
+rendered with cv2 only); ViSP's real cube/ video with h from cv2.solvePnP on its 12 dots
+(realdata.py); a two-layer scene whose truth is the warp that made it; relalt.estimate with an
+explicit per-point pixel_cov (whose first-order propagation is checked against Monte Carlo in
+test_uncertainty.py / test_uncertainty.cpp).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+import realdata as rd
 import relalt
 import squares_render as sr
 
@@ -57,7 +60,7 @@ def test_position_cov_is_a_covariance_that_follows_the_evidence(render):
     # σ does not shrink below the sharp frames', and it still holds the blurred frames' error.
     assert np.median(sig[blurred]) >= 0.9 * np.median(sig[~blurred])
     assert np.mean(z[blurred] <= 2.45) >= 0.6, np.mean(z[blurred] <= 2.45)
-    # Against the exact projections: the error inside the 95 % ellipse (2.45σ) in 89 % of these
+    # Against the exact projections: the error inside the 95 % ellipse (2.45σ) in 83 % of these
     # point-frames (the two points' errors are correlated, and partly cancel in h: σ_h is the
     # calibrated figure, bench/pixel_sigma_coverage.py); a covariance half as wide gives 33 %,
     # twice as wide 96 %.
@@ -115,3 +118,70 @@ def test_relalt_run_uses_it_unless_pixel_sigma_is_given(render, tmp_path):
     assert np.all(own[0] == 0.3)  # the first frame: the seeds, --pixel-sigma's fallback
     assert len(np.unique(own[1:])) > len(own)  # frame by frame, point by point
     assert 0.01 < np.median(own[1:]) < 0.3
+
+
+def test_position_cov_says_when_the_window_follows_its_surround_not_the_point():
+    """A small textured disk (r 4.5 px, the physical point at its centre) drifting over a static
+    textured background: the 21 px key window is mostly background, so the alignment follows the
+    background and the point falls behind, 0.06 px a frame. The window's centre disagrees with
+    the whole window, and the covariance grows with the error: the error stays inside the 95 %
+    ellipse (Mahalanobis ≤ 2.45). Measured: ≤ 1.5 (the centre check left out: up to 28, σ 0.04 px
+    against an error of 1.1 px)."""
+    rng = np.random.default_rng(3)
+    n = 240
+
+    def texture():
+        t = cv2.GaussianBlur(rng.uniform(0, 255, (n, n)).astype(np.float32), (0, 0), 1.5)
+        return (t - t.mean()) * 3 + 128
+
+    background, layer = texture(), texture()
+    point, other = np.array([120.0, 120.0]), np.array([60.0, 60.0])
+    yy, xx = np.mgrid[0:n, 0:n]
+
+    def frame(d):
+        moved = cv2.warpAffine(layer, np.float32([[1, 0, d[0]], [0, 1, d[1]]]), (n, n), flags=cv2.INTER_CUBIC,
+                               borderMode=cv2.BORDER_REFLECT)
+        a = np.clip(5.0 - np.hypot(xx - point[0] - d[0], yy - point[1] - d[1]), 0, 1)  # the disk, anti-aliased
+        return np.clip(background * (1 - a) + moved * a, 0, 255).astype(np.uint8)
+
+    t = relalt.Tracker()
+    assert t.init(frame((0, 0)), np.array([point, other])).status == relalt.TrackStatus.ok
+    worst_err, z = 0.0, []
+    for k in range(1, 25):
+        d = np.array([0.06 * k, 0.03 * k])
+        r = t.update(frame(d))
+        assert r.states[0] != relalt.PointState.lost
+        C = np.array(r.position_cov[0])
+        e = np.array(r.points[0]) - (point + d)
+        worst_err = max(worst_err, float(np.linalg.norm(e)))
+        z.append(math.sqrt(e @ np.linalg.solve(C, e)))
+    assert worst_err > 0.5  # the premise: the point is not followed
+    assert max(z) <= 2.45, np.round(z, 2)
+
+
+@pytest.fixture(scope="module")
+def cube(tmp_path_factory):
+    return rd.cube_sequence(str(tmp_path_factory.mktemp("cube")))
+
+
+@pytest.mark.parametrize("pair", list(rd.CUBE_PAIRS))
+def test_sigma_h_covers_the_real_cube(cube, pair):
+    """ViSP's cube/ (80 real frames), each click pair tracked from the detected dot centres, h
+    against the PnP h, σ_h from position_cov: |Δh| ≤ 2σ_h in ≥ 90 % of the frames, and σ_h not
+    inflated to get there (median |Δh|/σ_h ≥ 0.2; a calibrated normal gives 0.67). Measured: 100 %
+    for each pair, medians 0.29 / 0.27 / 0.90. The diagonal's dots sit at the face's corners, whose
+    windows straddle the cube's edge: without the centre check it covered 61 % (median 1.68)."""
+    idx = list(rd.CUBE_PAIRS[pair])
+    K = rd.intrinsics(cube.K, cube.dist)
+    t = relalt.Tracker()
+    t.init(cube.images[0], cube.centres[0, idx])
+    z = []
+    for k in range(1, len(cube.images)):
+        r = t.update(cube.images[k])
+        assert r.both_measured
+        e = relalt.estimate(np.array(r.points), K, cube.C_cv[k], cube.pair_length(idx),
+                            pixel_cov=np.array(r.position_cov))
+        z.append(abs(e.altitude - cube.h[k]) / e.altitude_sigma)
+    z = np.array(z)
+    assert np.mean(z <= 2) >= 0.9, np.mean(z <= 2)
+    assert np.median(z) >= 0.2, np.median(z)
