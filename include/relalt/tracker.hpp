@@ -117,9 +117,13 @@
 //      blur-matched frame —, mapped through the key's deformation), with s² the alignment
 //      residual's variance at the final position (grey
 //      levels², after the gain/offset match: noise, blur, JPEG, an appearance change all raise
-//      it), plus (fb/2)² per axis from the forward–backward disagreement, plus the covariance of
-//      the key's own position (the error a new key carries into every later frame: the total
-//      covariance of the frame it was cut from, 0 for init()'s key). Times pixel_sigma_scale²,
+//      it), plus the disagreement of the window's centre (7×7) with the whole window — the
+//      translation the centre's residual asks for, beyond the noise that the difference of the
+//      two nested least-squares covariances predicts, as a covariance along it: a window that
+//      straddles an edge or a fold follows its surroundings, not the point —, plus (fb/2)² per
+//      axis from the forward–backward disagreement, plus the covariance of the key's own
+//      position (the error a new key carries into every later frame: the total covariance of
+//      the frame it was cut from, 0 for init()'s key). Times pixel_sigma_scale²,
 //      plus pixel_sigma_floor² per axis: what no alignment knows better (interpolation, JPEG,
 //      the affine model), which the evidence alone puts at ~0.003 px on a still frame.
 //
