@@ -21,6 +21,10 @@ constexpr double kLkEigenFloor = 1e-5;  // passed to OpenCV's LK (see Impl::lk)
 // and is off by 1–2 px after an exposure change, which the gain-invariant alignment is not;
 // beyond this the alignment is taken to have found another optimum.
 constexpr double kMaxAlignMove = 3.0;
+// px: a key alignment that stops at the iteration cap with a last step below this has settled
+// (Impl::align_key): it dithers about its optimum on a blurred, noisy or JPEG'd frame. A failed
+// one instead cuts a new key at LK's position, up to ~0.15 px off, which every later frame keeps.
+constexpr double kSettledStep = 0.03;
 // Consecutive key-alignment failures after which the key is replaced (see Impl::track).
 constexpr int kRekeyAfterFailures = 3;
 // A frame whose energy (see Look) is below its key's / this factor in some direction counts as
@@ -666,7 +670,7 @@ struct Tracker::Impl {
   /// alignment noise from adding up. Gain and offset are compensated (exposure changes).
   /// Returns false (leaving *x) when it does not converge within kMaxAlignMove of b. *settled
   /// (if given) says, for a false return, that it stopped at the iteration cap with a last step
-  /// under a hundredth of a pixel: on a blurred, noisy or JPEG'd frame Gauss–Newton settles to
+  /// under kSettledStep: on a blurred, noisy or JPEG'd frame Gauss–Newton settles to
   /// that and dithers; *x is then set to where it settled, but the key keeps its deformation.
   bool align_key(Key& key, const Roi& roi, const cv::Point2d& b, cv::Point2d* x, bool* settled = nullptr,
                  const Baseline* base = nullptr) {
@@ -786,7 +790,7 @@ struct Tracker::Impl {
     }
     if (!(std::isfinite(cx) && std::isfinite(cy)) || std::hypot(cx - c0x, cy - c0y) > kMaxAlignMove) return false;
     if (!converged) {
-      if (settled && last_step2 < 1e-4) {
+      if (settled && last_step2 < kSettledStep * kSettledStep) {
         *settled = true;
         *x = cv::Point2d(cx + roi.origin.x, cy + roi.origin.y);
       }

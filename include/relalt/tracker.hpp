@@ -84,7 +84,7 @@
 //      rarely, and never from a frame blurrier than the key (by 1.1× in some direction): when
 //      the deformation exceeds rekey_deformation (after a converged alignment), or when the
 //      alignment fails on a frame as sharp as the key. On a noisy or JPEG'd frame the alignment
-//      may settle at the iteration cap (last step < 0.01 px): its position is used, the key kept.
+//      may settle at the iteration cap (last step < 0.03 px): its position is used, the key kept.
 //      A failure on a blurrier frame keeps the key and LK's position, up to 3 such frames in a
 //      row. refine = blob has no blur bias on a dot (a smear's weighted centre is its
 //      mid-exposure centre).

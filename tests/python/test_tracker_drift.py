@@ -11,6 +11,11 @@ Seeds 131 and 135 are two of the renders (bench/tracker_seeds.py) where a corner
 its scale barely constrained by the corner's own window, lagged the view's until the alignment
 stopped converging: 0.20 / 0.15 px mean, 0.70 / 0.40 px max before the key alignment was pulled
 towards the rotation and scale of the two points' baseline.
+
+Seed 204 (held out when that was chosen) is one where, on a sharp frame, Gauss–Newton stopped
+at the iteration cap dithering by 0.018 px: that counted as a failure, and a new key was cut at
+LK's position, 0.15 px off, which every later frame kept (0.14 px mean, 0.40 px max). A last step
+under 0.03 px now counts as settled (tracker.hpp, step 5).
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ import squares_render as sr
 pytest.importorskip("cv2")
 
 
-@pytest.fixture(scope="module", params=[1, 2, 131, 135])
+@pytest.fixture(scope="module", params=[1, 2, 131, 135, 204])
 def tracked(request, tmp_path_factory):
     seq = sr.sequence(str(tmp_path_factory.mktemp("drift")), frames=120, seed=request.param)
     truth = seq.pixels
