@@ -237,7 +237,7 @@ struct TrackerOptions {
   /// Factor on the σ of the evidence-based covariance (the covariance × its square), (0, 100].
   /// With pixel_sigma_floor, the maximum-likelihood fit of |Δh| to σ_h over the 40 squares
   /// renders of seeds 101–140 (bench/tracker_seeds.py; exact attitude, so σ_h is the pixels'):
-  /// |Δh| ≤ 2σ_h then holds in 95.4 % of their frames and 95.1 % of those of seeds 201–240.
+  /// |Δh| ≤ 2σ_h then holds in 95.4 % of their frames and 95.9 % of those of seeds 201–240.
   double pixel_sigma_scale = 0.70;
   /// σ [px] added in quadrature on each axis, [0, 10] (fitted with pixel_sigma_scale): what no
   /// alignment knows better (interpolation, JPEG, the affine model).
