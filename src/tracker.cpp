@@ -565,7 +565,10 @@ struct Tracker::Impl {
   /// skipped); NaN when either side is flat.
   static double matched_ssr(const float* T, const float* V, int n) {
     GainMatch m;
-    if (!match_gain(T, V, n, &m)) return kNaN;
+    return match_gain(T, V, n, &m) ? residual_ssr(T, V, n, m) : kNaN;
+  }
+  /// The same with the match already made.
+  static double residual_ssr(const float* T, const float* V, int n, const GainMatch& m) {
     double ssr = 0;
     for (int k = 0; k < n; ++k)
       if (!std::isnan(V[k])) {
@@ -583,12 +586,10 @@ struct Tracker::Impl {
   /// affine warp cannot follow — the outer samples pull the alignment off the point and the
   /// centre says so. Returns |t|² beyond the noise's expectation as a covariance along t
   /// (zero when the centre agrees, or cannot tell).
-  cv::Matx22d centre_disagreement(const Key& key, const float* V, double f) const {
+  cv::Matx22d centre_disagreement(const Key& key, const float* V, const GainMatch& m, double f) const {
     const cv::Matx22d none = cv::Matx22d::zeros();
-    const int n = opt.window * opt.window, hw = opt.window / 2;
+    const int hw = opt.window / 2;
     const int r = std::min(kCentreRadius, hw - 1);  // a centre smaller than the window
-    GainMatch m;
-    if (!match_gain(key.T.data(), V, n, &m)) return none;
     double h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
     for (int yy = -r; yy <= r; ++yy)
       for (int xx = -r; xx <= r; ++xx) {
@@ -815,13 +816,14 @@ struct Tracker::Impl {
     if (used <= 6 || 3 * used < n) return none;
     // Residual of the key against the window matched in mean and standard deviation (as the
     // alignment matches them), over the samples inside the frame.
-    const double ssr = matched_ssr(key.T.data(), V, n);
-    if (!std::isfinite(ssr)) return none;
-    const double s2 = ssr / (used - 6);
+    GainMatch m;
+    if (!match_gain(key.T.data(), V, n, &m)) return none;
+    const double s2 = residual_ssr(key.T.data(), V, n, m) / (used - 6);
+    if (!std::isfinite(s2)) return none;
     // The key's Hessian holds for the whole window; a partly masked one has fewer samples.
     const double f = s2 * static_cast<double>(n) / used;
     const cv::Matx22d Ct(f * key.Hinv(4, 4), f * key.Hinv(4, 5), f * key.Hinv(5, 4), f * key.Hinv(5, 5));
-    cv::Matx22d C = key.M * (Ct + centre_disagreement(key, V, f)) * key.M.t() + key.cov;
+    cv::Matx22d C = key.M * (Ct + centre_disagreement(key, V, m, f)) * key.M.t() + key.cov;
     if (std::isfinite(fb)) C(0, 0) += 0.25 * fb * fb, C(1, 1) += 0.25 * fb * fb;
     C(0, 1) = C(1, 0) = 0.5 * (C(0, 1) + C(1, 0));
     return C;
