@@ -44,3 +44,11 @@ def _load_by_path(rel, name=None):
 @pytest.fixture(scope="session")
 def load_by_path():
     return _load_by_path
+
+
+@pytest.fixture(scope="session")
+def visp_cube(tmp_path_factory):
+    """ViSP's real cube/ video with its reference (realdata.cube_sequence: the dots' centres, the
+    calibration and each frame's solvePnP pose), made once per session."""
+    import realdata as rd
+    return rd.cube_sequence(str(tmp_path_factory.mktemp("cube")))

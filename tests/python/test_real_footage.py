@@ -31,8 +31,8 @@ def test_missing_data_names_the_debian_package(tmp_path):
 # ---- 1. ViSP cube/ -------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def cube(tmp_path_factory):
-    return rd.cube_sequence(str(tmp_path_factory.mktemp("cube")))
+def cube(visp_cube):
+    return visp_cube
 
 
 def test_cube_reference_calibration_and_poses(cube):
