@@ -94,7 +94,10 @@
 //      neighbourhood with the
 //      point's template (template_size², grey) must reach min_quality: this catches drift onto
 //      an occluder or a look-alike that LK and the backward pass agree on (a passer-by dragging
-//      the point scores 0.6–0.7; the point itself, partly covered, 0.85 and more). A point that is
+//      the point scores 0.6–0.7; the point itself, partly covered, 0.85 and more). Where the key
+//      alignment did not converge (the position is LK's, or where the alignment stopped short)
+//      the NCC must reach template_update_quality instead: an occluder arriving can push LK a
+//      few px off the point with an NCC just above min_quality. A point that is
 //      not sure of itself is lost, not measured: a frame gets h only from measured points.
 //   Any failing test makes the point LOST in this very frame.
 //   7. The template is refreshed from frames where the point tracked well (fb ≤
@@ -187,7 +190,8 @@ enum class LossCause : std::uint8_t {
   left_frame,       ///< the tracked position is outside the frame
   too_far,          ///< the tracked position is farther than max_motion from the prediction
   fb_error,         ///< forward–backward error above fb_threshold
-  low_quality,      ///< NCC with the template below min_quality
+  low_quality,      ///< NCC with the template below min_quality (below template_update_quality
+                    ///< where the key alignment did not converge)
   not_found,        ///< still lost: the re-acquisition search found no match ≥ threshold
   edge,             ///< init(): the seed's patch is a straight edge (aperture problem)
   ambiguous_corner, ///< init(), refine = corner: two corners of similar strength near the seed

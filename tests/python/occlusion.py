@@ -26,6 +26,10 @@ VISP = os.environ.get("RELALT_VISP_DATA_DIR", "/usr/share/visp-images-data/ViSP-
 #: The two leftmost traffic cones' centres in vtest.avi's frame 0 (centroids of their orange
 #: pixels, hue 5–25, saturation and value > 150, rounded to the pixel).
 VTEST_CONES = np.array([[42.0, 183.0], [169.0, 196.0]])
+#: All four traffic cones in frame 0: VTEST_CONES, then the two on the right (centroids of the
+#: orange pixels, as above, within 15 px across and 20 px up and down of each: a red disc splits
+#: their orange; rounded to the pixel).
+VTEST_ALL_CONES = np.array([[42.0, 183.0], [169.0, 196.0], [298.0, 199.0], [445.0, 195.0]])
 #: A cone counts as visible where its first-frame patch matches at least this well.
 VISIBLE_NCC = 0.8
 #: px: a measured point farther than this from its cone is on something else.

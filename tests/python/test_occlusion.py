@@ -17,9 +17,13 @@ import realdata as rd
 
 
 @pytest.fixture(scope="module")
-def vtest():
-    frames = oc.vtest_frames()
-    return frames, oc.visible(frames, oc.VTEST_CONES)
+def vtest_frames():
+    return oc.vtest_frames()
+
+
+@pytest.fixture(scope="module")
+def vtest(vtest_frames):
+    return vtest_frames, oc.visible(vtest_frames, oc.VTEST_CONES)
 
 
 def test_vtest_reference(vtest):
@@ -38,6 +42,30 @@ def test_vtest_cones_behind_pedestrians(vtest):
     assert r["elsewhere"] == 0, r  # never measured on a pedestrian
     assert r["right"] >= 0.88, r
     assert r["right"] >= lk["right"] + 0.3, (r, lk)
+
+
+#: Other clicks on the same footage (bench/occlusion_clicks.py runs more): the first and second
+#: cone each with the third, which a passer-by arriving in front of it once pushed 4 px off (NCC
+#: 0.80, the key alignment failing); and two static corners that cv2.goodFeaturesToTrack finds in
+#: frame 0, beside a white post's foot and on a building, where the first once sat 3 px off, on
+#: the post, for ten frames while a head passed below (NCC 0.75, the key alignment failing).
+OTHER_CLICKS = {
+    "cones-1-3": oc.VTEST_ALL_CONES[[0, 2]],
+    "cones-2-3": oc.VTEST_ALL_CONES[[1, 2]],
+    "post-window": np.array([[552.0, 112.0], [438.0, 31.0]]),
+}
+
+
+@pytest.mark.parametrize("name", list(OTHER_CLICKS))
+def test_vtest_other_clicks_never_measured_off_the_point(vtest_frames, name):
+    """Where the key alignment did not confirm the position, the template must match as on a
+    confident frame: a point an arriving occluder (or LK) pushed off is lost, not measured."""
+    clicks = OTHER_CLICKS[name]
+    vis = oc.visible(vtest_frames, clicks)
+    r = oc.fixed_camera_figures(oc.relalt_track(vtest_frames, clicks), clicks, vis)
+    print(f"relalt {r}")
+    assert r["elsewhere"] == 0, r
+    assert r["right"] >= 0.9, r
 
 
 #: ViSP mbt/cube, the top face's edge 5–6 clicked at frame 0's corners (realdata.mbt_frame0):

@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Occlusions on opencv-doc's vtest.avi from clicks other than the tests': relalt.Tracker
+(default options) beside plain full-frame cv2.calcOpticalFlowPyrLK, on every pair of the four
+traffic cones and on pairs of static corners of the plaza's ground and buildings.
+
+  .venv/bin/python bench/occlusion_clicks.py [--pairs 12] [--seed 1]
+
+The camera is fixed, so a point's truth is its click in every frame, and whether it is visible
+is decided without any tracker (tests/python/occlusion.py: its first-frame patch matches within
+±2 px). Corners come from cv2.goodFeaturesToTrack on frame 0; a corner visible at its click in
+fewer than 60 % of the frames is on something that moves (a pedestrian) and is left out, since
+the fixed-camera truth does not hold for it. Per pair: right (visible and measured within 2 px,
+or hidden and not measured), point-frames measured more than 2 px off (on something else), the
+worst such distance, and visible point-frames not measured.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import sys
+from typing import Dict, List, Tuple
+
+import cv2
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tests", "python"))  # the tests' references
+import occlusion as oc  # noqa: E402
+
+CONES = oc.VTEST_ALL_CONES
+#: A corner visible at its click in fewer frames than this is on something that moves.
+STATIC_FRACTION = 0.6
+
+
+def corners(frames: List[np.ndarray], vis_of: Dict[Tuple[float, float], float]) -> np.ndarray:
+    """Static corners of frame 0, at least 20 px from the border and 30 px from each other."""
+    g = cv2.goodFeaturesToTrack(frames[0], 60, 0.05, 30).reshape(-1, 2)
+    h, w = frames[0].shape
+    g = np.round(g[(g[:, 0] >= 20) & (g[:, 0] < w - 20) & (g[:, 1] >= 20) & (g[:, 1] < h - 20)])
+    vis = oc.visible(frames, g)
+    for p, v in zip(g, vis.mean(axis=0)):
+        vis_of[(p[0], p[1])] = float(v)
+    return g[vis.mean(axis=0) >= STATIC_FRACTION]
+
+
+def row(name: str, frames: List[np.ndarray], clicks: np.ndarray) -> Dict[str, Dict[str, float]]:
+    vis = oc.visible(frames, clicks)
+    r = oc.fixed_camera_figures(oc.relalt_track(frames, clicks), clicks, vis)
+    lk = oc.fixed_camera_figures(oc.lk_track(frames, clicks), clicks, vis)
+    print(f"{name:<28} {100 * r['visible']:>5.1f}% | {100 * r['right']:>6.1f}% {r['elsewhere']:>5d} "
+          f"{r['worst_px']:>6.1f} {r['lost_visible']:>5d} | {100 * lk['right']:>6.1f}% {lk['elsewhere']:>5d}",
+          flush=True)
+    return {"relalt": r, "lk": lk}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--pairs", type=int, default=12, help="pairs of static corners (beside the 6 cone pairs)")
+    p.add_argument("--seed", type=int, default=1)
+    a = p.parse_args()
+    frames = oc.vtest_frames()
+    vis_of: Dict[Tuple[float, float], float] = {}
+    g = corners(frames, vis_of)
+    moving = [k for k, v in vis_of.items() if v < STATIC_FRACTION]
+    print(f"{len(g)} static corners, {len(moving)} left out as moving: "
+          + ", ".join(f"({x:.0f}, {y:.0f})" for x, y in moving))
+    print(f"{'pair (frame-0 pixels)':<28} {'vis':>6} | relalt: {'right':>6} {'off':>5} {'worst':>6} "
+          f"{'lost':>5} | LK: {'right':>6} {'off':>5}")
+    rows = []
+    for i, j in itertools.combinations(range(len(CONES)), 2):
+        c = CONES[[i, j]]
+        rows.append(row(f"cones {i + 1}-{j + 1}", frames, c))
+    rng = np.random.default_rng(a.seed)
+    for _ in range(a.pairs):
+        i, j = rng.choice(len(g), 2, replace=False)
+        c = g[[i, j]]
+        rows.append(row(f"({c[0, 0]:.0f},{c[0, 1]:.0f})-({c[1, 0]:.0f},{c[1, 1]:.0f})", frames, c))
+    for m in ("relalt", "lk"):
+        right = np.mean([r[m]["right"] for r in rows])
+        off = sum(r[m]["elsewhere"] for r in rows)
+        bad = sum(r[m]["elsewhere"] > 0 for r in rows)
+        print(f"{m:<7} mean right {100 * right:.1f} %, {off} point-frames measured > 2 px off, in {bad} of {len(rows)} pairs")
+
+
+if __name__ == "__main__":
+    main()
