@@ -3,7 +3,7 @@
 (default options) beside plain full-frame cv2.calcOpticalFlowPyrLK, on every pair of the four
 traffic cones and on pairs of static corners of the plaza's ground and buildings.
 
-  .venv/bin/python bench/occlusion_clicks.py [--pairs 12] [--seed 1]
+  .venv/bin/python bench/occlusion_clicks.py [--pairs 12] [--seed 1] [--clicks X1,Y1,X2,Y2 ...]
 
 The camera is fixed, so a point's truth is its click in every frame, and whether it is visible
 is decided without any tracker (tests/python/occlusion.py: its first-frame patch matches within
@@ -59,6 +59,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--pairs", type=int, default=12, help="pairs of static corners (beside the 6 cone pairs)")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--clicks", nargs="*", default=[], metavar="X1,Y1,X2,Y2",
+                   help="further pairs of static points (frame-0 pixels)")
     a = p.parse_args()
     frames = oc.vtest_frames()
     vis_of: Dict[Tuple[float, float], float] = {}
@@ -76,6 +78,9 @@ def main() -> None:
     for _ in range(a.pairs):
         i, j = rng.choice(len(g), 2, replace=False)
         c = g[[i, j]]
+        rows.append(row(f"({c[0, 0]:.0f},{c[0, 1]:.0f})-({c[1, 0]:.0f},{c[1, 1]:.0f})", frames, c))
+    for text in a.clicks:
+        c = np.array([float(v) for v in text.split(",")]).reshape(2, 2)
         rows.append(row(f"({c[0, 0]:.0f},{c[0, 1]:.0f})-({c[1, 0]:.0f},{c[1, 1]:.0f})", frames, c))
     for m in ("relalt", "lk"):
         right = np.mean([r[m]["right"] for r in rows])
