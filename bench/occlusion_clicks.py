@@ -34,15 +34,18 @@ CONES = oc.VTEST_ALL_CONES
 STATIC_FRACTION = 0.6
 
 
-def corners(frames: List[np.ndarray], vis_of: Dict[Tuple[float, float], float]) -> np.ndarray:
-    """Static corners of frame 0, at least 20 px from the border and 30 px from each other."""
+def corners(frames: List[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+    """Corners of frame 0, at least 20 px from the border and 30 px from each other: the static
+    ones and those left out as moving."""
     g = cv2.goodFeaturesToTrack(frames[0], 60, 0.05, 30).reshape(-1, 2)
     h, w = frames[0].shape
     g = np.round(g[(g[:, 0] >= 20) & (g[:, 0] < w - 20) & (g[:, 1] >= 20) & (g[:, 1] < h - 20)])
-    vis = oc.visible(frames, g)
-    for p, v in zip(g, vis.mean(axis=0)):
-        vis_of[(p[0], p[1])] = float(v)
-    return g[vis.mean(axis=0) >= STATIC_FRACTION]
+    static = oc.visible(frames, g).mean(axis=0) >= STATIC_FRACTION
+    return g[static], g[~static]
+
+
+def pair_name(c: np.ndarray) -> str:
+    return f"({c[0, 0]:.0f},{c[0, 1]:.0f})-({c[1, 0]:.0f},{c[1, 1]:.0f})"
 
 
 def row(name: str, frames: List[np.ndarray], clicks: np.ndarray) -> Dict[str, Dict[str, float]]:
@@ -63,9 +66,7 @@ def main() -> None:
                    help="further pairs of static points (frame-0 pixels)")
     a = p.parse_args()
     frames = oc.vtest_frames()
-    vis_of: Dict[Tuple[float, float], float] = {}
-    g = corners(frames, vis_of)
-    moving = [k for k, v in vis_of.items() if v < STATIC_FRACTION]
+    g, moving = corners(frames)
     print(f"{len(g)} static corners, {len(moving)} left out as moving: "
           + ", ".join(f"({x:.0f}, {y:.0f})" for x, y in moving))
     print(f"{'pair (frame-0 pixels)':<28} {'vis':>6} | relalt: {'right':>6} {'off':>5} {'worst':>6} "
@@ -77,11 +78,10 @@ def main() -> None:
     rng = np.random.default_rng(a.seed)
     for _ in range(a.pairs):
         i, j = rng.choice(len(g), 2, replace=False)
-        c = g[[i, j]]
-        rows.append(row(f"({c[0, 0]:.0f},{c[0, 1]:.0f})-({c[1, 0]:.0f},{c[1, 1]:.0f})", frames, c))
+        rows.append(row(pair_name(g[[i, j]]), frames, g[[i, j]]))
     for text in a.clicks:
         c = np.array([float(v) for v in text.split(",")]).reshape(2, 2)
-        rows.append(row(f"({c[0, 0]:.0f},{c[0, 1]:.0f})-({c[1, 0]:.0f},{c[1, 1]:.0f})", frames, c))
+        rows.append(row(pair_name(c), frames, c))
     for m in ("relalt", "lk"):
         right = np.mean([r[m]["right"] for r in rows])
         off = sum(r[m]["elsewhere"] for r in rows)

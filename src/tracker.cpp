@@ -1038,13 +1038,13 @@ struct Tracker::Impl {
     if (!inside(x, frame_size)) return lose(p, LossCause::left_frame, pred);
     const double q = quality(p, cur, x);
     p.out.quality = q;
-    if (q < opt.min_quality) return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
     // A position the key alignment did not converge at (LK's, or where the alignment stopped
     // short) rests on LK and the template alone: it must match as well as a confident frame. An
     // occluder arriving pushes LK a few px off the point, onto the occluder, with an NCC just
     // above min_quality.
-    if (opt.affine_refine && p.key.valid && !aligned && q < opt.template_update_quality)
-      return lose(p, LossCause::low_quality, pred);
+    const bool unconfirmed = opt.affine_refine && p.key.valid && !aligned;
+    if (q < (unconfirmed ? opt.template_update_quality : opt.min_quality))
+      return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
     const cv::Matx22d cov = evidence_cov(al.to ? *al.to : p.key, cur, x, fb);
     p.out.position_cov = reported(cov);
     p.vel = x - p.pos;

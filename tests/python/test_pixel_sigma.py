@@ -164,8 +164,9 @@ def test_sigma_h_covers_the_real_cube(visp_cube, pair):
     """ViSP's cube/ (80 real frames), each click pair tracked from the detected dot centres, h
     against the PnP h, σ_h from position_cov: |Δh| ≤ 2σ_h in ≥ 90 % of the frames, and σ_h not
     inflated to get there (median |Δh|/σ_h ≥ 0.15, which a σ_h twice as wide fails on two pairs;
-    a calibrated normal gives 0.67). Measured: 100 % for each pair, medians 0.22 / 0.27 / 0.90. The diagonal's dots sit at the face's corners, whose
-    windows straddle the cube's edge: without the centre check it covered 61 % (median 1.68)."""
+    a calibrated normal gives 0.67). Measured: 100 % for each pair, medians 0.22 / 0.27 / 0.90.
+    The diagonal's dots sit at the face's corners, whose windows straddle the cube's edge:
+    without the centre check it covered 61 % (median 1.68)."""
     cube = visp_cube
     idx = list(rd.CUBE_PAIRS[pair])
     K = rd.intrinsics(cube.K, cube.dist)
