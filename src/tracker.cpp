@@ -1043,7 +1043,7 @@ struct Tracker::Impl {
     // occluder arriving pushes LK a few px off the point, onto the occluder, with an NCC just
     // above min_quality.
     const bool unconfirmed = opt.affine_refine && p.key.valid && !aligned;
-    if (q < (unconfirmed ? opt.template_update_quality : opt.min_quality))
+    if (q < (unconfirmed ? std::max(opt.template_update_quality, opt.min_quality) : opt.min_quality))
       return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
     const cv::Matx22d cov = evidence_cov(al.to ? *al.to : p.key, cur, x, fb);
     p.out.position_cov = reported(cov);
