@@ -40,9 +40,17 @@ constexpr double kIsotropyKept = 0.5;
 // of one of these lengths [px in the frame], in kBlurAngles directions; the key keeps a patch
 // kBlurMargin px wider than its window to blur. Longer smears are left to the key update: a key
 // smeared itself is no model of a frame smeared another way.
-constexpr double kBlurLengths[] = {2, 3, 4, 5, 6};
+constexpr double kBlurLengths[] = {2, 3, 4, 5, 6, 7, 8, 9, 10};
 constexpr int kBlurAngles = 16;
-constexpr int kBlurMargin = 7;  // ≥ the longest half-length + 1 (gradient) + 1 (bilinear)
+constexpr int kBlurMargin = 9;  // ≥ the longest half-length + 1 (gradient) + 1 (bilinear), up to a key scale of 1.4
+// A smear longer than this [px] is used only when the partner's window in the same frame is best
+// matched by a smear of about the same length (kSmearLengthTol) and direction (kSmearAngleTol):
+// motion of the camera or the target smears both points alike, while an occluder's edge or the
+// point's own change of look, which a long smear can mimic, is the point's alone.
+constexpr double kSoloBlurLength = 6;
+constexpr double kSmearLengthTol = 2;            // px
+constexpr double kSmearAngleTol = M_PI / 8;      // rad, modulo π
+constexpr int kLongSmearBins = 2;  // directions (of kBlurAngles) either side of the best short smear's
 // A blur is used only when it lowers the key's residual against the frame to this fraction of
 // the unblurred key's: a poorer fit (noise, a key smeared itself) is no model of the frame.
 constexpr double kBlurGain = 0.5;
@@ -206,6 +214,26 @@ Look look(const cv::Mat& I, const cv::Mat& D, int ix, int iy, int window) {
   return l;
 }
 
+/// The same for the window (side − 2)² at the centre of a float patch side² (Scharr derivatives,
+/// as the pyramid's).
+Look look(const float* B, int side) {
+  Look l;
+  const int hw = side / 2 - 1;
+  double s = 0, ss = 0;
+  for (int y = -hw; y <= hw; ++y)
+    for (int x = -hw; x <= hw; ++x) {
+      const float* c = B + (y + hw + 1) * side + (x + hw + 1);
+      const double gx = 3.0 * (c[-side + 1] - c[-side - 1] + c[side + 1] - c[side - 1]) + 10.0 * (c[1] - c[-1]);
+      const double gy = 3.0 * (c[side - 1] - c[-side - 1] + c[side + 1] - c[-side + 1]) + 10.0 * (c[side] - c[-side]);
+      l.xx += gx * gx, l.xy += gx * gy, l.yy += gy * gy;
+      s += *c, ss += static_cast<double>(*c) * *c;
+    }
+  const double n = static_cast<double>(2 * hw + 1) * (2 * hw + 1), var = ss / n - (s / n) * (s / n);
+  const double k = var > 1e-9 ? 1.0 / (32.0 * 32.0 * n * var) : 0.0;
+  l.xx *= k, l.xy *= k, l.yy *= k;
+  return l;
+}
+
 /// The affine steepest-descent row of template pixel (xx, yy) with gradient (gx, gy) into sd[6],
 /// and its outer product into the upper triangle of the Gauss–Newton Hessian H.
 inline void add_steepest_descent(float gx, float gy, int xx, int yy, float* sd, cv::Matx66d& H) {
@@ -288,12 +316,27 @@ struct Baseline {
   }
 };
 
+/// A motion blur: a box along a centred segment (Impl::find_smear).
+struct Smear {
+  bool found = false;  // it lowers the key's residual to kBlurGain of the unblurred key's
+  double length = 0;   // px in the frame ...
+  double angle = 0;    // ... along this direction in the frame (rad, [0, π))
+  double key_length = 0, key_angle = 0;  // the same in key pixels
+};
+
+struct SmearFit {
+  Smear best;  // of any length
+  Smear solo;  // of kSoloBlurLength at most
+};
+
 /// A point's LK result in one frame, before its key alignment (Impl::track_lk).
 struct LkStep {
   cv::Point2d x{kNaN, kNaN};     // LK's position
   cv::Point2d pred{kNaN, kNaN};  // the prediction it started from
   double fb = kNaN;              // forward–backward error
   long frame = -1;               // Impl::frame_no it belongs to
+  SmearFit smear;                // the best smears of the key onto the window at x ...
+  bool smear_done = false;       // ... once looked for (Impl::smear_of)
 };
 
 struct PointTrack {
@@ -345,6 +388,7 @@ struct Tracker::Impl {
   std::vector<float> lk_err{1};
   std::vector<float> sample;  // align_key scratch: window² samples
   std::vector<float> frame_sample, blur_patch;  // match_blur scratch
+  const SmearFit no_smear{};
   detail::BlobScratch blob_scratch;
   // Fixed per track from init(): refine offset, trackability and isotropy of each point.
   std::array<TrackedPoint, 2> seed_info;
@@ -614,36 +658,105 @@ struct Tracker::Impl {
 
   /// The blur-matched key: a frame smeared by motion is aligned not to the sharp key (whose
   /// content is not symmetric about the point, so the smear biases the match by ~0.2 px) but to
-  /// the key blurred the same way. The blur is the centred segment (kBlurLengths, directions
-  /// around the one where the frame lost most energy against the key) whose blurred key best
-  /// matches the frame's window at x. Fills p.blurred (with the key's deformation and
-  /// covariance) and returns true when a blur beats the sharp key by kBlurGain; false otherwise
-  /// (no blur found, or the key has no wide patch).
-  bool match_blur(PointTrack& p, const Key& key, const Roi& roi, const cv::Point2d& x) {
-    if (!key.valid || !key.wide_ok) return false;
+  /// the key blurred the same way. The blur is the centred segment (kBlurLengths, kBlurAngles
+  /// directions) whose blurred key best matches p's window at x (its LK position in this frame)
+  /// — longer than kSoloBlurLength only where the partner's window is smeared alike. Fills
+  /// p.blurred (with the key's deformation and covariance) and returns true when a blur beats
+  /// the sharp key by kBlurGain; false otherwise (no blur found, or the key has no wide patch).
+  bool match_blur(PointTrack& p, const Look& now) {
+    const SmearFit& fit = smear_of(p);
+    const Smear& sm = fit.best;
+    if (!(sm.found && sm.length > kSoloBlurLength)) return sm.found && blur_key(p, p.key, sm);
+    // A long smear must be the partner's too, and the frame must have lost, along it, the share
+    // of the key's gradient energy that the smear takes (within kBlurMismatch): a key cut from a
+    // smeared frame, smeared again, fits a frame smeared another way better than the key alone,
+    // with a bias, while the frame keeps more of that energy than the smear would leave.
+    if (alike(sm, smear_of(pts[&p == &pts[0] ? 1 : 0]).best) && deep_enough(p.key, sm, now))
+      return blur_key(p, p.key, sm);
+    return fit.solo.found && blur_key(p, p.key, fit.solo);
+  }
+
+  /// The best smears of `key` onto roi's window at x, of any length and up to kSoloBlurLength
+  /// (see match_blur); found is false where none beats the unblurred key by kBlurGain.
+  SmearFit find_smear(const Key& key, const Roi& roi, const cv::Point2d& x) {
+    SmearFit fit;
+    Smear& sm = fit.best;
+    if (!key.valid || !key.wide_ok) return fit;
     const int hw = opt.window / 2, n = opt.window * opt.window;
     float* V = frame_sample.data();
-    if (3 * sample_window(roi, x, key.M, V) < n) return false;
+    if (3 * sample_window(roi, x, key.M, V) < n) return fit;
     float* B = blur_patch.data();
     const double ssr0 = matched_ssr(key.T.data(), V, n);
-    if (!std::isfinite(ssr0)) return false;
-    // Every direction and length of the smear in the frame; in key pixels it is M⁻¹ of it.
+    if (!std::isfinite(ssr0)) return fit;
+    // Directions and lengths of the smear in the frame; in key pixels it is M⁻¹ of it. Every
+    // direction up to kSoloBlurLength; longer ones only near a best direction whose best length
+    // is (nearly) that long already (a longer smear's residual falls towards it).
     const cv::Matx22d Mi = key.M.inv();
-    double best = ssr0, bl = 0, bt = 0;
-    for (int da = 0; da < kBlurAngles; ++da) {
+    double best = ssr0;
+    int best_da = 0;
+    const auto trial = [&](int da, double L) {
       const double t = da * M_PI / kBlurAngles;
       const cv::Vec2d d = Mi * cv::Vec2d(std::cos(t), std::sin(t));
       const double scale = std::hypot(d[0], d[1]), kt = std::atan2(d[1], d[0]);
-      for (double L : kBlurLengths) {
-        // Within the wide patch (the half-length, the bilinear neighbour, the gradient's).
-        if (0.5 * L * scale + 2 > kBlurMargin) continue;
-        blur_wide(key, L * scale, std::cos(kt), std::sin(kt), hw, B);
-        const double ssr = matched_ssr(B, V, n);
-        if (ssr < best) best = ssr, bl = L * scale, bt = kt;
-      }
+      // Within the wide patch (the half-length, the bilinear neighbour, the gradient's).
+      if (0.5 * L * scale + 2 > kBlurMargin) return;
+      blur_wide(key, L * scale, std::cos(kt), std::sin(kt), hw, B);
+      const double ssr = matched_ssr(B, V, n);
+      if (ssr < best) best = ssr, best_da = da, sm.length = L, sm.angle = t, sm.key_length = L * scale, sm.key_angle = kt;
+    };
+    for (int da = 0; da < kBlurAngles; ++da)
+      for (double L : kBlurLengths)
+        if (L <= kSoloBlurLength) trial(da, L);
+    sm.found = sm.length > 0 && best < kBlurGain * ssr0;
+    fit.solo = sm;
+    if (sm.length >= kSoloBlurLength - 1) {
+      const int centre = best_da;
+      for (int k = -kLongSmearBins; k <= kLongSmearBins; ++k)
+        for (double L : kBlurLengths)
+          if (L > kSoloBlurLength) trial((centre + k + kBlurAngles) % kBlurAngles, L);
+      sm.found = sm.length > 0 && best < kBlurGain * ssr0;
     }
-    if (!(bl > 0 && best < kBlurGain * ssr0)) return false;
-    // The blurred key: grey values, central-difference gradients, steepest descent, Hessian.
+    return fit;
+  }
+
+  /// p's best smears at its LK position in this frame, looked for once; none without an LK step
+  /// in this frame. A point already past its alignment in this frame without looking had none.
+  const SmearFit& smear_of(PointTrack& p) {
+    if (p.lk.frame != frame_no) return no_smear;
+    if (!p.lk.smear_done && p.measured_frame != frame_no && p.state != PointState::lost)
+      p.lk.smear = find_smear(p.key, p.roi[1 - p.prev], p.lk.x);
+    p.lk.smear_done = true;
+    return p.lk.smear;
+  }
+
+  /// The frame's loss of gradient energy along sm against the key (its look `now` against the
+  /// key's, see Look) is within kBlurMismatch of the loss sm takes from the key (the key's wide
+  /// patch's look, blurred and not).
+  bool deep_enough(const Key& key, const Smear& sm, const Look& now) {
+    const int r = opt.window / 2 + 1, side = 2 * r + 1;
+    float* B = blur_patch.data();
+    blur_wide(key, 0, 1, 0, r, B);
+    const Look sharp = look(B, side).mapped(key.M);
+    blur_wide(key, sm.key_length, std::cos(sm.key_angle), std::sin(sm.key_angle), r, B);
+    const Look smeared = look(B, side).mapped(key.M);
+    const Look key_look = key.look.mapped(key.M);
+    const double ux = std::cos(sm.angle), uy = std::sin(sm.angle);
+    const double lost = now.along(ux, uy) * sharp.along(ux, uy), taken = key_look.along(ux, uy) * smeared.along(ux, uy);
+    return taken > 0 && lost <= kBlurMismatch * taken;
+  }
+
+  /// Two points' smears of about the same length and direction.
+  static bool alike(const Smear& a, const Smear& b) {
+    if (!(a.found && b.found) || std::abs(a.length - b.length) > kSmearLengthTol) return false;
+    const double d = std::abs(a.angle - b.angle);
+    return std::min(d, M_PI - d) <= kSmearAngleTol + 1e-9;
+  }
+
+  /// Fills p.blurred: `key` blurred by sm (grey values, gradients, steepest descent, Hessian).
+  bool blur_key(PointTrack& p, const Key& key, const Smear& sm) {
+    const int hw = opt.window / 2;
+    float* B = blur_patch.data();
+    const double bl = sm.key_length, bt = sm.key_angle;
     const int r = hw + 1, side = 2 * r + 1;
     blur_wide(key, bl, std::cos(bt), std::sin(bt), r, B);
     Key& b = p.blurred;
@@ -980,7 +1093,7 @@ struct Tracker::Impl {
     Baseline bl;
     const Baseline* base = baseline(p, &bl) ? &bl : nullptr;
     if (!a.blurrier) a.aligned = align_key(key, cur, at_lk, x, &a.settled, base);
-    if (!a.aligned && !a.settled && match_blur(p, key, cur, at_lk)) {
+    if (!a.aligned && !a.settled && match_blur(p, now)) {
       a.aligned = align_key(p.blurred, cur, at_lk, x, &a.settled, base);
       if (a.aligned || a.settled) {
         a.to = &p.blurred, a.blurrier = true, a.sharp = false;

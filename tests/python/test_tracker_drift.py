@@ -12,6 +12,10 @@ its scale barely constrained by the corner's own window, lagged the view's until
 stopped converging: 0.20 / 0.15 px mean, 0.70 / 0.40 px max before the key alignment was pulled
 towards the rotation and scale of the two points' baseline.
 
+Nine-pixel smears (the renders with BLUR_PX = 9, seeds 1, 4, 6): before the blur-matched key
+took smears over 6 px (when both points' windows are smeared alike) their blurred frames were
+0.18–0.21 px off on average, 0.40–0.48 px at worst; now 0.07–0.13 and 0.18–0.24 px.
+
 Seed 204 (held out when that was chosen) is one where, on a sharp frame, Gauss–Newton stopped
 at the iteration cap dithering by 0.018 px: that counted as a failure, and a new key was cut at
 LK's position, 0.15 px off, which every later frame kept (0.14 px mean, 0.40 px max). A last step
@@ -55,3 +59,30 @@ def test_blurred_frames_are_not_biased_by_the_sharp_key(tracked):
     # symmetric about the corner); aligned to the key blurred the same way it is not.
     err, blurred = tracked
     assert err[blurred].mean() <= 0.1, err[blurred].mean()
+
+
+@pytest.fixture(scope="module", params=[1, 4, 6])
+def tracked_long_smears(request, tmp_path_factory):
+    old = sr.BLUR_PX
+    sr.BLUR_PX = 9
+    try:
+        seq = sr.sequence(str(tmp_path_factory.mktemp("smear9")), frames=120, seed=request.param)
+    finally:
+        sr.BLUR_PX = old
+    t = relalt.Tracker()
+    t.init(seq.images[0], seq.pixels[0])
+    err, blurred = [], []
+    for k, img in enumerate(seq.images[1:], start=1):
+        r = t.update(img)
+        assert all(s != relalt.PointState.lost for s in r.states), k
+        err.append(np.linalg.norm(r.points - seq.pixels[k], axis=1))
+        blurred.append(k % sr.BLUR_EVERY == sr.BLUR_EVERY - 1)
+    return np.array(err), np.array(blurred)
+
+
+def test_nine_pixel_smears_are_matched_too(tracked_long_smears):
+    # A smear longer than the blur-matched key's solo lengths, shared by both points (the whole
+    # frame is smeared): aligned to the key blurred 9 px the same way, not to the sharp key.
+    err, blurred = tracked_long_smears
+    assert err[blurred].mean() <= 0.14, err[blurred].mean()
+    assert err.max() <= 0.3, err.max()
