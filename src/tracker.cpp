@@ -43,10 +43,11 @@ constexpr double kIsotropyKept = 0.5;
 constexpr double kBlurLengths[] = {2, 3, 4, 5, 6, 7, 8, 9, 10};
 constexpr int kBlurAngles = 16;
 constexpr int kBlurMargin = 9;  // ≥ the longest half-length + 1 (gradient) + 1 (bilinear), up to a key scale of 1.4
-// A smear longer than this [px] is used only when the partner's window in the same frame is best
-// matched by a smear of about the same length (kSmearLengthTol) and direction (kSmearAngleTol):
-// motion of the camera or the target smears both points alike, while an occluder's edge or the
-// point's own change of look, which a long smear can mimic, is the point's alone.
+// Motion of the camera or the target smears both points alike, while an occluder's edge or the
+// point's own change of look, which a smear can mimic, is one point's: a smear is used only where
+// the partner's window in the same frame is best matched by one of about the same length
+// (kSmearLengthTol) and direction (kSmearAngleTol) — a smear up to this long [px] also where the
+// partner has no LK step in this frame (lost: no evidence either way).
 constexpr double kSoloBlurLength = 6;
 constexpr double kSmearLengthTol = 2;            // px
 constexpr double kSmearAngleTol = M_PI / 8;      // rad, modulo π
@@ -659,21 +660,26 @@ struct Tracker::Impl {
   /// The blur-matched key: a frame smeared by motion is aligned not to the sharp key (whose
   /// content is not symmetric about the point, so the smear biases the match by ~0.2 px) but to
   /// the key blurred the same way. The blur is the centred segment (kBlurLengths, kBlurAngles
-  /// directions) whose blurred key best matches p's window at x (its LK position in this frame)
-  /// — longer than kSoloBlurLength only where the partner's window is smeared alike. Fills
-  /// p.blurred (with the key's deformation and covariance) and returns true when a blur beats
-  /// the sharp key by kBlurGain; false otherwise (no blur found, or the key has no wide patch).
+  /// directions) whose blurred key best matches p's window at x (its LK position in this frame),
+  /// smeared alike in the partner's window (motion smears both points; an occluder's edge or a
+  /// change of the point's own look, which a smear can mimic, is one point's): longer than
+  /// kSoloBlurLength only where it is, shorter unless the partner tracked in this frame is not.
+  /// Fills p.blurred (with the key's deformation and covariance) and returns true when a blur
+  /// beats the sharp key by kBlurGain; false otherwise (no blur found, or the key has no wide
+  /// patch).
   bool match_blur(PointTrack& p, const Look& now) {
+    PointTrack& q = pts[&p == &pts[0] ? 1 : 0];
     const SmearFit& fit = smear_of(p);
-    const Smear& sm = fit.best;
-    if (!(sm.found && sm.length > kSoloBlurLength)) return sm.found && blur_key(p, p.key, sm);
     // A long smear must be the partner's too, and the frame must have lost, along it, the share
     // of the key's gradient energy that the smear takes (within kBlurMismatch): a key cut from a
     // smeared frame, smeared again, fits a frame smeared another way better than the key alone,
     // with a bias, while the frame keeps more of that energy than the smear would leave.
-    if (alike(sm, smear_of(pts[&p == &pts[0] ? 1 : 0]).best) && deep_enough(p.key, sm, now))
+    const Smear& sm = fit.best;
+    if (sm.found && sm.length > kSoloBlurLength && alike(sm, smear_of(q).best) && deep_enough(p.key, sm, now))
       return blur_key(p, p.key, sm);
-    return fit.solo.found && blur_key(p, p.key, fit.solo);
+    // A short one must be the partner's where the partner was tracked in this frame.
+    const Smear& solo = fit.solo;
+    return solo.found && (q.lk.frame != frame_no || alike(solo, smear_of(q).solo)) && blur_key(p, p.key, solo);
   }
 
   /// The best smears of `key` onto roi's window at x, of any length and up to kSoloBlurLength

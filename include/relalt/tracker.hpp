@@ -78,15 +78,16 @@
 //      patch; the smear, a box along a centred segment of 2–10 px in one of 16 directions, is the
 //      one whose blurred key best matches the frame's window, used when it halves the residual of
 //      the unblurred key. A sharp key aligned to a smeared window is off by ~0.2 px (the window's
-//      content is not symmetric about the point, ~0.4 px at 9 px); the blurred key is not. A smear
-//      over 6 px is used only when (a) the partner's window is best matched by one within 2 px and
-//      22.5° of it in the same frame — motion smears both points alike, while an occluder's edge
-//      or the point's own change of look, which a long smear mimics, is one point's — and (b) the
-//      frame has lost, along it, the share of the key's gradient energy the smear takes (within
-//      1.15×) — a key cut from a smeared frame, smeared again, fits a frame smeared another way
-//      better than the key alone, but with a bias, and the frame keeps more of that energy;
-//      otherwise the best smear of 6 px at most. Longer smears, or a key smeared itself in another
-//      direction (no segment fits), fall back to the sharp key.
+//      content is not symmetric about the point, ~0.4 px at 9 px); the blurred key is not. Motion
+//      smears both points alike, while an occluder's edge or the point's own change of look, which
+//      a smear mimics, is one point's: a smear is used only where the partner's window in the same
+//      frame is best matched by one within 2 px and 22.5° of it (one of 6 px at most also where
+//      the partner has no LK step in this frame). One over 6 px also needs the frame to have lost,
+//      along it, the share of the key's gradient energy the smear takes (within 1.15×): a key cut
+//      from a smeared frame, smeared again, fits a frame smeared another way better than the key
+//      alone, but with a bias, and the frame keeps more of that energy; otherwise the best smear
+//      of 6 px at most. Longer smears, or a key smeared itself in another direction (no segment
+//      fits), fall back to the sharp key.
 //      Every new key carries its frame's error into all later frames, so keys are replaced
 //      rarely, and never from a frame blurrier than the key (by 1.1× in some direction): when
 //      the deformation exceeds rekey_deformation (after a converged alignment), or when the

@@ -48,10 +48,15 @@ def test_vtest_cones_behind_pedestrians(vtest):
 #: cone each with the third, which a passer-by arriving in front of it once pushed 4 px off (NCC
 #: 0.80, the key alignment failing); and two static corners that cv2.goodFeaturesToTrack finds in
 #: frame 0, beside a white post's foot and on a building, where the first once sat 3 px off, on
-#: the post, for ten frames while a head passed below (NCC 0.75, the key alignment failing).
+#: the post, for ten frames while a head passed below (NCC 0.75, the key alignment failing); and
+#: the fourth cone with the first and with the third: half covered by a passer-by, it was measured
+#: on its visible half, 2.3–2.7 px off, for 3 and 5 frames, aligned to its key blurred as no
+#: motion had blurred the frame (the partner's window was not smeared).
 OTHER_CLICKS = {
     "cones-1-3": oc.VTEST_ALL_CONES[[0, 2]],
     "cones-2-3": oc.VTEST_ALL_CONES[[1, 2]],
+    "cones-1-4": oc.VTEST_ALL_CONES[[0, 3]],
+    "cones-3-4": oc.VTEST_ALL_CONES[[2, 3]],
     "post-window": np.array([[552.0, 112.0], [438.0, 31.0]]),
 }
 
@@ -59,7 +64,8 @@ OTHER_CLICKS = {
 @pytest.mark.parametrize("name", list(OTHER_CLICKS))
 def test_vtest_other_clicks_never_measured_off_the_point(vtest_frames, name):
     """Where the key alignment did not confirm the position, the template must match as on a
-    confident frame: a point an arriving occluder (or LK) pushed off is lost, not measured."""
+    confident frame, and a smear must be both points': a point an arriving occluder (or LK)
+    pushed off is lost, not measured."""
     clicks = OTHER_CLICKS[name]
     vis = oc.visible(vtest_frames, clicks)
     r = oc.fixed_camera_figures(oc.relalt_track(vtest_frames, clicks), clicks, vis)
