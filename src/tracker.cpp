@@ -725,12 +725,16 @@ struct Tracker::Impl {
     return fit;
   }
 
-  /// p's best smears at its LK position in this frame, looked for once; none without an LK step
-  /// in this frame. A point already past its alignment in this frame without looking had none.
+  /// p's best smears at its LK position in this frame, looked for once (by p or by its partner,
+  /// whichever is aligned first: the same either way); none without an LK step in this frame or
+  /// once p is lost in it.
   const SmearFit& smear_of(PointTrack& p) {
     if (p.lk.frame != frame_no) return no_smear;
-    if (!p.lk.smear_done && p.measured_frame != frame_no && p.state != PointState::lost)
-      p.lk.smear = find_smear(p.key, p.roi[1 - p.prev], p.lk.x);
+    if (!p.lk.smear_done && p.state != PointState::lost) {
+      // This frame's ROI: roi[prev] once p has been measured in it (track_align swaps them).
+      const Roi& cur = p.measured_frame == frame_no ? p.roi[p.prev] : p.roi[1 - p.prev];
+      p.lk.smear = find_smear(p.key, cur, p.lk.x);
+    }
     p.lk.smear_done = true;
     return p.lk.smear;
   }
