@@ -44,10 +44,11 @@ constexpr double kBlurLengths[] = {2, 3, 4, 5, 6, 7, 8, 9, 10};
 constexpr int kBlurAngles = 16;
 constexpr int kBlurMargin = 9;  // ≥ the longest half-length + 1 (gradient) + 1 (bilinear), up to a key scale of 1.4
 // Motion of the camera or the target smears both points alike, while an occluder's edge or the
-// point's own change of look, which a smear can mimic, is one point's: a smear is used only where
-// the partner's window in the same frame is best matched by one of about the same length
-// (kSmearLengthTol) and direction (kSmearAngleTol) — a smear up to this long [px] also where the
-// partner has no LK step in this frame (lost: no evidence either way).
+// point's own change of look, which a smear can mimic, is one point's: a smear longer than this
+// [px] is used only where the partner's window in the same frame is best matched by one of about
+// the same length (kSmearLengthTol) and direction (kSmearAngleTol); a shorter one only where it
+// fits the partner's window too (kBlurGain), or the partner has no LK step in this frame (lost:
+// no evidence either way).
 constexpr double kSoloBlurLength = 6;
 constexpr double kSmearLengthTol = 2;            // px
 constexpr double kSmearAngleTol = M_PI / 8;      // rad, modulo π
@@ -663,7 +664,8 @@ struct Tracker::Impl {
   /// directions) whose blurred key best matches p's window at x (its LK position in this frame),
   /// smeared alike in the partner's window (motion smears both points; an occluder's edge or a
   /// change of the point's own look, which a smear can mimic, is one point's): longer than
-  /// kSoloBlurLength only where it is, shorter unless the partner tracked in this frame is not.
+  /// kSoloBlurLength only where the partner's best smear is alike, shorter only where it fits the
+  /// partner's window too (or the partner has no LK step in this frame).
   /// Fills p.blurred (with the key's deformation and covariance) and returns true when a blur
   /// beats the sharp key by kBlurGain; false otherwise (no blur found, or the key has no wide
   /// patch).
@@ -677,9 +679,26 @@ struct Tracker::Impl {
     const Smear& sm = fit.best;
     if (sm.found && sm.length > kSoloBlurLength && alike(sm, smear_of(q).best) && deep_enough(p.key, sm, now))
       return blur_key(p, p.key, sm);
-    // A short one must be the partner's where the partner was tracked in this frame.
+    // A short one must fit the partner's window too where the partner was tracked in this frame.
     const Smear& solo = fit.solo;
-    return solo.found && (q.lk.frame != frame_no || alike(solo, smear_of(q).solo)) && blur_key(p, p.key, solo);
+    return solo.found && (q.lk.frame != frame_no || fits(q, solo)) && blur_key(p, p.key, solo);
+  }
+
+  /// The smear sm (frame coordinates) lowers the residual of q's key against q's window at its
+  /// LK position in this frame to kBlurGain of the unblurred key's (one trial of find_smear's).
+  bool fits(PointTrack& q, const Smear& sm) {
+    if (q.state == PointState::lost || !q.key.valid || !q.key.wide_ok) return false;
+    const Roi& cur = q.measured_frame == frame_no ? q.roi[q.prev] : q.roi[1 - q.prev];
+    const int hw = opt.window / 2, n = opt.window * opt.window;
+    float* V = frame_sample.data();
+    if (3 * sample_window(cur, q.lk.x, q.key.M, V) < n) return false;
+    const double ssr0 = matched_ssr(q.key.T.data(), V, n);
+    const cv::Vec2d d = q.key.M.inv() * cv::Vec2d(std::cos(sm.angle), std::sin(sm.angle));
+    const double scale = std::hypot(d[0], d[1]), kt = std::atan2(d[1], d[0]);
+    if (!std::isfinite(ssr0) || 0.5 * sm.length * scale + 2 > kBlurMargin) return false;
+    float* B = blur_patch.data();
+    blur_wide(q.key, sm.length * scale, std::cos(kt), std::sin(kt), hw, B);
+    return matched_ssr(B, V, n) < kBlurGain * ssr0;
   }
 
   /// The best smears of `key` onto roi's window at x, of any length and up to kSoloBlurLength

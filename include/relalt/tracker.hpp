@@ -80,9 +80,10 @@
 //      the unblurred key. A sharp key aligned to a smeared window is off by ~0.2 px (the window's
 //      content is not symmetric about the point, ~0.4 px at 9 px); the blurred key is not. Motion
 //      smears both points alike, while an occluder's edge or the point's own change of look, which
-//      a smear mimics, is one point's: a smear is used only where the partner's window in the same
-//      frame is best matched by one within 2 px and 22.5° of it (one of 6 px at most also where
-//      the partner has no LK step in this frame). One over 6 px also needs the frame to have lost,
+//      a smear mimics, is one point's: a smear over 6 px is used only where the partner's window
+//      in the same frame is best matched by one within 2 px and 22.5° of it, one of 6 px at most
+//      only where it also halves the residual of the partner's key against the partner's window
+//      (or the partner has no LK step in this frame). One over 6 px also needs the frame to have lost,
 //      along it, the share of the key's gradient energy the smear takes (within 1.15×): a key cut
 //      from a smeared frame, smeared again, fits a frame smeared another way better than the key
 //      alone, but with a bias, and the frame keeps more of that energy; otherwise the best smear
