@@ -678,7 +678,7 @@ struct Tracker::Impl {
     // with a bias, while the frame keeps more of that energy than the smear would leave.
     const Smear& sm = fit.best;
     if (sm.found && sm.length > kSoloBlurLength && alike(sm, smear_of(q).best) && deep_enough(p.key, sm, now))
-      return blur_key(p, p.key, sm);
+      return set_blurred(p, p.key);  // deep_enough left the key blurred by sm in blur_patch
     // A short one must fit the partner's window too where the partner was tracked in this frame.
     const Smear& solo = fit.solo;
     return solo.found && (q.lk.frame != frame_no || fits(q, solo)) && blur_key(p, p.key, solo);
@@ -688,17 +688,12 @@ struct Tracker::Impl {
   /// LK position in this frame to kBlurGain of the unblurred key's (one trial of find_smear's).
   bool fits(PointTrack& q, const Smear& sm) {
     if (q.state == PointState::lost || !q.key.valid || !q.key.wide_ok) return false;
-    const Roi& cur = q.measured_frame == frame_no ? q.roi[q.prev] : q.roi[1 - q.prev];
-    const int hw = opt.window / 2, n = opt.window * opt.window;
+    const int n = opt.window * opt.window;
     float* V = frame_sample.data();
-    if (3 * sample_window(cur, q.lk.x, q.key.M, V) < n) return false;
+    if (3 * sample_window(frame_roi(q), q.lk.x, q.key.M, V) < n) return false;
     const double ssr0 = matched_ssr(q.key.T.data(), V, n);
-    const cv::Vec2d d = q.key.M.inv() * cv::Vec2d(std::cos(sm.angle), std::sin(sm.angle));
-    const double scale = std::hypot(d[0], d[1]), kt = std::atan2(d[1], d[0]);
-    if (!std::isfinite(ssr0) || 0.5 * sm.length * scale + 2 > kBlurMargin) return false;
-    float* B = blur_patch.data();
-    blur_wide(q.key, sm.length * scale, std::cos(kt), std::sin(kt), hw, B);
-    return matched_ssr(B, V, n) < kBlurGain * ssr0;
+    Smear t;
+    return std::isfinite(ssr0) && smeared_ssr(q.key, q.key.M.inv(), V, sm.length, sm.angle, &t) < kBlurGain * ssr0;
   }
 
   /// The best smears of `key` onto roi's window at x, of any length and up to kSoloBlurLength
@@ -707,10 +702,9 @@ struct Tracker::Impl {
     SmearFit fit;
     Smear& sm = fit.best;
     if (!key.valid || !key.wide_ok) return fit;
-    const int hw = opt.window / 2, n = opt.window * opt.window;
+    const int n = opt.window * opt.window;
     float* V = frame_sample.data();
     if (3 * sample_window(roi, x, key.M, V) < n) return fit;
-    float* B = blur_patch.data();
     const double ssr0 = matched_ssr(key.T.data(), V, n);
     if (!std::isfinite(ssr0)) return fit;
     // Directions and lengths of the smear in the frame; in key pixels it is M⁻¹ of it. Every
@@ -720,14 +714,9 @@ struct Tracker::Impl {
     double best = ssr0;
     int best_da = 0;
     const auto trial = [&](int da, double L) {
-      const double t = da * M_PI / kBlurAngles;
-      const cv::Vec2d d = Mi * cv::Vec2d(std::cos(t), std::sin(t));
-      const double scale = std::hypot(d[0], d[1]), kt = std::atan2(d[1], d[0]);
-      // Within the wide patch (the half-length, the bilinear neighbour, the gradient's).
-      if (0.5 * L * scale + 2 > kBlurMargin) return;
-      blur_wide(key, L * scale, std::cos(kt), std::sin(kt), hw, B);
-      const double ssr = matched_ssr(B, V, n);
-      if (ssr < best) best = ssr, best_da = da, sm.length = L, sm.angle = t, sm.key_length = L * scale, sm.key_angle = kt;
+      Smear t;
+      const double ssr = smeared_ssr(key, Mi, V, L, da * M_PI / kBlurAngles, &t);
+      if (ssr < best) best = ssr, best_da = da, sm = t;
     };
     for (int da = 0; da < kBlurAngles; ++da)
       for (double L : kBlurLengths)
@@ -744,16 +733,31 @@ struct Tracker::Impl {
     return fit;
   }
 
+  /// The residual (matched_ssr) of `key` smeared L px along direction t in the frame against the
+  /// window samples V, the smear in *sm (found left false); infinite where the smear leaves the
+  /// key's wide patch (the half-length, the bilinear neighbour, the gradient's). Mi = key.M⁻¹.
+  double smeared_ssr(const Key& key, const cv::Matx22d& Mi, const float* V, double L, double t, Smear* sm) {
+    const cv::Vec2d d = Mi * cv::Vec2d(std::cos(t), std::sin(t));
+    const double scale = std::hypot(d[0], d[1]), kt = std::atan2(d[1], d[0]);
+    if (0.5 * L * scale + 2 > kBlurMargin) return std::numeric_limits<double>::infinity();
+    float* B = blur_patch.data();
+    blur_wide(key, L * scale, std::cos(kt), std::sin(kt), opt.window / 2, B);
+    sm->length = L, sm->angle = t, sm->key_length = L * scale, sm->key_angle = kt;
+    return matched_ssr(B, V, opt.window * opt.window);
+  }
+
+  /// The ROI holding this frame around p: roi[prev] once p has been measured in it (track_align
+  /// swaps them), roi[1 − prev] before.
+  const Roi& frame_roi(const PointTrack& p) const {
+    return p.measured_frame == frame_no ? p.roi[p.prev] : p.roi[1 - p.prev];
+  }
+
   /// p's best smears at its LK position in this frame, looked for once (by p or by its partner,
   /// whichever is aligned first: the same either way); none without an LK step in this frame or
   /// once p is lost in it.
   const SmearFit& smear_of(PointTrack& p) {
     if (p.lk.frame != frame_no) return no_smear;
-    if (!p.lk.smear_done && p.state != PointState::lost) {
-      // This frame's ROI: roi[prev] once p has been measured in it (track_align swaps them).
-      const Roi& cur = p.measured_frame == frame_no ? p.roi[p.prev] : p.roi[1 - p.prev];
-      p.lk.smear = find_smear(p.key, cur, p.lk.x);
-    }
+    if (!p.lk.smear_done && p.state != PointState::lost) p.lk.smear = find_smear(p.key, frame_roi(p), p.lk.x);
     p.lk.smear_done = true;
     return p.lk.smear;
   }
@@ -783,11 +787,15 @@ struct Tracker::Impl {
 
   /// Fills p.blurred: `key` blurred by sm (grey values, gradients, steepest descent, Hessian).
   bool blur_key(PointTrack& p, const Key& key, const Smear& sm) {
+    blur_wide(key, sm.key_length, std::cos(sm.key_angle), std::sin(sm.key_angle), opt.window / 2 + 1, blur_patch.data());
+    return set_blurred(p, key);
+  }
+
+  /// p.blurred from `key` and the blurred patch (window + 2)² in blur_patch.
+  bool set_blurred(PointTrack& p, const Key& key) {
     const int hw = opt.window / 2;
-    float* B = blur_patch.data();
-    const double bl = sm.key_length, bt = sm.key_angle;
+    const float* B = blur_patch.data();
     const int r = hw + 1, side = 2 * r + 1;
-    blur_wide(key, bl, std::cos(bt), std::sin(bt), r, B);
     Key& b = p.blurred;
     cv::Matx66d H = cv::Matx66d::zeros();
     for (int yy = -hw, k = 0; yy <= hw; ++yy)
