@@ -60,9 +60,13 @@ constexpr double kBlurGain = 0.5;
 constexpr double kRekeySharpness = 1.1;
 // Weight of the key alignment's deformation prior (Impl::set_hessian).
 constexpr double kAffinePrior = 0.01;
-// Weight of the pull of the deformation's rotation and scale towards the two points' baseline's
-// (Impl::set_hessian, Baseline), per unit of the window's mean deformation curvature.
+// Weight of the pull of the deformation towards what the two points' baseline shows of it
+// (Impl::align_key, Baseline), per unit of the window's mean deformation curvature.
 constexpr double kBaselinePrior = 0.3;
+// Of that weight, what pulls the deformation of the baseline's perpendicular towards the
+// similarity's (the baseline's rotation and scale): two points do not show it, and a plane seen
+// more obliquely than in the key's frame shrinks only along one direction.
+constexpr double kPerpendicularPrior = 0.1;
 // px: a shorter baseline gives its rotation and scale too coarsely to pull the deformation.
 constexpr double kMinBaseline = 8.0;
 // Half-side of the key window's centre whose own translation is checked against the whole
@@ -250,18 +254,19 @@ inline void symmetrize(cv::Matx66d& H) {
     for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
 }
 
-/// w times the projection onto the rotation-and-scale part of the deformation parameters
-/// (A00, A01, A10, A11) — the unit vectors (1, 0, 0, 1)/√2 and (0, −1, 1, 0)/√2 — added to H.
-inline void add_similarity(cv::Matx66d& H, double w) {
-  const double h = 0.5 * w;
-  H(0, 0) += h, H(3, 3) += h, H(0, 3) += h, H(3, 0) += h;
-  H(1, 1) += h, H(2, 2) += h, H(1, 2) -= h, H(2, 1) -= h;
+/// w·PᵀP added to H, P the 2×4 map from the deformation parameters (A00, A01, A10, A11) to A·u:
+/// the pull of what the deformation does to the unit vector u (the baseline's direction).
+inline void add_direction(cv::Matx66d& H, double w, const cv::Vec2d& u) {
+  const double xx = w * u[0] * u[0], xy = w * u[0] * u[1], yy = w * u[1] * u[1];
+  H(0, 0) += xx, H(0, 1) += xy, H(1, 0) += xy, H(1, 1) += yy;
+  H(2, 2) += xx, H(2, 3) += xy, H(3, 2) += xy, H(3, 3) += yy;
 }
 
-/// The rotation-and-scale part of the 2×2 D as deformation parameters (A00, A01, A10, A11).
-inline cv::Vec4d similarity_part(const cv::Matx22d& D) {
-  const double a = 0.5 * (D(0, 0) + D(1, 1)), b = 0.5 * (D(1, 0) - D(0, 1));
-  return {a, -b, b, a};
+/// The gradient side of add_direction's pull, w·Pᵀ(u − m) into rhs[0..3]: dp·u = u − m takes M·u
+/// to M·m under the update's composition M ← M(I + dp)⁻¹ (first order), so m = M⁻¹·(the target).
+inline void add_pull(cv::Vec6d& rhs, double w, const cv::Vec2d& u, const cv::Vec2d& m) {
+  const cv::Vec2d r = u - m;
+  rhs[0] += w * r[0] * u[0], rhs[1] += w * r[0] * u[1], rhs[2] += w * r[1] * u[0], rhs[3] += w * r[1] * u[1];
 }
 
 /// `a` is blurrier than `b`: its energy is below b's / factor in one of eight directions (false
@@ -283,10 +288,10 @@ struct Key {
   cv::Matx66d Hinv;        // inverse Hessian (the position's covariance, up to the residual)
   cv::Matx66d Hprior_inv;  // inverse of the Hessian with the deformation prior (the update)
   double prior = 0;        // weight of the deformation prior (see set_hessian)
-  cv::Matx66d Hbase_inv;   // ... with the baseline's similarity prior too (see set_hessian)
-  double base_prior = 0;   // weight of that prior
+  cv::Matx66d Hprior;      // the Hessian with the deformation prior (for the baseline's pull)
+  double base_prior = 0;   // weight of the baseline's pull (see align_key)
   // The partner's position minus the point's in the frame the key was cut from (NaN: unknown,
-  // e.g. the partner not measured there): what the baseline's rotation and scale are taken from.
+  // e.g. the partner not measured there): what the baseline's pull is taken from.
   cv::Point2d base{kNaN, kNaN};
   cv::Point2d at{kNaN, kNaN};  // full-frame position it was cut at ...
   long frame = -1;             // ... and the frame (Impl::frame_no)
@@ -306,14 +311,16 @@ struct Key {
 struct Baseline {
   cv::Point2d at_key;   // partner − point in the key frame
   cv::Point2d partner;  // the partner's position in this frame (full frame)
-  /// S for the point at full-frame `x`; false when the baseline there is too short to say (the
-  /// key frame's is checked by Impl::baseline).
-  bool similarity(const cv::Point2d& x, cv::Matx22d* S) const {
+  /// For the point at full-frame `x`: the baseline's direction in the key frame, u (unit), and
+  /// what the deformation maps it to if the target's view deforms alike at both points, v =
+  /// (partner − x) / |at_key|; false when the baseline there is too short to say (the key
+  /// frame's is checked by Impl::baseline).
+  bool direction(const cv::Point2d& x, cv::Vec2d* u, cv::Vec2d* v) const {
     const cv::Point2d z = partner - x;
     if (!(z.dot(z) >= kMinBaseline * kMinBaseline)) return false;
-    const double n0 = at_key.dot(at_key);
-    const double a = z.dot(at_key) / n0, b = (at_key.x * z.y - at_key.y * z.x) / n0;
-    *S = cv::Matx22d(a, -b, b, a);
+    const double n = std::sqrt(at_key.dot(at_key));
+    *u = cv::Vec2d(at_key.x / n, at_key.y / n);
+    *v = cv::Vec2d(z.x / n, z.y / n);
     return true;
   }
 };
@@ -469,10 +476,9 @@ struct Tracker::Impl {
     key.prior = kAffinePrior * curvature;
     cv::Matx66d Hp = H;
     for (int i = 0; i < 4; ++i) Hp(i, i) += key.prior;
-    if (cv::invert(Hp, key.Hprior_inv, cv::DECOMP_CHOLESKY) == 0.0) return false;
+    key.Hprior = Hp;
     key.base_prior = kBaselinePrior * curvature;
-    add_similarity(Hp, key.base_prior);
-    return cv::invert(Hp, key.Hbase_inv, cv::DECOMP_CHOLESKY) != 0.0;
+    return cv::invert(Hp, key.Hprior_inv, cv::DECOMP_CHOLESKY) != 0.0;
   }
 
   /// Key window of point p at full-frame `a` in `roi` (level 0): grey values and steepest-
@@ -902,22 +908,29 @@ struct Tracker::Impl {
       const cv::Matx22d Ap = M0inv * M - cv::Matx22d::eye();
       cv::Vec6d rhs(g[0] + key.prior * Ap(0, 0), g[1] + key.prior * Ap(0, 1), g[2] + key.prior * Ap(1, 0),
                     g[3] + key.prior * Ap(1, 1), g[4], g[5]);
-      // The baseline's pull: the rotation and scale that M has beyond the baseline's (from the
-      // point where this iteration has it), back to 0.
-      cv::Matx22d S;
-      const bool pull = base && base->similarity(cv::Point2d(cx + roi.origin.x, cy + roi.origin.y), &S);
+      // The baseline's pull (from the point where this iteration has it): M·u towards v
+      // (Baseline::direction), and, weakly, M·u⊥ towards v⊥ (both turned by 90°, as a similarity
+      // would map them).
+      cv::Vec2d u, v;
+      const bool pull = base && base->direction(cv::Point2d(cx + roi.origin.x, cy + roi.origin.y), &u, &v);
+      const cv::Vec2d up(-u[1], u[0]), vp(-v[1], v[0]);
+      const double wp = kPerpendicularPrior * key.base_prior;
       if (pull) {
-        const cv::Vec4d d = similarity_part(S.inv() * M - cv::Matx22d::eye());
-        for (int i = 0; i < 4; ++i) rhs[i] += key.base_prior * d[i];
+        const cv::Matx22d Mi = M.inv();
+        add_pull(rhs, key.base_prior, u, Mi * v);
+        add_pull(rhs, wp, up, Mi * vp);
       }
       cv::Vec6d dp;
-      if (whole) {
-        dp = (pull ? key.Hbase_inv : key.Hprior_inv) * rhs;
+      if (whole && !pull) {
+        dp = key.Hprior_inv * rhs;
       } else {
-        for (int i = 0; i < 6; ++i)
-          for (int j = 0; j < i; ++j) H(i, j) = H(j, i);
-        for (int i = 0; i < 4; ++i) H(i, i) += key.prior;
-        if (pull) add_similarity(H, key.base_prior);
+        if (whole) {
+          H = key.Hprior;
+        } else {
+          symmetrize(H);
+          for (int i = 0; i < 4; ++i) H(i, i) += key.prior;
+        }
+        if (pull) add_direction(H, key.base_prior, u), add_direction(H, wp, up);
         cv::Matx<double, 6, 1> sol;
         if (!cv::solve(H, cv::Matx<double, 6, 1>(rhs.val), sol, cv::DECOMP_CHOLESKY))
           return false;

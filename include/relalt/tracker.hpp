@@ -64,14 +64,18 @@
 //      The deformation is held by a weak prior at the last frame's (1 % of the deformation
 //      entries' mean curvature): a corner's window leaves the scale along each of its edges
 //      unconstrained, and without it that entry random-walks with the noise until the window is
-//      stretched off its content. Its rotation and scale are also pulled (at 30 % of that
-//      curvature) towards those the two points' baseline shows between the key's frame and this
+//      stretched off its content. What it does to the baseline's direction is also pulled (at
+//      30 % of that curvature) towards what the baseline did between the key's frame and this
 //      one (the partner's position — aligned, or LK's before its own alignment — minus this
-//      iteration's): both points lie on one target, so their views turn and scale with it, while
-//      a corner's window barely tells its own scale (two straight edges look alike at any
-//      scale). Left free, the scale lags the truth (0.95 against 0.80 after a 20 % shrink), the
-//      window's content no longer matches, and the alignment stops converging. Both points take
-//      their LK step before either is aligned.
+//      iteration's): both points lie on one target, whose view deforms alike at both to first
+//      order, while a corner's window barely tells its own scale (two straight edges look alike
+//      at any scale). Left free, the scale lags the truth (0.95 against 0.80 after a 20 %
+//      shrink), the window's content no longer matches, and the alignment stops converging.
+//      Across the baseline two points show nothing: a plane turning more oblique shrinks along
+//      one direction only. That part is pulled towards a similarity's (the baseline turned by
+//      90°) at a tenth of the weight; pulling the whole rotation and scale to the baseline's took
+//      a square's corners on a face turning from frontal to oblique up to 2.9 px off (plain LK
+//      2.1 px). Both points take their LK step before either is aligned.
 //      Motion blur: a frame blurrier than the key (its structure tensor, over its variance, weaker
 //      than the key's mapped through the deformation by 1.15× in some direction), or one the
 //      sharp key fails on, is aligned to the key BLURRED AS THE FRAME IS: the key keeps a wider
@@ -250,11 +254,11 @@ struct TrackerOptions {
   /// Factor on the σ of the evidence-based covariance (the covariance × its square), (0, 100].
   /// With pixel_sigma_floor, the maximum-likelihood fit of |Δh| to σ_h over the 40 squares
   /// renders of seeds 101–140 (bench/tracker_seeds.py; exact attitude, so σ_h is the pixels'):
-  /// |Δh| ≤ 2σ_h then holds in 95.4 % of their frames and 95.9 % of those of seeds 201–240.
-  double pixel_sigma_scale = 0.70;
+  /// |Δh| ≤ 2σ_h then holds in 95.5 % of their frames and 95.5 % of those of seeds 201–240.
+  double pixel_sigma_scale = 0.91;
   /// σ [px] added in quadrature on each axis, [0, 10] (fitted with pixel_sigma_scale): what no
   /// alignment knows better (interpolation, JPEG, the affine model).
-  double pixel_sigma_floor = 0.025;
+  double pixel_sigma_floor = 0.026;
 };
 
 struct TrackedPoint {
