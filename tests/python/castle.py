@@ -8,8 +8,9 @@ The points: the four corners of the dark window on the tower's front face, a 2 c
 reference is made without relalt: cv2.cornerSubPix in every frame (seeded by the front face's
 plane from ``chateau_tower.cao`` through the published poses), triangulated from all 40 frames
 with those poses (linear least squares), and projected back with cv2.projectPoints. That
-reprojects onto the corners found in each frame within 0.15 px (median; 0.53 px at most): the
-render's own consistency, the floor of any figure here.
+reprojects onto the corners found in each frame within 0.14 px (median, 0.12–0.17 px per corner;
+0.53 px at most): the render's own consistency, the floor of any figure here. The first frame's
+reference, where a tracker starts, is 0.08–0.17 px from the corner found there.
 
 A plain module beside the tests (`import castle`), used by tests/python/test_tracker_perspective.py
 and bench/tracker_castle.py.
