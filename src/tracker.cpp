@@ -67,7 +67,7 @@ constexpr double kBaselinePrior = 0.3;
 // similarity's (the baseline's rotation and scale): two points do not show it, and a plane seen
 // more obliquely than in the key's frame shrinks only along one direction.
 constexpr double kPerpendicularPrior = 0.1;
-// px: a shorter baseline gives its rotation and scale too coarsely to pull the deformation.
+// px: a shorter baseline shows its turn and scale too coarsely to pull the deformation.
 constexpr double kMinBaseline = 8.0;
 // Half-side of the key window's centre whose own translation is checked against the whole
 // window's (Impl::centre_disagreement): 7×7 px.
@@ -303,11 +303,11 @@ struct Key {
 };
 
 /// The two points' baseline (partner − point) in a point's key frame, and the partner's position
-/// in this one: the rotation and scale from the key frame to this one that it shows, as
-/// S = [a −b; b a], pulls the key alignment's (Impl::align_key). Both points lie on one target,
-/// so their views turn and scale with it; a corner's own window barely constrains its scale (two
-/// straight edges look alike at any scale), and left to itself the key's deformation wanders off
-/// the truth there.
+/// in this one: what the baseline did from the key frame to this one pulls what the key
+/// alignment's deformation does to the baseline's direction (Impl::align_key). Both points lie on
+/// one target, whose view deforms alike at both to first order; a corner's own window barely
+/// constrains its scale (two straight edges look alike at any scale), and left to itself the
+/// key's deformation wanders off the truth there.
 struct Baseline {
   cv::Point2d at_key;   // partner − point in the key frame
   cv::Point2d partner;  // the partner's position in this frame (full frame)
