@@ -55,6 +55,7 @@ add_library(relalt STATIC
   sim/effects.cpp
   tracker.cpp
   tracker_seed.cpp
+  tracker_surroundings.cpp
   pipeline.cpp
 )
 add_library(relalt::relalt ALIAS relalt)

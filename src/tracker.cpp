@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "tracker_seed.hpp"
+#include "tracker_surroundings.hpp"
 
 namespace relalt {
 
@@ -69,6 +70,13 @@ constexpr double kBaselinePrior = 0.3;
 constexpr double kPerpendicularPrior = 0.1;
 // px: a shorter baseline shows its turn and scale too coarsely to pull the deformation.
 constexpr double kMinBaseline = 8.0;
+// Impl::slid: a point that moved by more than kSlideStep px against where its partner's motion
+// puts it, to where its surroundings correlate worse by kSlideMargin than at that prediction,
+// slid off its physical point. On opencv-doc's vtest.avi a corner sliding along a car with a
+// passer-by's edge scores 0.73 → 0.35 against 0.83–0.80 at the prediction from its first
+// 2.2 px on; no correct point-frame of 66 pairs of the plaza's corners met both.
+constexpr double kSlideStep = 1.0;
+constexpr double kSlideMargin = 0.05;
 // Half-side of the key window's centre whose own translation is checked against the whole
 // window's (Impl::centre_disagreement): 7×7 px.
 constexpr int kCentreRadius = 3;
@@ -300,6 +308,8 @@ struct Key {
   cv::Matx22d cov = cv::Matx22d::zeros();  // px², of the point's position in the key (unscaled)
   std::vector<float> wide;  // (window + 2·kBlurMargin)² grey values around the point (to blur)
   bool wide_ok = false;
+  std::vector<float> around;  // its surroundings (detail::sample_surroundings; Impl::slid) ...
+  bool around_ok = false;     // ... sampled, all inside the frame
 };
 
 /// The two points' baseline (partner − point) in a point's key frame, and the partner's position
@@ -372,6 +382,9 @@ struct PointTrack {
   Key blurred;                  // the key blurred as this frame (Impl::match_blur), scratch
   detail::Blob blob;            // refine = blob: the blob re-centred on every frame
   int align_failures = 0;       // consecutive frames whose key alignment failed
+  // The point and its partner in the last frame the point's motion against its partner was its
+  // surroundings' too (Impl::slid); NaN: none yet, set in the next frame both are measured.
+  cv::Point2d held{kNaN, kNaN}, held_partner{kNaN, kNaN};
   LkStep lk;                    // this frame's LK result (Impl::track_lk)
   TrackedPoint out;             // last reported
 };
@@ -397,6 +410,7 @@ struct Tracker::Impl {
   std::vector<float> lk_err{1};
   std::vector<float> sample;  // align_key scratch: window² samples
   std::vector<float> frame_sample, blur_patch;  // match_blur scratch
+  std::vector<float> around_at, around_pred;    // slid scratch
   const SmearFit no_smear{};
   detail::BlobScratch blob_scratch;
   // Fixed per track from init(): refine offset, trackability and isotropy of each point.
@@ -413,6 +427,9 @@ struct Tracker::Impl {
     sample.resize(n);
     frame_sample.resize(n);
     blur_patch.resize(n2);
+    const int side = detail::surroundings_side(opt.window);
+    around_at.resize(static_cast<size_t>(side * side));
+    around_pred.resize(static_cast<size_t>(side * side));
     const int B = S + 2 * pad;
     for (PointTrack& p : pts) {
       for (Roi& r : p.roi) {
@@ -532,7 +549,58 @@ struct Tracker::Impl {
         for (int xx = -hb; xx <= hb; ++xx, ++j)
           key.wide[static_cast<size_t>(j)] = w00 * r0[xx] + w01 * r0[xx + 1] + w10 * r1[xx] + w11 * r1[xx + 1];
       }
+    const int side = detail::surroundings_side(opt.window);
+    key.around.resize(static_cast<size_t>(side * side));
+    key.around_ok = sample_around(roi, a, cv::Matx22d::eye(), key.around.data());
     return true;
+  }
+
+  /// The surroundings at full-frame x through deformation M, from roi's level 1 (NaN outside
+  /// the frame): false when there is no level 1 or they reach outside it.
+  bool sample_around(const Roi& roi, const cv::Point2d& x, const cv::Matx22d& M, float* out) const {
+    if (roi.levels < 1 || !finite(x)) return false;
+    const cv::Point2d o(roi.origin);
+    const cv::Rect2d frame(-o.x, -o.y, frame_size.width - 1.0, frame_size.height - 1.0);
+    return detail::sample_surroundings(roi.pyramid[2], x - o, M, detail::surroundings_side(opt.window), frame, out);
+  }
+
+  /// Whether p, measured at x in this frame (its partner at z), slid off its physical point: it
+  /// moved against where its partner's motion since p.held puts it, pred, by more than
+  /// kSlideStep, and its key's surroundings, through the key's deformation, match at pred better
+  /// than at x by kSlideMargin. An occluder's edge passing over a corner makes a corner of the
+  /// same look that moves with the occluder, and the tracking window follows it; the
+  /// surroundings, three times as wide, stay on the scene that holds the point. Where the two
+  /// points move apart for real (rotation, scale, perspective, parallax), the surroundings move
+  /// with the point and match best at x. p.held moves to x unless the prediction matches
+  /// better; false when it cannot tell (no surroundings in the key or in this frame, either of
+  /// them flat).
+  bool slid(PointTrack& p, const Roi& cur, const cv::Point2d& x, const cv::Point2d& z) {
+    const cv::Point2d pred = p.held + (z - p.held_partner);
+    if (finite(pred) && cv::norm(x - pred) > kSlideStep && p.key.around_ok) {
+      const int n = static_cast<int>(around_at.size());
+      if (sample_around(cur, x, p.key.M, around_at.data()) && sample_around(cur, pred, p.key.M, around_pred.data())) {
+        const double at_x = detail::correlation(p.key.around.data(), around_at.data(), n);
+        const double at_pred = detail::correlation(p.key.around.data(), around_pred.data(), n);
+        if (at_pred > at_x + kSlideMargin) return true;
+        // Better at the prediction, within the margin: p.held stays, so that a slow slide adds
+        // up against it.
+        if (at_pred > at_x) return false;
+      }
+    }
+    p.held = x, p.held_partner = z;
+    return false;
+  }
+
+  /// The partner's position in this frame: aligned, or LK's before its alignment; NaN when it
+  /// has none. With `predicted`, also a partner lost in this very frame: its prediction (the
+  /// surroundings' test needs only its motion, and is conservative where that is off).
+  cv::Point2d partner_now(const PointTrack& p, bool predicted = false) const {
+    const PointTrack& q = pts[&p == &pts[0] ? 1 : 0];
+    if (q.state == PointState::lost)
+      return predicted && q.frames_lost == 1 && q.measured_frame == frame_no - 1 ? q.pos : cv::Point2d(kNaN, kNaN);
+    if (q.measured_frame == frame_no) return q.pos;
+    if (q.lk.frame == frame_no) return q.lk.x;
+    return cv::Point2d(kNaN, kNaN);
   }
 
   /// `key`'s wide patch blurred along a centred segment of length L in direction (dx, dy) (key
@@ -1115,17 +1183,10 @@ struct Tracker::Impl {
   /// partner's position in this frame — aligned, or LK's before its alignment. False without a
   /// partner measured here or a key baseline (of kMinBaseline at least).
   bool baseline(const PointTrack& p, Baseline* out) const {
-    const PointTrack& partner = pts[&p == &pts[0] ? 1 : 0];
-    if (!(p.key.base.dot(p.key.base) >= kMinBaseline * kMinBaseline) || partner.state == PointState::lost)
-      return false;  // also NaN: none
-    if (partner.measured_frame == frame_no)
-      out->partner = partner.pos;
-    else if (partner.lk.frame == frame_no)
-      out->partner = partner.lk.x;
-    else
-      return false;
+    if (!(p.key.base.dot(p.key.base) >= kMinBaseline * kMinBaseline)) return false;  // also NaN: none
+    out->partner = partner_now(p);
     out->at_key = p.key.base;
-    return true;
+    return finite(out->partner);
   }
 
   /// Aligns `key` (p.key) onto cur from LK's result at_lk, setting *x when it
@@ -1208,6 +1269,12 @@ struct Tracker::Impl {
     const bool unconfirmed = opt.affine_refine && p.key.valid && !aligned;
     if (q < (unconfirmed ? std::max(opt.template_update_quality, opt.min_quality) : opt.min_quality))
       return lose(p, LossCause::low_quality, pred);  // NaN passes: unmeasurable
+    const cv::Point2d z = partner_now(p, true);
+    if (!finite(z)) {
+      p.held = cv::Point2d(kNaN, kNaN);
+    } else if (slid(p, cur, x, z)) {
+      return lose(p, LossCause::slid, pred);  // p.held stays: what re-acquisition is checked against
+    }
     const cv::Matx22d cov = evidence_cov(al.to ? *al.to : p.key, cur, x, fb);
     p.out.position_cov = reported(cov);
     p.vel = x - p.pos;
@@ -1276,17 +1343,22 @@ struct Tracker::Impl {
     // Refine the NCC match by aligning the key window (the point's appearance when it was last
     // tracked well, with its deformation then); keep that key when it converges.
     cv::Matx22d cov = cv::Matx22d::all(kNaN);
+    bool rekey = false;
     if (opt.affine_refine) {
       cv::Point2d y;
-      if (align_key(p.key, cur, x, &y) && inside(y, frame_size)) {
-        x = y;
-        cov = evidence_cov(p.key, cur, x, kNaN);
-      } else {
-        // Re-keyed at the match: its error is the old key's evidence there.
-        cov = evidence_cov(p.key, cur, x, kNaN);
-        const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
-        if (make_key(p, cur, x)) p.key.cov = carried;
-      }
+      rekey = !(align_key(p.key, cur, x, &y) && inside(y, frame_size));
+      if (!rekey) x = y;
+      cov = evidence_cov(p.key, cur, x, kNaN);
+    }
+    // Not where the old key's surroundings say the point is not: where the partner's motion
+    // puts its last position they held (else its prediction) must not match them better.
+    const cv::Point2d z = partner_now(p, true);
+    if (!finite(p.held)) p.held = p.pos, p.held_partner = z;
+    if (finite(z) && slid(p, cur, x, z)) return;
+    if (rekey) {
+      // Re-keyed at the match: its error is the old key's evidence there.
+      const cv::Matx22d carried = std::isfinite(cov(0, 0)) ? cov : p.key.cov;
+      if (make_key(p, cur, x)) p.key.cov = carried;
     }
     recentre_blob(p, cur, &x);
     const double eig = self_eigen(cur, x);
@@ -1466,6 +1538,7 @@ void Tracker::reset() noexcept {
     p.frames_lost = 0;
     p.lk = LkStep{};
     p.out = TrackedPoint{};
+    p.held = p.held_partner = cv::Point2d(kNaN, kNaN);
   }
 }
 
@@ -1590,6 +1663,7 @@ TrackResult Tracker::init(const cv::Mat& frame, const cv::Point2d& p1, const cv:
       p.measured = refined[i];
       p.measured_frame = 0;
       p.vel = cv::Point2d(0, 0);
+      p.held = p.held_partner = cv::Point2d(kNaN, kNaN);
       p.state = PointState::tracking;
       p.cause = LossCause::none;
       p.frames_lost = 0;
@@ -1697,6 +1771,7 @@ const char* to_string(LossCause s) noexcept {
     case LossCause::edge: return "edge";
     case LossCause::ambiguous_corner: return "ambiguous_corner";
     case LossCause::no_blob: return "no_blob";
+    case LossCause::slid: return "slid";
   }
   return "unknown";
 }

@@ -110,7 +110,15 @@
 //      the point scores 0.6–0.7; the point itself, partly covered, 0.85 and more). Where the key
 //      alignment did not converge (the position is LK's, or where the alignment stopped short)
 //      the NCC must reach template_update_quality instead: an occluder arriving can push LK a
-//      few px off the point with an NCC just above min_quality. A point that is
+//      few px off the point with an NCC just above min_quality. And the point must have moved
+//      with its SURROUNDINGS (a window of three times the side, 61×61 px for the default 21,
+//      sampled at pyramid level 1, cut with the key, through the key's deformation): where it
+//      moved over 1 px against where its partner's motion since its last such frame puts it,
+//      those surroundings may not correlate better (by 0.05) at that prediction than at the
+//      point (cause slid). An occluder's edge passing over a corner makes a corner of the same
+//      look that moves with the occluder, whose NCC stays high; the window follows it, the
+//      wider surroundings stay on the scene. Where the points move apart for real (rotation,
+//      scale, perspective), the surroundings move with the point. A point that is
 //      not sure of itself is lost, not measured: a frame gets h only from measured points.
 //   Any failing test makes the point LOST in this very frame.
 //   7. The template is refreshed from frames where the point tracked well (fb ≤
@@ -125,7 +133,7 @@
 //      peak (not on the border of that gate: near the frame edge the template must be fully back
 //      inside), refined by the key alignment, passing the minimum-eigenvalue test and keeping
 //      half its seed's isotropy at least (a corner that became an edge is an occluder's outline),
-//      re-acquires it (state reacquired for that frame, tracking afterwards, velocity from the
+//      and not contradicted by its surroundings (step 6, against the prediction), re-acquires it (state reacquired for that frame, tracking afterwards, velocity from the
 //      motion since it was last measured).
 //   9. The covariance of each measured position (TrackedPoint::position_cov), from the evidence
 //      of this frame: the key alignment's Gauss–Newton covariance s²·H⁻¹ (the translation block
@@ -209,6 +217,8 @@ enum class LossCause : std::uint8_t {
   edge,             ///< init(): the seed's patch is a straight edge (aperture problem)
   ambiguous_corner, ///< init(), refine = corner: two corners of similar strength near the seed
   no_blob,          ///< init(), refine = blob: no closed blob of enough contrast under the seed
+  slid,             ///< it moved against its partner where its surroundings did not: an
+                    ///< occluder's edge passing over it, which the window followed
 };
 
 struct TrackerOptions {

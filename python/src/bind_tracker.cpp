@@ -278,6 +278,7 @@ void bind_tracker(py::module_& m) {
       .value("edge", LossCause::edge)
       .value("ambiguous_corner", LossCause::ambiguous_corner)
       .value("no_blob", LossCause::no_blob)
+      .value("slid", LossCause::slid)
       .finalize();
   py::native_enum<Refine>(m, "Refine", "enum.IntEnum",
                           "What Tracker.init does to a seed: none (the seed is the point), corner, blob.")

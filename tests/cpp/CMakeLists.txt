@@ -135,6 +135,8 @@ relalt_test(test_sim)
 relalt_test(test_sim_image)
 relalt_test(test_tracker)
 relalt_test(test_tracker_seed)
+relalt_test(test_tracker_surroundings)
+target_include_directories(test_tracker_surroundings PRIVATE ${PROJECT_SOURCE_DIR}/src)  # tracker_surroundings.hpp
 relalt_test(test_pipeline)
 relalt_test(test_pipeline_shape)
 relalt_test(test_fast_path)

@@ -51,13 +51,16 @@ def test_vtest_cones_behind_pedestrians(vtest):
 #: the post, for ten frames while a head passed below (NCC 0.75, the key alignment failing); and
 #: the fourth cone with the first and with the third: half covered by a passer-by, it was measured
 #: on its visible half, 2.3–2.7 px off, for 3 and 5 frames, aligned to its key blurred as no
-#: motion had blurred the frame (the partner's window was not smeared).
+#: motion had blurred the frame (the partner's window was not smeared); and the rear corner of
+#: a parked car with a corner of the building behind it, which slid along the car's edge with a
+#: passer-by's, up to 19 px, as he walked in front of it (frames 731-741, NCC 0.87-0.93).
 OTHER_CLICKS = {
     "cones-1-3": oc.VTEST_ALL_CONES[[0, 2]],
     "cones-2-3": oc.VTEST_ALL_CONES[[1, 2]],
     "cones-1-4": oc.VTEST_ALL_CONES[[0, 3]],
     "cones-3-4": oc.VTEST_ALL_CONES[[2, 3]],
     "post-window": np.array([[552.0, 112.0], [438.0, 31.0]]),
+    "car-rear": np.array([[736.0, 79.0], [676.0, 57.0]]),
 }
 
 
@@ -72,6 +75,29 @@ def test_vtest_other_clicks_never_measured_off_the_point(vtest_frames, name):
     print(f"relalt {r}")
     assert r["elsewhere"] == 0, r
     assert r["right"] >= 0.9, r
+
+
+@pytest.mark.parametrize("partner", [(676.0, 57.0), (424.0, 178.0)])
+def test_vtest_corner_that_slid_with_a_passer_by_is_lost_then_found(vtest_frames, partner):
+    """The car's rear corner, as the passer-by's edge crosses it: lost (slid) as soon as it moved
+    against its partner where its surroundings did not, not re-acquired along the slide, and
+    found again on the corner after. The second partner is itself lost and re-acquired in every
+    frame there (the corner's prediction then takes its own motion)."""
+    clicks = np.array([OTHER_CLICKS["car-rear"][0], partner])
+    t = relalt.Tracker()
+    assert t.init(vtest_frames[0], clicks).status == relalt.TrackStatus.ok
+    slid, back = [], None
+    for k in range(1, 760):
+        r = t.update(vtest_frames[k])
+        s, p = r.states[0], np.asarray(r.points)[0]
+        if r.causes[0] == relalt.LossCause.slid:
+            slid.append(k)
+        if 725 <= k and s != relalt.PointState.lost:
+            assert np.linalg.norm(p - clicks[0]) <= 2.0, (k, p)
+            if slid and back is None:
+                back = k
+    assert slid and 728 <= slid[0] <= 736, slid
+    assert back is not None and back <= 750, back
 
 
 #: ViSP mbt/cube, the top face's edge 5–6 clicked at frame 0's corners (realdata.mbt_frame0):
@@ -99,3 +125,23 @@ def test_mbt_cube_corner_behind_the_cylinder():
         p, st, _ = cv2.calcOpticalFlowPyrLK(frames[k - 1], frames[k], p, None, winSize=(21, 21), maxLevel=3)
         lk_ok.append(bool(st[0, 0]))
     assert all(lk_ok[MBT_HIDDEN_FROM - 1:])
+
+
+def test_a_tracker_started_again_is_a_new_one(vtest_frames):
+    """init() again, after a track that held positions and lost a point (slid), tracks exactly
+    as a new tracker does, on the same clicks and on others: nothing of the old track's is
+    compared with the new one."""
+
+    def run(t, clicks, start):
+        assert t.init(vtest_frames[start], clicks).status == relalt.TrackStatus.ok
+        out = []
+        for f in vtest_frames[start + 1:start + 40]:
+            r = t.update(f)
+            out.append((np.asarray(r.points).tobytes(), tuple(r.states), tuple(r.causes)))
+        return out
+
+    car, cones = OTHER_CLICKS["car-rear"], OTHER_CLICKS["cones-1-3"]
+    used = relalt.Tracker()
+    first = run(used, car, 715)
+    assert run(used, cones, 0) == run(relalt.Tracker(), cones, 0)
+    assert run(used, car, 715) == first
