@@ -309,7 +309,7 @@ struct Key {
   std::vector<float> wide;  // (window + 2·kBlurMargin)² grey values around the point (to blur)
   bool wide_ok = false;
   std::vector<float> around;  // its surroundings (detail::sample_surroundings; Impl::slid) ...
-  bool around_ok = false;     // ... sampled, all inside the frame
+  bool around_ok = false;     // ... sampled (NaN beyond the frame's edge)
 };
 
 /// The two points' baseline (partner − point) in a point's key frame, and the partner's position

@@ -133,8 +133,9 @@
 //      peak (not on the border of that gate: near the frame edge the template must be fully back
 //      inside), refined by the key alignment, passing the minimum-eigenvalue test and keeping
 //      half its seed's isotropy at least (a corner that became an edge is an occluder's outline),
-//      and not contradicted by its surroundings (step 6, against the prediction), re-acquires it (state reacquired for that frame, tracking afterwards, velocity from the
-//      motion since it was last measured).
+//      and not contradicted by its surroundings (step 6, against the last position they held,
+//      moved by the partner), re-acquires it (state reacquired for that frame, tracking
+//      afterwards, velocity from the motion since it was last measured).
 //   9. The covariance of each measured position (TrackedPoint::position_cov), from the evidence
 //      of this frame: the key alignment's Gauss–Newton covariance s²·H⁻¹ (the translation block
 //      of the inverse of the key window's 6×6 affine Hessian — of the blurred key's on a
