@@ -630,33 +630,9 @@ struct Tracker::Impl {
   /// Samples of the window around full-frame x deformed by M in roi (level 0) into V (NaN outside
   /// the frame); the number inside, 0 when the window leaves the core.
   int sample_window(const Roi& roi, const cv::Point2d& x, const cv::Matx22d& M, float* V) const {
-    const int hw = opt.window / 2;
-    const cv::Mat& I1 = roi.pyramid[0];
-    const double cx = x.x - roi.origin.x, cy = x.y - roi.origin.y;
-    for (int sy = -1; sy <= 1; sy += 2)
-      for (int sx = -1; sx <= 1; sx += 2) {
-        const double px = cx + hw * (sx * M(0, 0) + sy * M(0, 1)), py = cy + hw * (sx * M(1, 0) + sy * M(1, 1));
-        if (!(px >= 0 && py >= 0 && px < I1.cols - 1 && py < I1.rows - 1)) return 0;
-      }
-    const double fx0 = -roi.origin.x, fy0 = -roi.origin.y;
-    const double fx1 = frame_size.width - 1.0 - roi.origin.x, fy1 = frame_size.height - 1.0 - roi.origin.y;
-    int used = 0;
-    for (int yy = -hw, k = 0; yy <= hw; ++yy)
-      for (int xx = -hw; xx <= hw; ++xx, ++k) {
-        const double px = cx + xx * M(0, 0) + yy * M(0, 1), py = cy + xx * M(1, 0) + yy * M(1, 1);
-        if (!(px >= fx0 && py >= fy0 && px <= fx1 && py <= fy1)) {
-          V[k] = std::numeric_limits<float>::quiet_NaN();
-          continue;
-        }
-        const int ix = static_cast<int>(px), iy = static_cast<int>(py);
-        const double ex = px - ix, ey = py - iy;
-        const uchar* q0 = I1.ptr<uchar>(iy) + ix;
-        const uchar* q1 = q0 + I1.step;
-        const double top = q0[0] + ex * (q0[1] - q0[0]), bottom = q1[0] + ex * (q1[1] - q1[0]);
-        V[k] = static_cast<float>(top + ey * (bottom - top));
-        ++used;
-      }
-    return used;
+    const cv::Point2d o(roi.origin);
+    const cv::Point2d hi(frame_size.width - 1.0, frame_size.height - 1.0);
+    return std::max(0, detail::sample_grid(roi.pyramid[0], x - o, M, opt.window / 2, -o, hi - o, V));
   }
 
   /// V matched to T in mean and standard deviation (V's NaN skipped): the residual is

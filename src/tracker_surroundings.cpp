@@ -5,32 +5,37 @@
 
 namespace relalt::detail {
 
-bool sample_surroundings(const cv::Mat& level1, const cv::Point2d& c, const cv::Matx22d& M, int side,
-                         const cv::Rect2d& valid, float* out) noexcept {
-  const int h = side / 2;
-  const double cx = 0.5 * c.x, cy = 0.5 * c.y;  // level-1 coordinates
+int sample_grid(const cv::Mat& img, const cv::Point2d& c, const cv::Matx22d& M, int h, const cv::Point2d& lo,
+                const cv::Point2d& hi, float* out) noexcept {
   // The grid is the image of a square under M: it lies inside when its four corners do.
   for (int sy = -1; sy <= 1; sy += 2)
     for (int sx = -1; sx <= 1; sx += 2) {
-      const double px = cx + h * (sx * M(0, 0) + sy * M(0, 1)), py = cy + h * (sx * M(1, 0) + sy * M(1, 1));
-      if (!(px >= 0 && py >= 0 && px < level1.cols - 1 && py < level1.rows - 1)) return false;
+      const double px = c.x + h * (sx * M(0, 0) + sy * M(0, 1)), py = c.y + h * (sx * M(1, 0) + sy * M(1, 1));
+      if (!(px >= 0 && py >= 0 && px < img.cols - 1 && py < img.rows - 1)) return -1;
     }
+  int used = 0;
   for (int yy = -h, k = 0; yy <= h; ++yy)
     for (int xx = -h; xx <= h; ++xx, ++k) {
-      const double px = cx + xx * M(0, 0) + yy * M(0, 1), py = cy + xx * M(1, 0) + yy * M(1, 1);
-      if (!(2 * px >= valid.x && 2 * py >= valid.y && 2 * px <= valid.x + valid.width &&
-            2 * py <= valid.y + valid.height)) {
+      const double px = c.x + xx * M(0, 0) + yy * M(0, 1), py = c.y + xx * M(1, 0) + yy * M(1, 1);
+      if (!(px >= lo.x && py >= lo.y && px <= hi.x && py <= hi.y)) {
         out[k] = std::numeric_limits<float>::quiet_NaN();
         continue;
       }
       const int ix = static_cast<int>(px), iy = static_cast<int>(py);
       const double ex = px - ix, ey = py - iy;
-      const uchar* q0 = level1.ptr<uchar>(iy) + ix;
-      const uchar* q1 = q0 + level1.step;
+      const uchar* q0 = img.ptr<uchar>(iy) + ix;
+      const uchar* q1 = q0 + img.step;
       const double top = q0[0] + ex * (q0[1] - q0[0]), bottom = q1[0] + ex * (q1[1] - q1[0]);
       out[k] = static_cast<float>(top + ey * (bottom - top));
+      ++used;
     }
-  return true;
+  return used;
+}
+
+bool sample_surroundings(const cv::Mat& level1, const cv::Point2d& c, const cv::Matx22d& M, int side,
+                         const cv::Rect2d& valid, float* out) noexcept {
+  // Level 1 halves level-0 coordinates exactly (a power of two), so the tests are unchanged.
+  return sample_grid(level1, 0.5 * c, M, side / 2, 0.5 * valid.tl(), 0.5 * valid.br(), out) >= 0;
 }
 
 double correlation(const float* a, const float* b, int n) noexcept {

@@ -14,6 +14,12 @@ namespace relalt::detail {
 /// px at a 2 px spacing (31 for the default 21).
 constexpr int surroundings_side(int window) noexcept { return 2 * ((3 * window) / 4) + 1; }
 
+/// Bilinear samples of `img` (CV_8U) on the (2h+1)² grid c + M·(i, j), i, j ∈ [−h, h], row by
+/// row, NaN where a sample lies outside [lo, hi] (both inclusive: the frame's part of img).
+/// Returns the number of samples inside it, −1 (out unspecified) when the grid leaves img.
+int sample_grid(const cv::Mat& img, const cv::Point2d& c, const cv::Matx22d& M, int h, const cv::Point2d& lo,
+                const cv::Point2d& hi, float* out) noexcept;
+
 /// Bilinear samples of `level1` (pyramid level 1, CV_8U) on the side² grid around level-0
 /// position c, the grid's offsets (level-0 px, spacing 2) mapped through M, NaN where a sample
 /// lies outside `valid` (level-0 coordinates: the frame's part of the image). False (out
