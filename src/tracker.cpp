@@ -77,6 +77,14 @@ constexpr double kMinBaseline = 8.0;
 // 2.2 px on; no correct point-frame of 66 pairs of the plaza's corners met both.
 constexpr double kSlideStep = 1.0;
 constexpr double kSlideMargin = 0.05;
+// Impl::slid, the second rule: a point that moved so (by more than kSlideStep) while its window's
+// mean level changed by more than kCoverLevel (natural log) against its key's and against its
+// partner's change slid with something covering it. An occluder is one point's, a change of
+// exposure both points'; the surroundings can miss it where the occluder covers them too. On
+// vtest.avi a paper's tip followed along a dark coat's edge: window 0.64–0.68 of its key's
+// level, its partner 0.97–1.01, the surroundings 0.02–0.05 better at the point than at the
+// prediction.
+constexpr double kCoverLevel = 0.3;
 // Half-side of the key window's centre whose own translation is checked against the whole
 // window's (Impl::centre_disagreement): 7×7 px.
 constexpr int kCentreRadius = 3;
@@ -411,6 +419,7 @@ struct Tracker::Impl {
   std::vector<float> sample;  // align_key scratch: window² samples
   std::vector<float> frame_sample, blur_patch;  // match_blur scratch
   std::vector<float> around_at, around_pred;    // slid scratch
+  std::vector<float> level_sample;              // log_level scratch: window² samples
   const SmearFit no_smear{};
   detail::BlobScratch blob_scratch;
   // Fixed per track from init(): refine offset, trackability and isotropy of each point.
@@ -430,6 +439,7 @@ struct Tracker::Impl {
     const int side = detail::surroundings_side(opt.window);
     around_at.resize(static_cast<size_t>(side * side));
     around_pred.resize(static_cast<size_t>(side * side));
+    level_sample.resize(n);
     const int B = S + 2 * pad;
     for (PointTrack& p : pts) {
       for (Roi& r : p.roi) {
@@ -571,11 +581,13 @@ struct Tracker::Impl {
   /// same look that moves with the occluder, and the tracking window follows it; the
   /// surroundings, three times as wide, stay on the scene that holds the point. Where the two
   /// points move apart for real (rotation, scale, perspective, parallax), the surroundings move
-  /// with the point and match best at x. p.held moves to x unless the prediction matches
-  /// better; false when it cannot tell (no surroundings in the key or in this frame, either of
-  /// them flat).
+  /// with the point and match best at x. It slid too where its window's level changed as its
+  /// partner's did not (covered), however the surroundings match. p.held moves to x unless the
+  /// prediction matches better; false when it cannot tell (no surroundings in the key or in
+  /// this frame, either of them flat).
   bool slid(PointTrack& p, const Roi& cur, const cv::Point2d& x, const cv::Point2d& z) {
     const cv::Point2d pred = p.held + (z - p.held_partner);
+    if (finite(pred) && cv::norm(x - pred) > kSlideStep && covered(p, cur, x, z)) return true;
     if (finite(pred) && cv::norm(x - pred) > kSlideStep && p.key.around_ok) {
       const int n = static_cast<int>(around_at.size());
       if (sample_around(cur, x, p.key.M, around_at.data()) && sample_around(cur, pred, p.key.M, around_pred.data())) {
@@ -589,6 +601,27 @@ struct Tracker::Impl {
     }
     p.held = x, p.held_partner = z;
     return false;
+  }
+
+  /// Whether p's window at x changed its mean level against its key by more than kCoverLevel,
+  /// and by as much against its partner's (at z, measured in this frame) change.
+  bool covered(const PointTrack& p, const Roi& cur, const cv::Point2d& x, const cv::Point2d& z) {
+    const PointTrack& q = pts[&p == &pts[0] ? 1 : 0];
+    if (q.state == PointState::lost) return false;
+    const double lp = log_level(p.key, cur, x), lq = log_level(q.key, frame_roi(q), z);
+    return std::abs(lp) > kCoverLevel && std::abs(lp - lq) > kCoverLevel;  // false on NaN
+  }
+
+  /// log of the mean of the window at full-frame x in roi (through key's deformation) over the
+  /// key's mean on the same samples; NaN when the window does not fit or either is black.
+  double log_level(const Key& key, const Roi& roi, const cv::Point2d& x) {
+    if (!key.valid || !finite(x)) return kNaN;
+    float* V = level_sample.data();
+    if (sample_window(roi, x, key.M, V) == 0) return kNaN;
+    double now = 0, then = 0;
+    for (size_t k = 0; k < level_sample.size(); ++k)
+      if (!std::isnan(V[k])) now += V[k], then += key.T[k];
+    return now > 0 && then > 0 ? std::log(now / then) : kNaN;
   }
 
   /// The partner's position in this frame: aligned, or LK's before its alignment; NaN when it

@@ -53,7 +53,10 @@ def test_vtest_cones_behind_pedestrians(vtest):
 #: on its visible half, 2.3–2.7 px off, for 3 and 5 frames, aligned to its key blurred as no
 #: motion had blurred the frame (the partner's window was not smeared); and the rear corner of
 #: a parked car with a corner of the building behind it, which slid along the car's edge with a
-#: passer-by's, up to 19 px, as he walked in front of it (frames 731-741, NCC 0.87-0.93).
+#: passer-by's, up to 19 px, as he walked in front of it (frames 731-741, NCC 0.87-0.93); and the
+#: tip of a white paper on the ground with a corner of a bench, which a dark coat covers in
+#: frames 630-661: its edge against the paper made a tip that moved with it, followed up to 13 px
+#: (frames 633-649, NCC 0.87-1.0).
 OTHER_CLICKS = {
     "cones-1-3": oc.VTEST_ALL_CONES[[0, 2]],
     "cones-2-3": oc.VTEST_ALL_CONES[[1, 2]],
@@ -61,6 +64,7 @@ OTHER_CLICKS = {
     "cones-3-4": oc.VTEST_ALL_CONES[[2, 3]],
     "post-window": np.array([[552.0, 112.0], [438.0, 31.0]]),
     "car-rear": np.array([[736.0, 79.0], [676.0, 57.0]]),
+    "paper-tip": np.array([[350.0, 461.0], [23.0, 442.0]]),
 }
 
 
@@ -98,6 +102,30 @@ def test_vtest_corner_that_slid_with_a_passer_by_is_lost_then_found(vtest_frames
                 back = k
     assert slid and 728 <= slid[0] <= 736, slid
     assert back is not None and back <= 750, back
+
+
+@pytest.mark.parametrize("partner", [(23.0, 442.0), (423.0, 147.0)])
+def test_vtest_tip_a_coat_covers_is_lost_not_followed_along_its_edge(vtest_frames, partner):
+    """The paper's tip, as a dark coat walks over it: the coat's edge against the paper is a tip
+    of the same shape that moves with the coat, and the surroundings, half covered by it, match
+    as badly at the point as where the partner puts it. Its window darkening by a third as the
+    partner's does not, it is lost (slid) as soon as it moved, neither measured nor re-acquired
+    on the coat's edge, and found again on the paper when the coat has passed."""
+    clicks = np.array([OTHER_CLICKS["paper-tip"][0], partner])
+    t = relalt.Tracker()
+    assert t.init(vtest_frames[0], clicks).status == relalt.TrackStatus.ok
+    slid, back = [], None
+    for k in range(1, 680):
+        r = t.update(vtest_frames[k])
+        s, p = r.states[0], np.asarray(r.points)[0]
+        if k >= 625 and r.causes[0] == relalt.LossCause.slid:
+            slid.append(k)
+        if 625 <= k and s != relalt.PointState.lost:
+            assert np.linalg.norm(p - clicks[0]) <= 2.0, (k, p)
+            if slid and back is None:
+                back = k
+    assert slid and 631 <= slid[0] <= 636, slid
+    assert back is not None and back <= 670, back
 
 
 #: ViSP mbt/cube, the top face's edge 5–6 clicked at frame 0's corners (realdata.mbt_frame0):
