@@ -78,12 +78,13 @@ constexpr double kMinBaseline = 8.0;
 constexpr double kSlideStep = 1.0;
 constexpr double kSlideMargin = 0.05;
 // Impl::slid, the second rule: a point that moved so (by more than kSlideStep) while its window's
-// mean level changed by more than kCoverLevel (natural log) against its key's and against its
-// partner's change slid with something covering it. An occluder is one point's, a change of
-// exposure both points'; the surroundings can miss it where the occluder covers them too. On
-// vtest.avi a paper's tip followed along a dark coat's edge: window 0.64–0.68 of its key's
-// level, its partner 0.97–1.01, the surroundings 0.02–0.05 better at the point than at the
-// prediction.
+// mean level changed by more than kCoverLevel (natural log) since its key was cut, and by as
+// much against its partner's change over the same frames, slid with something covering it. An
+// occluder is one point's, a change of exposure both points'; the surroundings can miss it where
+// the occluder covers them too. On vtest.avi a paper's tip followed along a dark coat's edge:
+// window 0.64–0.68 of its key's level, its partner 0.97–1.01, the surroundings 0.02–0.05 better
+// at the point than at the prediction; where the point was right the smaller change stays
+// within 0.12 there, 0.18 on ViSP's rotating cubes.
 constexpr double kCoverLevel = 0.3;
 // Half-side of the key window's centre whose own translation is checked against the whole
 // window's (Impl::centre_disagreement): 7×7 px.
@@ -318,6 +319,9 @@ struct Key {
   bool wide_ok = false;
   std::vector<float> around;  // its surroundings (detail::sample_surroundings; Impl::slid) ...
   bool around_ok = false;     // ... sampled (NaN beyond the frame's edge)
+  // log of the mean grey of the partner's window in the frame the key was cut from (NaN: not
+  // measured there): what Impl::covered compares the partner's change of level with.
+  double partner_level = kNaN;
 };
 
 /// The two points' baseline (partner − point) in a point's key frame, and the partner's position
@@ -516,6 +520,7 @@ struct Tracker::Impl {
     key.valid = false;
     key.cov = cv::Matx22d::zeros();  // the caller sets what a key cut from a later frame carries
     key.base = cv::Point2d(kNaN, kNaN);  // Tracker::update sets it once the partner is measured
+    key.partner_level = kNaN;            // ... and this
     key.at = a;
     key.frame = frame_no;
     const int hw = opt.window / 2, n = opt.window * opt.window;
@@ -603,24 +608,27 @@ struct Tracker::Impl {
     return false;
   }
 
-  /// Whether p's window at x changed its mean level against its key by more than kCoverLevel,
-  /// and by as much against its partner's (at z, measured in this frame) change.
+  /// Whether p's window at x changed its mean level since its key was cut by more than
+  /// kCoverLevel, and by as much against its partner's change (at z, measured in this frame)
+  /// over the same frames: a change of exposure, the same at both, cancels.
   bool covered(const PointTrack& p, const Roi& cur, const cv::Point2d& x, const cv::Point2d& z) {
     const PointTrack& q = pts[&p == &pts[0] ? 1 : 0];
-    if (q.state == PointState::lost) return false;
-    const double lp = log_level(p.key, cur, x), lq = log_level(q.key, frame_roi(q), z);
-    return std::abs(lp) > kCoverLevel && std::abs(lp - lq) > kCoverLevel;  // false on NaN
+    if (q.state == PointState::lost || !p.key.valid || !q.key.valid) return false;
+    const double dp = log_level(cur, x, p.key.M, p.key.T.data());
+    const double dq = log_level(frame_roi(q), z, q.key.M, nullptr) - p.key.partner_level;
+    return std::abs(dp) > kCoverLevel && std::abs(dp - dq) > kCoverLevel;  // false on NaN
   }
 
-  /// log of the mean of the window at full-frame x in roi (through key's deformation) over the
-  /// key's mean on the same samples; NaN when the window does not fit or either is black.
-  double log_level(const Key& key, const Roi& roi, const cv::Point2d& x) {
-    if (!key.valid || !finite(x)) return kNaN;
+  /// log of the mean grey of the window at full-frame x in roi through deformation M, over
+  /// ref's mean on the same samples (window² values; nullptr: over 1); NaN when the window
+  /// does not fit or either mean is 0.
+  double log_level(const Roi& roi, const cv::Point2d& x, const cv::Matx22d& M, const float* ref) {
+    if (!finite(x)) return kNaN;
     float* V = level_sample.data();
-    if (sample_window(roi, x, key.M, V) == 0) return kNaN;
+    if (sample_window(roi, x, M, V) == 0) return kNaN;
     double now = 0, then = 0;
     for (size_t k = 0; k < level_sample.size(); ++k)
-      if (!std::isnan(V[k])) now += V[k], then += key.T[k];
+      if (!std::isnan(V[k])) now += V[k], then += ref ? ref[k] : 1.0;
     return now > 0 && then > 0 ? std::log(now / then) : kNaN;
   }
 
@@ -1176,15 +1184,17 @@ struct Tracker::Impl {
     const Key* to = nullptr;  // the key it was aligned to (key or p.blurred)
   };
 
-  /// A key cut in this frame gets its baseline (the partner's position here minus the key's),
-  /// when the partner was measured here; otherwise it keeps none.
+  /// A key cut in this frame gets its baseline (the partner's position here minus the key's)
+  /// and the partner's level, when the partner was measured here; otherwise it keeps none.
   void set_bases() {
     for (int i = 0; i < 2; ++i) {
       Key& key = pts[static_cast<size_t>(i)].key;
       const PointTrack& partner = pts[static_cast<size_t>(1 - i)];
       if (key.valid && key.frame == frame_no && partner.state != PointState::lost &&
-          partner.measured_frame == frame_no)
+          partner.measured_frame == frame_no) {
         key.base = partner.pos - key.at;
+        if (partner.key.valid) key.partner_level = log_level(frame_roi(partner), partner.pos, partner.key.M, nullptr);
+      }
     }
   }
 

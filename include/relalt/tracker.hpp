@@ -118,7 +118,11 @@
 //      point (cause slid). An occluder's edge passing over a corner makes a corner of the same
 //      look that moves with the occluder, whose NCC stays high; the window follows it, the
 //      wider surroundings stay on the scene. Where the points move apart for real (rotation,
-//      scale, perspective), the surroundings move with the point. A point that is
+//      scale, perspective), the surroundings move with the point. Where the occluder covers the
+//      surroundings too, the window's mean grey says it: a point that so moved while its
+//      window's mean changed by more than a third (log 0.3) since its key was cut, and by as
+//      much against its partner's over the same frames (a change of exposure is both points'),
+//      slid too. A point that is
 //      not sure of itself is lost, not measured: a frame gets h only from measured points.
 //   Any failing test makes the point LOST in this very frame.
 //   7. The template is refreshed from frames where the point tracked well (fb ≤
@@ -218,8 +222,9 @@ enum class LossCause : std::uint8_t {
   edge,             ///< init(): the seed's patch is a straight edge (aperture problem)
   ambiguous_corner, ///< init(), refine = corner: two corners of similar strength near the seed
   no_blob,          ///< init(), refine = blob: no closed blob of enough contrast under the seed
-  slid,             ///< it moved against its partner where its surroundings did not: an
-                    ///< occluder's edge passing over it, which the window followed
+  slid,             ///< it moved against its partner where its surroundings did not, or as
+                    ///< its window's level changed unlike its partner's: an occluder's edge
+                    ///< passing over it, which the window followed
 };
 
 struct TrackerOptions {

@@ -52,7 +52,7 @@ def _camera(euler: np.ndarray) -> np.ndarray:
     return rd.camera_from_euler(euler)
 
 
-def _shot(euler: np.ndarray, cam: np.ndarray, rng: np.random.Generator, gain: float, blur: bool) -> np.ndarray:
+def shot(euler: np.ndarray, cam: np.ndarray, rng: np.random.Generator, gain: float, blur: bool) -> np.ndarray:
     """One frame: the floor seen from (euler, cam), blurred (5 px along a random direction) when
     asked, exposure gain, noise, JPEG; returned as decoded."""
     img = cv2.warpPerspective(texture(), rd.floor_homography(_camera(euler), cam), SIZE, flags=cv2.INTER_LINEAR,
@@ -76,7 +76,7 @@ def still(seed: int) -> tuple:
     euler = np.array([math.radians(rng.uniform(-4.6, 4.6)), math.radians(rng.uniform(-4.6, 4.6)),
                       rng.uniform(-math.pi, math.pi)])
     cam = np.array([rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), -rng.uniform(1.0, 1.6)])
-    img = _shot(euler, cam, rng, rng.uniform(0.88, 1.12), False)
+    img = shot(euler, cam, rng, rng.uniform(0.88, 1.12), False)
     return img, rd.project(K, _camera(euler), cam, CORNERS_NED)
 
 
@@ -118,7 +118,7 @@ def sequence(workdir: str, frames: int = 120, seed: int = 1) -> Sequence:
         p = np.array([0.04 * math.sin(w * 0.13 * t + ph[3]), 0.04 * math.sin(w * 0.09 * t + ph[4]),
                       -(1.3 + 0.3 * math.sin(w * 0.7 * t / T + ph[5]))])
         gain = 1.0 + 0.12 * math.sin(w * t / (0.5 * T) + ph[6])
-        img = _shot(e, p, rng, gain, k % BLUR_EVERY == BLUR_EVERY - 1)
+        img = shot(e, p, rng, gain, k % BLUR_EVERY == BLUR_EVERY - 1)
         path = os.path.join(folder, f"{k:05d}.png")
         cv2.imwrite(path, img)
         C = _camera(e)

@@ -14,6 +14,7 @@ import relalt
 
 import occlusion as oc  # tests/python (pytest pythonpath)
 import realdata as rd
+import squares_render as sr
 
 
 @pytest.fixture(scope="module")
@@ -126,6 +127,27 @@ def test_vtest_tip_a_coat_covers_is_lost_not_followed_along_its_edge(vtest_frame
                 back = k
     assert slid and 631 <= slid[0] <= 636, slid
     assert back is not None and back <= 670, back
+
+
+def test_exposure_change_is_not_an_occluder():
+    """An occluder changes one point's level, a change of exposure both points': on a render of
+    the paper (aero1.jpg) seen while descending 5 cm a frame, so that the two points move apart
+    by 1.4-3.7 px a frame (more than the rule's step), the exposure drops by 40 % at frame 7.
+    Both points stay tracked on their corners, though one of them is re-keyed in the dark frame
+    and the other not (their keys' levels then differ by the drop)."""
+    rng = np.random.default_rng(3)
+    euler = np.array([0.02, -0.03, 0.4])
+    frames, truth = [], []
+    for k in range(14):
+        cam = np.array([0.0, 0.0, -(1.6 - 0.05 * k)])
+        frames.append(sr.shot(euler, cam, rng, 1.0 if k < 7 else 0.6, False))
+        truth.append(rd.project(sr.K, rd.camera_from_euler(euler), cam, sr.CORNERS_NED)[list(sr.TARGET)])
+    t = relalt.Tracker()
+    assert t.init(frames[0], truth[0]).status == relalt.TrackStatus.ok
+    for k in range(1, len(frames)):
+        r = t.update(frames[k])
+        assert all(s != relalt.PointState.lost for s in r.states), (k, r.causes)
+        assert np.all(np.linalg.norm(np.asarray(r.points) - truth[k], axis=1) < 0.5), k
 
 
 #: ViSP mbt/cube, the top face's edge 5–6 clicked at frame 0's corners (realdata.mbt_frame0):
