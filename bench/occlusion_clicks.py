@@ -4,6 +4,10 @@
 traffic cones and on pairs of static corners of the plaza's ground and buildings.
 
   .venv/bin/python bench/occlusion_clicks.py [--pairs 12] [--seed 1] [--clicks X1,Y1,X2,Y2 ...]
+  .venv/bin/python bench/occlusion_clicks.py --video tree.avi --pairs 20
+
+With --video tree.avi (a fixed camera through a window at a tree in the wind, light changing, a
+hand in front of it at the end) there are no cones, only random pairs of static corners.
 
 The camera is fixed, so a point's truth is its click in every frame, and whether it is visible
 is decided without any tracker (tests/python/occlusion.py: its first-frame patch matches within
@@ -20,9 +24,8 @@ import argparse
 import itertools
 import os
 import sys
-from typing import Dict, List, Tuple
+from typing import Dict, List
 
-import cv2
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -30,18 +33,6 @@ sys.path.insert(0, os.path.join(ROOT, "tests", "python"))  # the tests' referenc
 import occlusion as oc  # noqa: E402
 
 CONES = oc.VTEST_ALL_CONES
-#: A corner visible at its click in fewer frames than this is on something that moves.
-STATIC_FRACTION = 0.6
-
-
-def corners(frames: List[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
-    """Corners of frame 0, at least 20 px from the border and 30 px from each other: the static
-    ones and those left out as moving."""
-    g = cv2.goodFeaturesToTrack(frames[0], 60, 0.05, 30).reshape(-1, 2)
-    h, w = frames[0].shape
-    g = np.round(g[(g[:, 0] >= 20) & (g[:, 0] < w - 20) & (g[:, 1] >= 20) & (g[:, 1] < h - 20)])
-    static = oc.visible(frames, g).mean(axis=0) >= STATIC_FRACTION
-    return g[static], g[~static]
 
 
 def pair_name(c: np.ndarray) -> str:
@@ -64,15 +55,18 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--clicks", nargs="*", default=[], metavar="X1,Y1,X2,Y2",
                    help="further pairs of static points (frame-0 pixels)")
+    p.add_argument("--video", choices=["vtest.avi", "tree.avi"], default="vtest.avi",
+                   help="opencv-doc's footage (tree.avi: no cones, corners 20 px apart)")
     a = p.parse_args()
-    frames = oc.vtest_frames()
-    g, moving = corners(frames)
+    vtest = a.video == "vtest.avi"
+    frames = oc.vtest_frames() if vtest else oc.tree_frames()
+    g, moving = oc.static_corners(frames, 30 if vtest else 20)
     print(f"{len(g)} static corners, {len(moving)} left out as moving: "
           + ", ".join(f"({x:.0f}, {y:.0f})" for x, y in moving))
     print(f"{'pair (frame-0 pixels)':<28} {'vis':>6} | relalt: {'right':>6} {'off':>5} {'worst':>6} "
           f"{'lost':>5} | LK: {'right':>6} {'off':>5}")
     rows = []
-    for i, j in itertools.combinations(range(len(CONES)), 2):
+    for i, j in itertools.combinations(range(len(CONES)) if vtest else [], 2):
         c = CONES[[i, j]]
         rows.append(row(f"cones {i + 1}-{j + 1}", frames, c))
     rng = np.random.default_rng(a.seed)

@@ -42,8 +42,9 @@ def _need(path: str, package: str) -> str:
     return path
 
 
-def vtest_frames() -> List[np.ndarray]:
-    cap = cv2.VideoCapture(_need(os.path.join(OPENCV_DATA, "vtest.avi"), "opencv-doc"))
+def video_frames(name: str, at_least: int) -> List[np.ndarray]:
+    """The grey frames of opencv-doc's examples/data/<name> (at least `at_least` of them)."""
+    cap = cv2.VideoCapture(_need(os.path.join(OPENCV_DATA, name), "opencv-doc"))
     frames = []
     while True:
         ok, f = cap.read()
@@ -51,9 +52,32 @@ def vtest_frames() -> List[np.ndarray]:
             break
         frames.append(cv2.cvtColor(f, cv2.COLOR_BGR2GRAY))
     cap.release()
-    if len(frames) < 700:
-        raise RuntimeError(f"vtest.avi: only {len(frames)} frames decoded")
+    if len(frames) < at_least:
+        raise RuntimeError(f"{name}: only {len(frames)} frames decoded")
     return frames
+
+
+def vtest_frames() -> List[np.ndarray]:
+    return video_frames("vtest.avi", 700)
+
+
+def tree_frames() -> List[np.ndarray]:
+    """opencv-doc ``tree.avi`` (68 frames at 320x240): a fixed camera looking through a window at
+    a tree; the leaves move in the wind, the light changes, and a hand comes in front of the
+    right half in the last frames."""
+    return video_frames("tree.avi", 60)
+
+
+def static_corners(frames: Sequence[np.ndarray], distance: int, fraction: float = 0.6) -> Tuple[np.ndarray, np.ndarray]:
+    """cv2.goodFeaturesToTrack's corners of frame 0 (up to 60, quality 0.05, `distance` px apart,
+    20 px from the border), rounded: those visible at their click (`visible`) in at least
+    `fraction` of the frames, and the others (on something that moves, or hidden most of the
+    time), for which a fixed camera's truth does not hold."""
+    g = cv2.goodFeaturesToTrack(frames[0], 60, 0.05, distance).reshape(-1, 2)
+    h, w = frames[0].shape
+    g = np.round(g[(g[:, 0] >= 20) & (g[:, 0] < w - 20) & (g[:, 1] >= 20) & (g[:, 1] < h - 20)])
+    static = visible(frames, g).mean(axis=0) >= fraction
+    return g[static], g[~static]
 
 
 def visible(frames: Sequence[np.ndarray], clicks: np.ndarray, half: int = 10, slack: int = 2) -> np.ndarray:

@@ -129,6 +129,28 @@ def test_vtest_tip_a_coat_covers_is_lost_not_followed_along_its_edge(vtest_frame
     assert back is not None and back <= 670, back
 
 
+def test_tree_through_a_window_never_measured_off_the_point():
+    """Other footage: opencv-doc's tree.avi (fixed camera, leaves moving in the wind, the light
+    changing, a hand in front of the right half at the end). Eight random pairs of its static
+    corners: relalt never measures a point more than 2 px from its click, and is right at least
+    as often as plain LK, which does measure points off them there."""
+    frames = oc.tree_frames()
+    static, _ = oc.static_corners(frames, 20)
+    rng = np.random.default_rng(1)
+    off, right, lk_off, lk_right = 0, [], 0, []
+    for _ in range(8):
+        clicks = static[rng.choice(len(static), 2, replace=False)]
+        vis = oc.visible(frames, clicks)
+        r = oc.fixed_camera_figures(oc.relalt_track(frames, clicks), clicks, vis)
+        lk = oc.fixed_camera_figures(oc.lk_track(frames, clicks), clicks, vis)
+        off, lk_off = off + r["elsewhere"], lk_off + lk["elsewhere"]
+        right.append(r["right"]), lk_right.append(lk["right"])
+    print(f"relalt right {np.mean(right):.3f}, off {off} | LK right {np.mean(lk_right):.3f}, off {lk_off}")
+    assert len(static) >= 8 and lk_off > 0
+    assert off == 0
+    assert np.mean(right) >= np.mean(lk_right)
+
+
 def test_exposure_change_is_not_an_occluder():
     """An occluder changes one point's level, a change of exposure both points': on a render of
     the paper (aero1.jpg) seen while descending 5 cm a frame, so that the two points move apart
