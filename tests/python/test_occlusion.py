@@ -82,6 +82,26 @@ def test_vtest_other_clicks_never_measured_off_the_point(vtest_frames, name):
     assert r["right"] >= 0.9, r
 
 
+def _lost_and_found(frames, clicks, watch_from: int, until: int):
+    """Tracks clicks through frames[:until]; point 0 must never be measured more than 2 px from
+    its click from frame watch_from on. Returns every frame where it was lost with cause slid,
+    and the first frame after the first of them from watch_from on where it was measured again
+    (None if never)."""
+    t = relalt.Tracker()
+    assert t.init(frames[0], clicks).status == relalt.TrackStatus.ok
+    slid, back = [], None
+    for k in range(1, until):
+        r = t.update(frames[k])
+        s, p = r.states[0], np.asarray(r.points)[0]
+        if r.causes[0] == relalt.LossCause.slid:
+            slid.append(k)
+        if k >= watch_from and s != relalt.PointState.lost:
+            assert np.linalg.norm(p - clicks[0]) <= 2.0, (k, p)
+            if back is None and any(j >= watch_from for j in slid):
+                back = k
+    return slid, back
+
+
 @pytest.mark.parametrize("partner", [(676.0, 57.0), (424.0, 178.0)])
 def test_vtest_corner_that_slid_with_a_passer_by_is_lost_then_found(vtest_frames, partner):
     """The car's rear corner, as the passer-by's edge crosses it: lost (slid) as soon as it moved
@@ -89,18 +109,7 @@ def test_vtest_corner_that_slid_with_a_passer_by_is_lost_then_found(vtest_frames
     found again on the corner after. The second partner is itself lost and re-acquired in every
     frame there (the corner's prediction then takes its own motion)."""
     clicks = np.array([OTHER_CLICKS["car-rear"][0], partner])
-    t = relalt.Tracker()
-    assert t.init(vtest_frames[0], clicks).status == relalt.TrackStatus.ok
-    slid, back = [], None
-    for k in range(1, 760):
-        r = t.update(vtest_frames[k])
-        s, p = r.states[0], np.asarray(r.points)[0]
-        if r.causes[0] == relalt.LossCause.slid:
-            slid.append(k)
-        if 725 <= k and s != relalt.PointState.lost:
-            assert np.linalg.norm(p - clicks[0]) <= 2.0, (k, p)
-            if slid and back is None:
-                back = k
+    slid, back = _lost_and_found(vtest_frames, clicks, 725, 760)
     assert slid and 728 <= slid[0] <= 736, slid
     assert back is not None and back <= 750, back
 
@@ -113,18 +122,8 @@ def test_vtest_tip_a_coat_covers_is_lost_not_followed_along_its_edge(vtest_frame
     partner's does not, it is lost (slid) as soon as it moved, neither measured nor re-acquired
     on the coat's edge, and found again on the paper when the coat has passed."""
     clicks = np.array([OTHER_CLICKS["paper-tip"][0], partner])
-    t = relalt.Tracker()
-    assert t.init(vtest_frames[0], clicks).status == relalt.TrackStatus.ok
-    slid, back = [], None
-    for k in range(1, 680):
-        r = t.update(vtest_frames[k])
-        s, p = r.states[0], np.asarray(r.points)[0]
-        if k >= 625 and r.causes[0] == relalt.LossCause.slid:
-            slid.append(k)
-        if 625 <= k and s != relalt.PointState.lost:
-            assert np.linalg.norm(p - clicks[0]) <= 2.0, (k, p)
-            if slid and back is None:
-                back = k
+    slid, back = _lost_and_found(vtest_frames, clicks, 625, 680)
+    slid = [k for k in slid if k >= 625]
     assert slid and 631 <= slid[0] <= 636, slid
     assert back is not None and back <= 670, back
 
