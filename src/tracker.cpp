@@ -592,8 +592,9 @@ struct Tracker::Impl {
   /// this frame, either of them flat).
   bool slid(PointTrack& p, const Roi& cur, const cv::Point2d& x, const cv::Point2d& z) {
     const cv::Point2d pred = p.held + (z - p.held_partner);
-    if (finite(pred) && cv::norm(x - pred) > kSlideStep && covered(p, cur, x, z)) return true;
-    if (finite(pred) && cv::norm(x - pred) > kSlideStep && p.key.around_ok) {
+    const bool moved = finite(pred) && cv::norm(x - pred) > kSlideStep;
+    if (moved && covered(p, cur, x, z)) return true;
+    if (moved && p.key.around_ok) {
       const int n = static_cast<int>(around_at.size());
       if (sample_around(cur, x, p.key.M, around_at.data()) && sample_around(cur, pred, p.key.M, around_pred.data())) {
         const double at_x = detail::correlation(p.key.around.data(), around_at.data(), n);
@@ -612,7 +613,7 @@ struct Tracker::Impl {
   /// kCoverLevel, and by as much against its partner's change (at z, measured in this frame)
   /// over the same frames: a change of exposure, the same at both, cancels.
   bool covered(const PointTrack& p, const Roi& cur, const cv::Point2d& x, const cv::Point2d& z) {
-    const PointTrack& q = pts[&p == &pts[0] ? 1 : 0];
+    const PointTrack& q = partner_of(p);
     if (q.state == PointState::lost || !p.key.valid || !q.key.valid) return false;
     const double dp = log_level(cur, x, p.key.M, p.key.T.data());
     const double dq = log_level(frame_roi(q), z, q.key.M, nullptr) - p.key.partner_level;
@@ -632,11 +633,15 @@ struct Tracker::Impl {
     return now > 0 && then > 0 ? std::log(now / then) : kNaN;
   }
 
+  /// The other point of the pair.
+  PointTrack& partner_of(const PointTrack& p) { return pts[&p == &pts[0] ? 1 : 0]; }
+  const PointTrack& partner_of(const PointTrack& p) const { return pts[&p == &pts[0] ? 1 : 0]; }
+
   /// The partner's position in this frame: aligned, or LK's before its alignment; NaN when it
   /// has none. With `predicted`, also a partner lost in this very frame: its prediction (the
   /// surroundings' test needs only its motion, and is conservative where that is off).
   cv::Point2d partner_now(const PointTrack& p, bool predicted = false) const {
-    const PointTrack& q = pts[&p == &pts[0] ? 1 : 0];
+    const PointTrack& q = partner_of(p);
     if (q.state == PointState::lost)
       return predicted && q.frames_lost == 1 && q.measured_frame == frame_no - 1 ? q.pos : cv::Point2d(kNaN, kNaN);
     if (q.measured_frame == frame_no) return q.pos;
@@ -761,7 +766,7 @@ struct Tracker::Impl {
   /// beats the sharp key by kBlurGain; false otherwise (no blur found, or the key has no wide
   /// patch).
   bool match_blur(PointTrack& p, const Look& now) {
-    PointTrack& q = pts[&p == &pts[0] ? 1 : 0];
+    PointTrack& q = partner_of(p);
     const SmearFit& fit = smear_of(p);
     // A long smear must be the partner's too, and the frame must have lost, along it, the share
     // of the key's gradient energy that the smear takes (within kBlurMismatch): a key cut from a
