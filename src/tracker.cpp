@@ -722,16 +722,26 @@ struct Tracker::Impl {
 
   /// The window's centre against the whole window (key coordinates): the translation t that
   /// the residual over the centre (2·kCentreRadius + 1)² samples asks for, at the whole window's
-  /// alignment. Where the affine model holds, t is noise, of variance f·(Hc⁻¹ − H⁻¹) (Hc the
-  /// centre's translation Hessian; the difference of two nested least-squares estimates); where
-  /// it does not — the window straddles a fold or an occluding edge, or sees a perspective the
-  /// affine warp cannot follow — the outer samples pull the alignment off the point and the
-  /// centre says so. Returns |t|² beyond the noise's expectation as a covariance along t
-  /// (zero when the centre agrees, or cannot tell).
+  /// alignment. Where the affine model holds, t is noise, of covariance Hc⁻¹ S Hc⁻¹ − f·H⁻¹ (Hc
+  /// the centre's translation Hessian; the difference of two nested least-squares estimates),
+  /// where S sums the centre's gradient products weighted by the residuals' products at lags up
+  /// to the centre's radius (a Bartlett product kernel, positive semi-definite): a residual
+  /// smooth across neighbouring samples — a dot's change of shape under perspective, JPEG's
+  /// blocks — moves t as much as white noise of f·Hc⁻¹ many times over, and lag 0 alone is
+  /// white noise's f·Hc⁻¹; the larger of the two is taken. Where the model does not hold — the
+  /// window straddles a fold or an occluding edge, or sees a perspective the affine warp cannot
+  /// follow — the outer samples pull the alignment off the point and the centre says so.
+  /// Returns |t|² beyond the noise's expectation as a covariance along t (zero when the centre
+  /// agrees, or cannot tell).
   cv::Matx22d centre_disagreement(const Key& key, const float* V, const GainMatch& m, double f) const {
     const cv::Matx22d none = cv::Matx22d::zeros();
     const int hw = opt.window / 2;
     const int r = std::min(kCentreRadius, hw - 1);  // a centre smaller than the window
+    const int side = 2 * r + 1;
+    // The centre's samples: u = gradient × residual (0 outside the frame), and v = u smoothed
+    // by the kernel, which is separable: S = Σ u vᵀ.
+    constexpr int kSide = 2 * kCentreRadius + 1;
+    std::array<double, 2 * kSide * kSide> u{}, ux{}, v{};
     double h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
     for (int yy = -r; yy <= r; ++yy)
       for (int xx = -r; xx <= r; ++xx) {
@@ -739,16 +749,45 @@ struct Tracker::Impl {
         if (std::isnan(V[k])) continue;
         const double e = m.residual(V[k], key.T[static_cast<size_t>(k)]);
         const float* sd = &key.SD[static_cast<size_t>(6 * k)];
-        h00 += static_cast<double>(sd[4]) * sd[4], h01 += static_cast<double>(sd[4]) * sd[5];
-        h11 += static_cast<double>(sd[5]) * sd[5];
-        g0 += sd[4] * e, g1 += sd[5] * e;
+        const double d0 = sd[4], d1 = sd[5];
+        h00 += d0 * d0, h01 += d0 * d1, h11 += d1 * d1;
+        g0 += d0 * e, g1 += d1 * e;
+        double* uk = &u[static_cast<size_t>(2 * ((yy + r) * side + xx + r))];
+        uk[0] = d0 * e, uk[1] = d1 * e;
       }
     const double det = h00 * h11 - h01 * h01;
     if (!(det > 1e-12 * (h00 + h11) * (h00 + h11))) return none;  // no texture at the centre
     const double i00 = h11 / det, i01 = -h01 / det, i11 = h00 / det;
     const double t0 = i00 * g0 + i01 * g1, t1 = i01 * g0 + i11 * g1;
     const double t2 = t0 * t0 + t1 * t1;
-    const double noise = f * (i00 + i11 - key.Hinv(4, 4) - key.Hinv(5, 5));
+    std::array<double, kCentreRadius + 1> kern;
+    for (int d = 0; d <= r; ++d) kern[static_cast<size_t>(d)] = 1.0 - d / (r + 1.0);
+    for (int pass = 0; pass < 2; ++pass) {  // along x into ux, then along y into v
+      const auto& in = pass == 0 ? u : ux;
+      auto& out = pass == 0 ? ux : v;
+      for (int y = 0; y < side; ++y)
+        for (int x = 0; x < side; ++x) {
+          const int c = pass == 0 ? x : y;
+          double o0 = 0, o1 = 0;
+          for (int q = std::max(0, c - r); q <= std::min(side - 1, c + r); ++q) {
+            const double* iq = &in[static_cast<size_t>(2 * (pass == 0 ? y * side + q : q * side + x))];
+            const double wq = kern[static_cast<size_t>(std::abs(q - c))];
+            o0 += wq * iq[0], o1 += wq * iq[1];
+          }
+          out[static_cast<size_t>(2 * (y * side + x))] = o0, out[static_cast<size_t>(2 * (y * side + x) + 1)] = o1;
+        }
+    }
+    double s00 = 0, s01 = 0, s11 = 0;
+    for (int k = 0; k < side * side; ++k) {
+      const double* uk = &u[static_cast<size_t>(2 * k)];
+      const double* vk = &v[static_cast<size_t>(2 * k)];
+      s00 += uk[0] * vk[0], s11 += uk[1] * vk[1], s01 += 0.5 * (uk[0] * vk[1] + uk[1] * vk[0]);
+    }
+    // tr(Hc⁻¹ S Hc⁻¹), Hc⁻¹ = [i00 i01; i01 i11].
+    const double q00 = i00 * s00 + i01 * s01, q01 = i00 * s01 + i01 * s11;
+    const double q10 = i01 * s00 + i11 * s01, q11 = i01 * s01 + i11 * s11;
+    const double centre_var = std::max(f * (i00 + i11), q00 * i00 + q01 * i01 + q10 * i01 + q11 * i11);
+    const double noise = centre_var - f * (key.Hinv(4, 4) + key.Hinv(5, 5));
     if (!(t2 > noise && t2 > 0)) return none;
     const double w = (t2 - std::max(0.0, noise)) / t2;
     return cv::Matx22d(w * t0 * t0, w * t0 * t1, w * t0 * t1, w * t1 * t1);

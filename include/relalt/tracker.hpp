@@ -148,7 +148,10 @@
 //      levels², after the gain/offset match: noise, blur, JPEG, an appearance change all raise
 //      it), plus the disagreement of the window's centre (7×7) with the whole window — the
 //      translation the centre's residual asks for, beyond the noise that the difference of the
-//      two nested least-squares covariances predicts, as a covariance along it: a window that
+//      two nested least-squares covariances predicts (the centre's from the residual's products
+//      between samples up to 3 px apart: a misfit smooth across neighbours — a dot changing shape
+//      under perspective, JPEG's blocks — moves the centre's estimate more than white noise of
+//      the same variance), as a covariance along it: a window that
 //      straddles an edge or a fold follows its surroundings, not the point —, plus (fb/2)² per
 //      axis from the forward–backward disagreement, plus the covariance of the key's own
 //      position (the error a new key carries into every later frame: the total covariance of
@@ -270,11 +273,11 @@ struct TrackerOptions {
   /// Factor on the σ of the evidence-based covariance (the covariance × its square), (0, 100].
   /// With pixel_sigma_floor, the maximum-likelihood fit of |Δh| to σ_h over the 40 squares
   /// renders of seeds 101–140 (bench/tracker_seeds.py; exact attitude, so σ_h is the pixels'):
-  /// |Δh| ≤ 2σ_h then holds in 95.5 % of their frames and 95.5 % of those of seeds 201–240.
-  double pixel_sigma_scale = 0.91;
+  /// |Δh| ≤ 2σ_h then holds in 95.3 % of their frames and 95.4 % of those of seeds 201–240.
+  double pixel_sigma_scale = 1.04;
   /// σ [px] added in quadrature on each axis, [0, 10] (fitted with pixel_sigma_scale): what no
   /// alignment knows better (interpolation, JPEG, the affine model).
-  double pixel_sigma_floor = 0.026;
+  double pixel_sigma_floor = 0.0225;
 };
 
 struct TrackedPoint {

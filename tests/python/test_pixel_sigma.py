@@ -164,7 +164,7 @@ def test_sigma_h_covers_the_real_cube(visp_cube, pair):
     """ViSP's cube/ (80 real frames), each click pair tracked from the detected dot centres, h
     against the PnP h, σ_h from position_cov: |Δh| ≤ 2σ_h in ≥ 90 % of the frames, and σ_h not
     inflated to get there (median |Δh|/σ_h ≥ 0.15, which a σ_h twice as wide fails on two pairs;
-    a calibrated normal gives 0.67). Measured: 100 % for each pair, medians 0.22 / 0.27 / 0.90.
+    a calibrated normal gives 0.67). Measured: 100 / 100 / 96.2 %, medians 0.17 / 0.33 / 0.52.
     The diagonal's dots sit at the face's corners, whose windows straddle the cube's edge:
     without the centre check it covered 61 % (median 1.68)."""
     cube = visp_cube
@@ -182,3 +182,44 @@ def test_sigma_h_covers_the_real_cube(visp_cube, pair):
     z = np.array(z)
     assert np.mean(z <= 2) >= 0.9, np.mean(z <= 2)
     assert np.median(z) >= 0.15, np.median(z)
+
+
+def _one_frame_sigma_ratio(smooth_px: float, amplitude: float, trials: int, seed: int) -> float:
+    """√(mean tr C / mean |e|²) over `trials` independent two-frame tracks: a textured scene, the
+    second frame shifted by a random sub-pixel amount plus a fresh random field of `amplitude`
+    grey levels rms (Gaussian-smoothed over `smooth_px`, white at 0). 1 is calibrated."""
+    rng = np.random.default_rng(seed)
+    n = 200
+    pts = np.array([[80.0, 90.0], [120.0, 110.0]])
+    err2, var = [], []
+    for _ in range(trials):
+        scene = cv2.GaussianBlur(rng.uniform(0, 255, (n, n)).astype(np.float32), (0, 0), 1.5)
+        scene = (scene - scene.mean()) * 3 + 128
+        d = rng.uniform(-0.5, 0.5, 2)
+        moved = cv2.warpAffine(scene, np.float32([[1, 0, d[0]], [0, 1, d[1]]]), (n, n), flags=cv2.INTER_CUBIC,
+                               borderMode=cv2.BORDER_REFLECT)
+        field = rng.normal(0, 1, (n, n)).astype(np.float32)
+        if smooth_px > 0:
+            field = cv2.GaussianBlur(field, (0, 0), smooth_px)
+        field *= amplitude / field.std()
+        t = relalt.Tracker()
+        t.init(np.clip(scene, 0, 255).astype(np.uint8), pts)
+        r = t.update(np.clip(moved + field, 0, 255).astype(np.uint8))
+        for i in range(2):
+            assert r.states[i] != relalt.PointState.lost
+            e = np.array(r.points[i]) - (pts[i] + d)
+            err2.append(e @ e)
+            var.append(np.trace(np.array(r.position_cov[i])))
+    return math.sqrt(np.mean(var) / np.mean(err2))
+
+
+def test_a_smooth_misfit_is_noise_not_the_window_following_its_surroundings():
+    """The centre check's noise: a misfit smooth across neighbouring samples (a blob changing shape
+    under perspective, JPEG's blocks, here a random field smoothed over 2 px) moves the centre's
+    7×7 estimate several times more than white noise of the same variance would, with the point
+    right. Taken for the window following its surroundings, it made σ 2.07× the error here
+    (1.93–2.17 over seeds 8–11; white noise 1.12); from the residual's products between
+    neighbouring samples, 1.61 (1.51–1.74) and 0.97 for white noise: still wider than the error
+    under a smooth misfit, never narrower."""
+    assert 0.75 <= _one_frame_sigma_ratio(0.0, 3.0, 300, 7) <= 1.35
+    assert 1.0 <= _one_frame_sigma_ratio(2.0, 6.0, 300, 7) <= 1.85
