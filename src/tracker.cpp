@@ -87,7 +87,8 @@ constexpr double kSlideMargin = 0.05;
 // within 0.12 there, 0.18 on ViSP's rotating cubes.
 constexpr double kCoverLevel = 0.3;
 // Half-side of the key window's centre whose own translation is checked against the whole
-// window's (Impl::centre_disagreement): 7×7 px.
+// window's (Impl::centre_disagreement): 7×7 px; also the largest lag of the residual's products
+// its noise is estimated from.
 constexpr int kCentreRadius = 3;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
@@ -727,8 +728,8 @@ struct Tracker::Impl {
   /// where S sums the centre's gradient products weighted by the residuals' products at lags up
   /// to the centre's radius (a Bartlett product kernel, positive semi-definite): a residual
   /// smooth across neighbouring samples — a dot's change of shape under perspective, JPEG's
-  /// blocks — moves t as much as white noise of f·Hc⁻¹ many times over, and lag 0 alone is
-  /// white noise's f·Hc⁻¹; the larger of the two is taken. Where the model does not hold — the
+  /// blocks — moves t more than white noise of the same variance (f·Hc⁻¹) would; the larger of
+  /// the two is taken. Where the model does not hold — the
   /// window straddles a fold or an occluding edge, or sees a perspective the affine warp cannot
   /// follow — the outer samples pull the alignment off the point and the centre says so.
   /// Returns |t|² beyond the noise's expectation as a covariance along t (zero when the centre
