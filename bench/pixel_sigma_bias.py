@@ -19,7 +19,11 @@ between-sequence spread of the mean and their within-sequence
 scatter, the per-sequence coverage a σ_h calibrated exactly on the marginal would give
 (Monte Carlo, AR(1) scatter): what share of sequences lands in 93–97 %.
 
-  .venv/bin/python bench/pixel_sigma_bias.py [--starts 0,2,5] [--frames-out]
+--clean-seed 105,130,222 instead tracks those renders (seeds of squares_render.sequence) twice,
+from frame 0 as rendered and from frame 0 without its noise, exposure and JPEG (the same pose),
+and prints the mean of dl over the run: what of a sequence's bias the seed frame's noise makes.
+
+  .venv/bin/python bench/pixel_sigma_bias.py [--starts 0,2,5] [--frames-out] [--clean-seed 105,130,222]
 """
 
 from __future__ import annotations
@@ -96,14 +100,31 @@ def calibrated_spread(sb: float, sn: float, ac: float, frames: int = 119, runs: 
     return np.mean(np.abs(b + n) <= 2 * s, axis=1)
 
 
+def clean_seed(seeds: List[int], work: str) -> None:
+    print("render  mean dl [px] from frame 0 as rendered / without its noise, exposure and JPEG (frames 1-10 / all)")
+    K = rd.intrinsics(sr.K)
+    for s in seeds:
+        q = sr.sequence(os.path.join(work, f"render{s}"), frames=120, seed=s)
+        first = np.clip(np.round(sr.clean(q.C_cv[0], q.camera_ned[0])), 0, 255).astype(np.uint8)
+        dl = []
+        for f0 in (q.images[0], first):
+            images = [f0] + q.images[1:]
+            dl.append(track(images, q.pixels, K, q.C_cv, q.length, q.h, 0)["dl"])
+        print(f"{s:<7} {dl[0][:10].mean():+.3f} / {dl[1][:10].mean():+.3f}   {dl[0].mean():+.3f} / {dl[1].mean():+.3f}")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--starts", default="0", help="seed frames, comma-separated (default: %(default)s)")
     p.add_argument("--frames-out", action="store_true", help="list the frames outside 2 sigma_h (seed frame 0)")
+    p.add_argument("--clean-seed", help="render seeds, comma-separated: the seed frame's noise (see above)")
     a = p.parse_args()
     starts = [int(s) for s in a.starts.split(",")]
     tmp = tempfile.TemporaryDirectory(prefix="relalt-sigma-bias-")  # the renders: ~20 MB a sequence, removed at exit
     work = tmp.name
+    if a.clean_seed:
+        clean_seed([int(s) for s in a.clean_seed.split(",")], work)
+        return
     print(f"{'sequence':<15} {'cover':>6} {'mean dl':>8} {'sd dl':>6} {'lag-1':>6} {'med sd_dl':>9}   "
           "mean outward error of point 1 / point 2 [px] per seed frame")
     renders: List[tuple] = []

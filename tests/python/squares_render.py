@@ -52,11 +52,17 @@ def _camera(euler: np.ndarray) -> np.ndarray:
     return rd.camera_from_euler(euler)
 
 
+def clean(C_cv: np.ndarray, cam: np.ndarray) -> np.ndarray:
+    """The floor seen from (C_cv, cam), as `shot` renders it before blur, exposure, noise and JPEG
+    (float)."""
+    return cv2.warpPerspective(texture(), rd.floor_homography(C_cv, cam), SIZE, flags=cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+
+
 def shot(euler: np.ndarray, cam: np.ndarray, rng: np.random.Generator, gain: float, blur: bool) -> np.ndarray:
     """One frame: the floor seen from (euler, cam), blurred (5 px along a random direction) when
     asked, exposure gain, noise, JPEG; returned as decoded."""
-    img = cv2.warpPerspective(texture(), rd.floor_homography(_camera(euler), cam), SIZE, flags=cv2.INTER_LINEAR,
-                              borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+    img = clean(_camera(euler), cam)
     if blur:
         a = rng.uniform(0, math.pi)
         k = np.zeros((BLUR_PX, BLUR_PX))
