@@ -1306,7 +1306,7 @@ struct Tracker::Impl {
     const double fb = ok_back ? cv::norm(back - p.pos) : kNaN;
     p.out.fb_error = fb;
     if (!(fb <= opt.fb_threshold)) return lose(p, LossCause::fb_error, pred), false;
-    p.lk = LkStep{x, pred, fb, frame_no};
+    p.lk = LkStep{x, pred, fb, frame_no, SmearFit{}, false};
     return true;
   }
 
