@@ -5,6 +5,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -92,6 +93,24 @@ constexpr double kCoverLevel = 0.3;
 constexpr int kCentreRadius = 3;
 
 bool finite(const cv::Point2d& p) noexcept { return std::isfinite(p.x) && std::isfinite(p.y); }
+
+/// out = in (side × side samples of two values, row-major) smoothed along x (or y) by the
+/// Bartlett weights 1 − |d|/(r + 1), |d| ≤ r, nothing beyond the edge.
+template <size_t N>
+void bartlett_pass(const std::array<double, N>& in, std::array<double, N>& out, int side, int r,
+                   bool along_x) noexcept {
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) {
+      const int c = along_x ? x : y;
+      double o0 = 0, o1 = 0;
+      for (int q = std::max(0, c - r); q <= std::min(side - 1, c + r); ++q) {
+        const double* iq = &in[static_cast<size_t>(2 * (along_x ? y * side + q : q * side + x))];
+        const double w = 1.0 - std::abs(q - c) / (r + 1.0);
+        o0 += w * iq[0], o1 += w * iq[1];
+      }
+      out[static_cast<size_t>(2 * (y * side + x))] = o0, out[static_cast<size_t>(2 * (y * side + x) + 1)] = o1;
+    }
+}
 
 bool inside(const cv::Point2d& p, const cv::Size& sz) noexcept {
   return p.x >= 0.0 && p.y >= 0.0 && p.x <= sz.width - 1.0 && p.y <= sz.height - 1.0;
@@ -761,23 +780,8 @@ struct Tracker::Impl {
     const double i00 = h11 / det, i01 = -h01 / det, i11 = h00 / det;
     const double t0 = i00 * g0 + i01 * g1, t1 = i01 * g0 + i11 * g1;
     const double t2 = t0 * t0 + t1 * t1;
-    std::array<double, kCentreRadius + 1> kern;
-    for (int d = 0; d <= r; ++d) kern[static_cast<size_t>(d)] = 1.0 - d / (r + 1.0);
-    for (int pass = 0; pass < 2; ++pass) {  // along x into ux, then along y into v
-      const auto& in = pass == 0 ? u : ux;
-      auto& out = pass == 0 ? ux : v;
-      for (int y = 0; y < side; ++y)
-        for (int x = 0; x < side; ++x) {
-          const int c = pass == 0 ? x : y;
-          double o0 = 0, o1 = 0;
-          for (int q = std::max(0, c - r); q <= std::min(side - 1, c + r); ++q) {
-            const double* iq = &in[static_cast<size_t>(2 * (pass == 0 ? y * side + q : q * side + x))];
-            const double wq = kern[static_cast<size_t>(std::abs(q - c))];
-            o0 += wq * iq[0], o1 += wq * iq[1];
-          }
-          out[static_cast<size_t>(2 * (y * side + x))] = o0, out[static_cast<size_t>(2 * (y * side + x) + 1)] = o1;
-        }
-    }
+    bartlett_pass(u, ux, side, r, true);
+    bartlett_pass(ux, v, side, r, false);
     double s00 = 0, s01 = 0, s11 = 0;
     for (int k = 0; k < side * side; ++k) {
       const double* uk = &u[static_cast<size_t>(2 * k)];

@@ -120,6 +120,12 @@ def test_relalt_run_uses_it_unless_pixel_sigma_is_given(render, tmp_path):
     assert 0.01 < np.median(own[1:]) < 0.3
 
 
+def _texture(rng: np.random.Generator, n: int) -> np.ndarray:
+    """An n × n random texture (float, mean 128), smooth over ~1.5 px."""
+    t = cv2.GaussianBlur(rng.uniform(0, 255, (n, n)).astype(np.float32), (0, 0), 1.5)
+    return (t - t.mean()) * 3 + 128
+
+
 def test_position_cov_says_when_the_window_follows_its_surround_not_the_point():
     """A small textured disk (r 4.5 px, the physical point at its centre) drifting over a static
     textured background: the 21 px key window is mostly background, so the alignment follows the
@@ -129,12 +135,7 @@ def test_position_cov_says_when_the_window_follows_its_surround_not_the_point():
     against an error of 1.1 px)."""
     rng = np.random.default_rng(3)
     n = 240
-
-    def texture():
-        t = cv2.GaussianBlur(rng.uniform(0, 255, (n, n)).astype(np.float32), (0, 0), 1.5)
-        return (t - t.mean()) * 3 + 128
-
-    background, layer = texture(), texture()
+    background, layer = _texture(rng, n), _texture(rng, n)
     point, other = np.array([120.0, 120.0]), np.array([60.0, 60.0])
     yy, xx = np.mgrid[0:n, 0:n]
 
@@ -193,8 +194,7 @@ def _one_frame_sigma_ratio(smooth_px: float, amplitude: float, trials: int, seed
     pts = np.array([[80.0, 90.0], [120.0, 110.0]])
     err2, var = [], []
     for _ in range(trials):
-        scene = cv2.GaussianBlur(rng.uniform(0, 255, (n, n)).astype(np.float32), (0, 0), 1.5)
-        scene = (scene - scene.mean()) * 3 + 128
+        scene = _texture(rng, n)
         d = rng.uniform(-0.5, 0.5, 2)
         moved = cv2.warpAffine(scene, np.float32([[1, 0, d[0]], [0, 1, d[1]]]), (n, n), flags=cv2.INTER_CUBIC,
                                borderMode=cv2.BORDER_REFLECT)
